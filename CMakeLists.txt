@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because CMake's FindHDF5 needs it.
+project(rubid VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RUBID_BUILD_TESTS "Build the test suite" ON)
+option(RUBID_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" OFF)
+option(RUBID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(RUBID_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(GSL REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(toml11 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# One library, its sources grouped by pipeline stage (model, simulate, features, ...).
+file(GLOB_RECURSE RUBID_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(FILTER RUBID_SOURCES EXCLUDE REGEX "/src/cli/")
+add_library(rubid ${RUBID_SOURCES})
+add_library(rubid::rubid ALIAS rubid)
+target_include_directories(rubid PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_include_directories(rubid PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(rubid
+  PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
+  PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json toml11::toml11)
+target_compile_definitions(rubid PUBLIC RUBID_VERSION="${PROJECT_VERSION}")
+target_compile_options(rubid PRIVATE -Wall -Wextra)
+
+file(GLOB RUBID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(rubid_cli ${RUBID_CLI_SOURCES})
+set_target_properties(rubid_cli PROPERTIES OUTPUT_NAME rubid)
+target_link_libraries(rubid_cli PRIVATE rubid::rubid CLI11::CLI11 nlohmann_json::nlohmann_json toml11::toml11)
+
+if(RUBID_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RUBID_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,66 @@
+// Forward simulation of the rubbing Jeffcott rotor, Eq. (1)-(4), exact at every contact event.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rubid/model/model.h"
+#include "rubid/simulate/speed_profile.h"
+#include "rubid/simulate/state.h"
+
+namespace rubid {
+
+struct IntegratorOptions {
+  double rtol = 1e-10;             // relative local error tolerance of the Dormand-Prince 5(4) step
+  double atol_position = 1e-15;    // absolute tolerance on x, y, m
+  double atol_velocity = 1e-13;    // absolute tolerance on x', y', m/s
+  double max_step_revs = 1.0 / 16; // longest step, in revolutions (keeps at most one extremum of y per step)
+  long max_steps_per_rev = 200000; // budget: more steps than this in one revolution is an error
+  long max_events_per_rev = 500;   // budget: more switching events than this in one revolution is an error
+  bool IsValid(std::string* why) const;
+};
+
+// Where the trajectory is sampled: an increasing list of times (s) inside the advanced interval.
+// Samples come from quintic Hermite interpolation of each accepted step (y, y', y'' at both ends).
+template <typename T>
+struct SampleT {
+  double t;  // requested time, s
+  T theta;   // shaft angle, rad
+  T x, y;    // m
+  T vx, vy;  // m/s
+};
+
+struct SimulationStats {
+  long steps = 0;       // accepted steps
+  long rejected = 0;    // rejected steps
+  long rhs = 0;         // right-hand-side evaluations
+  long events = 0;      // switching events handled (contact entry/exit, dead band, slip, stick)
+  long impacts = 0;     // rebound impacts
+};
+
+struct SimulationStatus {
+  bool ok = true;
+  std::string message;  // on failure: what happened, at what time and speed, with which parameters
+};
+
+// Advances phase->t to t_end along the profile, appending samples at the requested times
+// (those in (phase->t, t_end]; pass an empty list for none). Stats are accumulated.
+// Templated on the scalar: double, or ceres::Jet for derivatives with exact event-time terms.
+template <typename T>
+SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
+                         const IntegratorOptions& options, PhaseT<T>* phase, double t_end,
+                         const std::vector<double>& sample_times, std::vector<SampleT<T>>* samples,
+                         SimulationStats* stats = nullptr);
+
+// The initial mode consistent with a state (which side of each switching surface it is on).
+template <typename T>
+Mode ConsistentMode(const ModelT<T>& model, const SpeedProfile& profile, double t,
+                    const StateT<T>& s);
+
+// Steady state of the linear rotor (no contact, no dead band) at constant speed omega and angle
+// theta: the Jeffcott solution m e w^2 / (k - m w^2 + i c w).
+State LinearSteadyState(const Model& model, double omega, double theta);
+// Its pk-pk amplitude in x (= y), m.
+double LinearSteadyPkPk(const Model& model, double omega);
+
+}  // namespace rubid

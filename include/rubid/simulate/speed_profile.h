@@ -1,0 +1,51 @@
+// Rotor speed as a known function of time: constant, linear ramp, or tabulated (a keyphasor's).
+// Every profile is a piecewise-linear omega(t) with knots; past the last knot the speed holds.
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace rubid {
+
+class SpeedProfile {
+ public:
+  // Constant speed (rpm) with the keyphasor mark (theta = 0) at t = 0.
+  static SpeedProfile Constant(double rpm);
+  // From rpm0 at t = 0 at a rate (rpm/s) for a duration (s), then held.
+  static SpeedProfile Ramp(double rpm0, double rate_rpm_per_s, double duration_s);
+  // Tabulated speed (rpm) at strictly increasing times (s); linear in between, held past the end.
+  // theta(times[0]) = 0. Throws std::invalid_argument naming the offending row.
+  static SpeedProfile Table(const std::vector<double>& times_s, const std::vector<double>& rpm);
+
+  // Shaft angle theta (rad), speed omega (rad/s) and acceleration (rad/s^2) at time t.
+  // Templated so that a time carrying event-time derivatives (ceres::Jet) works.
+  template <typename T>
+  void Evaluate(const T& t, T* theta, T* omega, T* alpha) const {
+    const int i = Segment(Value(t));
+    const T dt = t - T(t_[i]);
+    const double a = i + 1 < static_cast<int>(t_.size()) ? slope_[i] : 0.0;
+    *alpha = T(a);
+    *omega = T(w_[i]) + a * dt;
+    *theta = T(theta_[i]) + T(w_[i]) * dt + 0.5 * a * dt * dt;
+  }
+  double Omega(double t) const;
+  double Theta(double t) const;
+  // First time >= times()[0] at which theta reaches the given angle (rad). Speed must be > 0.
+  double TimeAtAngle(double theta) const;
+  // Knot times (s): the integrator ends a step on each, since alpha jumps there.
+  const std::vector<double>& knots() const { return t_; }
+  double start_time() const { return t_.front(); }
+  double end_time() const { return t_.back(); }
+
+ private:
+  template <typename T>
+  static double Value(const T& t) {
+    if constexpr (std::is_arithmetic_v<T>) return static_cast<double>(t); else return t.a;
+  }
+  int Segment(double t) const;  // last knot index with t_[i] <= t (0 before the start)
+  void Build(std::vector<double> t, std::vector<double> w);
+  std::vector<double> t_, w_, theta_, slope_;
+};
+
+}  // namespace rubid

@@ -1,0 +1,13 @@
+// Each subcommand registers itself on the top-level app from its own file.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace rubid::cli {
+
+void RegisterSimulate(CLI::App& app);
+
+// Exit code of the subcommand that ran (set by the subcommand's callback).
+int& ExitCode();
+
+}  // namespace rubid::cli

@@ -1,0 +1,19 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Every tests/<unit>_test.cpp is one test program; gtest_discover_tests makes each TEST a ctest case.
+file(GLOB RUBID_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(src ${RUBID_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE rubid::rubid GTest::gtest GTest::gtest_main
+                        nlohmann_json::nlohmann_json toml11::toml11)
+  target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(${name} PRIVATE ${HDF5_C_LIBRARIES})
+  target_compile_definitions(${name} PRIVATE
+    RUBID_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    RUBID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RUBID_CLI="$<TARGET_FILE:rubid_cli>")
+  add_dependencies(${name} rubid_cli)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
