@@ -49,7 +49,12 @@ using Features = FeaturesT<double>;
 
 // Extracts the features of a whole record. The DFT quantities use the largest whole multiple of
 // 6 revolutions (the last ones), so 1/2X and 1/3X fall on bins; with fewer than 6 revolutions
-// they use all revolutions and 1/2X, 1/3X are 0 unless the count allows them.
+// they use all revolutions and 1/2X, 1/3X are 0 unless the count allows them. Orders at or above
+// the Nyquist bin (q >= S/2) are 0. pk-pk and mean use every sample of the record.
+// Period: over the keyphasor samples z_n = (x, y) of the DFT's revolutions, the smallest p that
+// repeats, |z_{n+p} - z_n| <= period_tolerance * max(pp_x, pp_y) + period_noise_m for every n;
+// p is tried only if those revolutions number at least 2p (each dot of a cycle seen to repeat).
+// Throws std::invalid_argument if x, y, rpm do not form whole revolutions (or are empty).
 template <typename T>
 FeaturesT<T> ExtractFeatures(const SynchronousRecordT<T>& record, const FeatureOptions& options);
 
@@ -57,7 +62,8 @@ FeaturesT<T> ExtractFeatures(const SynchronousRecordT<T>& record, const FeatureO
 void UnwrapPhaseDeg(std::vector<double>* phase_deg);
 
 // AC part of an orbit over revolutions [first, first + count): x - mean, y - mean, m,
-// and the keyphasor dots (sample 0 of each revolution).
+// and the keyphasor dots (sample 0 of each revolution). Throws std::out_of_range for a range
+// outside the record.
 struct Orbit {
   double speed_rpm = 0.0;
   std::vector<double> x, y;          // AC part, m

@@ -1,0 +1,197 @@
+// Templated implementation of ExtractFeatures (included by features.h; do not include directly).
+// Works for T = double and T = ceres::Jet<double, N>: only arithmetic and ADL math on T, and every
+// branch (which sample is the extreme, whether a bin exists) decided on the value part.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace rubid {
+namespace features_internal {
+
+// The value part of a scalar: the number itself for double, .a for a ceres::Jet.
+template <typename T>
+double ValueOf(const T& v) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return static_cast<double>(v);
+  } else {
+    return v.a;
+  }
+}
+
+// Throws std::invalid_argument naming the problem when x, y, rpm and S do not form whole revolutions.
+void CheckRecord(int samples_per_rev, std::size_t nx, std::size_t ny, std::size_t nrpm);
+
+// Revolutions the DFT uses: the largest multiple of 6 <= revs, or all of them when revs < 6.
+inline int DftRevs(int revs) { return revs >= 6 ? revs / 6 * 6 : revs; }
+
+// Smallest p in 1..max_period with |z_{n+p} - z_n| <= tolerance for every n of the window;
+// p is only tried when the window holds at least 2p revolutions. 0 when none.
+int ClassifyPeriod(const std::vector<double>& zx, const std::vector<double>& zy, double tolerance,
+                   int max_period);
+
+// cos and sin of 2 pi m / n, m = 0..n-1: the DFT kernel, exact to rounding for every bin.
+void DftKernel(int n, std::vector<double>* cos_table, std::vector<double>* sin_table);
+
+// Extreme (max if is_max, else min) at sample i of the continuous record. With refine, the vertex
+// of the parabola through samples i-1, i, i+1, accepted only if it curves the right way and lies
+// within one sample spacing; a plateau (a neighbour equal to the extreme, e.g. a clipped signal)
+// and the record ends keep the sample.
+template <typename T>
+T RefinedExtreme(const std::vector<T>& x, std::size_t i, bool is_max, bool refine) {
+  if (!refine || i == 0 || i + 1 >= x.size()) return x[i];
+  const double y0 = ValueOf(x[i - 1]), y1 = ValueOf(x[i]), y2 = ValueOf(x[i + 1]);
+  if (y0 == y1 || y2 == y1) return x[i];
+  const T a = 0.5 * (x[i - 1] + x[i + 1]) - x[i];  // curvature term of y1 + b t + a t^2
+  const double av = ValueOf(a);
+  if (is_max ? !(av < 0.0) : !(av > 0.0)) return x[i];
+  const T b = 0.5 * (x[i + 1] - x[i - 1]);
+  const double t_vertex = -ValueOf(b) / (2.0 * av);
+  if (!(std::abs(t_vertex) <= 1.0)) return x[i];
+  return x[i] - b * b / (4.0 * a);
+}
+
+// Largest (is_max) or smallest sample-or-vertex over the record. Every local extreme sample is a
+// candidate, not only the extreme sample: in a periodic record the top of each revolution is
+// equal to rounding, and the first one found may sit at a record end where there is no parabola.
+template <typename T>
+T RecordExtreme(const std::vector<T>& x, bool is_max, bool refine) {
+  const double sign = is_max ? 1.0 : -1.0;
+  T best = x[0];
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double v = sign * ValueOf(x[i]);
+    if (i > 0 && v < sign * ValueOf(x[i - 1])) continue;
+    if (i + 1 < x.size() && v < sign * ValueOf(x[i + 1])) continue;
+    const T candidate = RefinedExtreme(x, i, is_max, refine);
+    if (sign * ValueOf(candidate) > sign * ValueOf(best)) best = candidate;
+  }
+  return best;
+}
+
+// Direct pk-pk and mean over all samples.
+template <typename T>
+void DirectFeatures(const std::vector<T>& x, bool refine, T* pp, T* mean) {
+  T sum(0.0);
+  for (const T& v : x) sum += v;
+  *pp = RecordExtreme(x, true, refine) - RecordExtreme(x, false, refine);
+  *mean = sum / static_cast<double>(x.size());
+}
+
+// One channel's DFT window [first, first + n) with its mean removed (the mean does not reach the
+// bins we read, but removing it keeps rounding small when the DC dwarfs the AC part).
+template <typename T>
+class DftWindow {
+ public:
+  DftWindow(const std::vector<T>& x, std::size_t first, int n, const std::vector<double>& c,
+            const std::vector<double>& s)
+      : n_(n), c_(c), s_(s) {
+    T mean(0.0);
+    for (int j = 0; j < n; ++j) mean += x[first + j];
+    mean = mean / static_cast<double>(n);
+    ac_.reserve(n);
+    for (int j = 0; j < n; ++j) ac_.push_back(x[first + j] - mean);
+  }
+
+  // X_k = sum_j x_j exp(-2 pi i k j / n).
+  void Bin(long k, T* re, T* im) const {
+    *re = T(0.0);
+    *im = T(0.0);
+    for (int j = 0; j < n_; ++j) {
+      const long m = (k * j) % n_;
+      *re += ac_[j] * c_[m];
+      *im -= ac_[j] * s_[m];
+    }
+  }
+
+  // pk-pk of order num/den: 2 * 2|X_k|/n at k = num*M/den; 0 when the order is off the bins or
+  // at or above the Nyquist bin.
+  T AmplitudePp(int num, int den, int window_revs, T* re_out = nullptr, T* im_out = nullptr) const {
+    if (window_revs % den != 0) return T(0.0);
+    const long k = static_cast<long>(num) * (window_revs / den);
+    if (k <= 0 || 2 * k >= n_) return T(0.0);
+    T re, im;
+    Bin(k, &re, &im);
+    if (re_out) *re_out = re;
+    if (im_out) *im_out = im;
+    using std::sqrt;
+    const T mag2 = re * re + im * im;
+    if (!(ValueOf(mag2) > 0.0)) return T(0.0);  // sqrt has no derivative at 0
+    return (4.0 / n_) * sqrt(mag2);
+  }
+
+ private:
+  int n_;
+  const std::vector<double>& c_;
+  const std::vector<double>& s_;
+  std::vector<T> ac_;
+};
+
+// Bently phase lag (deg in [0, 360)) of x = A cos(theta - phi) given its 1X bin X = (n A/2) e^{-i phi}.
+template <typename T>
+T PhaseLagDeg(const T& re, const T& im) {
+  using std::atan2;
+  if (ValueOf(re) == 0.0 && ValueOf(im) == 0.0) return T(0.0);
+  T deg = atan2(-im, re) * (180.0 / 3.14159265358979323846);
+  if (ValueOf(deg) < 0.0) deg += 360.0;
+  if (ValueOf(deg) >= 360.0) deg -= 360.0;
+  return deg;
+}
+
+}  // namespace features_internal
+
+template <typename T>
+FeaturesT<T> ExtractFeatures(const SynchronousRecordT<T>& record, const FeatureOptions& options) {
+  namespace fi = features_internal;
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("feature options: " + why);
+  const int S = record.samples_per_rev;
+  fi::CheckRecord(S, record.x.size(), record.y.size(), record.rpm.size());
+  FeaturesT<T> f;
+  fi::DirectFeatures(record.x, options.refine_peaks, &f.pp_x, &f.mean_x);
+  fi::DirectFeatures(record.y, options.refine_peaks, &f.pp_y, &f.mean_y);
+
+  const int revs = record.revs();
+  const int M = fi::DftRevs(revs);
+  const int first_rev = revs - M;
+  const int N = M * S;
+  f.n_revs = M;
+  double rpm_sum = 0.0;
+  for (int n = first_rev; n < revs; ++n) rpm_sum += record.rpm[n];
+  f.speed_rpm = rpm_sum / M;
+
+  std::vector<double> c, s;
+  fi::DftKernel(N, &c, &s);
+  const std::size_t first = static_cast<std::size_t>(first_rev) * S;
+  const fi::DftWindow<T> wx(record.x, first, N, c, s), wy(record.y, first, N, c, s);
+  T re_x(0.0), im_x(0.0), re_y(0.0), im_y(0.0);
+  f.amp_1x_x = wx.AmplitudePp(1, 1, M, &re_x, &im_x);
+  f.amp_1x_y = wy.AmplitudePp(1, 1, M, &re_y, &im_y);
+  f.phase_1x_x = fi::PhaseLagDeg(re_x, im_x);
+  f.phase_1x_y = fi::PhaseLagDeg(re_y, im_y);
+  f.amp_2x_x = wx.AmplitudePp(2, 1, M);
+  f.amp_2x_y = wy.AmplitudePp(2, 1, M);
+  f.amp_3x_x = wx.AmplitudePp(3, 1, M);
+  f.amp_3x_y = wy.AmplitudePp(3, 1, M);
+  f.amp_half_x = wx.AmplitudePp(1, 2, M);
+  f.amp_half_y = wy.AmplitudePp(1, 2, M);
+  f.amp_third_x = wx.AmplitudePp(1, 3, M);
+  f.amp_third_y = wy.AmplitudePp(1, 3, M);
+
+  std::vector<double> zx, zy;
+  for (int n = first_rev; n < revs; ++n) {
+    zx.push_back(fi::ValueOf(record.x[static_cast<std::size_t>(n) * S]));
+    zy.push_back(fi::ValueOf(record.y[static_cast<std::size_t>(n) * S]));
+  }
+  const double tolerance =
+      options.period_tolerance * std::max(fi::ValueOf(f.pp_x), fi::ValueOf(f.pp_y)) +
+      options.period_noise_m;
+  f.period = fi::ClassifyPeriod(zx, zy, tolerance, options.max_period);
+  return f;
+}
+
+}  // namespace rubid
