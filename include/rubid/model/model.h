@@ -37,7 +37,7 @@ struct ModelT {
   T mu = T(0.1);        // Coulomb friction coefficient, -
   T nu = T(0.1);        // rebound coefficient of restitution, - in [0, 1]
   T Kh = T(7.0e10);     // Hunt-Crossley Hertzian stiffness, N/m^1.5 (Kh sqrt(1 um) = 2000 k)
-  T hc_alpha = T(0.5);  // Hunt-Crossley damping factor, s/m (alpha ~ 3(1 - nu)/(2 v_impact))
+  T hc_alpha = T(0.5);  // Hunt-Crossley damping factor, s/m (restitution ~ 1 - alpha v_impact)
   bool rebound_friction = false;  // rebound: apply the friction impulse -mu (1 + nu) |y'-| sign(slip)
   double stick_velocity = 1e-5;   // rebound: an impact slower than this (m/s) sticks to the stop
 

@@ -17,6 +17,7 @@ struct IntegratorOptions {
   double max_step_revs = 1.0 / 16; // longest step, in revolutions (keeps at most one extremum of y per step)
   long max_steps_per_rev = 200000; // budget: more steps than this in one revolution is an error
   long max_events_per_rev = 500;   // budget: more switching events than this in one revolution is an error
+  bool record_events = false;      // keep every event's time and kind in SimulationStats::log
   bool IsValid(std::string* why) const;
 };
 
@@ -36,6 +37,12 @@ struct SimulationStats {
   long rhs = 0;         // right-hand-side evaluations
   long events = 0;      // switching events handled (contact entry/exit, dead band, slip, stick)
   long impacts = 0;     // rebound impacts
+  struct Event {
+    double t;          // s
+    int kind;          // EventKind, see events.h
+    Mode mode_after;   // the mode it switched to
+  };
+  std::vector<Event> log;  // filled only with IntegratorOptions::record_events
 };
 
 struct SimulationStatus {

@@ -25,6 +25,7 @@ struct PhaseT {
   T t{0.0};
   StateT<T> s;
   Mode mode;
+  double h = 0.0;  // step size the integrator proposes next, s (0: let it choose)
 };
 
 using State = StateT<double>;

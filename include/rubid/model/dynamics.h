@@ -1,0 +1,94 @@
+// Right-hand side of Eq. (1)-(2) with the unbalance of a varying speed, the bearing-clearance dead
+// band and the contact law of the current mode.
+#pragma once
+
+#include <cmath>
+
+#include "rubid/model/contact/hunt_crossley.h"
+#include "rubid/model/contact/piecewise_linear.h"
+#include "rubid/model/contact/rebound.h"
+#include "rubid/model/model.h"
+#include "rubid/model/scalar.h"
+#include "rubid/simulate/speed_profile.h"
+#include "rubid/simulate/state.h"
+
+namespace rubid {
+
+template <typename T>
+struct KinematicsT {
+  T theta, omega, alpha;  // shaft angle (rad), speed (rad/s), acceleration (rad/s^2)
+};
+
+template <typename T>
+KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) {
+  KinematicsT<T> k;
+  profile.Evaluate(t, &k.theta, &k.omega, &k.alpha);
+  return k;
+}
+
+// Unbalance, damping and shaft force: everything but the contact.
+template <typename T>
+void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, const StateT<T>& s,
+               T* fx, T* fy) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T phi = kin.theta + p.beta;
+  const T w2 = kin.omega * kin.omega;
+  const T me = p.m * p.e;
+  // Unbalance m e (θ'² cos(θ+β) + θ'' sin(θ+β), θ'² sin(θ+β) - θ'' cos(θ+β)); Eq. (1)-(2) at θ'' = 0.
+  *fx = me * (w2 * cos(phi) + kin.alpha * sin(phi)) - p.c * s.vx;
+  *fy = me * (w2 * sin(phi) - kin.alpha * cos(phi)) - p.c * s.vy;
+  if (!(p.db > 0.0)) {
+    *fx -= p.k * s.x;
+    *fy -= p.k * s.y;
+  } else if (mode.outside_deadband) {
+    // Massless journals in round bores: F = k (1 - db/|r|) r outside the dead band, 0 inside.
+    const T r = sqrt(s.x * s.x + s.y * s.y);
+    const T scale = p.k * (1.0 - p.db / r);
+    *fx -= scale * s.x;
+    *fy -= scale * s.y;
+  }
+}
+
+// Free-flight force in y with the shaft held on the stop (y = d, y' = 0): the load a stuck shaft
+// puts on the protrusion; the stick ends where it turns negative.
+template <typename T>
+T StopLoad(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, const StateT<T>& s) {
+  StateT<T> on = s;
+  on.y = p.d;
+  on.vy = T(0.0);
+  T fx, fy;
+  FreeForce(p, mode, kin, on, &fx, &fy);
+  return fy;
+}
+
+// Time derivative of the state (x', y', x'', y'') in the given mode.
+template <typename T>
+StateT<T> Derivative(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin,
+                     const StateT<T>& s) {
+  T fx, fy;
+  FreeForce(p, mode, kin, s, &fx, &fy);
+  switch (p.law) {
+    case ContactLaw::kPiecewiseLinear:
+      contact::AddPiecewiseLinearForce(p, mode, s, &fx, &fy);
+      break;
+    case ContactLaw::kHuntCrossley:
+      contact::AddHuntCrossleyForce(p, mode, s, &fx, &fy);
+      break;
+    case ContactLaw::kRebound:
+      if (mode.stuck) {
+        const T load = fy;  // the state is on the stop, so this is StopLoad
+        contact::AddStuckForce(p, mode, load, &fx, &fy);
+      }
+      break;
+  }
+  StateT<T> ds;
+  ds.x = s.vx;
+  ds.y = mode.stuck ? T(0.0) : s.vy;
+  ds.vx = fx / p.m;
+  ds.vy = mode.stuck ? T(0.0) : fy / p.m;
+  return ds;
+}
+
+}  // namespace rubid

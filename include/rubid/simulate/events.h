@@ -1,0 +1,115 @@
+// Switching surfaces of the rubbing rotor and what happens on each. Every event is written as
+// h(t, s) <= 0 in the current mode; it fires where h becomes positive.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include "rubid/model/dynamics.h"
+
+namespace rubid {
+
+enum class EventKind {
+  kContact,      // y = d: contact entry/exit (piecewise, Hunt-Crossley) or impact (rebound)
+  kDeadband,     // |r| = db: the shaft meets or leaves the bearing clearance
+  kSlip,         // x' - omega Rs = 0 while rubbing: friction reverses
+  kRelease,      // rebound, stuck: the stop load turns negative
+  kHcSeparate,   // Hunt-Crossley: the damped force reaches zero (or comes back)
+};
+constexpr std::array<EventKind, 5> kAllEvents = {EventKind::kContact, EventKind::kDeadband,
+                                                 EventKind::kSlip, EventKind::kRelease,
+                                                 EventKind::kHcSeparate};
+
+const char* EventName(EventKind kind);
+
+template <typename T>
+bool EventActive(EventKind kind, const ModelT<T>& p, const Mode& mode) {
+  switch (kind) {
+    case EventKind::kContact:
+      return !(p.law == ContactLaw::kRebound && mode.stuck);
+    case EventKind::kDeadband:
+      return p.db > 0.0;
+    case EventKind::kSlip:
+      return p.mu != 0.0 &&
+             ((p.law != ContactLaw::kRebound && mode.contact) ||
+              (p.law == ContactLaw::kRebound && mode.stuck && p.rebound_friction));
+    case EventKind::kRelease:
+      return p.law == ContactLaw::kRebound && mode.stuck;
+    case EventKind::kHcSeparate:
+      return p.law == ContactLaw::kHuntCrossley && mode.contact;
+  }
+  return false;
+}
+
+// The event function h, signed so that h <= 0 holds in the current mode.
+template <typename T>
+T EventFunction(EventKind kind, const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin,
+                const StateT<T>& s) {
+  switch (kind) {
+    case EventKind::kContact: {
+      const T g = s.y - p.d;
+      return (p.law != ContactLaw::kRebound && mode.contact) ? T(-g) : g;
+    }
+    case EventKind::kDeadband: {
+      const T g = s.x * s.x + s.y * s.y - p.db * p.db;
+      return mode.outside_deadband ? T(-g) : g;
+    }
+    case EventKind::kSlip: {
+      const T g = s.vx - kin.omega * p.Rs;
+      return mode.slip_sign > 0 ? T(-g) : g;
+    }
+    case EventKind::kRelease:
+      return -StopLoad(p, mode, kin, s);
+    case EventKind::kHcSeparate: {
+      const T g = contact::HuntCrossleyFactor(p, s);
+      return mode.hc_separated ? g : T(-g);
+    }
+  }
+  return T(0.0);
+}
+
+// Handles an event at a state on the surface: switches the mode and projects the state exactly
+// onto the surface (so that the event just handled does not fire again at once).
+template <typename T>
+void HandleEvent(EventKind kind, const ModelT<T>& p, const KinematicsT<T>& kin, StateT<T>* s,
+                 Mode* mode, long* impacts) {
+  using std::sqrt;
+  switch (kind) {
+    case EventKind::kContact:
+      if (p.law == ContactLaw::kRebound) {
+        const T slip = s->vx - kin.omega * p.Rs;
+        mode->stuck = contact::ApplyReboundImpact(p, slip, StopLoad(p, *mode, kin, *s), s);
+        mode->slip_sign = slip > 0.0 ? 1 : -1;
+        ++*impacts;
+      } else {
+        mode->contact = !mode->contact;
+        mode->hc_separated = false;
+        s->y = p.d;
+        const T slip = s->vx - kin.omega * p.Rs;
+        mode->slip_sign = slip > 0.0 ? 1 : -1;
+      }
+      break;
+    case EventKind::kDeadband: {
+      mode->outside_deadband = !mode->outside_deadband;
+      const T r = sqrt(s->x * s->x + s->y * s->y);
+      if (r > 0.0) {
+        s->x *= p.db / r;
+        s->y *= p.db / r;
+      }
+      break;
+    }
+    case EventKind::kSlip:
+      mode->slip_sign = -mode->slip_sign;
+      break;
+    case EventKind::kRelease:
+      mode->stuck = false;
+      s->y = p.d;
+      s->vy = T(0.0);
+      break;
+    case EventKind::kHcSeparate:
+      mode->hc_separated = !mode->hc_separated;
+      break;
+  }
+}
+
+}  // namespace rubid

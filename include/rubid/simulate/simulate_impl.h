@@ -1,0 +1,352 @@
+// The event-located integrator behind Advance(). Included by simulate.cpp (double) and by any
+// translation unit that needs another scalar (ceres::Jet) — see simulate.h.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "rubid/model/scalar.h"
+#include "rubid/simulate/dopri5.h"
+#include "rubid/simulate/events.h"
+#include "rubid/simulate/simulate.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+namespace detail {
+
+// Time derivative of an event function along the flow, by a central difference in time (only
+// its value is needed: it scales the implicit-function correction of the event time).
+inline double EventRate(EventKind kind, const Model& p, const Mode& mode,
+                        const SpeedProfile& profile, double t, const State& s, const State& f) {
+  const double eps = 1e-6 * 2.0 * kPi / std::max(1.0, profile.Omega(t));
+  auto h = [&](double dt) {
+    return EventFunction(kind, p, mode, Kinematics(profile, t + dt), Axpy(s, dt, f));
+  };
+  return (h(eps) - h(-eps)) / (2.0 * eps);
+}
+
+// Cubic Hermite model of h on [0, 1]: extremum of a0 + a1 u + a2 u^2 + a3 u^3 inside (0, 1).
+inline bool CubicExtremum(double h0, double d0, double h1, double d1, bool want_max, double* u,
+                          double* value) {
+  const double a1 = d0, a2 = -3 * h0 - 2 * d0 + 3 * h1 - d1, a3 = 2 * h0 + d0 - 2 * h1 + d1;
+  double roots[2];
+  int n = 0;
+  if (std::abs(a3) < 1e-14 * (std::abs(a1) + std::abs(a2))) {
+    if (a2 != 0) roots[n++] = -a1 / (2 * a2);
+  } else {
+    const double disc = a2 * a2 - 3 * a1 * a3;
+    if (disc >= 0) {
+      const double sq = std::sqrt(disc);
+      roots[n++] = (-a2 + sq) / (3 * a3);
+      roots[n++] = (-a2 - sq) / (3 * a3);
+    }
+  }
+  bool found = false;
+  for (int i = 0; i < n; ++i) {
+    const double r = roots[i];
+    if (!(r > 0 && r < 1)) continue;
+    const double v = h0 + r * (a1 + r * (a2 + r * a3));
+    const double curv = 2 * a2 + 6 * a3 * r;
+    if (want_max ? curv > 0 : curv < 0) continue;
+    if (!found || (want_max ? v > *value : v < *value)) {
+      *u = r;
+      *value = v;
+      found = true;
+    }
+  }
+  return found;
+}
+
+}  // namespace detail
+
+template <typename T>
+Mode ConsistentMode(const ModelT<T>& model, const SpeedProfile& profile, double t,
+                    const StateT<T>& s) {
+  Mode mode;
+  const double y = ValueOf(s.y), d = ValueOf(model.d);
+  mode.contact = model.law != ContactLaw::kRebound && y > d;
+  mode.outside_deadband =
+      !(ValueOf(model.db) > 0) ||
+      std::hypot(ValueOf(s.x), ValueOf(s.y)) > ValueOf(model.db);
+  mode.slip_sign = ValueOf(s.vx) - profile.Omega(t) * ValueOf(model.Rs) > 0 ? 1 : -1;
+  return mode;
+}
+
+template <typename T>
+SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
+                         const IntegratorOptions& opt, PhaseT<T>* phase, double t_end,
+                         const std::vector<double>& sample_times, std::vector<SampleT<T>>* samples,
+                         SimulationStats* stats_out) {
+  const Model pv = CastModel<double>(model, [](const T& v) { return ValueOf(v); });
+  SimulationStatus status;
+  SimulationStats stats;
+  auto merge = [&]() {
+    if (!stats_out) return;
+    stats_out->steps += stats.steps;
+    stats_out->rejected += stats.rejected;
+    stats_out->rhs += stats.rhs;
+    stats_out->events += stats.events;
+    stats_out->impacts += stats.impacts;
+    stats_out->log.insert(stats_out->log.end(), stats.log.begin(), stats.log.end());
+  };
+  auto fail = [&](const std::string& why, double t) {
+    std::ostringstream os;
+    os.precision(6);
+    os << "simulation failed at t = " << t << " s, " << profile.Omega(t) * 60 / (2 * kPi)
+       << " rpm (law " << LawName(pv.law) << ", e = " << pv.e << " m, d = " << pv.d
+       << " m, db = " << pv.db << " m, Kc = " << pv.Kc << " N/m, mu = " << pv.mu
+       << ", nu = " << pv.nu << "): " << why;
+    status.ok = false;
+    status.message = os.str();
+    merge();
+    return status;
+  };
+  std::string why;
+  if (!pv.IsValid(&why)) return fail(why, ValueOf(phase->t));
+  if (!opt.IsValid(&why)) return fail(why, ValueOf(phase->t));
+
+  T t = phase->t;
+  StateT<T> s = phase->s;
+  Mode mode = phase->mode;
+  const double t_start = ValueOf(t);
+  const double theta_start = profile.Theta(t_start);
+  auto sample_it = std::lower_bound(sample_times.begin(), sample_times.end(), t_start);
+  const auto& knots = profile.knots();
+  auto value_state = [](const StateT<T>& a) {
+    return State{ValueOf(a.x), ValueOf(a.y), ValueOf(a.vx), ValueOf(a.vy)};
+  };
+  auto emit = [&](double ts, const T& ta, const StateT<T>& sa, const StateT<T>& fa, const T& tb,
+                  const StateT<T>& sb, const StateT<T>& fb) {
+    SampleT<T> out;
+    out.t = ts;
+    const T hspan = tb - ta;
+    const T u = ValueOf(hspan) > 0 ? T((T(ts) - ta) / hspan) : T(0.0);
+    QuinticHermite(sa.x, sa.vx, fa.vx, sb.x, sb.vx, fb.vx, hspan, u, &out.x, &out.vx);
+    QuinticHermite(sa.y, sa.vy, fa.vy, sb.y, sb.vy, fb.vy, hspan, u, &out.y, &out.vy);
+    out.theta = T(profile.Theta(ts));
+    samples->push_back(out);
+  };
+
+  StateT<T> f = Derivative(model, mode, Kinematics(profile, t), s);
+  ++stats.rhs;
+  double h = phase->h;
+  long zero_time_events = 0;
+
+  while (ValueOf(t) < t_end) {
+    const double tv = ValueOf(t);
+    const double omega = profile.Omega(tv);
+    const double revs = (profile.Theta(tv) - theta_start) / (2 * kPi) + 1.0;
+    if (stats.steps + stats.rejected > opt.max_steps_per_rev * revs) {
+      return fail("step budget exceeded (" + std::to_string(stats.steps + stats.rejected) +
+                  " steps in " + std::to_string(revs) + " revolutions)", tv);
+    }
+    if (stats.events > opt.max_events_per_rev * revs) {
+      return fail("event budget exceeded (" + std::to_string(stats.events) + " events)", tv);
+    }
+    const State sv = value_state(s);
+    if (!(std::isfinite(sv.x) && std::isfinite(sv.y) && std::isfinite(sv.vx) &&
+          std::isfinite(sv.vy))) {
+      return fail("non-finite state", tv);
+    }
+    if (std::hypot(sv.x, sv.y) > 0.05) return fail("diverged: |r| > 50 mm", tv);
+
+    // An event due right now (simultaneous with the one just handled, or an inconsistent start).
+    {
+      const KinematicsT<double> kin = Kinematics(profile, tv);
+      bool fired = false;
+      for (EventKind kind : kAllEvents) {
+        if (!EventActive(kind, pv, mode)) continue;
+        const double hv = EventFunction(kind, pv, mode, kin, sv);
+        double scale = 1.0;
+        switch (kind) {
+          case EventKind::kContact: scale = pv.d; break;
+          case EventKind::kDeadband: scale = pv.db * pv.db; break;
+          case EventKind::kSlip: scale = omega * pv.Rs; break;
+          case EventKind::kRelease: scale = pv.k * pv.d + pv.m * pv.e * omega * omega; break;
+          case EventKind::kHcSeparate: scale = 1.0; break;
+        }
+        if (hv > 1e-9 * scale) {
+          HandleEvent(kind, model, Kinematics(profile, t), &s, &mode, &stats.impacts);
+          ++stats.events;
+          if (opt.record_events) stats.log.push_back({tv, static_cast<int>(kind), mode});
+          fired = true;
+          break;
+        }
+      }
+      if (fired) {
+        if (++zero_time_events > 1000) return fail("events repeat without time advancing", tv);
+        f = Derivative(model, mode, Kinematics(profile, t), s);
+        ++stats.rhs;
+        continue;
+      }
+    }
+
+    // Step length: controller proposal, capped per revolution, ending on knots and t_end.
+    const double hmax = opt.max_step_revs * 2 * kPi / omega;
+    if (!(h > 0)) h = 0.05 * hmax;
+    h = std::min(h, hmax);
+    double t_stop = t_end;
+    const auto knot = std::upper_bound(knots.begin(), knots.end(), tv * (1 + 1e-15) + 1e-300);
+    if (knot != knots.end()) t_stop = std::min(t_stop, *knot);
+    bool lands = false;
+    if (tv + h >= t_stop - 1e-12 * std::max(1.0, std::abs(t_stop))) {
+      h = t_stop - tv;
+      lands = true;
+    }
+    if (!(h > 0)) return fail("step size underflow", tv);
+
+    StepResult<T> r = DormandPrinceStep(model, mode, profile, t, s, f, h, opt.rtol,
+                                        opt.atol_position, opt.atol_velocity);
+    stats.rhs += r.rhs;
+    if (!(r.error <= 1.0)) {
+      ++stats.rejected;
+      const double fac = std::isfinite(r.error) ? std::max(0.2, 0.9 * std::pow(r.error, -0.2)) : 0.2;
+      h *= fac;
+      if (h < 1e-14 * std::max(1.0, tv)) return fail("step size underflow", tv);
+      continue;
+    }
+
+    // Event detection on the accepted step, in double.
+    const State s1v = value_state(r.s1);
+    const State f0v = value_state(f), f1v = value_state(r.f1);
+    double best_u = 2.0;
+    EventKind best_kind = EventKind::kContact;
+    bool reject_for_event = false;
+    auto substep_h = [&](EventKind kind, double u) {
+      const Model& p = pv;
+      const double tu = tv + u * h;
+      StepResult<double> q = DormandPrinceStep(p, mode, profile, tv, sv, f0v, u * h, opt.rtol,
+                                               opt.atol_position, opt.atol_velocity);
+      stats.rhs += q.rhs;
+      return EventFunction(kind, p, mode, Kinematics(profile, tu), q.s1);
+    };
+    for (EventKind kind : kAllEvents) {
+      if (!EventActive(kind, pv, mode)) continue;
+      double h0 = EventFunction(kind, pv, mode, Kinematics(profile, tv), sv);
+      const double h1 = EventFunction(kind, pv, mode, Kinematics(profile, tv + h), s1v);
+      if (h0 > 0) h0 = 0;  // below the firing threshold above: on the surface
+      const double d0 = detail::EventRate(kind, pv, mode, profile, tv, sv, f0v) * h;
+      const double d1 = detail::EventRate(kind, pv, mode, profile, tv + h, s1v, f1v) * h;
+      double a = -1, b = -1;  // bracket in step fractions, h(a) <= 0 < h(b)
+      if (h1 > 0) {
+        if (h0 < 0) {
+          a = 0; b = 1;
+        } else if (d0 > 0) {
+          a = 0; b = 1;  // leaves the surface on the wrong side at once
+        } else {
+          double um, vm;
+          if (detail::CubicExtremum(h0, d0, h1, d1, false, &um, &vm) && substep_h(kind, um) <= 0) {
+            a = um; b = 1;
+          } else {
+            reject_for_event = true;  // grazing: cannot tell; retry with a shorter step
+          }
+        }
+      } else if (d0 > 0 && d1 < 0) {
+        double um, vm;
+        if (detail::CubicExtremum(h0, d0, h1, d1, true, &um, &vm) &&
+            vm > -0.25 * std::max(std::abs(h0), std::abs(h1)) && substep_h(kind, um) > 0) {
+          a = 0; b = um;  // two crossings inside the step: take the first
+        }
+      }
+      if (b < 0 || a >= best_u) continue;
+      // Illinois regula falsi on the true (re-stepped) event function.
+      double fa = a == 0 ? h0 : substep_h(kind, a), fb = b == 1 ? h1 : substep_h(kind, b);
+      int side = 0;
+      for (int it = 0; it < 100 && (b - a) * h > 4e-16 * std::max(1.0, tv); ++it) {
+        double u = (fb - fa) != 0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+        if (!(u > a && u < b)) u = 0.5 * (a + b);
+        const double fu = substep_h(kind, u);
+        if (fu > 0) {
+          b = u; fb = fu;
+          if (side == 1) fa *= 0.5;
+          side = 1;
+        } else {
+          a = u; fa = fu;
+          if (side == -1) fb *= 0.5;
+          side = -1;
+        }
+      }
+      if (b < best_u) {
+        best_u = b;
+        best_kind = kind;
+      }
+    }
+    if (reject_for_event && best_u > 1.0) {
+      h *= 0.25;
+      ++stats.rejected;
+      if (h < 1e-13 * std::max(1.0, tv)) return fail("cannot resolve a grazing contact", tv);
+      continue;
+    }
+
+    if (best_u <= 1.0) {
+      // Step to the event, then correct the event time by the implicit function theorem so that
+      // derivatives carry d(t_event)/d(parameters): dt = -h(t*, s*) / h'(t*).
+      const double hu = best_u * h;
+      StepResult<T> q = DormandPrinceStep(model, mode, profile, t, s, f, hu, opt.rtol,
+                                          opt.atol_position, opt.atol_velocity);
+      stats.rhs += q.rhs;
+      const T tq = t + hu;
+      const T g = EventFunction(best_kind, model, mode, Kinematics(profile, tq), q.s1);
+      const double rate = detail::EventRate(best_kind, pv, mode, profile, ValueOf(tq),
+                                            value_state(q.s1), value_state(q.f1));
+      T te = tq;
+      StateT<T> se = q.s1;
+      if (rate != 0 && std::isfinite(rate)) {
+        const T dt = -g / rate;
+        te = tq + dt;
+        se = {q.s1.x + q.f1.x * dt, q.s1.y + q.f1.y * dt, q.s1.vx + q.f1.vx * dt,
+              q.s1.vy + q.f1.vy * dt};
+      }
+      const StateT<T> fe = Derivative(model, mode, Kinematics(profile, te), se);
+      ++stats.rhs;
+      const double tev = ValueOf(te);
+      for (; sample_it != sample_times.end() && *sample_it <= tev; ++sample_it) {
+        if (samples) emit(*sample_it, t, s, f, te, se, fe);
+      }
+      t = te;
+      s = se;
+      HandleEvent(best_kind, model, Kinematics(profile, t), &s, &mode, &stats.impacts);
+      ++stats.events;
+      ++stats.steps;
+      if (opt.record_events) stats.log.push_back({tev, static_cast<int>(best_kind), mode});
+      f = Derivative(model, mode, Kinematics(profile, t), s);
+      ++stats.rhs;
+      // Back to a time without derivatives: the state at the fixed time value(t_e) is
+      // s+ - f+ (t_e - value(t_e)), which completes the saltation term -f+ dt_e/dp.
+      const T shift = te - T(tev);
+      s = {s.x - f.x * shift, s.y - f.y * shift, s.vx - f.vx * shift, s.vy - f.vy * shift};
+      t = T(tev);
+      if constexpr (!std::is_arithmetic_v<T>) {
+        f = Derivative(model, mode, Kinematics(profile, t), s);  // k1 of the next step, shifted
+        ++stats.rhs;
+      }
+      zero_time_events = best_u * h > 0 ? 0 : zero_time_events + 1;
+      continue;
+    }
+
+    // Accept the whole step.
+    T t1 = t + h;
+    if (lands) SetValue(&t1, t_stop);  // land exactly on the knot or the end
+    const double t1v = ValueOf(t1);
+    for (; sample_it != sample_times.end() && *sample_it <= t1v; ++sample_it) {
+      if (samples) emit(*sample_it, t, s, f, t1, r.s1, r.f1);
+    }
+    t = t1;
+    s = r.s1;
+    f = r.f1;
+    ++stats.steps;
+    zero_time_events = 0;
+    h *= std::min(5.0, std::max(0.2, 0.9 * std::pow(std::max(r.error, 1e-10), -0.2)));
+  }
+
+  phase->t = t;
+  phase->s = s;
+  phase->mode = mode;
+  phase->h = h;
+  merge();
+  return status;
+}
+
+}  // namespace rubid

@@ -1,0 +1,102 @@
+#include "rubid/simulate/speed_profile.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace rubid {
+namespace {
+constexpr double kRpm = 2.0 * 3.14159265358979323846 / 60.0;
+}
+
+SpeedProfile SpeedProfile::Constant(double rpm) {
+  if (!(std::isfinite(rpm) && rpm > 0)) {
+    throw std::invalid_argument("speed " + std::to_string(rpm) + " rpm must be finite and > 0");
+  }
+  SpeedProfile p;
+  p.Build({0.0}, {rpm * kRpm});
+  return p;
+}
+
+SpeedProfile SpeedProfile::Ramp(double rpm0, double rate, double duration) {
+  const double rpm1 = rpm0 + rate * duration;
+  if (!(std::isfinite(rpm0) && std::isfinite(rpm1) && rpm0 > 0 && rpm1 > 0 && duration > 0)) {
+    throw std::invalid_argument("ramp from " + std::to_string(rpm0) + " rpm at " +
+                                std::to_string(rate) + " rpm/s for " + std::to_string(duration) +
+                                " s must keep the speed > 0 over a positive duration");
+  }
+  SpeedProfile p;
+  p.Build({0.0, duration}, {rpm0 * kRpm, rpm1 * kRpm});
+  return p;
+}
+
+SpeedProfile SpeedProfile::Table(const std::vector<double>& t, const std::vector<double>& rpm) {
+  if (t.size() != rpm.size() || t.empty()) {
+    throw std::invalid_argument("speed table needs as many times as speeds, at least one");
+  }
+  std::vector<double> w(rpm.size());
+  for (size_t i = 0; i < t.size(); ++i) {
+    if (!(std::isfinite(t[i]) && std::isfinite(rpm[i]) && rpm[i] > 0)) {
+      throw std::invalid_argument("speed table row " + std::to_string(i) +
+                                  ": time and speed must be finite and the speed > 0");
+    }
+    if (i > 0 && !(t[i] > t[i - 1])) {
+      throw std::invalid_argument("speed table row " + std::to_string(i) +
+                                  ": time is not increasing");
+    }
+    w[i] = rpm[i] * kRpm;
+  }
+  SpeedProfile p;
+  p.Build(t, std::move(w));
+  return p;
+}
+
+void SpeedProfile::Build(std::vector<double> t, std::vector<double> w) {
+  t_ = std::move(t);
+  w_ = std::move(w);
+  const size_t n = t_.size();
+  slope_.assign(n, 0.0);
+  theta_.assign(n, 0.0);
+  for (size_t i = 0; i + 1 < n; ++i) {
+    const double dt = t_[i + 1] - t_[i];
+    slope_[i] = (w_[i + 1] - w_[i]) / dt;
+    theta_[i + 1] = theta_[i] + 0.5 * (w_[i] + w_[i + 1]) * dt;  // exact for linear omega
+  }
+}
+
+int SpeedProfile::Segment(double t) const {
+  const auto it = std::upper_bound(t_.begin(), t_.end(), t);
+  return it == t_.begin() ? 0 : static_cast<int>(it - t_.begin()) - 1;
+}
+
+double SpeedProfile::Omega(double t) const {
+  double th, w, a;
+  Evaluate(t, &th, &w, &a);
+  return w;
+}
+
+double SpeedProfile::Theta(double t) const {
+  double th, w, a;
+  Evaluate(t, &th, &w, &a);
+  return th;
+}
+
+double SpeedProfile::TimeAtAngle(double theta) const {
+  // Segment whose angle range holds theta, then the root of the quadratic in dt.
+  const auto it = std::upper_bound(theta_.begin(), theta_.end(), theta);
+  const int i = it == theta_.begin() ? 0 : static_cast<int>(it - theta_.begin()) - 1;
+  const double a = i + 1 < static_cast<int>(t_.size()) ? slope_[i] : 0.0;
+  const double dth = theta - theta_[i];
+  double dt;
+  if (std::abs(a) < 1e-300) {
+    dt = dth / w_[i];
+  } else {
+    // 0.5 a dt^2 + w dt - dth = 0, the root nearer zero in its stable form.
+    const double disc = std::max(0.0, w_[i] * w_[i] + 2.0 * a * dth);
+    dt = 2.0 * dth / (w_[i] + std::sqrt(disc));
+  }
+  return t_[i] + dt;
+}
+
+}  // namespace rubid
