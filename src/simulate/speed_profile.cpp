@@ -52,11 +52,31 @@ SpeedProfile SpeedProfile::Table(const std::vector<double>& t, const std::vector
   return p;
 }
 
+SpeedProfile SpeedProfile::FromRevolutions(const std::vector<double>& t) {
+  if (t.size() < 2) throw std::invalid_argument("need at least two keyphasor marks");
+  SpeedProfile p;
+  p.t_ = t;
+  const size_t n = t.size();
+  p.w_.assign(n, 0.0);
+  p.slope_.assign(n, 0.0);
+  p.theta_.assign(n, 0.0);
+  for (size_t i = 0; i + 1 < n; ++i) {
+    if (!(std::isfinite(t[i]) && std::isfinite(t[i + 1]) && t[i + 1] > t[i])) {
+      throw std::invalid_argument("keyphasor mark " + std::to_string(i + 1) +
+                                  ": time is not increasing");
+    }
+    p.w_[i] = 2.0 * 3.14159265358979323846 / (t[i + 1] - t[i]);
+    p.theta_[i + 1] = 2.0 * 3.14159265358979323846 * static_cast<double>(i + 1);
+  }
+  p.w_[n - 1] = p.w_[n - 2];
+  return p;
+}
+
 void SpeedProfile::Build(std::vector<double> t, std::vector<double> w) {
   t_ = std::move(t);
   w_ = std::move(w);
   const size_t n = t_.size();
-  slope_.assign(n, 0.0);
+  slope_.assign(n, 0.0);  // the last stays 0: the speed holds past the end
   theta_.assign(n, 0.0);
   for (size_t i = 0; i + 1 < n; ++i) {
     const double dt = t_[i + 1] - t_[i];
@@ -86,7 +106,7 @@ double SpeedProfile::TimeAtAngle(double theta) const {
   // Segment whose angle range holds theta, then the root of the quadratic in dt.
   const auto it = std::upper_bound(theta_.begin(), theta_.end(), theta);
   const int i = it == theta_.begin() ? 0 : static_cast<int>(it - theta_.begin()) - 1;
-  const double a = i + 1 < static_cast<int>(t_.size()) ? slope_[i] : 0.0;
+  const double a = slope_[i];
   const double dth = theta - theta_[i];
   double dt;
   if (std::abs(a) < 1e-300) {

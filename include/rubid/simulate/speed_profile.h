@@ -17,6 +17,10 @@ class SpeedProfile {
   // Tabulated speed (rpm) at strictly increasing times (s); linear in between, held past the end.
   // theta(times[0]) = 0. Throws std::invalid_argument naming the offending row.
   static SpeedProfile Table(const std::vector<double>& times_s, const std::vector<double>& rpm);
+  // From keyphasor marks: revolution n spans [times[n], times[n+1]] at the constant speed
+  // 2 pi / (times[n+1] - times[n]), so that theta(times[n]) = 2 pi n exactly and each measured
+  // revolution is the model's revolution n. Held at the last speed past the end.
+  static SpeedProfile FromRevolutions(const std::vector<double>& times_s);
 
   // Shaft angle theta (rad), speed omega (rad/s) and acceleration (rad/s^2) at time t.
   // Templated so that a time carrying event-time derivatives (ceres::Jet) works.
@@ -24,7 +28,7 @@ class SpeedProfile {
   void Evaluate(const T& t, T* theta, T* omega, T* alpha) const {
     const int i = Segment(Value(t));
     const T dt = t - T(t_[i]);
-    const double a = i + 1 < static_cast<int>(t_.size()) ? slope_[i] : 0.0;
+    const double a = slope_[i];
     *alpha = T(a);
     *omega = T(w_[i]) + a * dt;
     *theta = T(theta_[i]) + T(w_[i]) * dt + 0.5 * a * dt * dt;
@@ -45,6 +49,8 @@ class SpeedProfile {
   }
   int Segment(double t) const;  // last knot index with t_[i] <= t (0 before the start)
   void Build(std::vector<double> t, std::vector<double> w);
+  // omega at the start of segment i, its slope, and theta at knot i; a piecewise-constant
+  // profile has slope 0 everywhere and a jump of omega at each knot.
   std::vector<double> t_, w_, theta_, slope_;
 };
 

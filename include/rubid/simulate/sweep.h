@@ -1,0 +1,84 @@
+// Sweeps through the critical speed as an RK-4 user runs them: stepped (a hold at each speed,
+// the state carried from speed to speed), continuous run-ups and run-downs, and the replay of a
+// measured record revolution by revolution. Features come from the shared feature code.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rubid/features/features.h"
+#include "rubid/simulate/simulate.h"
+
+namespace rubid {
+
+struct SweepOptions {
+  int settle_revs = 100;      // stepped: revolutions at each speed before measuring
+  int measure_revs = 48;      // stepped: measured revolutions per speed (a multiple of 6 for 1/2X, 1/3X)
+  int samples_per_rev = 128;  // shaft-synchronous samples per revolution
+  double bin_rpm = 10.0;      // run-ups: width of the speed bins, rpm
+  IntegratorOptions integrator;
+  FeatureOptions features;
+  bool keep_records = false;  // keep each point's synchronous samples (for orbits)
+  bool IsValid(std::string* why) const;
+};
+
+template <typename T>
+struct SweepPointT {
+  FeaturesT<T> features;
+  SynchronousRecordT<T> record;  // filled when keep_records
+};
+using SweepPoint = SweepPointT<double>;
+
+// How a sweep starts: from rest, or from the linear (Jeffcott) steady state at its first speed;
+// then settle_revs at that speed before the sweep proper.
+enum class StartState { kRest, kLinear };
+
+// Samples revolutions [first, first + count) of a profile whose keyphasor marks sit at
+// theta = 2 pi n, S samples each at theta = 2 pi (n + j / S). Advances the phase to the end of
+// the last revolution. rpm per revolution from its duration.
+template <typename T>
+SimulationStatus SampleRevolutions(const ModelT<T>& model, const SpeedProfile& profile,
+                                   const IntegratorOptions& options, PhaseT<T>* phase, int first,
+                                   int count, int samples_per_rev, SynchronousRecordT<T>* record,
+                                   SimulationStats* stats = nullptr);
+
+// Stepped sweep over the speeds in the order given (rpm). The phase carries the state in and out,
+// so `both` is an up-sweep continued by a down-sweep from its top.
+template <typename T>
+SimulationStatus SteppedSweep(const ModelT<T>& model, const std::vector<double>& speeds_rpm,
+                              const SweepOptions& options, PhaseT<T>* phase,
+                              std::vector<SweepPointT<T>>* points, SimulationStats* stats = nullptr);
+
+// Puts the phase in the start state at a constant speed and settles it there (revs, then t = 0
+// at a keyphasor mark, ready for the next profile).
+template <typename T>
+SimulationStatus Settle(const ModelT<T>& model, double rpm, StartState start, int revs,
+                        const IntegratorOptions& options, PhaseT<T>* phase,
+                        SimulationStats* stats = nullptr);
+
+// A record's revolutions grouped into bins: [first, first + count) per bin, in record order.
+struct RevolutionBins {
+  std::vector<double> rev_start_s;  // keyphasor marks, s (one more than revolutions)
+  std::vector<int> first, count;
+  int revolutions() const { return static_cast<int>(rev_start_s.size()) - 1; }
+};
+
+// Bins consecutive revolutions whose speeds round to the same multiple of bin_rpm; bins with
+// fewer than min_revs revolutions are dropped.
+RevolutionBins BinRevolutions(const std::vector<double>& rev_start_s, double bin_rpm, int min_revs);
+
+// Replays a record: settles at the first revolution's speed, then runs the revolutions at the
+// recorded keyphasor times and extracts features per bin — the model side of a fit.
+template <typename T>
+SimulationStatus Replay(const ModelT<T>& model, const RevolutionBins& bins, StartState start,
+                        int settle_revs, const SweepOptions& options,
+                        std::vector<SweepPointT<T>>* points, SimulationStats* stats = nullptr);
+
+// A continuous sweep along a profile (ramp or table) from t = 0 to t_end, binned by speed.
+SimulationStatus ContinuousSweep(const Model& model, const SpeedProfile& profile, double t_end,
+                                 StartState start, int settle_revs, const SweepOptions& options,
+                                 std::vector<SweepPoint>* points, SimulationStats* stats = nullptr);
+
+}  // namespace rubid
+
+#include "rubid/simulate/sweep_impl.h"
