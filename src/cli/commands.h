@@ -6,6 +6,7 @@
 namespace rubid::cli {
 
 void RegisterSimulate(CLI::App& app);
+void RegisterSweep(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

@@ -112,7 +112,9 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
   Mode mode = phase->mode;
   const double t_start = ValueOf(t);
   const double theta_start = profile.Theta(t_start);
-  auto sample_it = std::lower_bound(sample_times.begin(), sample_times.end(), t_start);
+  // Samples from t_start on, with a rounding allowance (a sample requested exactly at the start).
+  auto sample_it = std::lower_bound(sample_times.begin(), sample_times.end(),
+                                    t_start - 1e-13 * std::max(1.0, std::abs(t_start)));
   const auto& knots = profile.knots();
   auto value_state = [](const StateT<T>& a) {
     return State{ValueOf(a.x), ValueOf(a.y), ValueOf(a.vx), ValueOf(a.vy)};

@@ -17,7 +17,13 @@ struct SweepOptions {
   int samples_per_rev = 128;  // shaft-synchronous samples per revolution
   double bin_rpm = 10.0;      // run-ups: width of the speed bins, rpm
   IntegratorOptions integrator;
-  FeatureOptions features;
+  // Simulated motion repeats to rounding once settled: a tight repeat tolerance tells period 4
+  // or a slow drift from period 2 (measured records need the noise allowance instead).
+  FeatureOptions features = [] {
+    FeatureOptions f;
+    f.period_tolerance = 1e-6;
+    return f;
+  }();
   bool keep_records = false;  // keep each point's synchronous samples (for orbits)
   bool IsValid(std::string* why) const;
 };

@@ -1,0 +1,229 @@
+// rubid sweep: stepped or continuous sweeps through the critical speed, one row per speed.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "rubid/simulate/sweep.h"
+#include "rubid/util/units.h"
+
+namespace rubid::cli {
+namespace {
+
+struct SweepArgs {
+  std::string law = "piecewise";
+  std::vector<std::string> sets, vary;
+  double from = 1000, to = 2200, step = 10;
+  std::string direction = "up", start = "continue";
+  int settle = 100, measure = 48, spr = 128;
+  double ramp = 0;  // rpm/s; 0 = stepped
+  double bin = 10;
+  std::vector<double> orbits;
+  double rtol = 1e-9;
+  int threads = 2;
+  std::string out;
+};
+
+struct Job {
+  std::string tag;  // "Kc=500k" for a family member, "" otherwise
+  Model model;
+  std::vector<std::pair<std::string, std::vector<SweepPoint>>> legs;  // direction, points
+  std::string error;
+};
+
+std::vector<double> Speeds(double from, double to, double step) {
+  std::vector<double> v;
+  const int n = static_cast<int>(std::floor(std::abs(to - from) / step + 1e-9));
+  for (int i = 0; i <= n; ++i) v.push_back(from + (to >= from ? 1 : -1) * step * i);
+  return v;
+}
+
+void RunJob(const SweepArgs& a, Job* job) {
+  SweepOptions o;
+  o.settle_revs = a.settle;
+  o.measure_revs = a.measure;
+  o.samples_per_rev = a.spr;
+  o.bin_rpm = a.bin;
+  o.integrator.rtol = a.rtol;
+  o.keep_records = !a.orbits.empty();
+  const StartState start = a.start == "linear" ? StartState::kLinear : StartState::kRest;
+  const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
+  std::vector<std::string> dirs;
+  if (a.direction == "both" || a.direction == "up") dirs.push_back("up");
+  if (a.direction == "both" || a.direction == "down") dirs.push_back("down");
+  Phase phase;
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    const bool up = dirs[i] == "up";
+    std::vector<SweepPoint> pts;
+    SimulationStatus st;
+    if (a.ramp > 0) {
+      const double rpm0 = up ? lo : hi;
+      const SpeedProfile prof = SpeedProfile::Ramp(rpm0, up ? a.ramp : -a.ramp, (hi - lo) / a.ramp);
+      st = ContinuousSweep(job->model, prof, (hi - lo) / a.ramp, start, a.settle, o, &pts);
+    } else {
+      const auto speeds = Speeds(up ? lo : hi, up ? hi : lo, a.step);
+      // "both" continues the down leg from the top of the up leg unless --start says otherwise.
+      const bool carry = i > 0 && a.start == "continue";
+      if (!carry) st = Settle(job->model, speeds.front(), start, 0, o.integrator, &phase);
+      if (st.ok) st = SteppedSweep(job->model, speeds, o, &phase, &pts);
+    }
+    if (!st.ok) {
+      job->error = st.message;
+      return;
+    }
+    job->legs.emplace_back(dirs[i], std::move(pts));
+  }
+}
+
+void WriteRows(std::ostream& os, const std::vector<Job>& jobs, bool tagged) {
+  os << (tagged ? "vary," : "")
+     << "direction,speed_rpm,pp_x_um,pp_y_um,mean_x_um,mean_y_um,amp_1x_x_um,phase_1x_x_deg,"
+        "amp_1x_y_um,phase_1x_y_deg,amp_2x_x_um,amp_2x_y_um,amp_3x_x_um,amp_3x_y_um,"
+        "amp_half_x_um,amp_half_y_um,amp_third_x_um,amp_third_y_um,period_revs,n_revs\n";
+  os.precision(10);
+  for (const auto& job : jobs) {
+    for (const auto& [dir, pts] : job.legs) {
+      std::vector<double> px, py;
+      for (const auto& p : pts) {
+        px.push_back(p.features.phase_1x_x);
+        py.push_back(p.features.phase_1x_y);
+      }
+      UnwrapPhaseDeg(&px);
+      UnwrapPhaseDeg(&py);
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const Features& f = pts[i].features;
+        const double u = 1e6;
+        if (tagged) os << job.tag << ',';
+        os << dir << ',' << f.speed_rpm << ',' << f.pp_x * u << ',' << f.pp_y * u << ','
+           << f.mean_x * u << ',' << f.mean_y * u << ',' << f.amp_1x_x * u << ',' << px[i] << ','
+           << f.amp_1x_y * u << ',' << py[i] << ',' << f.amp_2x_x * u << ',' << f.amp_2x_y * u
+           << ',' << f.amp_3x_x * u << ',' << f.amp_3x_y * u << ',' << f.amp_half_x * u << ','
+           << f.amp_half_y * u << ',' << f.amp_third_x * u << ',' << f.amp_third_y * u << ','
+           << f.period << ',' << f.n_revs << '\n';
+      }
+    }
+  }
+}
+
+void WriteOrbits(std::ostream& os, const std::vector<Job>& jobs, const std::vector<double>& at,
+                 bool tagged) {
+  os << (tagged ? "vary," : "") << "direction,speed_rpm,sample,theta_deg,x_um,y_um,keyphasor\n";
+  os.precision(10);
+  for (const auto& job : jobs) {
+    for (const auto& [dir, pts] : job.legs) {
+      for (double want : at) {
+        // The point nearest the requested speed; its last revolution(s), AC part.
+        const SweepPoint* best = nullptr;
+        for (const auto& p : pts) {
+          if (!best || std::abs(p.features.speed_rpm - want) <
+                           std::abs(best->features.speed_rpm - want)) best = &p;
+        }
+        if (!best || best->record.revs() == 0) continue;
+        const int revs = std::min(best->record.revs(), 6);
+        const Orbit orb = ExtractOrbit(best->record, best->record.revs() - revs, revs);
+        const int spr = best->record.samples_per_rev;
+        for (size_t j = 0; j < orb.x.size(); ++j) {
+          if (tagged) os << job.tag << ',';
+          os << dir << ',' << best->features.speed_rpm << ',' << j << ','
+             << 360.0 * static_cast<double>(j % spr) / spr << ',' << orb.x[j] * 1e6 << ','
+             << orb.y[j] * 1e6 << ',' << (j % spr == 0 ? 1 : 0) << '\n';
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void RegisterSweep(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "sweep", "Sweep the speed through the critical: stepped (hold, settle, measure at each "
+               "speed) or a continuous ramp; one CSV row of features per speed");
+  auto a = std::make_shared<SweepArgs>();
+  cmd->add_option("--law", a->law, "Contact law: piecewise, rebound, hunt-crossley")->capture_default_str();
+  cmd->add_option("--set", a->sets, "Model parameter NAME=VALUE with units (d=0.5mm, Kc=2000k)")->take_all();
+  cmd->add_option("--vary", a->vary,
+                  "A family: NAME=V1,V2,... runs one sweep per value (e.g. Kc=500k,1000k,2000k)");
+  cmd->add_option("--from", a->from, "First speed, rpm")->capture_default_str();
+  cmd->add_option("--to", a->to, "Last speed, rpm")->capture_default_str();
+  cmd->add_option("--step", a->step, "Speed step of a stepped sweep, rpm")->capture_default_str();
+  cmd->add_option("--direction", a->direction, "up, down or both (down continues from the top)")
+      ->check(CLI::IsMember({"up", "down", "both"}))->capture_default_str();
+  cmd->add_option("--start", a->start,
+                  "continue: the first leg from rest, and `both` continues the down leg from the "
+                  "top of the up leg; rest or linear (Jeffcott steady state): each direction "
+                  "starts so at its first speed")
+      ->check(CLI::IsMember({"continue", "rest", "linear"}))->capture_default_str();
+  cmd->add_option("--settle-revs", a->settle, "Revolutions before measuring at each speed")->capture_default_str();
+  cmd->add_option("--measure-revs", a->measure, "Measured revolutions at each speed")->capture_default_str();
+  cmd->add_option("--samples-per-rev", a->spr, "Shaft-synchronous samples per revolution")->capture_default_str();
+  cmd->add_option("--ramp", a->ramp, "Continuous sweep at this rate, rpm/s (instead of steps)");
+  cmd->add_option("--bin-rpm", a->bin, "Speed bin of a continuous sweep, rpm")->capture_default_str();
+  cmd->add_option("--orbits", a->orbits, "Also write orbits (AC part) at these speeds, rpm, to OUT.orbits.csv")
+      ->delimiter(',');
+  cmd->add_option("--rtol", a->rtol, "Integrator relative tolerance")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Sweeps of a family run in parallel threads")->capture_default_str();
+  cmd->add_option("-o,--output", a->out, "Output CSV")->required();
+  cmd->callback([a]() {
+    if (!(a->step > 0) || !(a->from > 0) || !(a->to > 0) || a->settle < 0 || a->measure < 1) {
+      throw std::invalid_argument("--from/--to/--step must be > 0, --measure-revs >= 1");
+    }
+    const Model base = ModelFromArgs(a->law, a->sets);
+    std::vector<Job> jobs;
+    if (a->vary.empty()) {
+      jobs.push_back({"", base, {}, ""});
+    }
+    for (const auto& v : a->vary) {
+      const auto eq = v.find('=');
+      if (eq == std::string::npos) throw std::invalid_argument("--vary '" + v + "': expected NAME=V1,V2,...");
+      std::stringstream ss(v.substr(eq + 1));
+      std::string val;
+      while (std::getline(ss, val, ',')) {
+        Job job{v.substr(0, eq) + "=" + val, base, {}, ""};
+        ApplySetting(job.tag, &job.model);
+        std::string why;
+        if (!job.model.IsValid(&why)) throw std::invalid_argument("--vary " + job.tag + ": " + why);
+        jobs.push_back(job);
+      }
+    }
+    // Independent sweeps in parallel threads, progress on stderr.
+    std::atomic<size_t> next{0}, done{0};
+    std::mutex mu;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto worker = [&]() {
+      for (size_t i; (i = next++) < jobs.size();) {
+        RunJob(*a, &jobs[i]);
+        std::lock_guard<std::mutex> lock(mu);
+        ++done;
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (jobs.size() > 1 || s > 3) {
+          std::cerr << "rubid sweep: " << done << "/" << jobs.size() << " sweeps done (" << s << " s)\n";
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < std::max(1, std::min<int>(a->threads, jobs.size())); ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    for (const auto& j : jobs) {
+      if (!j.error.empty()) throw std::runtime_error((j.tag.empty() ? "" : j.tag + ": ") + j.error);
+    }
+    const bool tagged = !a->vary.empty();
+    AtomicWrite(a->out, [&](std::ostream& os) { WriteRows(os, jobs, tagged); });
+    if (!a->orbits.empty()) {
+      std::string orb = a->out;
+      if (orb.size() > 4 && orb.substr(orb.size() - 4) == ".csv") orb.resize(orb.size() - 4);
+      orb += ".orbits.csv";
+      AtomicWrite(orb, [&](std::ostream& os) { WriteOrbits(os, jobs, a->orbits, tagged); });
+      std::cerr << "rubid sweep: orbits -> " << orb << "\n";
+    }
+    std::cerr << "rubid sweep: -> " << a->out << "\n";
+  });
+}
+
+}  // namespace rubid::cli
