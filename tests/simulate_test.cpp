@@ -291,12 +291,15 @@ TEST(Simulate, InvalidParametersNameTheParameter) {
 TEST(Simulate, StepBudgetEndsInError) {
   Model p;
   p.d = 1e-4;
-  IntegratorOptions opt;
-  opt.max_steps_per_rev = 20;
-  const auto run = RunConstant(p, 1700, State{}, 50, 0, 1, opt);
-  EXPECT_FALSE(run.status.ok);
-  EXPECT_NE(run.status.message.find("budget"), std::string::npos);
-  EXPECT_NE(run.status.message.find("1700 rpm"), std::string::npos);
+  for (bool closed_form : {true, false}) {
+    IntegratorOptions opt;
+    opt.max_steps_per_rev = 10;  // the closed form alone takes 16 a revolution
+    opt.closed_form = closed_form;
+    const auto run = RunConstant(p, 1700, State{}, 50, 0, 1, opt);
+    EXPECT_FALSE(run.status.ok);
+    EXPECT_NE(run.status.message.find("budget"), std::string::npos);
+    EXPECT_NE(run.status.message.find("1700 rpm"), std::string::npos);
+  }
 }
 
 }  // namespace

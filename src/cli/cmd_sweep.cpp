@@ -26,6 +26,7 @@ struct SweepArgs {
   double bin = 10;
   std::vector<double> orbits;
   double rtol = 1e-9;
+  bool numeric_only = false;
   int threads = 2;
   std::string out;
 };
@@ -51,6 +52,7 @@ void RunJob(const SweepArgs& a, Job* job) {
   o.samples_per_rev = a.spr;
   o.bin_rpm = a.bin;
   o.integrator.rtol = a.rtol;
+  o.integrator.closed_form = !a.numeric_only;
   o.keep_records = !a.orbits.empty();
   const StartState start = a.start == "linear" ? StartState::kLinear : StartState::kRest;
   const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
@@ -168,6 +170,9 @@ void RegisterSweep(CLI::App& app) {
   cmd->add_option("--orbits", a->orbits, "Also write orbits (AC part) at these speeds, rpm, to OUT.orbits.csv")
       ->delimiter(',');
   cmd->add_option("--rtol", a->rtol, "Integrator relative tolerance")->capture_default_str();
+  cmd->add_flag("--numeric-only", a->numeric_only,
+                "Integrate every phase with Dormand-Prince, not the closed form of linear phases "
+                "(a cross-check; slower)");
   cmd->add_option("--threads", a->threads, "Sweeps of a family run in parallel threads")->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Output CSV")->required();
   cmd->callback([a]() {

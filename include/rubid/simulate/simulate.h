@@ -18,6 +18,10 @@ struct IntegratorOptions {
   long max_steps_per_rev = 200000; // budget: more steps than this in one revolution is an error
   long max_events_per_rev = 500;   // budget: more switching events than this in one revolution is an error
   bool record_events = false;      // keep every event's time and kind in SimulationStats::log
+  // Constant-speed stretches of linear modes (free flight, piecewise-linear contact, inside the
+  // dead band) propagate in closed form (linear_flow.h); only switching times are searched.
+  // Applies to the double path; derivatives (Jet) always integrate numerically.
+  bool closed_form = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -37,6 +41,7 @@ struct SimulationStats {
   long rhs = 0;         // right-hand-side evaluations
   long events = 0;      // switching events handled (contact entry/exit, dead band, slip, stick)
   long impacts = 0;     // rebound impacts
+  long closed_form_steps = 0;  // of the accepted steps, those propagated in closed form
   struct Event {
     double t;          // s
     int kind;          // EventKind, see events.h

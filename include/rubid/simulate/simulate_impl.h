@@ -10,6 +10,7 @@
 #include "rubid/model/scalar.h"
 #include "rubid/simulate/dopri5.h"
 #include "rubid/simulate/events.h"
+#include "rubid/simulate/linear_flow.h"
 #include "rubid/simulate/simulate.h"
 #include "rubid/util/units.h"
 
@@ -89,6 +90,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     stats_out->rhs += stats.rhs;
     stats_out->events += stats.events;
     stats_out->impacts += stats.impacts;
+    stats_out->closed_form_steps += stats.closed_form_steps;
     stats_out->log.insert(stats_out->log.end(), stats.log.begin(), stats.log.end());
   };
   auto fail = [&](const std::string& why, double t) {
@@ -120,9 +122,21 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     return State{ValueOf(a.x), ValueOf(a.y), ValueOf(a.vx), ValueOf(a.vy)};
   };
   auto emit = [&](double ts, const T& ta, const StateT<T>& sa, const StateT<T>& fa, const T& tb,
-                  const StateT<T>& sb, const StateT<T>& fb) {
+                  const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact) {
     SampleT<T> out;
     out.t = ts;
+    if constexpr (std::is_same_v<T, double>) {
+      if (exact) {  // the closed form is exact between the step's ends
+        const State z = exact->At(ts - ta);
+        out.x = z.x;
+        out.y = z.y;
+        out.vx = z.vx;
+        out.vy = z.vy;
+        out.theta = profile.Theta(ts);
+        samples->push_back(out);
+        return;
+      }
+    }
     const T hspan = tb - ta;
     const T u = ValueOf(hspan) > 0 ? T((T(ts) - ta) / hspan) : T(0.0);
     QuinticHermite(sa.x, sa.vx, fa.vx, sb.x, sb.vx, fb.vx, hspan, u, &out.x, &out.vx);
@@ -135,6 +149,19 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
   ++stats.rhs;
   double h = phase->h;
   long zero_time_events = 0;
+  // Closed-form flows, one per mode seen (the mode fixes A; the speed only the forcing).
+  struct CachedFlow {
+    Mode mode;
+    bool ok;
+    double omega;
+    LinearFlow flow;
+  };
+  std::vector<CachedFlow> flows;
+  flows.reserve(8);
+  auto same_mode = [](const Mode& a, const Mode& b) {
+    return a.contact == b.contact && a.hc_separated == b.hc_separated && a.stuck == b.stuck &&
+           a.outside_deadband == b.outside_deadband && a.slip_sign == b.slip_sign;
+  };
 
   while (ValueOf(t) < t_end) {
     const double tv = ValueOf(t);
@@ -185,10 +212,35 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       }
     }
 
-    // Step length: controller proposal, capped per revolution, ending on knots and t_end.
+    // Closed form where the mode is linear and the speed constant (the step ends on a knot).
+    LinearFlow* flow = nullptr;
+    if constexpr (std::is_same_v<T, double>) {
+      if (opt.closed_form && profile.Acceleration(tv) == 0.0) {
+        CachedFlow* c = nullptr;
+        for (auto& cf : flows) {
+          if (same_mode(cf.mode, mode)) c = &cf;
+        }
+        if (!c) {
+          flows.push_back({mode, false, 0.0, LinearFlow{}});
+          c = &flows.back();
+          c->ok = c->flow.Build(pv, mode);
+          c->omega = -1;
+        }
+        if (c->ok) {
+          if (c->omega != omega) {
+            c->flow.SetSpeed(omega);
+            c->omega = omega;
+          }
+          flow = &c->flow;
+        }
+      }
+    }
+    // Step length: the controller's proposal (or the closed form's resolution), capped per
+    // revolution, ending on knots and t_end.
     const double hmax = opt.max_step_revs * 2 * kPi / omega;
     if (!(h > 0)) h = 0.05 * hmax;
-    h = std::min(h, hmax);
+    const double h_ctrl = h;  // the controller's proposal survives closed-form steps
+    h = flow ? std::min(flow->max_step(), hmax) : std::min(h, hmax);
     double t_stop = t_end;
     const auto knot = std::upper_bound(knots.begin(), knots.end(), tv * (1 + 1e-15) + 1e-300);
     if (knot != knots.end()) t_stop = std::min(t_stop, *knot);
@@ -199,8 +251,25 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     }
     if (!(h > 0)) return fail("step size underflow", tv);
 
-    StepResult<T> r = DormandPrinceStep(model, mode, profile, t, s, f, h, opt.rtol,
-                                        opt.atol_position, opt.atol_velocity);
+    // The closed-form state tau after the step's start (double path only).
+    auto exact_at = [&](double tau) {
+      if constexpr (std::is_same_v<T, double>) {
+        return flow->At(tau);
+      } else {
+        return StateT<T>{};
+      }
+    };
+    StepResult<T> r;
+    if (flow) {
+      flow->Start(sv, profile.Theta(tv));
+      r.s1 = exact_at(h);
+      r.f1 = Derivative(model, mode, Kinematics(profile, T(tv + h)), r.s1);
+      r.error = 0.0;
+      r.rhs = 1;
+    } else {
+      r = DormandPrinceStep(model, mode, profile, t, s, f, h, opt.rtol, opt.atol_position,
+                            opt.atol_velocity);
+    }
     stats.rhs += r.rhs;
     if (!(r.error <= 1.0)) {
       ++stats.rejected;
@@ -219,6 +288,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     auto substep_h = [&](EventKind kind, double u) {
       const Model& p = pv;
       const double tu = tv + u * h;
+      if (flow) return EventFunction(kind, p, mode, Kinematics(profile, tu), flow->At(u * h));
       StepResult<double> q = DormandPrinceStep(p, mode, profile, tv, sv, f0v, u * h, opt.rtol,
                                                opt.atol_position, opt.atol_velocity);
       stats.rhs += q.rhs;
@@ -286,8 +356,15 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       // Step to the event, then correct the event time by the implicit function theorem so that
       // derivatives carry d(t_event)/d(parameters): dt = -h(t*, s*) / h'(t*).
       const double hu = best_u * h;
-      StepResult<T> q = DormandPrinceStep(model, mode, profile, t, s, f, hu, opt.rtol,
-                                          opt.atol_position, opt.atol_velocity);
+      StepResult<T> q;
+      if (flow) {
+        q.s1 = exact_at(hu);
+        q.f1 = Derivative(model, mode, Kinematics(profile, T(tv + hu)), q.s1);
+        q.rhs = 1;
+      } else {
+        q = DormandPrinceStep(model, mode, profile, t, s, f, hu, opt.rtol, opt.atol_position,
+                              opt.atol_velocity);
+      }
       stats.rhs += q.rhs;
       const T tq = t + hu;
       const T g = EventFunction(best_kind, model, mode, Kinematics(profile, tq), q.s1);
@@ -305,7 +382,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       ++stats.rhs;
       const double tev = ValueOf(te);
       for (; sample_it != sample_times.end() && *sample_it <= tev; ++sample_it) {
-        if (samples) emit(*sample_it, t, s, f, te, se, fe);
+        if (samples) emit(*sample_it, t, s, f, te, se, fe, flow);
       }
       t = te;
       s = se;
@@ -333,14 +410,19 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     if (lands) SetValue(&t1, t_stop);  // land exactly on the knot or the end
     const double t1v = ValueOf(t1);
     for (; sample_it != sample_times.end() && *sample_it <= t1v; ++sample_it) {
-      if (samples) emit(*sample_it, t, s, f, t1, r.s1, r.f1);
+      if (samples) emit(*sample_it, t, s, f, t1, r.s1, r.f1, flow);
     }
     t = t1;
     s = r.s1;
     f = r.f1;
     ++stats.steps;
     zero_time_events = 0;
-    h *= std::min(5.0, std::max(0.2, 0.9 * std::pow(std::max(r.error, 1e-10), -0.2)));
+    if (flow) {
+      ++stats.closed_form_steps;
+      h = h_ctrl;
+    } else {
+      h *= std::min(5.0, std::max(0.2, 0.9 * std::pow(std::max(r.error, 1e-10), -0.2)));
+    }
   }
 
   phase->t = t;

@@ -34,6 +34,8 @@ class SpeedProfile {
     *theta = T(theta_[i]) + T(w_[i]) * dt + 0.5 * a * dt * dt;
   }
   double Omega(double t) const;
+  // Angular acceleration (rad/s^2) of the segment holding t: 0 on constant-speed stretches.
+  double Acceleration(double t) const { return slope_[Segment(t)]; }
   double Theta(double t) const;
   // First time >= times()[0] at which theta reaches the given angle (rad). Speed must be > 0.
   double TimeAtAngle(double theta) const;

@@ -1,0 +1,43 @@
+// Exact flow of a mode whose dynamics are linear at constant speed — the free flight of every
+// law, the piecewise-linear contact (Eq. 3) and the inside of the bearing dead band:
+//   z' = A z + b0 + Re(F e^{i (theta + beta)}),  theta = theta0 + omega tau,
+// solved in closed form: the particular solution z_c + Re(Z e^{i(theta+beta)}) plus the
+// homogeneous part V e^{Lambda tau} V^-1 z_h(0). Only the switching times remain to be found.
+#pragma once
+
+#include <Eigen/Dense>
+#include <complex>
+
+#include "rubid/model/model.h"
+#include "rubid/simulate/state.h"
+
+namespace rubid {
+
+class LinearFlow {
+ public:
+  // Prepares the flow of a mode. Returns false when the mode is not linear (outside a non-zero
+  // dead band, Hunt-Crossley contact, stuck on the stop) or its eigenvectors are ill-conditioned;
+  // the caller then integrates numerically.
+  bool Build(const Model& p, const Mode& mode);
+  // The forcing frequency, rad/s: recomputes the harmonic particular solution.
+  void SetSpeed(double omega);
+  // Longest step that still resolves the mode's fastest oscillation for event detection, s.
+  double max_step() const { return max_step_; }
+
+  // Starts a segment at state s0 and shaft angle theta0; At(tau) is the exact state tau later.
+  void Start(const State& s0, double theta0);
+  State At(double tau) const;
+
+ private:
+  Eigen::Vector4d Particular(double theta) const;
+  Eigen::Matrix4d A_;
+  Eigen::Vector4d zc_;        // constant particular solution -A^-1 b0
+  Eigen::Vector4cd F_;        // complex forcing amplitude, per unit e^{i(theta+beta)}
+  Eigen::Vector4cd Z_;        // harmonic particular solution (i omega - A)^-1 F
+  Eigen::Matrix4cd V_, Vinv_;
+  Eigen::Vector4cd lambda_;
+  Eigen::Vector4cd c_;        // V^-1 z_h(0) of the current segment
+  double beta_ = 0, omega_ = 0, theta0_ = 0, max_step_ = 0;
+};
+
+}  // namespace rubid

@@ -1,0 +1,78 @@
+#include "rubid/simulate/linear_flow.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+namespace rubid {
+
+bool LinearFlow::Build(const Model& p, const Mode& mode) {
+  const bool shaft = !(p.db > 0) || !mode.outside_deadband;
+  if (!shaft) return false;  // F = k (1 - db/|r|) r is not linear
+  if (p.law == ContactLaw::kRebound && mode.stuck) return false;
+  if (p.law == ContactLaw::kHuntCrossley && mode.contact && !mode.hc_separated) return false;
+  const double k = p.db > 0 ? 0.0 : p.k;  // inside the dead band the shaft carries nothing
+  A_.setZero();
+  Eigen::Vector4d b0 = Eigen::Vector4d::Zero();
+  A_(0, 2) = A_(1, 3) = 1.0;
+  A_(2, 0) = A_(3, 1) = -k / p.m;
+  A_(2, 2) = A_(3, 3) = -p.c / p.m;
+  if (p.law == ContactLaw::kPiecewiseLinear && mode.contact) {
+    // Eq. (3): N = Kc (y - d); friction -mu N slip_sign in x.
+    A_(3, 1) -= p.Kc / p.m;
+    b0(3) += p.Kc * p.d / p.m;
+    A_(2, 1) -= p.mu * mode.slip_sign * p.Kc / p.m;
+    b0(2) += p.mu * mode.slip_sign * p.Kc * p.d / p.m;
+  }
+  // Unbalance m e w^2 (cos phi, sin phi) = Re(m e w^2 (1, -i) e^{i phi}); w^2 applied in SetSpeed.
+  F_ << 0.0, 0.0, std::complex<double>(p.e, 0.0), std::complex<double>(0.0, -p.e);
+  beta_ = p.beta;
+  Eigen::FullPivLU<Eigen::Matrix4d> lu(A_);
+  if (lu.isInvertible()) {
+    zc_ = -lu.solve(b0);
+  } else if (b0.isZero()) {
+    zc_.setZero();  // inside the dead band: no spring, no constant load
+  } else {
+    return false;
+  }
+  Eigen::EigenSolver<Eigen::Matrix4d> es(A_);
+  if (es.info() != Eigen::Success) return false;
+  V_ = es.eigenvectors();
+  lambda_ = es.eigenvalues();
+  Eigen::FullPivLU<Eigen::Matrix4cd> vlu(V_);
+  if (!vlu.isInvertible()) return false;
+  Vinv_ = vlu.inverse();
+  const double cond = V_.cwiseAbs().rowwise().sum().maxCoeff() *
+                      Vinv_.cwiseAbs().rowwise().sum().maxCoeff();
+  if (!(cond < 1e8)) return false;
+  double fastest = 0;
+  for (int i = 0; i < 4; ++i) fastest = std::max(fastest, std::abs(lambda_(i)));
+  max_step_ = fastest > 0 ? 2.0 * 3.14159265358979323846 / fastest / 8.0 : HUGE_VAL;
+  return true;
+}
+
+void LinearFlow::SetSpeed(double omega) {
+  omega_ = omega;
+  const Eigen::Matrix4cd M =
+      std::complex<double>(0.0, omega) * Eigen::Matrix4cd::Identity() - A_.cast<std::complex<double>>();
+  Z_ = M.fullPivLu().solve(F_ * (omega * omega));
+}
+
+Eigen::Vector4d LinearFlow::Particular(double theta) const {
+  const std::complex<double> rot = std::polar(1.0, theta + beta_);
+  return zc_ + (Z_ * rot).real();
+}
+
+void LinearFlow::Start(const State& s0, double theta0) {
+  theta0_ = theta0;
+  const Eigen::Vector4d z0(s0.x, s0.y, s0.vx, s0.vy);
+  c_ = Vinv_ * (z0 - Particular(theta0)).cast<std::complex<double>>();
+}
+
+State LinearFlow::At(double tau) const {
+  Eigen::Vector4cd e;
+  for (int i = 0; i < 4; ++i) e(i) = std::exp(lambda_(i) * tau) * c_(i);
+  const Eigen::Vector4d z = Particular(theta0_ + omega_ * tau) + (V_ * e).real();
+  return State{z(0), z(1), z(2), z(3)};
+}
+
+}  // namespace rubid
