@@ -6,6 +6,8 @@
 namespace rubid::cli {
 
 void RegisterSimulate(CLI::App& app);
+void RegisterImport(CLI::App& app);
+void RegisterInfo(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

@@ -1,0 +1,82 @@
+// One speed sweep as the measurement store holds it: what it is (metadata), the reduced table
+// (one row per speed bin), and optionally the revolutions and the raw channels it came from.
+// A simulated sweep has the same shape without raw channels.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "rubid/features/features.h"
+#include "rubid/measurements/raw_record.h"
+
+namespace rubid {
+
+enum class SweepDirection { kUp, kDown };
+std::string_view DirectionName(SweepDirection d);  // "up", "down"
+bool ParseDirection(std::string_view text, SweepDirection* d);
+
+// One column of the reduced table. Names carry the unit (pp_x_um); `unit` says it again for
+// readers of the file. Integer columns (n_revs, period) are written as integers.
+struct ReducedColumn {
+  std::string name;
+  std::string unit;         // "rpm", "um", "deg", "1" (a count), "rev"
+  std::string description;  // one line for h5dump readers
+  bool integer = false;
+  std::vector<double> values;
+};
+
+struct ReducedTable {
+  std::vector<ReducedColumn> columns;
+  std::size_t rows() const { return columns.empty() ? 0 : columns.front().values.size(); }
+  const ReducedColumn* Find(std::string_view name) const;
+};
+
+// The table of a sweep, in sweep order: speed_rpm, n_revs, pp_x_um, pp_y_um, mean_x_um,
+// mean_y_um, amp_1x_x_um, phase_1x_x_deg, amp_1x_y_um, phase_1x_y_deg, amp_2x_x_um, amp_2x_y_um,
+// amp_3x_x_um, amp_3x_y_um, amp_half_x_um, amp_half_y_um, amp_third_x_um, amp_third_y_um, period.
+// Phases are unwrapped along the sweep (they may leave [0, 360)).
+ReducedTable MakeReducedTable(const std::vector<Features>& bins);
+// Back to features (SI, phases wrapped into [0, 360)). Fails naming a missing column.
+bool FeaturesFromTable(const ReducedTable& table, std::vector<Features>* bins, std::string* error);
+
+// A metadata attribute whose name carries its unit (noise_m, sample_rate_Hz, Kc_N_per_m).
+struct NamedValue {
+  std::string name;
+  std::variant<double, std::int64_t, std::string> value;
+};
+
+struct SweepInfo {
+  std::string name;                 // group name under /sweeps; no '/', not empty
+  bool synthetic = false;           // made by rubid (synth or simulate), not recorded on a rig
+  double clearance_m = 0.0;         // set clearance to the protrusion, m
+  SweepDirection direction = SweepDirection::kUp;
+  double probe_angle_x_deg = 0.0;   // probe axes from horizontal toward +y (the protrusion), deg
+  double probe_angle_y_deg = 90.0;
+  std::string source;               // CSV it was imported from, or what produced it
+  double rig_m_kg = 1.25;           // rig parameters (defaults: Table 1 of the paper)
+  double rig_c_kg_per_s = 8.5;
+  double rig_k_N_per_m = 35000.0;
+  // Reduction settings (0 / "" when the sweep was not reduced from raw data).
+  double bin_rpm = 0.0;
+  int samples_per_rev = 0;
+  std::string slow_roll = "off";    // "off", "vector", "waveform"
+  double noise_estimate_m = 0.0;    // probe noise estimated from the record, m rms (0: none)
+  std::vector<std::string> findings;  // keyphasor and reduction findings, for the user
+  // Synthesised sweeps: the generating parameters, the noise, the seed (group `synthesis`).
+  std::vector<NamedValue> synthesis;
+};
+
+struct Sweep {
+  SweepInfo info;
+  ReducedTable reduced;
+  std::vector<double> revolution_start_s;   // keyphasor events, s (empty when not from raw)
+  std::vector<std::uint8_t> revolution_used;
+  std::optional<RawRecord> raw;             // absent for simulated sweeps (and when not loaded)
+  std::size_t raw_samples = 0;              // reading: samples in the file's raw channels (0: none)
+};
+
+}  // namespace rubid

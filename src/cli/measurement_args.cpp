@@ -1,0 +1,133 @@
+#include "measurement_args.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+#include "rubid/util/units.h"
+
+namespace rubid::cli {
+namespace {
+
+bool PlainNumber(const std::string& s, double* v) {
+  const char* end = s.data() + s.size();
+  const auto [ptr, ec] = std::from_chars(s.data(), end, *v);
+  return ec == std::errc() && ptr == end;
+}
+
+std::string Trimmed(std::string s) {
+  s.erase(0, s.find_first_not_of(" \t"));
+  s.erase(s.find_last_not_of(" \t") + 1);
+  return s;
+}
+
+}  // namespace
+
+std::string Fixed(double v, int decimals) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(decimals);
+  s << v;
+  return s.str();
+}
+
+bool ParseClearance(const std::string& text, double* m, std::string* why) {
+  if (!ParseQuantity(text, "length", m, why)) return false;
+  if (!(*m > 0.0 && *m <= 0.01)) {
+    *why = "clearance '" + text + "' is " + Fixed(*m * 1e3, 3) +
+           " mm; a rub clearance is in (0, 10] mm (give a unit: 0.1mm, 100um)";
+    return false;
+  }
+  return true;
+}
+
+bool ParseProbeAngles(const std::string& text, double* x, double* y, std::string* why) {
+  const auto comma = text.find(',');
+  if (comma == std::string::npos) {
+    *why = "probe angles '" + text + "': expected X_DEG,Y_DEG, e.g. 0,90 or -45,45";
+    return false;
+  }
+  double* out[2] = {x, y};
+  const std::string parts[2] = {Trimmed(text.substr(0, comma)), Trimmed(text.substr(comma + 1))};
+  for (int i = 0; i < 2; ++i) {
+    if (PlainNumber(parts[i], out[i])) continue;
+    double rad = 0.0;
+    if (!ParseQuantity(parts[i], "angle", &rad, why)) {
+      *why = "probe angles '" + text + "': " + *why;
+      return false;
+    }
+    *out[i] = rad * 180.0 / kPi;
+  }
+  return true;
+}
+
+bool ApplyRigSettings(const std::vector<std::string>& sets, ImportOptions* o, std::string* why) {
+  for (const std::string& s : sets) {
+    const auto eq = s.find('=');
+    const std::string name = s.substr(0, eq);
+    if (eq == std::string::npos || (name != "m" && name != "c" && name != "k")) {
+      *why = "--set '" + s + "': import takes the rig parameters m, c, k as NAME=VALUE";
+      return false;
+    }
+    double v = 0.0;
+    if (!ParseParameterValue(name, s.substr(eq + 1), o->rig_k_N_per_m, &v, why)) return false;
+    (name == "m" ? o->rig_m_kg : name == "c" ? o->rig_c_kg_per_s : o->rig_k_N_per_m) = v;
+  }
+  return true;
+}
+
+std::string DescribeSweep(const Sweep& sw, bool verbose) {
+  const SweepInfo& in = sw.info;
+  std::ostringstream s;
+  s << "sweep '" << in.name << "': " << (in.synthetic ? "SYNTHETIC" : "measured")
+    << ", clearance " << Fixed(in.clearance_m * 1e3, 3) << " mm, direction "
+    << DirectionName(in.direction);
+  const ReducedColumn* speed = sw.reduced.Find("speed_rpm");
+  if (speed && !speed->values.empty()) {
+    const auto [lo, hi] = std::minmax_element(speed->values.begin(), speed->values.end());
+    s << ", " << Fixed(*lo, 0) << "-" << Fixed(*hi, 0) << " rpm";
+  }
+  if (!sw.revolution_used.empty()) {
+    const auto used = std::count(sw.revolution_used.begin(), sw.revolution_used.end(), 1);
+    s << ", " << sw.revolution_used.size() << " revolutions (" << used << " used)";
+  } else if (const ReducedColumn* n = sw.reduced.Find("n_revs")) {
+    double total = 0.0;
+    for (double v : n->values) total += v;
+    s << ", " << Fixed(total, 0) << " revolutions";
+  }
+  s << ", " << sw.reduced.rows() << " bins";
+  for (const char* col : {"pp_x_um", "pp_y_um"}) {
+    const ReducedColumn* c = sw.reduced.Find(col);
+    if (c && !c->values.empty())
+      s << ", max " << std::string(col).substr(0, 4) << " "
+        << Fixed(*std::max_element(c->values.begin(), c->values.end()), 1) << " um";
+  }
+  s << ", " << in.findings.size() << " finding" << (in.findings.size() == 1 ? "" : "s") << "\n";
+  if (!verbose) return s.str();
+  s << "  source " << (in.source.empty() ? "-" : in.source) << "; probes x " << in.probe_angle_x_deg
+    << " deg, y " << in.probe_angle_y_deg << " deg; rig m " << in.rig_m_kg << " kg, c "
+    << in.rig_c_kg_per_s << " kg/s, k " << in.rig_k_N_per_m / 1e3 << " N/mm\n";
+  if (in.samples_per_rev > 0)
+    s << "  reduced in " << in.bin_rpm << " rpm bins, " << in.samples_per_rev
+      << " samples/rev, slow roll " << in.slow_roll << "; probe noise estimate "
+      << Fixed(in.noise_estimate_m * 1e6, 2) << " um rms\n";
+  s << "  raw channels: "
+    << (sw.raw_samples > 0 ? std::to_string(sw.raw_samples) + " samples" : std::string("none"))
+    << "\n";
+  if (!in.synthesis.empty()) {
+    s << "  synthesised with:";
+    for (const NamedValue& nv : in.synthesis) {
+      s << " " << nv.name << "=";
+      std::visit([&](const auto& v) { s << v; }, nv.value);
+    }
+    s << "\n";
+  }
+  const std::size_t shown = std::min<std::size_t>(in.findings.size(), 12);
+  for (std::size_t i = 0; i < shown; ++i) s << "  - " << in.findings[i] << "\n";
+  if (shown < in.findings.size())
+    s << "  ... and " << in.findings.size() - shown << " more findings\n";
+  return s.str();
+}
+
+}  // namespace rubid::cli
