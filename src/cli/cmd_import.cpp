@@ -43,11 +43,12 @@ int RunImport(const ImportArgs& a) {
   if (!o.IsValid(&why)) return fail(why);
 
   const auto t0 = std::chrono::steady_clock::now();
-  Sweep sweep;
+  std::vector<Sweep> sweeps(1);  // a vector, so that writing does not copy the raw channels
+  Sweep& sweep = sweeps[0];
   if (!ImportCsv(a.csv, o, &sweep, &why)) return fail(why);
   const auto t1 = std::chrono::steady_clock::now();
   const bool ok = a.append ? AppendSweep(a.out, sweep, StoreOptions(), &why)
-                           : WriteStore(a.out, {sweep}, StoreOptions(), &why);
+                           : WriteStore(a.out, sweeps, StoreOptions(), &why);
   if (!ok) return fail(why);
   const auto t2 = std::chrono::steady_clock::now();
 

@@ -15,11 +15,28 @@ std::string Fmt(double v, int precision = 4) {
   return s.str();
 }
 
-// Quantile of a copy of the data (nth_element), q in [0, 1].
-double Quantile(std::vector<float> v, double q) {
-  const auto k = static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * (v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
+// Median, lower and upper quantiles (q, 1 - q) and the median absolute deviation from the
+// median, with one working copy of the signal.
+struct Levels {
+  double median, lo, hi, mad;
+};
+Levels SignalLevels(const std::vector<float>& v, double q) {
+  std::vector<float> w(v);
+  const std::size_t n = w.size(), mid = n / 2;
+  const auto k_lo = static_cast<std::size_t>(q * (n - 1));
+  const std::size_t k_hi = n - 1 - k_lo;
+  std::nth_element(w.begin(), w.begin() + mid, w.end());
+  Levels l;
+  l.median = w[mid];
+  // Below mid are the smaller half, above it the larger: each quantile is found in its half.
+  std::nth_element(w.begin() + mid, w.begin() + k_hi, w.end());
+  l.hi = w[k_hi];
+  std::nth_element(w.begin(), w.begin() + k_lo, w.begin() + mid + 1);
+  l.lo = w[k_lo];
+  for (std::size_t i = 0; i < n; ++i) w[i] = std::fabs(v[i] - static_cast<float>(l.median));
+  std::nth_element(w.begin(), w.begin() + mid, w.end());
+  l.mad = w[mid];
+  return l;
 }
 
 // Median of p[lo, hi).
@@ -61,12 +78,9 @@ bool FindKeyphasorEdges(const std::vector<double>& t, const std::vector<float>& 
     *error = "keyphasor: too few samples (" + std::to_string(v.size()) + ")";
     return false;
   }
-  const double median = Quantile(v, 0.5);
-  const double lo = Quantile(v, options.outlier_fraction);
-  const double hi = Quantile(v, 1.0 - options.outlier_fraction);
-  std::vector<float> dev(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) dev[i] = std::fabs(v[i] - static_cast<float>(median));
-  const double noise = 1.4826 * Quantile(std::move(dev), 0.5);
+  const Levels levels = SignalLevels(v, options.outlier_fraction);
+  const double median = levels.median, lo = levels.lo, hi = levels.hi;
+  const double noise = 1.4826 * levels.mad;
   const double dir = (hi - median) > (median - lo) ? 1.0 : -1.0;  // projection or notch
   const double swing = dir > 0 ? hi - median : median - lo;
   if (!(swing > 0.0) || swing < options.min_swing_to_noise * noise) {

@@ -216,8 +216,10 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
   }
   out->noise_estimate_m = MedianOf(sigma_bins);
 
-  SynchronousRecord compensated = rec;
+  SynchronousRecord compensated;  // a copy only when compensating
+  const SynchronousRecord& use = options.slow_roll == SlowRoll::kOff ? rec : compensated;
   if (options.slow_roll != SlowRoll::kOff) {
+    compensated = rec;
     auto slow = bins.begin();
     if (options.slow_roll_rpm > 0.0) {
       const long want = std::lround(options.slow_roll_rpm / options.bin_rpm);
@@ -244,8 +246,8 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
     SynchronousRecord bin;
     bin.samples_per_rev = S;
     for (int i : list) {
-      bin.x.insert(bin.x.end(), compensated.x.begin() + i * S, compensated.x.begin() + (i + 1) * S);
-      bin.y.insert(bin.y.end(), compensated.y.begin() + i * S, compensated.y.begin() + (i + 1) * S);
+      bin.x.insert(bin.x.end(), use.x.begin() + i * S, use.x.begin() + (i + 1) * S);
+      bin.y.insert(bin.y.end(), use.y.begin() + i * S, use.y.begin() + (i + 1) * S);
       bin.rpm.push_back(rec.rpm[i]);
     }
     out->bins.push_back(ExtractFeatures(bin, fopt));

@@ -17,7 +17,8 @@ inline constexpr const char* kStoreFormat = "rubid-measurements";
 inline constexpr int kStoreFormatVersion = 1;
 
 struct StoreOptions {
-  int deflate_level = 4;          // gzip level of the raw channels, 0-9 (0: none)
+  int deflate_level = 1;          // gzip level of the raw channels, 0-9 (0: none); noisy floats
+                                  // gain ~1% from level 4 at 1/3 more time
   std::size_t chunk_rows = 1 << 16;  // raw channel chunk length, samples
   bool IsValid(std::string* why) const;
 };
