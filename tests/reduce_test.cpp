@@ -174,11 +174,17 @@ TEST(Reduce, MissingPulseRevolutionIsNotUsed) {
   edges.erase(edges.begin() + 10);
   Revolutions revs;
   ASSERT_TRUE(RevolutionsFromEdges(edges, 2e-4, KeyphasorOptions(), &revs, &error));
+  TrackedRecord tracked;
+  std::vector<std::string> notes;
+  ASSERT_TRUE(OrderTrack(raw, revs, ReduceOptions(), &tracked, &notes, &error)) << error;
+  EXPECT_EQ(tracked.record.revs(), total - 2);  // the double-length revolution is left out
+  EXPECT_EQ(std::count(tracked.rev_index.begin(), tracked.rev_index.end(), 9), 0);
   ReducedSweep out;
   ASSERT_TRUE(ReduceRecord(raw, revs, SweepDirection::kUp, ReduceOptions(), &out, &error)) << error;
   ASSERT_EQ(out.bins.size(), 1u);
-  EXPECT_EQ(out.bins[0].n_revs, total - 2);  // the double-length revolution is left out
+  EXPECT_LE(out.bins[0].n_revs, total - 2);
   EXPECT_NEAR(out.bins[0].amp_1x_x, 2 * 50e-6, 0.3e-6);
+  EXPECT_NEAR(out.bins[0].pp_y, 2 * 30e-6, 0.3e-6);  // no spurious half-revolution jump
 }
 
 TEST(Reduce, DataGapExcludesItsRevolution) {

@@ -6,6 +6,7 @@
 namespace rubid::cli {
 
 void RegisterSimulate(CLI::App& app);
+void RegisterSweep(CLI::App& app);
 void RegisterImport(CLI::App& app);
 void RegisterInfo(CLI::App& app);
 
