@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(RUBID_VERSION));
   rubid::cli::RegisterSimulate(app);
   rubid::cli::RegisterSweep(app);
+  rubid::cli::RegisterImport(app);
+  rubid::cli::RegisterInfo(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
