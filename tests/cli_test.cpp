@@ -97,3 +97,18 @@ TEST(Cli, BadSettingsFailWithoutOutput) {
 }
 
 }  // namespace
+
+namespace {
+TEST(Cli, SweepWritesMeasurementStore) {
+  const fs::path d = TempDir("sweep_h5");
+  const std::string out = (d / "s.h5").string();
+  auto r = RunCli("sweep --set d=0.5mm --from 1500 --to 1600 --step 50 --direction both "
+                  "--settle-revs 20 --measure-revs 6 -o " + out);
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = RunCli("info " + out);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("sim_up"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("sim_down"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("SYNTHETIC"), std::string::npos) << r.output;
+}
+}  // namespace

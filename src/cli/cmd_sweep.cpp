@@ -10,6 +10,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "rubid/measurements/store.h"
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/units.h"
 
@@ -141,6 +142,46 @@ void WriteOrbits(std::ostream& os, const std::vector<Job>& jobs, const std::vect
   }
 }
 
+// The same sweeps in the measurement store's layout (synthetic, reduced table only), so a
+// simulated sweep can be read wherever a measured one can.
+void WriteStoreFile(const std::string& path, const std::vector<Job>& jobs, const SweepArgs& a) {
+  std::vector<Sweep> sweeps;
+  for (const auto& job : jobs) {
+    for (const auto& [dir, pts] : job.legs) {
+      Sweep sw;
+      std::string tag = job.tag;
+      for (char& ch : tag) {
+        if (ch == '/' || ch == '=') ch = '_';
+      }
+      sw.info.name = (tag.empty() ? "" : tag + "_") + "sim_" + dir;
+      sw.info.synthetic = true;
+      sw.info.clearance_m = job.model.d;
+      ParseDirection(dir, &sw.info.direction);
+      sw.info.source = "rubid sweep (simulation, " + std::string(LawName(job.model.law)) + ")";
+      sw.info.rig_m_kg = job.model.m;
+      sw.info.rig_c_kg_per_s = job.model.c;
+      sw.info.rig_k_N_per_m = job.model.k;
+      sw.info.samples_per_rev = a.spr;
+      sw.info.synthesis.push_back({"law", std::string(LawName(job.model.law))});
+      Model m = job.model;
+      for (const auto& name : ParameterNames()) {
+        std::string unit(ParameterUnit(name));
+        for (char& ch : unit) {
+          if (ch == '/') ch = '_';
+        }
+        sw.info.synthesis.push_back({name + "_" + (unit == "-" ? "1" : unit), *FindParameter(m, name)});
+      }
+      sw.info.synthesis.push_back({"noise_m", 0.0});
+      std::vector<Features> f;
+      for (const auto& p : pts) f.push_back(p.features);
+      sw.reduced = MakeReducedTable(f);
+      sweeps.push_back(std::move(sw));
+    }
+  }
+  std::string error;
+  if (!WriteStore(path, sweeps, StoreOptions{}, &error)) throw std::runtime_error(error);
+}
+
 }  // namespace
 
 void RegisterSweep(CLI::App& app) {
@@ -174,7 +215,9 @@ void RegisterSweep(CLI::App& app) {
                 "Integrate every phase with Dormand-Prince, not the closed form of linear phases "
                 "(a cross-check; slower)");
   cmd->add_option("--threads", a->threads, "Sweeps of a family run in parallel threads")->capture_default_str();
-  cmd->add_option("-o,--output", a->out, "Output CSV")->required();
+  cmd->add_option("-o,--output", a->out,
+                  "Output: CSV (columns direction,speed_rpm,pp_x_um,pp_y_um,...) or, ending in "
+                  ".h5, the measurement store layout (marked synthetic)")->required();
   cmd->callback([a]() {
     if (!(a->step > 0) || !(a->from > 0) || !(a->to > 0) || a->settle < 0 || a->measure < 1) {
       throw std::invalid_argument("--from/--to/--step must be > 0, --measure-revs >= 1");
@@ -219,7 +262,12 @@ void RegisterSweep(CLI::App& app) {
       if (!j.error.empty()) throw std::runtime_error((j.tag.empty() ? "" : j.tag + ": ") + j.error);
     }
     const bool tagged = !a->vary.empty();
-    AtomicWrite(a->out, [&](std::ostream& os) { WriteRows(os, jobs, tagged); });
+    const bool h5 = a->out.size() > 3 && a->out.substr(a->out.size() - 3) == ".h5";
+    if (h5) {
+      WriteStoreFile(a->out, jobs, *a);
+    } else {
+      AtomicWrite(a->out, [&](std::ostream& os) { WriteRows(os, jobs, tagged); });
+    }
     if (!a->orbits.empty()) {
       std::string orb = a->out;
       if (orb.size() > 4 && orb.substr(orb.size() - 4) == ".csv") orb.resize(orb.size() - 4);
