@@ -2,6 +2,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -24,6 +25,7 @@ struct SweepArgs {
   std::string direction = "up", start = "continue";
   int settle = 100, measure = 48, spr = 128;
   double ramp = 0;  // rpm/s; 0 = stepped
+  std::string profile;  // CSV time_s,speed_rpm: a tabulated continuous sweep
   double bin = 10;
   std::vector<double> orbits;
   double rtol = 1e-9;
@@ -46,6 +48,46 @@ std::vector<double> Speeds(double from, double to, double step) {
   return v;
 }
 
+// Reads a tabulated speed profile: a header naming time_s and speed_rpm, then numbers.
+SpeedProfile ReadProfile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the speed profile");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) head.push_back(c);
+  }
+  int it = -1, ir = -1;
+  for (size_t i = 0; i < head.size(); ++i) {
+    if (head[i] == "time_s") it = static_cast<int>(i);
+    if (head[i] == "speed_rpm") ir = static_cast<int>(i);
+  }
+  if (it < 0 || ir < 0) throw std::runtime_error(path + ":1: header must name time_s and speed_rpm");
+  std::vector<double> t, rpm;
+  for (int lineno = 2; std::getline(in, line); ++lineno) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    try {
+      size_t used = 0;
+      const double tv = std::stod(cells.at(it), &used);
+      const double rv = std::stod(cells.at(ir));
+      t.push_back(tv);
+      rpm.push_back(rv);
+    } catch (const std::exception&) {
+      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a number in time_s or speed_rpm");
+    }
+  }
+  try {
+    return SpeedProfile::Table(t, rpm);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+}
+
 void RunJob(const SweepArgs& a, Job* job) {
   SweepOptions o;
   o.settle_revs = a.settle;
@@ -55,12 +97,36 @@ void RunJob(const SweepArgs& a, Job* job) {
   o.integrator.rtol = a.rtol;
   o.integrator.closed_form = !a.numeric_only;
   o.keep_records = !a.orbits.empty();
+  // Progress on stderr for anything longer than a few seconds.
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = std::make_shared<double>(0.0);
+  o.progress = [t0, last, tag = job->tag](int done, int total) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (s > 3 && s - *last > 2) {
+      *last = s;
+      std::cerr << "rubid sweep: " << (tag.empty() ? "" : tag + ": ") << done << "/" << total
+                << " speeds, " << static_cast<int>(s) << " s\n";
+    }
+  };
   const StartState start = a.start == "linear" ? StartState::kLinear : StartState::kRest;
   const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
   std::vector<std::string> dirs;
   if (a.direction == "both" || a.direction == "up") dirs.push_back("up");
   if (a.direction == "both" || a.direction == "down") dirs.push_back("down");
   Phase phase;
+  if (!a.profile.empty()) {  // one continuous sweep along the table, in its own direction
+    const SpeedProfile prof = ReadProfile(a.profile);
+    std::vector<SweepPoint> pts;
+    const double t_end = prof.end_time() - prof.start_time();
+    const auto st = ContinuousSweep(job->model, prof, t_end, start, a.settle, o, &pts);
+    if (!st.ok) {
+      job->error = st.message;
+      return;
+    }
+    const bool up = prof.Omega(prof.end_time()) >= prof.Omega(prof.start_time());
+    job->legs.emplace_back(up ? "up" : "down", std::move(pts));
+    return;
+  }
   for (size_t i = 0; i < dirs.size(); ++i) {
     const bool up = dirs[i] == "up";
     std::vector<SweepPoint> pts;
@@ -207,6 +273,9 @@ void RegisterSweep(CLI::App& app) {
   cmd->add_option("--measure-revs", a->measure, "Measured revolutions at each speed")->capture_default_str();
   cmd->add_option("--samples-per-rev", a->spr, "Shaft-synchronous samples per revolution")->capture_default_str();
   cmd->add_option("--ramp", a->ramp, "Continuous sweep at this rate, rpm/s (instead of steps)");
+  cmd->add_option("--profile", a->profile,
+                  "Continuous sweep along a tabulated speed profile: CSV with time_s,speed_rpm")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--bin-rpm", a->bin, "Speed bin of a continuous sweep, rpm")->capture_default_str();
   cmd->add_option("--orbits", a->orbits, "Also write orbits (AC part) at these speeds, rpm, to OUT.orbits.csv")
       ->delimiter(',');

@@ -3,6 +3,7 @@
 // measured record revolution by revolution. Features come from the shared feature code.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,8 @@ struct SweepOptions {
     return f;
   }();
   bool keep_records = false;  // keep each point's synchronous samples (for orbits)
+  // Called after each speed (stepped) or bin (continuous) with the count done and the total.
+  std::function<void(int done, int total)> progress;
   bool IsValid(std::string* why) const;
 };
 

@@ -70,6 +70,7 @@ SimulationStatus SteppedSweep(const ModelT<T>& model, const std::vector<double>&
   SimulationStatus st;
   std::string why;
   if (!options.IsValid(&why)) return {false, why};
+  int done = 0;
   for (double rpm : speeds_rpm) {
     const SpeedProfile profile = SpeedProfile::Constant(rpm);
     phase->t = T(0.0);  // each hold starts at a keyphasor mark; the state carries over
@@ -85,6 +86,7 @@ SimulationStatus SteppedSweep(const ModelT<T>& model, const std::vector<double>&
     point.features = ExtractFeatures(point.record, options.features);
     if (!options.keep_records) point.record = SynchronousRecordT<T>{};
     points->push_back(std::move(point));
+    if (options.progress) options.progress(++done, static_cast<int>(speeds_rpm.size()));
   }
   return st;
 }
@@ -118,6 +120,7 @@ SimulationStatus RunBins(const ModelT<T>& model, const SpeedProfile& profile,
     point.features = ExtractFeatures(point.record, options.features);
     if (!options.keep_records) point.record = SynchronousRecordT<T>{};
     points->push_back(std::move(point));
+    if (options.progress) options.progress(static_cast<int>(b) + 1, static_cast<int>(bins.first.size()));
   }
   return st;
 }
