@@ -88,7 +88,7 @@ TEST(Keyphasor, PositivePulseAndRampedSpeed) {
   }
 }
 
-TEST(Keyphasor, MissingPulseIsReportedAndItsRevolutionExcluded) {
+TEST(Keyphasor, MissingPulseIsReportedAndItsRevolutionsExcluded) {
   SyntheticSpec s;
   s.edge_frac = 0.02;
   const RawRecord r = MakeSynthetic(s);
@@ -104,8 +104,13 @@ TEST(Keyphasor, MissingPulseIsReportedAndItsRevolutionExcluded) {
   EXPECT_EQ(revs.findings[0].kind, KeyphasorFinding::Kind::kMissingPulse);
   EXPECT_NEAR(revs.findings[0].time_s, truth[19], 1e-4);
   EXPECT_NE(revs.findings[0].message.find("missing keyphasor pulse"), std::string::npos);
+  EXPECT_NE(revs.findings[0].message.find("1 pulse missing"), std::string::npos);
+  // Split into two shaft revolutions (indices stay those of the shaft), both excluded.
+  ASSERT_EQ(revs.start_s.size(), truth.size());
+  EXPECT_NEAR(revs.start_s[20], truth[20], 1e-4);
   EXPECT_EQ(revs.used[19], 0);
-  EXPECT_EQ(std::count(revs.used.begin(), revs.used.end(), 0), 1);
+  EXPECT_EQ(revs.used[20], 0);
+  EXPECT_EQ(std::count(revs.used.begin(), revs.used.end(), 0), 2);
 }
 
 TEST(Keyphasor, GlitchIsReportedAndRemoved) {

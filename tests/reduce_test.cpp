@@ -91,6 +91,13 @@ TEST(Reduce, RunUpIsBinnedAndTracksAmplitudeAndUnwrappedPhase) {
     EXPECT_NEAR(PhaseDiff(phase[i], 360.0 * (speed[i] - 1200.0) / 300.0), 0.0, 4.0) << speed[i];
   }
   EXPECT_GT(phase.back() - phase.front(), 320.0);  // it went round, not folded back
+  // Bins are consecutive, non-overlapping runs of revolutions in time order.
+  ASSERT_EQ(out.first_rev.size(), out.bins.size());
+  for (std::size_t i = 0; i < out.bins.size(); ++i) {
+    EXPECT_GE(out.rev_count[i], o.min_revs_per_bin);
+    EXPECT_GE(out.rev_count[i], out.bins[i].n_revs);
+    if (i > 0) EXPECT_GE(out.first_rev[i], out.first_rev[i - 1] + out.rev_count[i - 1]);
+  }
 }
 
 TEST(Reduce, ProbeAnglesRotateIntoTheContactFrame) {
@@ -179,10 +186,14 @@ TEST(Reduce, MissingPulseRevolutionIsNotUsed) {
   ASSERT_TRUE(OrderTrack(raw, revs, ReduceOptions(), &tracked, &notes, &error)) << error;
   EXPECT_EQ(tracked.record.revs(), total - 2);  // the double-length revolution is left out
   EXPECT_EQ(std::count(tracked.rev_index.begin(), tracked.rev_index.end(), 9), 0);
+  EXPECT_EQ(std::count(tracked.rev_index.begin(), tracked.rev_index.end(), 10), 0);
   ReducedSweep out;
   ASSERT_TRUE(ReduceRecord(raw, revs, SweepDirection::kUp, ReduceOptions(), &out, &error)) << error;
   ASSERT_EQ(out.bins.size(), 1u);
-  EXPECT_LE(out.bins[0].n_revs, total - 2);
+  // The bin is one run of consecutive used revolutions: the longer side of the gap.
+  EXPECT_EQ(out.rev_count[0], total - 11);
+  EXPECT_EQ(out.first_rev[0], 11);
+  EXPECT_LE(out.bins[0].n_revs, out.rev_count[0]);
   EXPECT_NEAR(out.bins[0].amp_1x_x, 2 * 50e-6, 0.3e-6);
   EXPECT_NEAR(out.bins[0].pp_y, 2 * 30e-6, 0.3e-6);  // no spurious half-revolution jump
 }

@@ -77,6 +77,7 @@ bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep*
   in.noise_estimate_m = reduced.noise_estimate_m;
   in.findings = std::move(notes);
   sweep->reduced = MakeReducedTable(reduced.bins);
+  AddRevolutionSpans(reduced.first_rev, reduced.rev_count, &sweep->reduced);
   sweep->revolution_start_s = revs.start_s;
   sweep->revolution_used = std::move(used);
   if (options.keep_raw) sweep->raw = std::move(raw);

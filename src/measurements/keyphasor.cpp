@@ -152,7 +152,7 @@ bool RevolutionsFromEdges(const std::vector<double>& e, double sample_interval_s
          "keyphasor glitch at t = " + Fmt(glitch, 7) + " s: an extra pulse " +
              Fmt((c - l) / m, 2) + " rev from its neighbour; ignored"});
   }
-  const int count = static_cast<int>(kept.size()) - 1;
+  int count = static_cast<int>(kept.size()) - 1;
   if (count + 1 < options.min_pulses) {
     *error = "only " + std::to_string(count + 1) + " keyphasor pulses remain after removing " +
              "glitches; at least " + std::to_string(options.min_pulses) + " are needed";
@@ -161,26 +161,39 @@ bool RevolutionsFromEdges(const std::vector<double>& e, double sample_interval_s
   std::vector<double> periods(count);
   for (int i = 0; i < count; ++i) periods[i] = kept[i + 1] - kept[i];
 
-  revs->used.assign(count, 1);
+  // Missing pulses: the revolution is split into the whole number of revolutions it spans (so
+  // that revolution indices stay shaft revolutions for a replay) and those are excluded.
+  std::vector<double> starts{kept[0]};
+  std::vector<std::uint8_t> used;
   for (int i = 0; i < count; ++i) {
     const double m = LocalMedian(periods, i, options.median_window);
     const double ratio = periods[i] / m;
     if (ratio > options.missing_ratio) {
-      revs->used[i] = 0;
-      const long missing = std::max(1L, std::lround(ratio) - 1);
+      const long parts = std::max(2L, std::lround(ratio));
+      for (long k = 1; k < parts; ++k) starts.push_back(kept[i] + periods[i] * k / parts);
+      used.insert(used.end(), parts, 0);
       revs->findings.push_back(
           {KeyphasorFinding::Kind::kMissingPulse, kept[i],
            "missing keyphasor pulse: the revolution from t = " + Fmt(kept[i], 7) + " s lasts " +
-               Fmt(ratio, 3) + " x its neighbours (" + std::to_string(missing) +
-               " pulse" + (missing == 1 ? "" : "s") + " missing); excluded"});
+               Fmt(ratio, 3) + " x its neighbours (" + std::to_string(parts - 1) + " pulse" +
+               (parts == 2 ? "" : "s") + " missing); split into " + std::to_string(parts) +
+               ", excluded"});
     } else if (ratio < options.glitch_ratio) {
-      revs->used[i] = 0;
+      used.push_back(0);
       revs->findings.push_back(
           {KeyphasorFinding::Kind::kGlitch, kept[i],
            "keyphasor: the revolution from t = " + Fmt(kept[i], 7) + " s lasts only " +
                Fmt(ratio, 3) + " x its neighbours; excluded"});
+    } else {
+      used.push_back(1);
     }
+    starts.push_back(kept[i + 1]);
   }
+  kept = std::move(starts);
+  revs->used = std::move(used);
+  count = static_cast<int>(revs->used.size());
+  periods.resize(count);
+  for (int i = 0; i < count; ++i) periods[i] = kept[i + 1] - kept[i];
   for (int i = 0; i < count; ++i) {
     if (!revs->used[i]) continue;
     const double rpm = 60.0 / periods[i];

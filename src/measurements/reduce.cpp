@@ -197,8 +197,29 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
              " but the sweep direction is 'down'";
     return false;
   }
-  std::map<long, std::vector<int>> bins;  // bin key -> record revolutions in time order
-  for (int i = 0; i < N; ++i) bins[std::lround(speed[i] / options.bin_rpm)].push_back(i);
+  // A bin is a run of consecutive revolutions (no excluded one inside) with the same key, so that
+  // a model can replay exactly those revolutions. A key met in several runs (an excluded
+  // revolution mid-bin, a speed that comes back) keeps its longest run.
+  std::map<long, std::vector<int>> bins;  // bin key -> record revolutions, consecutive
+  int split = 0;
+  for (int i = 0; i < N;) {
+    const long key = std::lround(speed[i] / options.bin_rpm);
+    int j = i + 1;
+    while (j < N && std::lround(speed[j] / options.bin_rpm) == key &&
+           tracked.rev_index[j] == tracked.rev_index[j - 1] + 1)
+      ++j;
+    std::vector<int>& run = bins[key];
+    if (!run.empty()) ++split;
+    if (j - i > static_cast<int>(run.size())) {
+      run.resize(j - i);
+      for (int k = i; k < j; ++k) run[k - i] = k;
+    }
+    i = j;
+  }
+  if (split > 0)
+    out->notes.push_back(std::to_string(split) + " speed bin" + (split == 1 ? " was" : "s were") +
+                         " met in more than one run of revolutions (an excluded revolution, a " +
+                         "speed that came back); the longest run was used");
 
   // Probe noise: the second difference from revolution to revolution at equal shaft angle
   // cancels the sweep's slow drift; its robust scatter over sqrt(6) is the noise rms.
@@ -207,7 +228,6 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
     std::vector<double> d2;
     for (std::size_t k = 2; k < list.size(); ++k) {
       const int a = list[k - 2], b = list[k - 1], c = list[k];
-      if (tracked.rev_index[c] - tracked.rev_index[a] != 2) continue;  // not consecutive
       for (const std::vector<double>* ch : {&rec.x, &rec.y})
         for (int j = 0; j < S; j += 2)
           d2.push_back(std::fabs((*ch)[c * S + j] - 2.0 * (*ch)[b * S + j] + (*ch)[a * S + j]));
@@ -251,6 +271,8 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
       bin.rpm.push_back(rec.rpm[i]);
     }
     out->bins.push_back(ExtractFeatures(bin, fopt));
+    out->first_rev.push_back(tracked.rev_index[list.front()]);
+    out->rev_count.push_back(static_cast<int>(list.size()));
   };
   if (direction == SweepDirection::kUp)
     for (auto it = bins.begin(); it != bins.end(); ++it) reduce_bin(it->second);

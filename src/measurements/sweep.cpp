@@ -80,6 +80,16 @@ ReducedTable MakeReducedTable(const std::vector<Features>& bins) {
   return table;
 }
 
+void AddRevolutionSpans(const std::vector<int>& first_rev, const std::vector<int>& bin_revs,
+                        ReducedTable* table) {
+  ReducedColumn first{"first_rev", "1", "index of the bin's first revolution in revolutions/start_s",
+                      true, {first_rev.begin(), first_rev.end()}};
+  ReducedColumn count{"bin_revs", "1", "consecutive revolutions in the bin (n_revs of them in the DFT)",
+                      true, {bin_revs.begin(), bin_revs.end()}};
+  table->columns.push_back(std::move(first));
+  table->columns.push_back(std::move(count));
+}
+
 bool FeaturesFromTable(const ReducedTable& table, std::vector<Features>* bins,
                        std::string* error) {
   const std::size_t rows = table.rows();

@@ -58,12 +58,17 @@ bool OrderTrack(const RawRecord& raw, const Revolutions& revs, const ReduceOptio
 
 struct ReducedSweep {
   std::vector<Features> bins;      // in sweep order (up: rising speed; down: falling)
+  // Each bin is the revolutions [first_rev, first_rev + rev_count) of the Revolutions (all used),
+  // so that a simulation can replay exactly them (RevolutionBins in simulate/sweep.h).
+  std::vector<int> first_rev, rev_count;
   std::vector<std::string> notes;  // what the reduction did or could not do
   double noise_estimate_m = 0.0;   // rev-to-rev scatter, m rms (0 when not estimable)
 };
 
-// Bins an order-tracked record by speed and extracts features per bin. The record's overall
-// speed trend must match the direction (an up sweep labelled down is an error).
+// Bins an order-tracked record by speed and extracts features per bin. A bin is a run of
+// consecutive revolutions whose smoothed speed rounds to the same multiple of bin_rpm; a speed
+// met in several runs keeps its longest. The record's overall speed trend must match the
+// direction (an up sweep labelled down is an error).
 bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
                    const ReduceOptions& options, ReducedSweep* out, std::string* error);
 

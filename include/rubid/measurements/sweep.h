@@ -40,6 +40,10 @@ struct ReducedTable {
 // amp_3x_x_um, amp_3x_y_um, amp_half_x_um, amp_half_y_um, amp_third_x_um, amp_third_y_um, period.
 // Phases are unwrapped along the sweep (they may leave [0, 360)).
 ReducedTable MakeReducedTable(const std::vector<Features>& bins);
+// Adds the columns first_rev and bin_revs: each bin is the revolutions
+// [first_rev, first_rev + bin_revs) of the sweep's revolutions/start_s (a reduction from raw).
+void AddRevolutionSpans(const std::vector<int>& first_rev, const std::vector<int>& bin_revs,
+                        ReducedTable* table);
 // Back to features (SI, phases wrapped into [0, 360)). Fails naming a missing column.
 bool FeaturesFromTable(const ReducedTable& table, std::vector<Features>* bins, std::string* error);
 
