@@ -9,6 +9,7 @@ void RegisterSimulate(CLI::App& app);
 void RegisterSweep(CLI::App& app);
 void RegisterImport(CLI::App& app);
 void RegisterInfo(CLI::App& app);
+void RegisterSynth(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   rubid::cli::RegisterSweep(app);
   rubid::cli::RegisterImport(app);
   rubid::cli::RegisterInfo(app);
+  rubid::cli::RegisterSynth(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -116,12 +116,24 @@ std::string DescribeSweep(const Sweep& sw, bool verbose) {
     << (sw.raw_samples > 0 ? std::to_string(sw.raw_samples) + " samples" : std::string("none"))
     << "\n";
   if (!in.synthesis.empty()) {
-    s << "  synthesised with:";
+    // name=value pairs, wrapped; the command that made it on a line of its own.
+    std::string line = "  synthesised with:", command;
     for (const NamedValue& nv : in.synthesis) {
-      s << " " << nv.name << "=";
-      std::visit([&](const auto& v) { s << v; }, nv.value);
+      std::ostringstream v;
+      std::visit([&](const auto& x) { v << x; }, nv.value);
+      if (nv.name == "command") {
+        command = v.str();
+        continue;
+      }
+      const std::string item = " " + nv.name + "=" + v.str();
+      if (line.size() + item.size() > 100) {
+        s << line << "\n";
+        line = "   ";
+      }
+      line += item;
     }
-    s << "\n";
+    s << line << "\n";
+    if (!command.empty()) s << "  made by: " << command << "\n";
   }
   const std::size_t shown = std::min<std::size_t>(in.findings.size(), 12);
   for (std::size_t i = 0; i < shown; ++i) s << "  - " << in.findings[i] << "\n";

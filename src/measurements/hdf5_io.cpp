@@ -115,6 +115,7 @@ void Handle::Close(const std::string& what) {
 Handle CreateGroup(hid_t parent, const std::string& name) {
   Handle gcpl = Check(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, "property list");
   H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+  H5Pset_attr_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
   return Check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                "creating group " + name);
 }
@@ -198,8 +199,16 @@ std::vector<std::string> AttrNames(hid_t obj) {
     static_cast<std::vector<std::string>*>(data)->push_back(name);
     return 0;
   };
+  // In writing order where the group tracks it, else by name.
+  H5_index_t index = H5_INDEX_NAME;
+  if (H5Iget_type(obj) == H5I_GROUP) {
+    Handle gcpl = Check(H5Gget_create_plist(obj), H5Pclose, "group property list");
+    unsigned order = 0;
+    H5Pget_attr_creation_order(gcpl.get(), &order);
+    if (order & H5P_CRT_ORDER_INDEXED) index = H5_INDEX_CRT_ORDER;
+  }
   hsize_t idx = 0;
-  CheckStatus(H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_INC, &idx, collect, &names), "attributes");
+  CheckStatus(H5Aiterate2(obj, index, H5_ITER_INC, &idx, collect, &names), "attributes");
   return names;
 }
 

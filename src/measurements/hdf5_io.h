@@ -44,7 +44,8 @@ class Handle {
   herr_t (*close_)(hid_t) = nullptr;
 };
 
-// Groups are created with link creation order tracked, so readers list them in writing order.
+// Groups are created with link and attribute creation order tracked, so readers list them in
+// writing order.
 Handle CreateGroup(hid_t parent, const std::string& name);
 Handle OpenGroup(hid_t parent, const std::string& name);  // throws if missing
 bool Exists(hid_t parent, const std::string& name);

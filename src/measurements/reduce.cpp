@@ -222,7 +222,7 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
                          "speed that came back); the longest run was used");
 
   // Probe noise: the second difference from revolution to revolution at equal shaft angle
-  // cancels the sweep's slow drift; its robust scatter over sqrt(6) is the noise rms.
+  // cancels the sweep's slow drift; its robust scatter over sqrt(6) is the noise rms (per bin).
   std::vector<double> sigma_bins;
   for (const auto& [key, list] : bins) {
     std::vector<double> d2;
@@ -234,7 +234,12 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
     }
     if (d2.size() >= 16) sigma_bins.push_back(1.4826 * MedianOf(std::move(d2)) / std::sqrt(6.0));
   }
-  out->noise_estimate_m = MedianOf(sigma_bins);
+  // Bins where the motion itself varies from revolution to revolution (rub, transients after a
+  // jump) overstate the noise; the calmest fifth of the bins does not.
+  if (!sigma_bins.empty()) {
+    std::sort(sigma_bins.begin(), sigma_bins.end());
+    out->noise_estimate_m = sigma_bins[sigma_bins.size() / 5];
+  }
 
   SynchronousRecord compensated;  // a copy only when compensating
   const SynchronousRecord& use = options.slow_roll == SlowRoll::kOff ? rec : compensated;

@@ -62,7 +62,10 @@ struct ReducedSweep {
   // so that a simulation can replay exactly them (RevolutionBins in simulate/sweep.h).
   std::vector<int> first_rev, rev_count;
   std::vector<std::string> notes;  // what the reduction did or could not do
-  double noise_estimate_m = 0.0;   // rev-to-rev scatter, m rms (0 when not estimable)
+  // Probe noise, m rms (0 when not estimable): the robust scatter of the second difference from
+  // revolution to revolution at equal shaft angle, over sqrt(6); the 20th percentile over bins,
+  // since bins whose motion is not periodic overstate it.
+  double noise_estimate_m = 0.0;
 };
 
 // Bins an order-tracked record by speed and extracts features per bin. A bin is a run of
