@@ -86,8 +86,18 @@ void SpeedProfile::Build(std::vector<double> t, std::vector<double> w) {
 }
 
 int SpeedProfile::Segment(double t) const {
+  const int n = static_cast<int>(t_.size());
+  const int h = hint_.load(std::memory_order_relaxed);
+  for (int i = h; i <= h + 1 && i < n; ++i) {  // the hinted segment or the next
+    if (t_[i] <= t && (i + 1 == n || t < t_[i + 1])) {
+      if (i != h) hint_.store(i, std::memory_order_relaxed);
+      return i;
+    }
+  }
   const auto it = std::upper_bound(t_.begin(), t_.end(), t);
-  return it == t_.begin() ? 0 : static_cast<int>(it - t_.begin()) - 1;
+  const int i = it == t_.begin() ? 0 : static_cast<int>(it - t_.begin()) - 1;
+  hint_.store(i, std::memory_order_relaxed);
+  return i;
 }
 
 double SpeedProfile::Omega(double t) const {

@@ -137,8 +137,10 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         return;
       }
     }
-    const T hspan = tb - ta;
-    const T u = ValueOf(hspan) > 0 ? T((T(ts) - ta) / hspan) : T(0.0);
+    // Step times carry no derivatives (they are reset to plain values after each event), so the
+    // interpolation weights are plain numbers.
+    const double hspan = ValueOf(tb) - ValueOf(ta);
+    const double u = hspan > 0 ? (ts - ValueOf(ta)) / hspan : 0.0;
     QuinticHermite(sa.x, sa.vx, fa.vx, sb.x, sb.vx, fb.vx, hspan, u, &out.x, &out.vx);
     QuinticHermite(sa.y, sa.vy, fa.vy, sb.y, sb.vy, fb.vy, hspan, u, &out.y, &out.vy);
     out.theta = T(profile.Theta(ts));
@@ -381,8 +383,14 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       const StateT<T> fe = Derivative(model, mode, Kinematics(profile, te), se);
       ++stats.rhs;
       const double tev = ValueOf(te);
-      for (; sample_it != sample_times.end() && *sample_it <= tev; ++sample_it) {
-        if (samples) emit(*sample_it, t, s, f, te, se, fe, flow);
+      if (samples && sample_it != sample_times.end() && *sample_it <= tev) {
+        // Interpolate toward the pre-event state at the fixed time value(t_e) (weights are plain).
+        const T lag = te - T(tev);
+        const StateT<T> sf{se.x - fe.x * lag, se.y - fe.y * lag, se.vx - fe.vx * lag,
+                           se.vy - fe.vy * lag};
+        for (; sample_it != sample_times.end() && *sample_it <= tev; ++sample_it) {
+          emit(*sample_it, t, s, f, T(tev), sf, fe, flow);
+        }
       }
       t = te;
       s = se;

@@ -2,6 +2,7 @@
 // Every profile is a piecewise-linear omega(t) with knots; past the last knot the speed holds.
 #pragma once
 
+#include <atomic>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -54,6 +55,19 @@ class SpeedProfile {
   // omega at the start of segment i, its slope, and theta at knot i; a piecewise-constant
   // profile has slope 0 everywhere and a jump of omega at each knot.
   std::vector<double> t_, w_, theta_, slope_;
+  // The last segment found: an integrator asks about nearby times, so this saves the search.
+  // Relaxed atomic: a profile may be read from several threads; a stale hint only costs a search.
+  mutable std::atomic<int> hint_{0};
+
+ public:
+  SpeedProfile() = default;
+  SpeedProfile(const SpeedProfile& o)
+      : t_(o.t_), w_(o.w_), theta_(o.theta_), slope_(o.slope_), hint_(0) {}
+  SpeedProfile& operator=(const SpeedProfile& o) {
+    t_ = o.t_; w_ = o.w_; theta_ = o.theta_; slope_ = o.slope_;
+    hint_.store(0, std::memory_order_relaxed);
+    return *this;
+  }
 };
 
 }  // namespace rubid
