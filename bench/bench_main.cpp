@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "bench_common.h"
 
 namespace rubid::bench {
@@ -23,9 +25,22 @@ namespace {
 
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
+  // Counters as columns; colour only on a terminal (the table is often redirected to a file).
+  CollectingReporter()
+      : ConsoleReporter(isatty(fileno(stdout)) ? OO_ColorTabular : OO_Tabular) {}
+  // With --benchmark_repetitions the table uses each benchmark's median (time and counters).
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& r : runs) {
-      if (r.run_type == Run::RT_Iteration) runs_.push_back(r);
+      const std::string name = r.run_name.str();
+      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      if (r.run_type != Run::RT_Iteration && !median) continue;
+      auto it = index_.find(name);
+      if (it == index_.end()) {
+        index_[name] = runs_.size();
+        runs_.push_back(r);
+      } else if (median) {
+        runs_[it->second] = r;
+      }
     }
     ConsoleReporter::ReportRuns(runs);
   }
@@ -33,6 +48,7 @@ class CollectingReporter : public benchmark::ConsoleReporter {
 
  private:
   std::vector<Run> runs_;
+  std::map<std::string, size_t> index_;
 };
 
 double Counter(const benchmark::BenchmarkReporter::Run& r, const char* name, double dflt = NAN) {
@@ -52,7 +68,7 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   std::vector<std::string> order;
   int errors = 0;
   for (const auto& r : runs) {
-    const std::string name = r.benchmark_name();
+    const std::string name = r.run_name.str();
     if (r.error_occurred) {
       ++errors;
       std::printf("ERROR %s: %s\n", name.c_str(), r.error_message.c_str());
@@ -72,11 +88,11 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   for (const auto& g : order) {
     const benchmark::BenchmarkReporter::Run* base = nullptr;
     for (const auto* r : groups[g]) {
-      if (r->benchmark_name() == g + "/rubid") base = r;
+      if (r->run_name.str() == g + "/rubid") base = r;
     }
     double best_cvode = 0, rk4 = 0;
     for (const auto* r : groups[g]) {
-      const std::string who = r->benchmark_name().substr(g.size() + 1);
+      const std::string who = r->run_name.str().substr(g.size() + 1);
       const double t = Seconds(*r, false);
       const double ratio = base ? t / Seconds(*base, false) : NAN;
       std::printf("%-18s %-18s %12.0f %12.4g %9.2f %11.2e %11.2e %6.0f %8.0f\n", g.c_str(),
@@ -100,7 +116,7 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   // Scaling of rubid: time per unit at each size.
   std::printf("\nrubid's cost against size (time per unit should stay flat if linear):\n");
   for (const auto& r : runs) {
-    const std::string name = r.benchmark_name();
+    const std::string name = r.run_name.str();
     if (r.error_occurred || name.rfind("Scale/", 0) != 0) continue;
     const bool wall = name.find("sweeps") != std::string::npos;
     std::printf("  %-40s %10.4g s/iter (%s)  %10.0f revs_per_s\n", name.c_str(), Seconds(r, wall),

@@ -67,6 +67,7 @@ void BM_OneRevRubid(benchmark::State& state, double db) {
   }
   SetCounters(state, 1.0, stats.steps, stats.rhs, stats.events);
   state.counters["pp_err"] = RelPkPkDiff(f, ref);
+  state.counters["pp_err_med"] = state.counters["pp_err"];  // one revolution: one point
 }
 
 void BM_OneRevBaseline(benchmark::State& state, std::string name, double db) {
@@ -93,6 +94,7 @@ void BM_OneRevBaseline(benchmark::State& state, std::string name, double db) {
   }
   SetCounters(state, 1.0, stats.steps, stats.rhs, stats.events);
   state.counters["pp_err"] = RelPkPkDiff(f, ref);
+  state.counters["pp_err_med"] = state.counters["pp_err"];  // one revolution: one point
 }
 
 // Run-up 1000 -> 2200 rpm at 20 rpm/s from the linear steady state, 100 settling revolutions.

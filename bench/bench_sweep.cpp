@@ -77,12 +77,12 @@ void RegisterSweepBenchmarks(bool full) {
       auto* b = benchmark::RegisterBenchmark(("Sweep/" + s.name + "/rubid").c_str(),
                                              BM_SweepRubid, s);
       b->Unit(benchmark::kMillisecond);
-      if (f) b->Iterations(1);
+      if (f) b->Iterations(1)->Repetitions(1);
       for (const auto& cfg : Baselines()) {
         auto* bb = benchmark::RegisterBenchmark(("Sweep/" + s.name + "/" + cfg.name).c_str(),
                                                 BM_SweepBaseline, s, cfg.name);
         bb->Unit(benchmark::kMillisecond);
-        if (f) bb->Iterations(1);
+        if (f) bb->Iterations(1)->Repetitions(1);
       }
     }
   }
