@@ -68,7 +68,7 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   std::vector<std::string> order;
   int errors = 0;
   for (const auto& r : runs) {
-    const std::string name = r.run_name.str();
+    const std::string name = r.run_name.function_name;
     if (r.error_occurred) {
       ++errors;
       std::printf("ERROR %s: %s\n", name.c_str(), r.error_message.c_str());
@@ -88,11 +88,11 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   for (const auto& g : order) {
     const benchmark::BenchmarkReporter::Run* base = nullptr;
     for (const auto* r : groups[g]) {
-      if (r->run_name.str() == g + "/rubid") base = r;
+      if (r->run_name.function_name == g + "/rubid") base = r;
     }
     double best_cvode = 0, rk4 = 0;
     for (const auto* r : groups[g]) {
-      const std::string who = r->run_name.str().substr(g.size() + 1);
+      const std::string who = r->run_name.function_name.substr(g.size() + 1);
       const double t = Seconds(*r, false);
       const double ratio = base ? t / Seconds(*base, false) : NAN;
       std::printf("%-18s %-18s %12.0f %12.4g %9.2f %11.2e %11.2e %6.0f %8.0f\n", g.c_str(),
@@ -116,7 +116,7 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   // Scaling of rubid: time per unit at each size.
   std::printf("\nrubid's cost against size (time per unit should stay flat if linear):\n");
   for (const auto& r : runs) {
-    const std::string name = r.run_name.str();
+    const std::string name = r.run_name.function_name + "/" + r.run_name.args;
     if (r.error_occurred || name.rfind("Scale/", 0) != 0) continue;
     const bool wall = name.find("sweeps") != std::string::npos;
     std::printf("  %-40s %10.4g s/iter (%s)  %10.0f revs_per_s\n", name.c_str(), Seconds(r, wall),
@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
   RegisterSweepBenchmarks(full);
   CollectingReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  const int errors = PrintTable(reporter.runs());
+  const int errors = reporter.runs().empty() ? 0 : PrintTable(reporter.runs());
   benchmark::Shutdown();
   return errors > 0 ? 1 : 0;
 }

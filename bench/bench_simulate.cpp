@@ -147,19 +147,21 @@ void BM_RunUpRubid(benchmark::State& state, double db) {
   state.counters["untrusted"] = e.untrusted;
 }
 
-// Scaling: N revolutions at 1600 rpm in contact (db = 0), unsampled.
+// Scaling: N revolutions at a speed (db = 0), unsampled: 1600 rpm rubs once a revolution,
+// 1000 rpm runs free (the cost of a revolution depends on the regime).
 void BM_ScaleRevs(benchmark::State& state) {
   const int revs = static_cast<int>(state.range(0));
+  const double rpm = static_cast<double>(state.range(1));
   const Model m = SweepModel(0.0);
-  const Phase start = SettledPhase(m, kOneRevRpm);
+  const Phase start = SettledPhase(m, rpm);
   IntegratorOptions o;
   o.rtol = kRubidRtol;
   SimulationStats stats;
   std::vector<Sample>* no_samples = nullptr;
   for (auto _ : state) {
     Phase phase = start;
-    const SimulationStatus st = Advance(m, SpeedProfile::Constant(kOneRevRpm), o, &phase,
-                                        revs * 60.0 / kOneRevRpm, {}, no_samples, &stats);
+    const SimulationStatus st = Advance(m, SpeedProfile::Constant(rpm), o, &phase,
+                                        revs * 60.0 / rpm, {}, no_samples, &stats);
     if (!st.ok) {
       state.SkipWithError(st.message.c_str());
       return;
@@ -234,7 +236,8 @@ void RegisterSimulateBenchmarks() {
         ->Unit(benchmark::kMillisecond);
   }
   benchmark::RegisterBenchmark("Scale/revs/rubid", BM_ScaleRevs)
-      ->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+      ->Args({10, 1600})->Args({100, 1600})->Args({1000, 1600})->Args({100, 1000})
+      ->ArgNames({"revs", "rpm"})->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("Scale/speeds/rubid", BM_ScaleSpeeds)
       ->Arg(13)->Arg(25)->Arg(61)->Arg(121)->Unit(benchmark::kMillisecond);
   // Wall time: the work runs in worker threads.
