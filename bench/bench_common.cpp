@@ -145,7 +145,8 @@ Phase SettledPhase(const Model& model, double rpm, int revs) {
 Tolerances BaselineTolerances(const std::string& name) {
   // Chosen with --rubid_calibrate on the quick sweeps (docs/performance.md): the loosest rtol of
   // 1e-9 ... 1e-12 whose median pk-pk error is no larger than rubid's at rtol 1e-9 and whose
-  // max is within 10x of rubid's, at db = 0 and 30 um (BDF reaches neither: its tightest).
+  // max is within 10x of rubid's, at db = 0 and 30 um (BDF misses rubid's median at db = 0
+  // even at 1e-12: it runs at that, its tightest).
   Tolerances t;
   if (name.rfind("gsl_rk8pd", 0) == 0) {
     t.rtol = 1e-10;

@@ -4,11 +4,10 @@
 //   rubid_bench [--rubid_full] [--rubid_calibrate] [Google Benchmark flags]
 //     --rubid_full       also the full 10-rpm sweeps (once each; a few minutes in all)
 //     --rubid_calibrate  instead of benchmarking: pk-pk error and time of every integrator at
-//                        several tolerances on the quick sweeps (how the baselines' were chosen)
+//                        several tolerances on the quick sweeps (how the baselines' tolerances were chosen)
 #include <benchmark/benchmark.h>
 #include <gsl/gsl_errno.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -114,10 +113,14 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
     }
   }
   // Scaling of rubid: time per unit at each size.
-  std::printf("\nrubid's cost against size (time per unit should stay flat if linear):\n");
+  bool header = false;
   for (const auto& r : runs) {
     const std::string name = r.run_name.function_name + "/" + r.run_name.args;
     if (r.error_occurred || name.rfind("Scale/", 0) != 0) continue;
+    if (!header) {
+      std::printf("\nrubid's cost against size (time per unit should stay flat if linear):\n");
+      header = true;
+    }
     const bool wall = name.find("sweeps") != std::string::npos;
     std::printf("  %-40s %10.4g s/iter (%s)  %10.0f revs_per_s\n", name.c_str(), Seconds(r, wall),
                 wall ? "wall" : "cpu", Counter(r, "revs_per_s"));
