@@ -40,8 +40,9 @@ State StartOf(const Scenario& s) {
 }
 
 SimulationStatus RubidSweep(const Scenario& s, double rtol, std::vector<Features>* out,
-                            SimulationStats* stats) {
+                            SimulationStats* stats, bool closed_form) {
   SweepOptions o;
+  o.integrator.closed_form = closed_form;
   o.settle_revs = s.settle_revs;
   o.measure_revs = s.measure_revs;
   o.samples_per_rev = s.samples_per_rev;
@@ -75,9 +76,12 @@ const Reference& ReferenceSweep(const Scenario& s) {
   static std::map<std::string, Reference> cache;
   auto it = cache.find(s.name);
   if (it != cache.end()) return it->second;
+  // Two independent paths: the numerical integrator at rtol 1e-12 is the reference, trusted
+  // where the closed form (exact between events) agrees with it — at a non-periodic speed
+  // rounding alone picks the attractor.
   std::vector<Features> tight, tighter;
-  SimulationStatus st = RubidSweep(s, kReferenceRtol, &tight);
-  if (st.ok) st = RubidSweep(s, kReferenceRtol / 10, &tighter);
+  SimulationStatus st = RubidSweep(s, kReferenceRtol, &tight, nullptr, /*closed_form=*/false);
+  if (st.ok) st = RubidSweep(s, kReferenceRtol / 10, &tighter, nullptr, /*closed_form=*/true);
   if (!st.ok) throw std::runtime_error("reference sweep " + s.name + ": " + st.message);
   return cache.emplace(s.name, MakeReference(std::move(tight), tighter)).first->second;
 }

@@ -37,7 +37,7 @@ State StartOf(const Scenario& s);
 
 // rubid's stepped sweep of a scenario (SteppedSweep from StartOf), features per speed.
 SimulationStatus RubidSweep(const Scenario& s, double rtol, std::vector<Features>* out,
-                            SimulationStats* stats = nullptr);
+                            SimulationStats* stats = nullptr, bool closed_form = true);
 
 // A reference: rubid at rtol 1e-12, and which of its points to trust. Where a sweep has passed a
 // chaotic hold, or sits near the boundary of two attractors' basins, pk-pk depends on rounding

@@ -80,7 +80,7 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
   }
   std::printf("\nTime of each integrator / time of rubid (CPU time, same binary, same run);\n"
               "pk-pk error: max (median) over speeds of |pp - pp_ref| / pp_ref, x and y, against\n"
-              "rubid at rtol 1e-12, at the speeds where rubid at 1e-12 and 1e-13 agree to 1e-8;\n"
+              "rubid numerical at rtol 1e-12, at the speeds where rubid's closed form agrees with it to 1e-8;\n"
               "flips: such speeds off by more than 1e-3 (another branch).\n\n");
   std::printf("%-18s %-18s %12s %12s %9s %11s %11s %6s %8s\n", "scenario", "integrator",
               "revs_per_s", "time_s", "ratio", "pp_err_max", "pp_err_med", "flips", "rhs/rev");

@@ -44,6 +44,10 @@ bool LinearFlow::Build(const Model& p, const Mode& mode) {
   const double cond = V_.cwiseAbs().rowwise().sum().maxCoeff() *
                       Vinv_.cwiseAbs().rowwise().sum().maxCoeff();
   if (!(cond < 1e8)) return false;
+  for (int i = 0; i < 4; ++i) {
+    conj_with_prev_[i] = i > 0 && !conj_with_prev_[i - 1] && lambda_(i).imag() != 0 &&
+                         lambda_(i) == std::conj(lambda_(i - 1));
+  }
   double fastest = 0;
   for (int i = 0; i < 4; ++i) fastest = std::max(fastest, std::abs(lambda_(i)));
   max_step_ = fastest > 0 ? 2.0 * 3.14159265358979323846 / fastest / 8.0 : HUGE_VAL;
@@ -64,14 +68,53 @@ Eigen::Vector4d LinearFlow::Particular(double theta) const {
 
 void LinearFlow::Start(const State& s0, double theta0) {
   theta0_ = theta0;
+  last_tau_ = -1;
+  last_delta_ = 0;
   const Eigen::Vector4d z0(s0.x, s0.y, s0.vx, s0.vy);
   c_ = Vinv_ * (z0 - Particular(theta0)).cast<std::complex<double>>();
 }
 
+void LinearFlow::ExpLambda(double tau, Eigen::Vector4cd* e) const {
+  // Eigenvalues of a real matrix come in conjugate pairs: one exp serves both.
+  for (int i = 0; i < 4; ++i) {
+    if (i > 0 && conj_with_prev_[i]) {
+      (*e)(i) = std::conj((*e)(i - 1));
+    } else {
+      (*e)(i) = std::exp(lambda_(i) * tau);
+    }
+  }
+}
+
 State LinearFlow::At(double tau) const {
   Eigen::Vector4cd e;
-  for (int i = 0; i < 4; ++i) e(i) = std::exp(lambda_(i) * tau) * c_(i);
-  const Eigen::Vector4d z = Particular(theta0_ + omega_ * tau) + (V_ * e).real();
+  ExpLambda(tau, &e);
+  e = e.cwiseProduct(c_);
+  const std::complex<double> rot = std::polar(1.0, theta0_ + omega_ * tau + beta_);
+  const Eigen::Vector4d z = zc_ + (Z_ * rot).real() + (V_ * e).real();
+  return State{z(0), z(1), z(2), z(3)};
+}
+
+State LinearFlow::Sample(double tau) const {
+  const double delta = tau - last_tau_;
+  // Sample times carry rounding of ~1e-15 s (absolute times of seconds): spacings within 1e-14 s
+  // of the last one count as equal; the phase error that admits is below 1e-10 even in contact.
+  if (!(last_tau_ >= 0 && delta > 1e-9 && std::abs(delta - last_delta_) <= 1e-14)) {
+    if (last_tau_ >= 0 && delta > 1e-9) {  // remember this spacing for the next sample
+      ExpLambda(delta, &step_e_);
+      step_rot_ = std::polar(1.0, omega_ * delta);
+      last_delta_ = delta;
+    } else {
+      last_delta_ = 0;
+    }
+    ExpLambda(tau, &last_e_);
+    last_e_ = last_e_.cwiseProduct(c_);
+    last_rot_ = std::polar(1.0, theta0_ + omega_ * tau + beta_);
+  } else {
+    last_e_ = last_e_.cwiseProduct(step_e_);
+    last_rot_ *= step_rot_;
+  }
+  last_tau_ = tau;
+  const Eigen::Vector4d z = zc_ + (Z_ * last_rot_).real() + (V_ * last_e_).real();
   return State{z(0), z(1), z(2), z(3)};
 }
 

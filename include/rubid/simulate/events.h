@@ -68,6 +68,31 @@ T EventFunction(EventKind kind, const ModelT<T>& p, const Mode& mode, const Kine
   return T(0.0);
 }
 
+// Time derivative of EventFunction along the flow (f = state derivative), where it has a closed
+// form; NaN for the stick release, whose rate the caller takes by a difference in time.
+inline double EventRateAnalytic(EventKind kind, const Model& p, const Mode& mode,
+                                const KinematicsT<double>& kin, const State& s, const State& f) {
+  switch (kind) {
+    case EventKind::kContact:
+      return (p.law != ContactLaw::kRebound && mode.contact) ? -s.vy : s.vy;
+    case EventKind::kDeadband: {
+      const double g = 2.0 * (s.x * s.vx + s.y * s.vy);
+      return mode.outside_deadband ? -g : g;
+    }
+    case EventKind::kSlip: {
+      const double g = f.vx - kin.alpha * p.Rs;
+      return mode.slip_sign > 0 ? -g : g;
+    }
+    case EventKind::kHcSeparate: {
+      const double g = 1.5 * p.hc_alpha * f.vy;
+      return mode.hc_separated ? g : -g;
+    }
+    case EventKind::kRelease:
+      break;
+  }
+  return std::nan("");
+}
+
 // Handles an event at a state on the surface: switches the mode and projects the state exactly
 // onto the surface (so that the event just handled does not fire again at once).
 template <typename T>

@@ -27,9 +27,14 @@ class LinearFlow {
   // Starts a segment at state s0 and shaft angle theta0; At(tau) is the exact state tau later.
   void Start(const State& s0, double theta0);
   State At(double tau) const;
+  // The same for increasing sample times at a steady spacing: advances the last sample by the
+  // cached e^{lambda d} instead of calling exp again (rounding drift ~1e-16 per sample).
+  State Sample(double tau) const;
 
  private:
   Eigen::Vector4d Particular(double theta) const;
+  void ExpLambda(double tau, Eigen::Vector4cd* e) const;  // e^{lambda_i tau}
+  bool conj_with_prev_[4] = {false, false, false, false};
   Eigen::Matrix4d A_;
   Eigen::Vector4d zc_;        // constant particular solution -A^-1 b0
   Eigen::Vector4cd F_;        // complex forcing amplitude, per unit e^{i(theta+beta)}
@@ -38,6 +43,10 @@ class LinearFlow {
   Eigen::Vector4cd lambda_;
   Eigen::Vector4cd c_;        // V^-1 z_h(0) of the current segment
   double beta_ = 0, omega_ = 0, theta0_ = 0, max_step_ = 0;
+  // Sample()'s state: the last sample time, spacing, e^{lambda tau} c and rotation.
+  mutable double last_tau_ = -1, last_delta_ = 0;
+  mutable Eigen::Vector4cd last_e_, step_e_;
+  mutable std::complex<double> last_rot_, step_rot_;
 };
 
 }  // namespace rubid

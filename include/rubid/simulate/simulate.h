@@ -22,6 +22,7 @@ struct IntegratorOptions {
   // dead band) propagate in closed form (linear_flow.h); only switching times are searched.
   // Applies to the double path; derivatives (Jet) always integrate numerically.
   bool closed_form = true;
+  double closed_form_step_revs = 1.0 / 8;  // closed-form steps only detect events: at most this long
   bool IsValid(std::string* why) const;
 };
 

@@ -21,6 +21,8 @@ namespace detail {
 // its value is needed: it scales the implicit-function correction of the event time).
 inline double EventRate(EventKind kind, const Model& p, const Mode& mode,
                         const SpeedProfile& profile, double t, const State& s, const State& f) {
+  const double exact = EventRateAnalytic(kind, p, mode, Kinematics(profile, t), s, f);
+  if (!std::isnan(exact)) return exact;
   const double eps = 1e-6 * 2.0 * kPi / std::max(1.0, profile.Omega(t));
   auto h = [&](double dt) {
     return EventFunction(kind, p, mode, Kinematics(profile, t + dt), Axpy(s, dt, f));
@@ -127,7 +129,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     out.t = ts;
     if constexpr (std::is_same_v<T, double>) {
       if (exact) {  // the closed form is exact between the step's ends
-        const State z = exact->At(ts - ta);
+        const State z = exact->Sample(ts - ta);
         out.x = z.x;
         out.y = z.y;
         out.vx = z.vx;
@@ -239,7 +241,8 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     }
     // Step length: the controller's proposal (or the closed form's resolution), capped per
     // revolution, ending on knots and t_end.
-    const double hmax = opt.max_step_revs * 2 * kPi / omega;
+    const double hmax = (flow ? std::max(opt.max_step_revs, opt.closed_form_step_revs)
+                              : opt.max_step_revs) * 2 * kPi / omega;
     if (!(h > 0)) h = 0.05 * hmax;
     const double h_ctrl = h;  // the controller's proposal survives closed-form steps
     h = flow ? std::min(flow->max_step(), hmax) : std::min(h, hmax);
