@@ -6,6 +6,8 @@
 namespace rubid::cli {
 
 void RegisterSimulate(CLI::App& app);
+void RegisterReport(CLI::App& app);
+void RegisterCheck(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

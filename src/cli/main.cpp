@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(RUBID_VERSION));
   rubid::cli::RegisterSimulate(app);
+  rubid::cli::RegisterReport(app);
+  rubid::cli::RegisterCheck(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

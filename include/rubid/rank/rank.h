@@ -1,0 +1,94 @@
+// Model selection between contact laws fitted to the same data: weighted rms (the paper's
+// criterion), AIC, AICc and BIC for least squares with known sigma, Akaike weights, a verdict.
+//
+// The residuals of a fit are already divided by their sigma, so with Gaussian noise
+//   -2 log L = sum r^2 + const = 2 cost + const,
+// and, with k free parameters and n residuals (docs/ranking.md):
+//   AIC  = sum r^2 + 2k
+//   AICc = AIC + 2k(k+1)/(n-k-1)        (infinite when n <= k+1)
+//   BIC  = sum r^2 + k ln n
+// The constant is the same for every law fitted to the same residuals, so differences are exact.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace rubid {
+
+// One law's fit, as the ranking needs it.
+struct RankInput {
+  std::string law;                    // "piecewise", "rebound", ...
+  double cost = 0.0;                  // 0.5 * sum of squared weighted residuals, -
+  int n_residuals = 0;                // n, residuals in the cost
+  int n_parameters = 0;               // k, free parameters
+  double rms = 0.0;                   // weighted rms residual sqrt(sum r^2 / n), -
+  std::optional<double> heldout_rms;  // weighted rms on held-out sweeps, - (when configured)
+  bool converged = true;              // the best start's solver reported convergence
+};
+
+enum class RankCriterion {
+  kRms,         // weighted rms on the fitted data (the paper's criterion; the default)
+  kHeldoutRms,  // weighted rms on the held-out sweeps (every law must have one)
+  kAic,
+  kAicc,
+  kBic,
+};
+std::string_view CriterionName(RankCriterion c);  // "rms", "heldout_rms", "aic", "aicc", "bic"
+bool ParseCriterion(std::string_view text, RankCriterion* c);
+
+struct RankOptions {
+  RankCriterion criterion = RankCriterion::kRms;
+  // Two criterion values closer than this, relative to the larger, are a tie; ties are broken
+  // by AIC, then by fewer parameters, then by input order. -
+  double tie_tolerance = 1e-9;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct RankEntry {
+  std::string law;
+  int rank = 0;  // 1 = best; distinct ranks 1..N
+  double rms = 0.0;
+  std::optional<double> heldout_rms;
+  double aic = 0.0, aicc = 0.0, bic = 0.0;  // aicc may be +infinity (n <= k + 1)
+  double delta_aic = 0.0;                   // AIC - min AIC over the laws, >= 0
+  double delta_bic = 0.0;                   // BIC - min BIC over the laws, >= 0
+  double akaike_weight = 0.0;               // exp(-delta_aic/2) / sum, sums to 1 over the laws
+  int n_residuals = 0, n_parameters = 0;
+  bool converged = true;
+};
+
+struct Ranking {
+  RankCriterion criterion = RankCriterion::kRms;
+  std::vector<RankEntry> entries;  // in rank order
+  std::string best;                // law of entries[0]
+  std::string verdict;             // one line, see Verdict()
+};
+
+// Information criteria from the sum of squared weighted residuals (= 2 cost).
+double Aic(double sum_squares, int k);
+double Aicc(double sum_squares, int k, int n);  // +infinity when n - k - 1 <= 0
+double Bic(double sum_squares, int k, int n);
+
+// Strength of evidence for a difference in AIC (or BIC) between two laws (docs/ranking.md):
+// < 2 "inconclusive", < 6 "positive", < 10 "strong", otherwise "decisive".
+std::string_view EvidenceLabel(double delta);
+
+// Ranks the fits. Fails (saying which law and field) on an empty list, a duplicate law, a
+// negative or non-finite cost or rms, n_residuals < 1, n_parameters < 0, or a missing held-out
+// rms when ranking by it.
+bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ranking* ranking,
+              std::string* why);
+
+// One line saying which law explains the data best and how strongly, e.g.
+// "piecewise explains the data best: rms 1.02 vs rebound 3.40; AIC difference 310 — decisive".
+// Adds the held-out rms when there is one, says so when AIC or BIC prefer another law, and when
+// the best law's solver did not converge.
+std::string Verdict(const Ranking& ranking);
+
+// A number with three significant digits, without exponent below 1e6 ("1.02", "3.40", "310").
+std::string FormatSignificant(double value, int digits = 3);
+
+}  // namespace rubid

@@ -1,0 +1,98 @@
+// result.json as the report and the quality gate read it (docs/result-schema.md): the sweeps
+// that were fitted, and per contact law the estimates, the fit statistics and the fitted curves.
+// Values are SI, as in the file; the report converts to user units (user_units.h).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rubid/rank/rank.h"
+
+namespace rubid {
+
+struct ReportedParameter {
+  std::string name;                                  // "Kc", "mu", "e", ...
+  double value = 0.0;                                // SI
+  std::optional<double> std_error;                   // SI; absent when fixed or not estimable
+  std::optional<std::pair<double, double>> ci95;     // SI
+  std::string unit;                                  // SI unit as the file says ("N/m")
+  bool free = true;                                  // fitted (false: held at its value)
+  bool identifiable = true;
+  std::string reason;                                // why not identifiable (or a note)
+};
+
+// pk-pk against speed along one sweep, measured or fitted.
+struct SpeedCurve {
+  std::string sweep;
+  std::vector<double> speed_rpm, pp_x_um, pp_y_um;
+};
+
+// Orbit samples at one speed (one or more revolutions), measured or fitted.
+struct OrbitSamples {
+  std::string sweep;
+  double speed_rpm = 0.0;
+  std::vector<double> x_um, y_um;
+};
+
+struct SweepSummary {
+  std::string name;            // sweep name in the measurement store
+  std::string file;            // the store it came from
+  std::string direction;       // "up" or "down"
+  bool synthetic = false;      // made by rubid, not recorded on a rig
+  bool heldout = false;        // scored, not fitted
+  double clearance_m = 0.0;
+  double speed_min_rpm = 0.0, speed_max_rpm = 0.0;
+  int n_bins = 0;
+  std::optional<double> noise_m;  // probe noise, m rms
+  SpeedCurve measured;            // may be empty when the file carries no curves
+  std::vector<OrbitSamples> orbits;
+};
+
+struct StartsSummary {
+  int total = 0, converged = 0, failed = 0;
+};
+
+struct LawSummary {
+  std::string law;
+  std::vector<ReportedParameter> parameters;  // in file order
+  double cost = 0.0, rms = 0.0;
+  std::optional<double> heldout_rms;
+  int n_residuals = 0, n_parameters = 0;
+  bool converged = true;
+  bool fitted = true;  // false when every start failed (cost null)
+  StartsSummary starts;
+  std::vector<SpeedCurve> curves;     // one per sweep
+  std::vector<OrbitSamples> orbits;
+  // Correlation of the free parameters (empty when the file has none).
+  std::vector<std::string> correlation_names;
+  std::vector<std::vector<double>> correlation;
+
+  const ReportedParameter* Find(const std::string& name) const;
+  const SpeedCurve* CurveFor(const std::string& sweep) const;
+};
+
+struct FitSummary {
+  std::string source;         // the file it was read from
+  std::string rubid_version;  // of the program that fitted
+  // Fit settings flattened to "key" = "value" (nested keys joined with '.'), in file order.
+  std::vector<std::pair<std::string, std::string>> settings;
+  std::vector<SweepSummary> sweeps;
+  std::vector<LawSummary> laws;
+  RankCriterion ranked_by = RankCriterion::kRms;
+
+  const LawSummary* Find(const std::string& law) const;
+  bool AnySynthetic() const;
+};
+
+// Parses result.json text. Errors name the source and the field (e.g. "models[1] (rebound):
+// parameters.Kc.value: not a number"); arrays of one curve must have equal lengths.
+bool ParseFitSummary(const std::string& json_text, const std::string& source, FitSummary* result,
+                    std::string* error);
+bool ReadFitSummary(const std::string& path, FitSummary* result, std::string* error);
+
+// The ranking of the fitted laws (by the file's "ranked_by", default rms).
+bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* error);
+
+}  // namespace rubid

@@ -1,0 +1,51 @@
+// rubid report: rank the laws in DIR/result.json and rebuild DIR/report.html and DIR/report.md
+// from it, without refitting.
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+
+#include "commands.h"
+#include "rubid/rank/result_file.h"
+#include "rubid/report/report.h"
+
+namespace rubid::cli {
+
+void RegisterReport(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "report", "Rank the laws in DIR/result.json and (re)build DIR/report.html and DIR/report.md "
+                "(figures in DIR/plots/) without refitting");
+  struct Opts {
+    std::string result;
+    std::string gnuplot = "gnuplot";
+    std::string rank_by = "rms";
+    bool no_rank_update = false;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("result", o->result, "The fit's result.json (the report goes beside it)")
+      ->required();
+  cmd->add_option("--gnuplot", o->gnuplot, "gnuplot program (draws the figures)")->capture_default_str();
+  cmd->add_option("--rank-by", o->rank_by, "Ranking criterion: rms, heldout_rms, aic, aicc, bic")
+      ->capture_default_str();
+  cmd->add_flag("--no-rank-update", o->no_rank_update,
+                "Leave result.json as it is (rank in memory only)");
+  cmd->callback([o]() {
+    RankOptions rank;
+    if (!ParseCriterion(o->rank_by, &rank.criterion)) {
+      throw std::invalid_argument("--rank-by '" + o->rank_by + "': expected rms, heldout_rms, aic, aicc or bic");
+    }
+    std::string error;
+    Ranking ranking;
+    if (!o->no_rank_update && !RankResultFile(o->result, rank, &ranking, &error)) {
+      throw std::runtime_error(error);
+    }
+    ReportOptions options;
+    options.plots.gnuplot = o->gnuplot;
+    ReportFiles files;
+    if (!WriteReportForResultFile(o->result, options, &files, &error)) throw std::runtime_error(error);
+    if (!o->no_rank_update) std::cerr << "rubid report: " << ranking.verdict << "\n";
+    std::cerr << "rubid report: " << files.plots.size() << " figures -> " << files.markdown << "\n";
+    std::cout << files.html << "\n";
+  });
+}
+
+}  // namespace rubid::cli

@@ -1,0 +1,242 @@
+#include "rubid/rank/rank.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numeric>
+#include <set>
+
+namespace rubid {
+
+std::string_view CriterionName(RankCriterion c) {
+  switch (c) {
+    case RankCriterion::kRms: return "rms";
+    case RankCriterion::kHeldoutRms: return "heldout_rms";
+    case RankCriterion::kAic: return "aic";
+    case RankCriterion::kAicc: return "aicc";
+    case RankCriterion::kBic: return "bic";
+  }
+  return "?";
+}
+
+bool ParseCriterion(std::string_view text, RankCriterion* c) {
+  for (RankCriterion k : {RankCriterion::kRms, RankCriterion::kHeldoutRms, RankCriterion::kAic,
+                          RankCriterion::kAicc, RankCriterion::kBic}) {
+    if (text == CriterionName(k)) {
+      *c = k;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool RankOptions::IsValid(std::string* why) const {
+  if (!(tie_tolerance >= 0.0 && tie_tolerance < 1.0)) {
+    if (why) *why = "RankOptions.tie_tolerance must be in [0, 1), got " + std::to_string(tie_tolerance);
+    return false;
+  }
+  return true;
+}
+
+double Aic(double sum_squares, int k) { return sum_squares + 2.0 * k; }
+
+double Aicc(double sum_squares, int k, int n) {
+  const int dof = n - k - 1;
+  if (dof <= 0) return std::numeric_limits<double>::infinity();
+  return Aic(sum_squares, k) + 2.0 * k * (k + 1.0) / dof;
+}
+
+double Bic(double sum_squares, int k, int n) { return sum_squares + k * std::log(double(n)); }
+
+std::string_view EvidenceLabel(double delta) {
+  const double d = std::abs(delta);
+  if (d < 2.0) return "inconclusive";
+  if (d < 6.0) return "positive";
+  if (d < 10.0) return "strong";
+  return "decisive";
+}
+
+std::string FormatSignificant(double value, int digits) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char buf[64];
+  const double a = std::abs(value);
+  if (a == 0.0) return "0";
+  if (a >= 1e6 || a < 1e-4) {
+    std::snprintf(buf, sizeof buf, "%.*e", digits - 1, value);
+    return buf;
+  }
+  // Digits after the point so that `digits` significant digits show (none at or above 10^digits).
+  const int magnitude = static_cast<int>(std::floor(std::log10(a)));
+  int decimals = std::max(0, digits - 1 - magnitude);
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, value);
+  // Rounding may have added a digit (9.996 -> "10.00"); one fewer decimal then.
+  const double rounded = std::abs(std::strtod(buf, nullptr));
+  if (decimals > 0 && rounded > 0 && static_cast<int>(std::floor(std::log10(rounded))) > magnitude) {
+    std::snprintf(buf, sizeof buf, "%.*f", decimals - 1, value);
+  }
+  return buf;
+}
+
+namespace {
+
+double CriterionValue(const RankEntry& e, RankCriterion c) {
+  switch (c) {
+    case RankCriterion::kRms: return e.rms;
+    case RankCriterion::kHeldoutRms: return *e.heldout_rms;
+    case RankCriterion::kAic: return e.aic;
+    case RankCriterion::kAicc: return e.aicc;
+    case RankCriterion::kBic: return e.bic;
+  }
+  return e.rms;
+}
+
+bool Tied(double a, double b, double tol) {
+  if (a == b) return true;  // also equal infinities
+  if (!std::isfinite(a) || !std::isfinite(b)) return false;
+  return std::abs(a - b) <= tol * std::max(std::abs(a), std::abs(b));
+}
+
+bool CheckFit(const RankInput& f, std::size_t i, const RankOptions& options, std::string* why) {
+  const std::string who = "fit " + std::to_string(i) + " (law '" + f.law + "'): ";
+  auto fail = [&](const std::string& msg) {
+    if (why) *why = who + msg;
+    return false;
+  };
+  if (f.law.empty()) return fail("law name is empty");
+  if (!(std::isfinite(f.cost) && f.cost >= 0)) return fail("cost must be finite and >= 0, got " + std::to_string(f.cost));
+  if (!(std::isfinite(f.rms) && f.rms >= 0)) return fail("rms must be finite and >= 0, got " + std::to_string(f.rms));
+  if (f.n_residuals < 1) return fail("n_residuals must be >= 1, got " + std::to_string(f.n_residuals));
+  if (f.n_parameters < 0) return fail("n_parameters must be >= 0, got " + std::to_string(f.n_parameters));
+  if (f.heldout_rms && !(std::isfinite(*f.heldout_rms) && *f.heldout_rms >= 0)) {
+    return fail("heldout_rms must be finite and >= 0, got " + std::to_string(*f.heldout_rms));
+  }
+  if (options.criterion == RankCriterion::kHeldoutRms && !f.heldout_rms) {
+    return fail("no heldout_rms, but the ranking is by held-out rms");
+  }
+  return true;
+}
+
+}  // namespace
+
+bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ranking* ranking,
+              std::string* why) {
+  if (!options.IsValid(why)) return false;
+  if (fits.empty()) {
+    if (why) *why = "no fits to rank";
+    return false;
+  }
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < fits.size(); ++i) {
+    if (!CheckFit(fits[i], i, options, why)) return false;
+    if (!seen.insert(fits[i].law).second) {
+      if (why) *why = "law '" + fits[i].law + "' appears twice";
+      return false;
+    }
+  }
+  std::vector<RankEntry> entries;
+  for (const RankInput& f : fits) {
+    RankEntry e;
+    e.law = f.law;
+    e.rms = f.rms;
+    e.heldout_rms = f.heldout_rms;
+    const double ss = 2.0 * f.cost;
+    e.aic = Aic(ss, f.n_parameters);
+    e.aicc = Aicc(ss, f.n_parameters, f.n_residuals);
+    e.bic = Bic(ss, f.n_parameters, f.n_residuals);
+    e.n_residuals = f.n_residuals;
+    e.n_parameters = f.n_parameters;
+    e.converged = f.converged;
+    entries.push_back(e);
+  }
+  double min_aic = entries[0].aic, min_bic = entries[0].bic;
+  for (const auto& e : entries) {
+    min_aic = std::min(min_aic, e.aic);
+    min_bic = std::min(min_bic, e.bic);
+  }
+  double weight_sum = 0.0;
+  for (auto& e : entries) {
+    e.delta_aic = e.aic - min_aic;
+    e.delta_bic = e.bic - min_bic;
+    e.akaike_weight = std::exp(-0.5 * e.delta_aic);  // the best has weight 1 before normalising
+    weight_sum += e.akaike_weight;
+  }
+  for (auto& e : entries) e.akaike_weight /= weight_sum;
+
+  // Stable sort keeps input order as the last tie-break.
+  std::stable_sort(entries.begin(), entries.end(), [&](const RankEntry& a, const RankEntry& b) {
+    const double va = CriterionValue(a, options.criterion), vb = CriterionValue(b, options.criterion);
+    if (!Tied(va, vb, options.tie_tolerance)) return va < vb;
+    if (!Tied(a.aic, b.aic, options.tie_tolerance)) return a.aic < b.aic;
+    return a.n_parameters < b.n_parameters;
+  });
+  for (std::size_t i = 0; i < entries.size(); ++i) entries[i].rank = static_cast<int>(i) + 1;
+
+  ranking->criterion = options.criterion;
+  ranking->entries = std::move(entries);
+  ranking->best = ranking->entries.front().law;
+  ranking->verdict = Verdict(*ranking);
+  return true;
+}
+
+std::string Verdict(const Ranking& ranking) {
+  if (ranking.entries.empty()) return "no laws were fitted";
+  const RankEntry& best = ranking.entries[0];
+  const bool by_heldout = ranking.criterion == RankCriterion::kHeldoutRms;
+  std::string line;
+  if (ranking.entries.size() == 1) {
+    line = "only " + best.law + " was fitted: rms " + FormatSignificant(best.rms);
+    if (best.heldout_rms) line += ", held-out rms " + FormatSignificant(*best.heldout_rms);
+    line += " (nothing to compare with)";
+  } else {
+    const RankEntry& second = ranking.entries[1];
+    const std::string crit = std::string(CriterionName(ranking.criterion));
+    const bool tie = Tied(CriterionValue(best, ranking.criterion),
+                          CriterionValue(second, ranking.criterion), 1e-3);
+    if (tie) {
+      const char* on = !Tied(best.aic, second.aic, 1e-9)            ? "on AIC"
+                       : best.n_parameters < second.n_parameters ? "for fewer parameters"
+                                                                 : "by input order";
+      line = best.law + " and " + second.law + " fit equally well (" + crit + " " +
+             FormatSignificant(CriterionValue(best, ranking.criterion)) + " both); " + best.law +
+             " is ranked first " + on;
+    } else {
+      line = best.law + " explains the data best: ";
+      if (by_heldout) {
+        line += "held-out rms " + FormatSignificant(*best.heldout_rms) + " vs " + second.law + " " +
+                FormatSignificant(*second.heldout_rms) + "; rms " + FormatSignificant(best.rms) +
+                " vs " + FormatSignificant(second.rms);
+      } else if (ranking.criterion == RankCriterion::kRms) {
+        line += "rms " + FormatSignificant(best.rms) + " vs " + second.law + " " +
+                FormatSignificant(second.rms);
+        if (best.heldout_rms && second.heldout_rms) {
+          line += ", held-out rms " + FormatSignificant(*best.heldout_rms) + " vs " +
+                  FormatSignificant(*second.heldout_rms);
+        }
+      } else {
+        line += crit + " " + FormatSignificant(CriterionValue(best, ranking.criterion)) + " vs " +
+                second.law + " " + FormatSignificant(CriterionValue(second, ranking.criterion)) +
+                "; rms " + FormatSignificant(best.rms) + " vs " + FormatSignificant(second.rms);
+      }
+    }
+    // AIC difference between the first two, signed so that > 0 favours the first.
+    const double d_aic = second.aic - best.aic;
+    if (d_aic >= 0) {
+      line += "; AIC difference " + FormatSignificant(d_aic) + " — " +
+              std::string(EvidenceLabel(d_aic));
+    } else {
+      line += "; but AIC prefers " + second.law + " by " + FormatSignificant(-d_aic) + " — " +
+              std::string(EvidenceLabel(d_aic));
+    }
+    const double d_bic = second.bic - best.bic;
+    if ((d_bic < 0) != (d_aic < 0) && std::abs(d_bic) >= 2.0) {
+      line += d_bic < 0 ? "; BIC prefers " + second.law + " by " + FormatSignificant(-d_bic)
+                        : "; BIC prefers " + best.law + " by " + FormatSignificant(d_bic);
+    }
+  }
+  if (!best.converged) line += " (" + best.law + "'s solver did not converge)";
+  return line;
+}
+
+}  // namespace rubid

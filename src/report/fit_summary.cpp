@@ -1,0 +1,361 @@
+#include "rubid/report/fit_summary.h"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "rubid/util/atomic_write.h"
+
+namespace rubid {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+// Thrown with the field path; caught once in ParseFitSummary, which adds the source.
+struct FieldError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+[[noreturn]] void Fail(const std::string& where, const std::string& what) {
+  throw FieldError(where + ": " + what);
+}
+
+const json* Get(const json& obj, const char* key) {
+  auto it = obj.find(key);
+  return it == obj.end() || it->is_null() ? nullptr : &*it;
+}
+
+double Number(const json& obj, const char* key, const std::string& where) {
+  const json* v = Get(obj, key);
+  if (!v) Fail(where, std::string("\"") + key + "\" missing");
+  if (!v->is_number()) Fail(where + "." + key, "not a number");
+  return v->get<double>();
+}
+
+std::optional<double> OptNumber(const json& obj, const char* key, const std::string& where) {
+  if (!Get(obj, key)) return std::nullopt;
+  return Number(obj, key, where);
+}
+
+int Integer(const json& obj, const char* key, const std::string& where, int fallback) {
+  const json* v = Get(obj, key);
+  if (!v) return fallback;
+  if (!v->is_number_integer()) Fail(where + "." + key, "not an integer");
+  return v->get<int>();
+}
+
+std::string String(const json& obj, const char* key, const std::string& where,
+                   const std::string& fallback, bool required = false) {
+  const json* v = Get(obj, key);
+  if (!v) {
+    if (required) Fail(where, std::string("\"") + key + "\" missing");
+    return fallback;
+  }
+  if (!v->is_string()) Fail(where + "." + key, "not a string");
+  return v->get<std::string>();
+}
+
+bool Bool(const json& obj, const char* key, const std::string& where, bool fallback) {
+  const json* v = Get(obj, key);
+  if (!v) return fallback;
+  if (!v->is_boolean()) Fail(where + "." + key, "not true/false");
+  return v->get<bool>();
+}
+
+// null entries (a speed bin the simulation could not produce) become NaN: gnuplot skips them.
+std::vector<double> Numbers(const json& obj, const char* key, const std::string& where) {
+  std::vector<double> out;
+  const json* v = Get(obj, key);
+  if (!v) return out;
+  if (!v->is_array()) Fail(where + "." + key, "not an array");
+  for (std::size_t i = 0; i < v->size(); ++i) {
+    const json& x = (*v)[i];
+    if (x.is_null()) {
+      out.push_back(std::nan(""));
+    } else if (x.is_number()) {
+      out.push_back(x.get<double>());
+    } else {
+      Fail(where + "." + key + "[" + std::to_string(i) + "]", "not a number");
+    }
+  }
+  return out;
+}
+
+SpeedCurve ReadCurve(const json& c, const std::string& where, const std::string& sweep) {
+  if (!c.is_object()) Fail(where, "expected an object");
+  SpeedCurve curve;
+  curve.sweep = String(c, "sweep", where, sweep);
+  curve.speed_rpm = Numbers(c, "speed_rpm", where);
+  curve.pp_x_um = Numbers(c, "pp_x_um", where);
+  curve.pp_y_um = Numbers(c, "pp_y_um", where);
+  const std::size_t n = curve.speed_rpm.size();
+  if (curve.pp_x_um.size() != n || curve.pp_y_um.size() != n) {
+    Fail(where, "speed_rpm, pp_x_um and pp_y_um differ in length (" + std::to_string(n) + ", " +
+                    std::to_string(curve.pp_x_um.size()) + ", " +
+                    std::to_string(curve.pp_y_um.size()) + ")");
+  }
+  return curve;
+}
+
+OrbitSamples ReadOrbit(const json& o, const std::string& where, const std::string& sweep) {
+  if (!o.is_object()) Fail(where, "expected an object");
+  OrbitSamples orbit;
+  orbit.sweep = String(o, "sweep", where, sweep, sweep.empty());
+  orbit.speed_rpm = Number(o, "speed_rpm", where);
+  orbit.x_um = Numbers(o, "x_um", where);
+  orbit.y_um = Numbers(o, "y_um", where);
+  if (orbit.x_um.size() != orbit.y_um.size() || orbit.x_um.empty()) {
+    Fail(where, "x_um and y_um must be non-empty and of equal length");
+  }
+  return orbit;
+}
+
+const json* Array(const json& obj, const char* key, const std::string& where) {
+  const json* v = Get(obj, key);
+  if (v && !v->is_array()) Fail(where + "." + key, "not an array");
+  return v;
+}
+
+SweepSummary ReadSweep(const json& s, const std::string& where) {
+  if (!s.is_object()) Fail(where, "expected an object");
+  SweepSummary sw;
+  sw.name = String(s, "name", where, "", true);
+  sw.file = String(s, "file", where, "");
+  sw.direction = String(s, "direction", where, "up");
+  sw.synthetic = Bool(s, "synthetic", where, false);
+  sw.heldout = Bool(s, "heldout", where, false);
+  sw.clearance_m = Number(s, "clearance_m", where);
+  sw.noise_m = OptNumber(s, "noise_m", where);
+  if (const json* m = Get(s, "measured")) sw.measured = ReadCurve(*m, where + ".measured", sw.name);
+  sw.measured.sweep = sw.name;
+  const auto& speeds = sw.measured.speed_rpm;
+  sw.n_bins = Integer(s, "n_bins", where, static_cast<int>(speeds.size()));
+  double lo = speeds.empty() ? 0.0 : speeds.front(), hi = lo;
+  for (double v : speeds) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  sw.speed_min_rpm = OptNumber(s, "speed_min_rpm", where).value_or(lo);
+  sw.speed_max_rpm = OptNumber(s, "speed_max_rpm", where).value_or(hi);
+  if (const json* orbits = Array(s, "orbits", where)) {
+    for (std::size_t i = 0; i < orbits->size(); ++i) {
+      sw.orbits.push_back(ReadOrbit((*orbits)[i], where + ".orbits[" + std::to_string(i) + "]", sw.name));
+    }
+  }
+  return sw;
+}
+
+ReportedParameter ReadParameter(const std::string& name, const json& p, const std::string& where) {
+  ReportedParameter e;
+  e.name = name;
+  if (p.is_number()) {  // a bare value: a fixed parameter written compactly
+    e.value = p.get<double>();
+    e.free = false;
+    return e;
+  }
+  if (!p.is_object()) Fail(where, "expected an object or a number");
+  e.value = Number(p, "value", where);
+  e.std_error = OptNumber(p, "stderr", where);
+  if (const json* ci = Get(p, "ci95")) {
+    if (!ci->is_array() || ci->size() != 2 || !(*ci)[0].is_number() || !(*ci)[1].is_number()) {
+      Fail(where + ".ci95", "expected [lo, hi]");
+    }
+    e.ci95 = std::make_pair((*ci)[0].get<double>(), (*ci)[1].get<double>());
+  }
+  e.unit = String(p, "unit", where, "");
+  e.free = Bool(p, "free", where, !Bool(p, "fixed", where, false));
+  e.identifiable = Bool(p, "identifiable", where, true);
+  e.reason = String(p, "reason", where, "");
+  return e;
+}
+
+StartsSummary ReadStarts(const json& m, const std::string& where) {
+  StartsSummary s;
+  const json* starts = Array(m, "starts", where);
+  if (!starts) return s;
+  s.total = static_cast<int>(starts->size());
+  for (const json& st : *starts) {
+    if (!st.is_object()) continue;
+    // Tolerant of either a status string or a converged flag, as the schema settles.
+    const std::string status = st.contains("status") && st["status"].is_string()
+                                   ? st["status"].get<std::string>() : "";
+    const bool failed = status == "failed" || (st.contains("failed") && st["failed"] == true);
+    const bool converged = status == "converged" ||
+                           (st.contains("converged") && st["converged"] == true);
+    if (failed) ++s.failed;
+    else if (converged) ++s.converged;
+  }
+  return s;
+}
+
+LawSummary ReadLaw(const json& m, const std::string& where0) {
+  if (!m.is_object()) Fail(where0, "expected an object");
+  LawSummary law;
+  law.law = String(m, "law", where0, "", true);
+  const std::string where = where0 + " (" + law.law + ")";
+  law.fitted = !(m.contains("cost") && m["cost"].is_null());
+  if (law.fitted) {
+    law.cost = Number(m, "cost", where);
+    law.n_residuals = Integer(m, "n_residuals", where, 0);
+    law.rms = OptNumber(m, "rms", where)
+                  .value_or(law.n_residuals > 0 ? std::sqrt(2 * law.cost / law.n_residuals) : 0.0);
+  }
+  law.n_parameters = Integer(m, "n_parameters", where, 0);
+  law.heldout_rms = OptNumber(m, "heldout_rms", where);
+  law.converged = Bool(m, "converged", where, law.fitted);
+  if (const json* ps = Get(m, "parameters")) {
+    if (!ps->is_object()) Fail(where + ".parameters", "expected an object {NAME: {...}}");
+    for (auto it = ps->begin(); it != ps->end(); ++it) {
+      law.parameters.push_back(ReadParameter(it.key(), it.value(), where + ".parameters." + it.key()));
+    }
+  }
+  law.starts = ReadStarts(m, where);
+  if (const json* curves = Array(m, "curves", where)) {
+    for (std::size_t i = 0; i < curves->size(); ++i) {
+      const std::string w = where + ".curves[" + std::to_string(i) + "]";
+      const json& c = (*curves)[i];
+      if (!c.is_object() || !Get(c, "sweep")) Fail(w, "\"sweep\" missing");
+      law.curves.push_back(ReadCurve(c, w, ""));
+    }
+  }
+  if (const json* orbits = Array(m, "orbits", where)) {
+    for (std::size_t i = 0; i < orbits->size(); ++i) {
+      law.orbits.push_back(ReadOrbit((*orbits)[i], where + ".orbits[" + std::to_string(i) + "]", ""));
+    }
+  }
+  if (const json* corr = Get(m, "correlation")) {
+    const std::string w = where + ".correlation";
+    if (!corr->is_object()) Fail(w, "expected {\"names\": [...], \"matrix\": [[...]]}");
+    const json* names = Array(*corr, "names", w);
+    const json* matrix = Array(*corr, "matrix", w);
+    if (!names || !matrix) Fail(w, "\"names\" and \"matrix\" are both needed");
+    for (const json& n : *names) {
+      if (!n.is_string()) Fail(w + ".names", "not a list of strings");
+      law.correlation_names.push_back(n.get<std::string>());
+    }
+    for (std::size_t i = 0; i < matrix->size(); ++i) {
+      json row = json{{"r", (*matrix)[i]}};
+      law.correlation.push_back(Numbers(row, "r", w + ".matrix[" + std::to_string(i) + "]"));
+      if (law.correlation.back().size() != law.correlation_names.size()) {
+        Fail(w + ".matrix[" + std::to_string(i) + "]", "row length differs from the names");
+      }
+    }
+    if (law.correlation.size() != law.correlation_names.size()) Fail(w, "matrix is not square");
+  }
+  return law;
+}
+
+std::string ScalarText(const json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  return v.dump();
+}
+
+void Flatten(const json& v, const std::string& prefix,
+             std::vector<std::pair<std::string, std::string>>* out) {
+  if (v.is_object()) {
+    for (auto it = v.begin(); it != v.end(); ++it) {
+      Flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), out);
+    }
+    return;
+  }
+  // Arrays of scalars are one line ("piecewise, rebound"); anything else as compact JSON.
+  if (v.is_array() && std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_primitive(); })) {
+    std::string s;
+    for (const json& x : v) s += (s.empty() ? "" : ", ") + ScalarText(x);
+    out->push_back({prefix, s.empty() ? "(none)" : s});
+    return;
+  }
+  out->push_back({prefix, ScalarText(v)});
+}
+
+}  // namespace
+
+const ReportedParameter* LawSummary::Find(const std::string& name) const {
+  for (const auto& p : parameters)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+const SpeedCurve* LawSummary::CurveFor(const std::string& sweep) const {
+  for (const auto& c : curves)
+    if (c.sweep == sweep) return &c;
+  return nullptr;
+}
+
+const LawSummary* FitSummary::Find(const std::string& law) const {
+  for (const auto& l : laws)
+    if (l.law == law) return &l;
+  return nullptr;
+}
+
+bool FitSummary::AnySynthetic() const {
+  for (const auto& s : sweeps)
+    if (s.synthetic) return true;
+  return false;
+}
+
+bool ParseFitSummary(const std::string& json_text, const std::string& source, FitSummary* result,
+                    std::string* error) {
+  json doc;
+  try {
+    doc = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    if (error) *error = source + ": not valid JSON: " + e.what();
+    return false;
+  }
+  try {
+    if (!doc.is_object()) Fail("top level", "expected a JSON object");
+    FitSummary r;
+    r.source = source;
+    r.rubid_version = String(doc, "rubid_version", "top level", "unknown");
+    if (const json* s = Get(doc, "settings")) Flatten(*s, "", &r.settings);
+    else if (const json* c = Get(doc, "config")) Flatten(*c, "", &r.settings);
+    if (const json* sweeps = Array(doc, "sweeps", "top level")) {
+      for (std::size_t i = 0; i < sweeps->size(); ++i) {
+        r.sweeps.push_back(ReadSweep((*sweeps)[i], "sweeps[" + std::to_string(i) + "]"));
+      }
+    }
+    const json* models = Array(doc, "models", "top level");
+    if (!models) Fail("top level", "no \"models\" array");
+    for (std::size_t i = 0; i < models->size(); ++i) {
+      r.laws.push_back(ReadLaw((*models)[i], "models[" + std::to_string(i) + "]"));
+    }
+    const std::string by = String(doc, "ranked_by", "top level", "rms");
+    if (!ParseCriterion(by, &r.ranked_by)) {
+      Fail("ranked_by", "'" + by + "' is not one of rms, heldout_rms, aic, aicc, bic");
+    }
+    *result = std::move(r);
+  } catch (const FieldError& e) {
+    if (error) *error = source + ": " + e.what();
+    return false;
+  } catch (const json::exception& e) {
+    if (error) *error = source + ": " + e.what();
+    return false;
+  }
+  return true;
+}
+
+bool ReadFitSummary(const std::string& path, FitSummary* result, std::string* error) {
+  std::string text;
+  if (!ReadWholeFile(path, &text, error)) return false;
+  return ParseFitSummary(text, path, result, error);
+}
+
+bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* error) {
+  std::vector<RankInput> fits;
+  for (const LawSummary& l : result.laws) {
+    if (!l.fitted) continue;
+    fits.push_back({l.law, l.cost, l.n_residuals, l.n_parameters, l.rms, l.heldout_rms, l.converged});
+  }
+  RankOptions options;
+  options.criterion = result.ranked_by;
+  std::string why;
+  if (!RankLaws(fits, options, ranking, &why)) {
+    if (error) *error = result.source + ": cannot rank the laws: " + why;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace rubid

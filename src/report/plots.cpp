@@ -1,0 +1,501 @@
+#include "rubid/report/plots.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "rubid/model/model.h"
+#include "rubid/rank/rank.h"
+#include "rubid/util/atomic_write.h"
+#include "rubid/util/units.h"
+
+extern char** environ;
+
+namespace rubid {
+namespace fs = std::filesystem;
+
+bool PlotOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = "PlotOptions." + m;
+    return false;
+  };
+  if (gnuplot.empty()) return fail("gnuplot is empty");
+  if (speed_width_px < 200 || speed_width_px > 4000) return fail("speed_width_px must be in [200, 4000]");
+  if (speed_height_px < 150 || speed_height_px > 4000) return fail("speed_height_px must be in [150, 4000]");
+  if (orbit_px < 150 || orbit_px > 4000) return fail("orbit_px must be in [150, 4000]");
+  if (font_pt < 6 || font_pt > 40) return fail("font_pt must be in [6, 40]");
+  return true;
+}
+
+bool FindGnuplot(const std::string& program, std::string* path, std::string* error) {
+  const std::string hint =
+      "the report's figures are drawn by gnuplot; install it (Debian: apt-get install "
+      "gnuplot-nox) or name the program with --gnuplot PATH";
+  if (program.find('/') != std::string::npos) {
+    if (access(program.c_str(), X_OK) == 0 && fs::is_regular_file(program)) {
+      *path = program;
+      return true;
+    }
+    if (error) *error = "gnuplot program '" + program + "' does not exist or is not executable: " + hint;
+    return false;
+  }
+  const char* env = std::getenv("PATH");
+  std::stringstream dirs(env ? env : "/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(dirs, dir, ':')) {
+    const fs::path p = fs::path(dir.empty() ? "." : dir) / program;
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec) && access(p.c_str(), X_OK) == 0) {
+      *path = p.string();
+      return true;
+    }
+  }
+  if (error) *error = "gnuplot ('" + program + "') not found on PATH: " + hint;
+  return false;
+}
+
+namespace {
+
+// A private temporary folder, removed with everything in it when it goes out of scope.
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl = (fs::temp_directory_path() / "rubid-report-XXXXXX").string();
+    if (mkdtemp(tmpl.data())) path_ = tmpl;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    if (!path_.empty()) fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// Runs program with args, stdout and stderr into log; returns the exit status (-1: no start).
+int Run(const std::string& program, const std::vector<std::string>& args, const std::string& log,
+        std::string* error) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(program.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid;
+  const int rc = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    if (error) *error = "cannot start " + program + ": " + std::strerror(rc);
+    return -1;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      if (error) *error = "waiting for " + program + ": " + std::strerror(errno);
+      return -1;
+    }
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (error) *error = program + " was killed by signal " + std::to_string(WTERMSIG(status));
+  return -1;
+}
+
+// gnuplot single-quoted string: only ' needs escaping, as ''.
+std::string Q(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "''";
+    else if (c == '\n') out += ' ';
+    else out += c;
+  }
+  return out + "'";
+}
+
+std::string Num(double v) {
+  if (!std::isfinite(v)) return "NaN";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+// Okabe-Ito colours, safe for colour-blind readers; fixed per law so that figures agree.
+std::string LawColour(const std::string& law, std::size_t index) {
+  if (law == "piecewise") return "#D55E00";
+  if (law == "rebound") return "#0072B2";
+  if (law == "hunt-crossley") return "#009E73";
+  static const char* extra[] = {"#CC79A7", "#E69F00", "#56B4E9", "#F0E442"};
+  return extra[index % 4];
+}
+
+std::string UmText(double metres) { return FormatSignificant(metres * 1e6, 3) + " µm"; }
+
+// Fitted value at the measured speed: the same bin when the speeds agree, else linear
+// interpolation along the fitted curve (NaN outside it).
+double FitAt(const SpeedCurve& fit, std::vector<double> SpeedCurve::*channel, double rpm) {
+  const auto& s = fit.speed_rpm;
+  const auto& v = fit.*channel;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (std::abs(s[i] - rpm) < 1e-6) return v[i];
+  for (std::size_t i = 0; i + 1 < s.size(); ++i) {
+    const double a = s[i], b = s[i + 1];
+    if ((rpm - a) * (rpm - b) <= 0 && a != b) return v[i] + (v[i + 1] - v[i]) * (rpm - a) / (b - a);
+  }
+  return std::nan("");
+}
+
+struct Group {
+  double clearance_m = 0;
+  std::string file;
+  std::vector<const SweepSummary*> sweeps;
+};
+
+std::vector<Group> GroupSweeps(const FitSummary& r) {
+  std::vector<Group> groups;
+  for (const SweepSummary& s : r.sweeps) {
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const Group& g) {
+      return g.file == s.file && std::abs(g.clearance_m - s.clearance_m) < 1e-9;
+    });
+    if (it == groups.end()) {
+      groups.push_back({s.clearance_m, s.file, {}});
+      it = groups.end() - 1;
+    }
+    it->sweeps.push_back(&s);
+  }
+  for (Group& g : groups) {
+    std::stable_sort(g.sweeps.begin(), g.sweeps.end(), [](const SweepSummary* a, const SweepSummary* b) {
+      return (a->direction == "up") > (b->direction == "up");
+    });
+  }
+  return groups;
+}
+
+class ScriptBuilder {
+ public:
+  ScriptBuilder(const std::string& dir, const PlotOptions& o) : dir_(dir), o_(o) {}
+
+  // Writes a data file of columns; returns its name (relative to the script's folder).
+  std::string Data(const std::vector<std::vector<double>>& columns, bool close_loop = false) {
+    const std::string name = "d" + std::to_string(n_data_++) + ".dat";
+    std::string text;
+    const std::size_t n = columns.empty() ? 0 : columns[0].size();
+    for (std::size_t i = 0; i < n + (close_loop && n ? 1 : 0); ++i) {
+      for (std::size_t c = 0; c < columns.size(); ++c) {
+        if (c) text += ' ';
+        text += Num(columns[c][i % n]);
+      }
+      text += "\n";
+    }
+    std::string err;
+    if (!WriteFileAtomic(dir_ + "/" + name, text, &err)) failed_ = err;
+    return name;
+  }
+
+  void Terminal(int w, int h, const std::string& output) {
+    s_ << "reset\n"
+       << "set terminal svg size " << w << "," << h << " fixed font 'Helvetica," << o_.font_pt
+       << "' linewidth 1 background rgb 'white' noenhanced\n"
+       << "set output " << Q(output) << "\n"
+       << "set datafile missing 'NaN'\n"
+       << "set grid xtics ytics lc rgb '#d9d9d9' lw 1 dt 1\n"
+       << "set border lw 1.2\nset tics out nomirror\nset mxtics 2\nset mytics 2\n";
+  }
+
+  std::ostringstream& s() { return s_; }
+  const std::string& failed() const { return failed_; }
+
+ private:
+  std::string dir_;
+  const PlotOptions& o_;
+  std::ostringstream s_;
+  int n_data_ = 0;
+  std::string failed_;
+};
+
+// The linear critical speed from the first law's m and k (fixed or fitted), when present.
+std::optional<double> CriticalRpm(const FitSummary& r) {
+  for (const LawSummary& l : r.laws) {
+    const ReportedParameter* m = l.Find("m");
+    const ReportedParameter* k = l.Find("k");
+    Model model;
+    const double mm = m ? m->value : model.m, kk = k ? k->value : model.k;
+    if (mm > 0 && kk > 0) return std::sqrt(kk / mm) * 60.0 / (2.0 * kPi);
+  }
+  return std::nullopt;
+}
+
+std::string GroupTitle(const Group& g) {
+  std::string t = "clearance " + UmText(g.clearance_m) + ":";
+  for (const SweepSummary* s : g.sweeps) {
+    t += " " + s->name + " (" + s->direction + (s->heldout ? ", held out" : "") + ")";
+  }
+  return t;
+}
+
+// One figure of two panels (x, y) against speed. residuals: measured minus fitted.
+void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std::string& out,
+                 std::optional<double> critical, const PlotOptions& o, ScriptBuilder* b) {
+  b->Terminal(o.speed_width_px, o.speed_height_px, out);
+  auto& s = b->s();
+  s << "set multiplot layout 1,2 title " << Q((residuals ? "Residuals, " : "pk-pk, ") + GroupTitle(g))
+    << " font '," << o.font_pt + 2 << "'\n";
+  s << "set xlabel 'speed (rpm)'\nset bmargin 8\n";
+  s << "set ylabel " << Q(residuals ? "measured − fitted pk-pk (µm)" : "pk-pk (µm)") << "\n";
+  if (critical) {
+    s << "set arrow 1 from " << Num(*critical) << ", graph 0 to " << Num(*critical)
+      << ", graph 1 nohead dt 3 lw 1 lc rgb '#777777'\n"
+      << "set label 1 'linear critical' at " << Num(*critical) << ", graph 1 offset 0.5,-0.8 left"
+      << " tc rgb '#777777' font '," << o.font_pt - 2 << "'\n";
+  }
+  if (residuals) s << "set xzeroaxis lt -1 lw 1\n";
+  // Per panel: the data column (2: x, 3: y).
+  for (int panel = 0; panel < 2; ++panel) {
+    const int col = panel == 0 ? 2 : 3;
+    s << "set title " << Q(panel == 0 ? "x (horizontal)" : "y (vertical, toward the stop)") << "\n";
+    // One legend for both panels, below them, so that it hides no data.
+    if (panel == 0) {
+      s << "set key at screen 0.5, screen 0.015 center bottom horizontal maxrows 2 Left reverse"
+        << " samplen 3 width 2 font '," << o.font_pt - 1 << "'\n";
+    }
+    else s << "unset key\n";
+    std::vector<std::string> items;
+    for (const SweepSummary* sw : g.sweeps) {
+      const bool up = sw->direction == "up";
+      const std::string dir = g.sweeps.size() > 1 ? std::string(" ") + (up ? "up" : "down") : "";
+      const auto& m = sw->measured;
+      if (!residuals && !m.speed_rpm.empty()) {
+        const std::string f = b->Data({m.speed_rpm, m.pp_x_um, m.pp_y_um});
+        items.push_back(Q(f) + " using 1:" + std::to_string(col) + " with points pt " +
+                        (up ? "7" : "6") + " ps 0.55 lc rgb '#000000' title " + Q("measured" + dir));
+      }
+      for (std::size_t li = 0; li < r.laws.size(); ++li) {
+        const LawSummary& law = r.laws[li];
+        const SpeedCurve* fit = law.CurveFor(sw->name);
+        if (!fit || fit->speed_rpm.empty()) continue;
+        const std::string style = std::string(" lw 2 dt ") + (up ? "1" : "2") + " lc rgb '" +
+                                  LawColour(law.law, li) + "'";
+        if (residuals) {
+          if (m.speed_rpm.empty()) continue;
+          std::vector<double> rx, ry;
+          for (std::size_t i = 0; i < m.speed_rpm.size(); ++i) {
+            rx.push_back(m.pp_x_um[i] - FitAt(*fit, &SpeedCurve::pp_x_um, m.speed_rpm[i]));
+            ry.push_back(m.pp_y_um[i] - FitAt(*fit, &SpeedCurve::pp_y_um, m.speed_rpm[i]));
+          }
+          const std::string f = b->Data({m.speed_rpm, rx, ry});
+          items.push_back(Q(f) + " using 1:" + std::to_string(col) + " with linespoints pt " +
+                          (up ? "7" : "6") + " ps 0.45" + style + " title " + Q(law.law + dir));
+        } else {
+          const std::string f = b->Data({fit->speed_rpm, fit->pp_x_um, fit->pp_y_um});
+          items.push_back(Q(f) + " using 1:" + std::to_string(col) + " with lines" + style +
+                          " title " + Q(law.law + " fit" + dir));
+        }
+      }
+    }
+    if (items.empty()) items.push_back("NaN notitle");
+    s << "plot ";
+    for (std::size_t i = 0; i < items.size(); ++i) s << (i ? ", \\\n     " : "") << items[i];
+    s << "\n";
+  }
+  s << "unset multiplot\nset output\n";
+}
+
+
+// Measured (markers) against fitted (closed lines) orbit at one speed, equal scales, with the
+// stop drawn when it is near the orbit. The canvas follows the orbit's aspect (orbits under a
+// rub are flat ellipses), within [0.55, 1.1] of the width.
+void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamples& at,
+                 const std::string& out, const PlotOptions& o, ScriptBuilder* b, std::string* caption) {
+  std::vector<std::string> items;
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  auto extent = [&](const OrbitSamples& orbit) {
+    for (std::size_t i = 0; i < orbit.x_um.size(); ++i) {
+      if (!std::isfinite(orbit.x_um[i]) || !std::isfinite(orbit.y_um[i])) continue;
+      xmin = std::min(xmin, orbit.x_um[i]), xmax = std::max(xmax, orbit.x_um[i]);
+      ymin = std::min(ymin, orbit.y_um[i]), ymax = std::max(ymax, orbit.y_um[i]);
+    }
+  };
+  const OrbitSamples* measured = nullptr;
+  if (sweep) {
+    for (const OrbitSamples& m : sweep->orbits)
+      if (std::abs(m.speed_rpm - at.speed_rpm) < 0.5) measured = &m;
+  }
+  if (measured) {
+    extent(*measured);
+    items.push_back(Q(b->Data({measured->x_um, measured->y_um})) +
+                    " using 1:2 with points pt 7 ps 0.4 lc rgb '#000000' title 'measured'");
+  }
+  for (std::size_t li = 0; li < r.laws.size(); ++li) {
+    const LawSummary& law = r.laws[li];
+    for (const OrbitSamples& f : law.orbits) {
+      if (f.sweep != at.sweep || std::abs(f.speed_rpm - at.speed_rpm) >= 0.5) continue;
+      extent(f);
+      items.push_back(Q(b->Data({f.x_um, f.y_um}, true)) + " using 1:2 with lines lw 2 lc rgb '" +
+                      LawColour(law.law, li) + "' title " + Q(law.law + " fit"));
+      break;
+    }
+  }
+  *caption = std::string(measured ? "Measured orbit (dots)" : "No measured orbit at this speed;") +
+             " against the fitted orbits (lines), equal scales on x and y.";
+  // The stop, when it is within half an orbit height of the orbit: it shows where contact is.
+  std::string stop;
+  const double yspan0 = ymax - ymin;
+  if (sweep && sweep->clearance_m > 0 && yspan0 > 0) {
+    const double d = sweep->clearance_m * 1e6;
+    if (d < ymax + 0.5 * yspan0) {
+      const double lo = std::min(ymin, d) - 0.08 * yspan0, hi = std::max(ymax, d) + 0.22 * yspan0;
+      ymin = lo, ymax = hi;
+      std::ostringstream t;
+      t << "set yrange [" << Num(lo) << ":" << Num(hi) << "]\n"
+        << "set arrow 1 from graph 0, first " << Num(d) << " to graph 1, first " << Num(d)
+        << " nohead lw 2 dt 2 lc rgb '#555555'\n"
+        << "set label 1 " << Q("stop, d = " + UmText(sweep->clearance_m)) << " at graph 0.02, first "
+        << Num(d) << " offset 0,0.7 tc rgb '#555555'\n";
+      stop = t.str();
+      *caption += " Dashed: the stop at the clearance d = " + UmText(sweep->clearance_m) + ".";
+    }
+  }
+  const double aspect = xmax > xmin && ymax > ymin ? (ymax - ymin) / (xmax - xmin) : 1.0;
+  const double plot_w = o.orbit_px - 120.0;  // the margins, roughly
+  const int height = static_cast<int>(std::clamp(plot_w * aspect + 160.0, 0.55 * o.orbit_px, 1.1 * o.orbit_px));
+  b->Terminal(o.orbit_px, height, out);
+  auto& s = b->s();
+  s << "set size ratio -1\n";
+  s << "set title " << Q(at.sweep + " at " + FormatSignificant(at.speed_rpm, 4) + " rpm") << "\n";
+  s << "set xlabel 'x (µm)'\nset ylabel 'y (µm)'\n";
+  s << "set key below horizontal Left reverse samplen 3 width 1 font '," << o.font_pt - 1 << "'\n";
+  s << stop;
+  if (items.empty()) items.push_back("NaN notitle");
+  s << "plot ";
+  for (std::size_t i = 0; i < items.size(); ++i) s << (i ? ", \\\n     " : "") << items[i];
+  s << "\nset output\n";
+}
+
+// Orbit speeds to draw: every speed a law or a sweep carries an orbit at, in sweep order.
+std::vector<OrbitSamples> OrbitSpeeds(const FitSummary& r) {
+  std::vector<OrbitSamples> keys;
+  auto add = [&](const OrbitSamples& o) {
+    for (const auto& k : keys)
+      if (k.sweep == o.sweep && std::abs(k.speed_rpm - o.speed_rpm) < 0.5) return;
+    keys.push_back({o.sweep, o.speed_rpm, {}, {}});
+  };
+  for (const SweepSummary& s : r.sweeps)
+    for (const OrbitSamples& o : s.orbits) add(o);
+  for (const LawSummary& l : r.laws)
+    for (const OrbitSamples& o : l.orbits) add(o);
+  return keys;
+}
+
+bool HasCurves(const Group& g, const FitSummary& r) {
+  for (const SweepSummary* s : g.sweeps) {
+    if (!s->measured.speed_rpm.empty()) return true;
+    for (const LawSummary& l : r.laws)
+      if (l.CurveFor(s->name)) return true;
+  }
+  return false;
+}
+
+std::string LawsText(const FitSummary& r) {
+  std::string t;
+  for (std::size_t i = 0; i < r.laws.size(); ++i) t += (i ? ", " : "") + r.laws[i].law;
+  return t;
+}
+
+}  // namespace
+
+bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector<PlotFile>* plots,
+               std::string* error) {
+  if (!options.IsValid(error)) return false;
+  plots->clear();
+  std::vector<PlotFile> figures;
+  const std::vector<Group> groups = GroupSweeps(result);
+  const std::vector<OrbitSamples> orbit_keys = OrbitSpeeds(result);
+  bool any = !orbit_keys.empty();
+  for (const Group& g : groups) any = any || HasCurves(g, result);
+  if (!any) return true;  // nothing to draw; the report says so
+
+  std::string gnuplot;
+  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
+  TempDir tmp;
+  if (tmp.path().empty()) {
+    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
+    return false;
+  }
+  ScriptBuilder b(tmp.path(), options);
+  b.s() << "set encoding utf8\n";
+  const std::optional<double> critical = CriticalRpm(result);
+  const std::string dashed = groups.size() && groups[0].sweeps.size() > 1
+                                 ? " Up sweeps: filled dots, solid lines; down sweeps: open circles, dashed lines."
+                                 : "";
+  const std::string crit_text =
+      critical ? " Dotted vertical: the linear critical speed, " + FormatSignificant(*critical, 4) + " rpm." : "";
+  for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+    const Group& g = groups[gi];
+    if (!HasCurves(g, result)) continue;
+    const std::string id = std::to_string(gi + 1);
+    PlotFile pk{PlotKind::kPkPk, "pkpk-" + id + ".svg", "pk-pk against speed, " + GroupTitle(g),
+                "Measured pk-pk (markers) against the fits of " + LawsText(result) +
+                    " (lines), horizontal x and vertical y." + dashed + crit_text, ""};
+    SpeedFigure(result, g, false, pk.name, critical, options, &b);
+    figures.push_back(pk);
+    PlotFile res{PlotKind::kResiduals, "residuals-" + id + ".svg", "Residuals against speed, " + GroupTitle(g),
+                 "Measured minus fitted pk-pk per speed bin, per law; zero is a perfect fit." + dashed, ""};
+    SpeedFigure(result, g, true, res.name, critical, options, &b);
+    figures.push_back(res);
+  }
+  for (std::size_t oi = 0; oi < orbit_keys.size(); ++oi) {
+    const OrbitSamples& k = orbit_keys[oi];
+    const SweepSummary* sweep = nullptr;
+    for (const SweepSummary& s : result.sweeps)
+      if (s.name == k.sweep) sweep = &s;
+    PlotFile orb{PlotKind::kOrbit, "orbit-" + std::to_string(oi + 1) + ".svg",
+                 "Orbit, " + k.sweep + " at " + FormatSignificant(k.speed_rpm, 4) + " rpm", "", ""};
+    OrbitFigure(result, sweep, k, orb.name, options, &b, &orb.caption);
+    figures.push_back(orb);
+  }
+  if (!b.failed().empty()) {
+    if (error) *error = "writing gnuplot data: " + b.failed();
+    return false;
+  }
+  const std::string script = "cd " + Q(tmp.path()) + "\n" + b.s().str();
+  const std::string script_path = tmp.path() + "/report.gp", log = tmp.path() + "/gnuplot.log";
+  if (!WriteFileAtomic(script_path, script, error)) return false;
+  std::string run_error;
+  const int rc = Run(gnuplot, {script_path}, log, &run_error);
+  std::string log_text;
+  ReadWholeFile(log, &log_text, nullptr);
+  if (rc != 0) {
+    if (log_text.size() > 2000) log_text = "..." + log_text.substr(log_text.size() - 2000);
+    if (error) {
+      *error = rc < 0 ? run_error
+                      : gnuplot + " failed (exit " + std::to_string(rc) + ") drawing the report's figures:\n" + log_text;
+    }
+    return false;
+  }
+  for (PlotFile& f : figures) {
+    if (!ReadWholeFile(tmp.path() + "/" + f.name, &f.svg, error)) {
+      if (error) *error = "gnuplot wrote no " + f.name + ": " + *error + "\n" + log_text;
+      return false;
+    }
+  }
+  *plots = std::move(figures);
+  return true;
+}
+
+}  // namespace rubid

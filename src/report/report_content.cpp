@@ -1,0 +1,261 @@
+#include "report_content.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "rubid/model/model.h"
+#include "rubid/report/user_units.h"
+
+namespace rubid::report_internal {
+namespace {
+
+std::string Sig(double v, int digits = 3) { return FormatSignificant(v, digits); }
+
+std::string OptSig(const std::optional<double>& v) { return v ? Sig(*v) : "—"; }
+
+Block Paragraph(const std::string& t, Block::Kind kind = Block::kParagraph) {
+  Block b;
+  b.kind = kind;
+  b.text = t;
+  return b;
+}
+
+Block TableBlock(Table t) {
+  Block b;
+  b.kind = Block::kTable;
+  b.table = std::move(t);
+  return b;
+}
+
+Section DataSection(const FitSummary& r) {
+  Section s{"Data", {}};
+  if (r.sweeps.empty()) {
+    s.blocks.push_back(Paragraph("result.json lists no sweeps."));
+    return s;
+  }
+  int synthetic = 0, heldout = 0;
+  Table t;
+  t.header = {"sweep", "origin", "role", "clearance (mm)", "direction", "speed range (rpm)",
+              "speed bins", "probe noise (µm rms)", "file"};
+  t.numeric = {false, false, false, true, false, true, true, true, false};
+  for (const SweepSummary& sw : r.sweeps) {
+    synthetic += sw.synthetic;
+    heldout += sw.heldout;
+    t.rows.push_back({sw.name, sw.synthetic ? "SYNTHETIC" : "measured",
+                      sw.heldout ? "held out (scored, not fitted)" : "fitted",
+                      Sig(sw.clearance_m * 1e3), sw.direction,
+                      Sig(sw.speed_min_rpm, 4) + " – " + Sig(sw.speed_max_rpm, 4),
+                      std::to_string(sw.n_bins),
+                      sw.noise_m ? Sig(*sw.noise_m * 1e6) : "—", sw.file.empty() ? "—" : sw.file});
+    t.flagged_rows.push_back(sw.synthetic);
+  }
+  s.blocks.push_back(Paragraph(std::to_string(r.sweeps.size()) + " sweep(s): " +
+                               std::to_string(r.sweeps.size() - heldout) + " fitted, " +
+                               std::to_string(heldout) + " held out; " + std::to_string(synthetic) +
+                               " synthetic."));
+  s.blocks.push_back(TableBlock(std::move(t)));
+  return s;
+}
+
+Section RankingSection(const FitSummary& r, const Ranking& ranking) {
+  Section s{"Ranking of the contact laws", {}};
+  s.blocks.push_back(Paragraph("Verdict: " + ranking.verdict, Block::kStrong));
+  Table t;
+  t.header = {"rank", "law", "rms", "held-out rms", "AIC", "ΔAIC", "AICc", "BIC", "ΔBIC",
+              "Akaike weight", "k (free)", "n (residuals)", "converged"};
+  t.numeric = {true, false, true, true, true, true, true, true, true, true, true, true, false};
+  for (const RankEntry& e : ranking.entries) {
+    t.rows.push_back({std::to_string(e.rank), e.law, Sig(e.rms), OptSig(e.heldout_rms),
+                      Sig(e.aic, 4), Sig(e.delta_aic), Sig(e.aicc, 4), Sig(e.bic, 4),
+                      Sig(e.delta_bic), e.akaike_weight < 1e-3 ? "< 0.001" : Sig(e.akaike_weight), std::to_string(e.n_parameters),
+                      std::to_string(e.n_residuals), e.converged ? "yes" : "NO"});
+    t.flagged_rows.push_back(!e.converged);
+  }
+  s.blocks.push_back(TableBlock(std::move(t)));
+  std::string not_ranked;
+  for (const LawSummary& l : r.laws)
+    if (!l.fitted) not_ranked += (not_ranked.empty() ? "" : ", ") + l.law;
+  if (!not_ranked.empty()) {
+    s.blocks.push_back(Paragraph("Not ranked (every start failed): " + not_ranked + ".", Block::kWarning));
+  }
+  s.blocks.push_back(Paragraph(
+      "Ranked by " + std::string(CriterionName(ranking.criterion)) +
+      (ranking.criterion == RankCriterion::kRms ? " (the paper's criterion)" : "") +
+      ". rms is the weighted rms residual, each residual divided by its noise σ: about 1 means the "
+      "law fits to within the noise. With Σr² = 2·cost, k free parameters and n residuals: "
+      "AIC = Σr² + 2k, AICc = AIC + 2k(k+1)/(n−k−1), BIC = Σr² + k ln n (least squares with "
+      "known σ). A difference below 2 is inconclusive, 2–6 positive, 6–10 strong, above 10 "
+      "decisive. The Akaike weight is exp(−ΔAIC/2) normalised over the laws."));
+  return s;
+}
+
+double ShaftK(const LawSummary& l) {
+  const ReportedParameter* k = l.Find("k");
+  return k && k->value > 0 ? k->value : Model().k;
+}
+
+Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
+  Section s{"Parameters", {}};
+  s.blocks.push_back(Paragraph(
+      "Values in user units: lengths in µm, β in degrees, K_c as a multiple of the shaft "
+      "stiffness k. ± is one standard error; the 95 % interval is the fit's. A parameter the data "
+      "cannot determine is shown as not determined, with the reason, instead of a number."));
+  // In rank order, then any law that was not ranked.
+  std::vector<const LawSummary*> order;
+  for (const RankEntry& e : ranking.entries)
+    if (const LawSummary* l = r.Find(e.law)) order.push_back(l);
+  for (const LawSummary& l : r.laws)
+    if (!l.fitted) order.push_back(&l);
+  for (const LawSummary* l : order) {
+    int rank = 0;
+    for (const RankEntry& e : ranking.entries)
+      if (e.law == l->law) rank = e.rank;
+    const double k = ShaftK(*l);
+    s.blocks.push_back(Paragraph(l->law + (rank ? " (rank " + std::to_string(rank) + ")" : " (not fitted)"),
+                                 Block::kHeading));
+    Table t;
+    t.header = {"parameter", "value", "± std. error", "95 % interval", "unit", "status",
+                "identifiable", "note"};
+    t.numeric = {false, true, true, true, false, false, false, false};
+    // Fitted parameters first (file order), then the fixed ones.
+    std::vector<const ReportedParameter*> params;
+    for (const ReportedParameter& p : l->parameters)
+      if (p.free) params.push_back(&p);
+    for (const ReportedParameter& p : l->parameters)
+      if (!p.free) params.push_back(&p);
+    for (const ReportedParameter* pp : params) {
+      const ReportedParameter& p = *pp;
+      const UserUnit u = UserUnitFor(p.name, k, p.unit);
+      std::string value = FormatUser(u, p.value), se = "—", ci = "—", note = p.reason;
+      if (p.std_error) se = "±" + FormatUser(u, *p.std_error);
+      if (p.ci95) ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
+      const bool undetermined = p.free && !p.identifiable;
+      if (undetermined) {
+        note = (p.reason.empty() ? "the data do not determine it" : p.reason) +
+               " (the fit ended at " + value + ", which means nothing)";
+        value = "not determined";
+        se = ci = "—";
+      }
+      if (p.name == "Kc" && u.suffix == "k") {
+        const std::string n = "k = " + Sig(k * 1e-3) + " N/mm";
+        note = note.empty() ? n : note + "; " + n;
+      }
+      t.rows.push_back({p.name, value, se, ci, u.label, p.free ? "fitted" : "fixed",
+                        p.free ? (p.identifiable ? "yes" : "NO") : "—", note});
+      t.flagged_rows.push_back(undetermined);
+    }
+    if (t.rows.empty()) s.blocks.push_back(Paragraph("result.json lists no parameters for this law."));
+    else s.blocks.push_back(TableBlock(std::move(t)));
+    std::string stats = "cost " + Sig(l->cost, 4) + ", rms " + Sig(l->rms) +
+                        (l->heldout_rms ? ", held-out rms " + Sig(*l->heldout_rms) : "") + ", " +
+                        std::to_string(l->n_residuals) + " residuals, " +
+                        std::to_string(l->n_parameters) + " free parameters";
+    if (l->starts.total > 0) {
+      stats += "; " + std::to_string(l->starts.total) + " starts: " +
+               std::to_string(l->starts.converged) + " converged, " +
+               std::to_string(l->starts.failed) + " failed";
+    }
+    s.blocks.push_back(Paragraph(stats + (l->converged ? "." : "; the best start did NOT converge.")));
+    if (!l->correlation.empty()) {
+      Table c;
+      c.header.push_back("correlation");
+      for (const auto& n : l->correlation_names) c.header.push_back(n);
+      c.numeric.assign(c.header.size(), true);
+      c.numeric[0] = false;
+      bool strong = false;
+      for (std::size_t i = 0; i < l->correlation.size(); ++i) {
+        std::vector<std::string> row{l->correlation_names[i]};
+        for (std::size_t j = 0; j < l->correlation[i].size(); ++j) {
+          const double v = l->correlation[i][j];
+          char buf[16];
+          std::snprintf(buf, sizeof buf, "%+.2f", v);
+          row.push_back(std::isfinite(v) ? buf : "—");
+          if (i != j && std::abs(v) > 0.95) strong = true;
+        }
+        c.rows.push_back(row);
+      }
+      s.blocks.push_back(TableBlock(std::move(c)));
+      if (strong) {
+        s.blocks.push_back(Paragraph("Some parameters correlate by more than 0.95: the data "
+                                     "constrain their combination better than each one.",
+                                     Block::kWarning));
+      }
+    }
+  }
+  return s;
+}
+
+Section FigureSection(const std::string& title, PlotKind kind, const std::vector<PlotFile>& plots,
+                      const std::string& none) {
+  Section s{title, {}};
+  for (std::size_t i = 0; i < plots.size(); ++i) {
+    if (plots[i].kind != kind) continue;
+    Block b;
+    b.kind = Block::kFigure;
+    b.figure = &plots[i];
+    b.figure_index = static_cast<int>(i) + 1;
+    s.blocks.push_back(b);
+  }
+  if (s.blocks.empty()) s.blocks.push_back(Paragraph(none));
+  return s;
+}
+
+Section SettingsSection(const FitSummary& r) {
+  Section s{"Fit settings", {}};
+  if (r.settings.empty()) {
+    s.blocks.push_back(Paragraph("result.json records no settings."));
+    return s;
+  }
+  Table t;
+  t.header = {"setting", "value"};
+  t.numeric = {false, false};
+  for (const auto& [k, v] : r.settings) t.rows.push_back({k, v});
+  s.blocks.push_back(TableBlock(std::move(t)));
+  return s;
+}
+
+Section ProvenanceSection(const FitSummary& r) {
+  Section s{"Provenance", {}};
+  Table t;
+  t.header = {"", ""};
+  t.numeric = {false, false};
+  const std::string file = std::filesystem::path(r.source).filename().string();
+  t.rows.push_back({"fit made by", "rubid " + r.rubid_version});
+  t.rows.push_back({"report made by", std::string("rubid ") + RUBID_VERSION});
+  t.rows.push_back({"result file", file});
+  t.rows.push_back({"rebuild", "rubid report DIR/" + file + " (no refit)"});
+  t.rows.push_back({"figures", "gnuplot, SVG terminal"});
+  s.blocks.push_back(TableBlock(std::move(t)));
+  return s;
+}
+
+}  // namespace
+
+Document BuildDocument(const FitSummary& r, const Ranking& ranking, const std::vector<PlotFile>& plots) {
+  Document doc;
+  doc.title = "rubid fit report";
+  if (r.AnySynthetic()) {
+    int n = 0;
+    for (const auto& s : r.sweeps) n += s.synthetic;
+    doc.preamble.push_back(Paragraph(
+        "SYNTHETIC DATA: " + std::to_string(n) + " of " + std::to_string(r.sweeps.size()) +
+            " sweeps were made by rubid's simulator, not recorded on a rig. The ranking and the "
+            "parameters below describe simulated data, not the RK-4.",
+        Block::kWarning));
+  }
+  doc.preamble.push_back(Paragraph(ranking.verdict, Block::kStrong));
+  doc.sections.push_back(DataSection(r));
+  doc.sections.push_back(RankingSection(r, ranking));
+  doc.sections.push_back(ParameterSection(r, ranking));
+  doc.sections.push_back(FigureSection("pk-pk against speed", PlotKind::kPkPk, plots,
+                                       "result.json carries no measured or fitted curves."));
+  doc.sections.push_back(FigureSection("Residuals against speed", PlotKind::kResiduals, plots,
+                                       "result.json carries no curves to take residuals of."));
+  doc.sections.push_back(FigureSection("Orbits", PlotKind::kOrbit, plots,
+                                       "result.json carries no orbit samples."));
+  doc.sections.push_back(SettingsSection(r));
+  doc.sections.push_back(ProvenanceSection(r));
+  return doc;
+}
+
+}  // namespace rubid::report_internal

@@ -1,0 +1,201 @@
+// The CI fit-quality gate, through the real rubid program: pass (exit 0), failed thresholds
+// each printed with the measured value and the limit (exit 1), unusable thresholds or result
+// (exit 2, naming the file and the key).
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "rubid/rank/rank.h"
+#include "rubid/report/quality.h"
+#include "rubid/util/atomic_write.h"
+
+namespace rubid {
+namespace {
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& path) {
+  std::string s, err;
+  ReadWholeFile(path.string(), &s, &err);
+  return s;
+}
+
+class Check : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("rubid-check-test-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    result_ = (dir_ / "result.json").string();
+    fs::copy_file(std::string(RUBID_TEST_DATA) + "/report_result.json", result_);
+    doc_ = nlohmann::json::parse(Slurp(result_));
+    for (const auto& m : doc_["models"]) {
+      if (m["law"] == "piecewise") {
+        rms_ = m["rms"];
+        kc_over_k_ = m["parameters"]["Kc"]["value"].get<double>() / m["parameters"]["k"]["value"].get<double>();
+      }
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs `rubid check` with the thresholds text; returns the exit code, fills out and err.
+  int Run(const std::string& toml, std::string extra = "") {
+    const std::string t = (dir_ / "quality.toml").string();
+    std::string error;
+    EXPECT_TRUE(WriteFileAtomic(t, toml, &error)) << error;
+    const std::string cmd = std::string(RUBID_CLI) + " check '" + result_ + "' --thresholds '" + t +
+                            "' " + extra + " > '" + (dir_ / "out").string() + "' 2> '" +
+                            (dir_ / "err").string() + "'";
+    const int status = std::system(cmd.c_str());
+    out_ = Slurp(dir_ / "out");
+    err_ = Slurp(dir_ / "err");
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  fs::path dir_;
+  std::string result_, out_, err_;
+  nlohmann::json doc_;
+  double rms_ = 0, kc_over_k_ = 0;
+};
+
+TEST_F(Check, PassingThresholdsExitZero) {
+  const int rc = Run(
+      "best_law = \"piecewise\"\n"
+      "max_rms = " + std::to_string(rms_ * 1.5) + "\n"
+      "[parameters]\n"
+      "Kc = ['1000k', '4000k']\n"
+      "e = ['30um', '42um']\n"
+      "mu = [0.05, 0.2]\n"
+      "beta = ['-20deg', '20deg']\n");
+  EXPECT_EQ(rc, 0) << out_ << err_;
+  EXPECT_NE(out_.find("6 passed, 0 failed"), std::string::npos) << out_;
+  EXPECT_NE(out_.find("pass  best_law"), std::string::npos) << out_;
+  EXPECT_EQ(err_.find("FAIL"), std::string::npos) << err_;
+}
+
+TEST_F(Check, EveryFailureIsPrintedWithValueAndLimit) {
+  const double limit = rms_ * 0.5;
+  const int rc = Run(
+      "best_law = \"rebound\"\n"
+      "law = \"piecewise\"\n"
+      "max_rms = " + std::to_string(limit) + "\n"
+      "[parameters]\n"
+      "Kc = ['1000k', '1500k']\n"
+      "e = ['30um', '42um']\n");
+  EXPECT_EQ(rc, 1) << out_ << err_;
+  // best law: measured piecewise, expected rebound.
+  EXPECT_NE(err_.find("FAIL  best_law: best law piecewise, expected rebound"), std::string::npos) << err_;
+  // rms: the measured value and the limit, as numbers.
+  EXPECT_NE(err_.find("FAIL  max_rms: rms of piecewise = " + FormatSignificant(rms_) + " > limit " +
+                      FormatSignificant(limit)),
+            std::string::npos)
+      << err_;
+  // Kc: value as a multiple of k, against the range.
+  EXPECT_NE(err_.find("FAIL  parameters.Kc: Kc of piecewise = " + FormatSignificant(kc_over_k_) +
+                      "k outside [1000k, 1500k]"),
+            std::string::npos)
+      << err_;
+  // e passes, and is still reported.
+  EXPECT_NE(out_.find("pass  parameters.e"), std::string::npos) << out_;
+  EXPECT_NE(out_.find("1 passed, 3 failed"), std::string::npos) << out_;
+}
+
+TEST_F(Check, NonIdentifiableParameterFailsItsRange) {
+  const int rc = Run("law = \"rebound\"\n[parameters]\nnu = [0.0, 1.0]\n");
+  EXPECT_EQ(rc, 1) << out_ << err_;
+  EXPECT_NE(err_.find("FAIL  parameters.nu: nu of rebound"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("NOT identifiable"), std::string::npos) << err_;
+  // ... while expecting it to be flagged passes.
+  EXPECT_EQ(Run("law = \"rebound\"\nexpect_unidentifiable = [\"nu\"]\n"), 0) << out_ << err_;
+  EXPECT_EQ(Run("law = \"rebound\"\nexpect_unidentifiable = [\"mu\"]\n"), 1) << out_ << err_;
+  EXPECT_NE(err_.find("expected the fit to flag it"), std::string::npos) << err_;
+}
+
+TEST_F(Check, HeldOutRmsIsChecked) {
+  for (auto& m : doc_["models"]) m["heldout_rms"] = m["law"] == "piecewise" ? 2.5 : 9.0;
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomic(result_, doc_.dump(), &error));
+  EXPECT_EQ(Run("max_heldout_rms = 3.0\n"), 0) << out_ << err_;
+  EXPECT_EQ(Run("max_heldout_rms = 2.0\n"), 1) << out_ << err_;
+  EXPECT_NE(err_.find("held-out rms of piecewise = 2.50 > limit 2.00"), std::string::npos) << err_;
+}
+
+TEST_F(Check, BadThresholdFilesExitTwoNamingFileAndKey) {
+  const std::string file = (dir_ / "quality.toml").string();
+  EXPECT_EQ(Run("best_law = \"piecewise\"\nmax_rsm = 2.0\n"), 2);
+  EXPECT_NE(err_.find(file), std::string::npos) << err_;
+  EXPECT_NE(err_.find("unknown key 'max_rsm'"), std::string::npos) << err_;
+
+  EXPECT_EQ(Run("[parameters]\nKc = ['1000rpm', '4000k']\n"), 2);
+  EXPECT_NE(err_.find("parameters.Kc"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("rpm"), std::string::npos) << err_;
+
+  EXPECT_EQ(Run("[parameters]\ne = ['42um', '30um']\n"), 2);
+  EXPECT_NE(err_.find("lower bound above upper bound"), std::string::npos) << err_;
+
+  EXPECT_EQ(Run("[parameters]\nKcc = ['1k', '2k']\n"), 2);
+  EXPECT_NE(err_.find("parameters.Kcc"), std::string::npos) << err_;
+
+  EXPECT_EQ(Run("best_law = \"elastic\"\n"), 2);
+  EXPECT_NE(err_.find("unknown law 'elastic'"), std::string::npos) << err_;
+
+  EXPECT_EQ(Run("max_rms = \"small\"\n"), 2);
+  EXPECT_NE(err_.find("'max_rms' must be a number"), std::string::npos) << err_;
+
+  EXPECT_EQ(Run("max_rms = [1.0\n"), 2);  // TOML syntax error
+  EXPECT_NE(err_.find("quality.toml"), std::string::npos) << err_;
+
+  EXPECT_EQ(Run("# nothing\n"), 2);
+  EXPECT_NE(err_.find("no thresholds set"), std::string::npos) << err_;
+}
+
+TEST_F(Check, MissingResultFieldsExitTwo) {
+  // No held-out sweeps in the fixture: a held-out threshold cannot be checked.
+  EXPECT_EQ(Run("max_heldout_rms = 2.0\n"), 2);
+  EXPECT_NE(err_.find(result_), std::string::npos) << err_;
+  EXPECT_NE(err_.find("heldout_rms"), std::string::npos) << err_;
+  // A parameter the law does not have.
+  EXPECT_EQ(Run("law = \"piecewise\"\n[parameters]\nnu = [0.0, 1.0]\n"), 2);
+  EXPECT_NE(err_.find("no parameter \"nu\""), std::string::npos) << err_;
+  // A law that was not fitted.
+  EXPECT_EQ(Run("law = \"hunt-crossley\"\nmax_rms = 2.0\n"), 2);
+  EXPECT_NE(err_.find("hunt-crossley"), std::string::npos) << err_;
+  // A result without the fields the ranking needs.
+  doc_["models"][0].erase("cost");
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomic(result_, doc_.dump(), &error));
+  EXPECT_EQ(Run("best_law = \"piecewise\"\n"), 2);
+  EXPECT_NE(err_.find("cost"), std::string::npos) << err_;
+  // No result file at all.
+  fs::remove(result_);
+  EXPECT_EQ(Run("best_law = \"piecewise\"\n"), 2);
+  EXPECT_NE(err_.find("result.json"), std::string::npos) << err_;
+}
+
+TEST_F(Check, MissingThresholdFileExitsTwo) {
+  const std::string cmd = std::string(RUBID_CLI) + " check '" + result_ + "' --thresholds '" +
+                          (dir_ / "absent.toml").string() + "' 2> '" + (dir_ / "err").string() + "'";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(Slurp(dir_ / "err").find("absent.toml"), std::string::npos) << Slurp(dir_ / "err");
+}
+
+TEST(QualityFile, ProjectThresholdsParse) {
+  QualityThresholds t;
+  std::string error;
+  ASSERT_TRUE(ReadQualityThresholds(std::string(RUBID_SOURCE_DIR) + "/fits/quality.toml", &t, &error))
+      << error;
+  ASSERT_TRUE(t.best_law.has_value());
+  EXPECT_EQ(*t.best_law, "piecewise");  // the paper's finding
+  EXPECT_TRUE(t.max_rms.has_value());
+  EXPECT_FALSE(t.parameters.empty());
+}
+
+}  // namespace
+}  // namespace rubid

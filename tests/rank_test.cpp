@@ -1,0 +1,297 @@
+// Model selection: the information criteria, the ranking order and its tie-breaks, Akaike
+// weights, the verdict, and the ranking written into result.json.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "rubid/rank/rank.h"
+#include "rubid/rank/result_file.h"
+#include "rubid/util/atomic_write.h"
+
+namespace rubid {
+namespace {
+
+// A fit whose weighted residuals all have magnitude rms: cost = 0.5 n rms^2.
+RankInput Fit(const std::string& law, double rms, int n, int k) {
+  return {law, 0.5 * n * rms * rms, n, k, rms, std::nullopt, true};
+}
+
+std::string Slurp(const std::string& path) {
+  std::string s, err;
+  EXPECT_TRUE(ReadWholeFile(path, &s, &err)) << err;
+  return s;
+}
+
+TEST(Rank, InformationCriteriaArithmetic) {
+  // Sum of squares 100, k = 3, n = 50.
+  EXPECT_DOUBLE_EQ(Aic(100.0, 3), 106.0);
+  EXPECT_DOUBLE_EQ(Aicc(100.0, 3, 50), 106.0 + 24.0 / 46.0);
+  EXPECT_DOUBLE_EQ(Bic(100.0, 3, 50), 100.0 + 3.0 * std::log(50.0));
+  // AICc has no finite value when n <= k + 1.
+  EXPECT_TRUE(std::isinf(Aicc(1.0, 3, 4)));
+  EXPECT_TRUE(std::isfinite(Aicc(1.0, 3, 5)));
+  EXPECT_DOUBLE_EQ(Aic(0.0, 0), 0.0);
+}
+
+TEST(Rank, EntriesCarryCriteriaFromCost) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.0, 200, 5)}, {}, &r, &why)) << why;
+  ASSERT_EQ(r.entries.size(), 1u);
+  const RankEntry& e = r.entries[0];
+  EXPECT_DOUBLE_EQ(e.aic, 200.0 + 10.0);            // sum r^2 = 2 cost = n rms^2
+  EXPECT_DOUBLE_EQ(e.bic, 200.0 + 5.0 * std::log(200.0));
+  EXPECT_DOUBLE_EQ(e.aicc, 210.0 + 2.0 * 5 * 6 / (200.0 - 5 - 1));
+  EXPECT_DOUBLE_EQ(e.akaike_weight, 1.0);
+  EXPECT_EQ(e.rank, 1);
+  EXPECT_EQ(r.best, "piecewise");
+}
+
+TEST(Rank, OrdersByRmsWithCriteriaBeside) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({Fit("rebound", 3.4, 300, 4), Fit("piecewise", 1.02, 300, 5),
+                        Fit("hunt-crossley", 2.0, 300, 5)},
+                       {}, &r, &why)) << why;
+  ASSERT_EQ(r.entries.size(), 3u);
+  EXPECT_EQ(r.entries[0].law, "piecewise");
+  EXPECT_EQ(r.entries[1].law, "hunt-crossley");
+  EXPECT_EQ(r.entries[2].law, "rebound");
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(r.entries[i].rank, i + 1);
+  EXPECT_EQ(r.best, "piecewise");
+  EXPECT_DOUBLE_EQ(r.entries[0].delta_aic, 0.0);
+  EXPECT_GT(r.entries[2].delta_aic, r.entries[1].delta_aic);
+}
+
+TEST(Rank, CriterionCanBeHeldOutOrBic) {
+  std::vector<RankInput> fits = {Fit("piecewise", 1.0, 100, 6), Fit("rebound", 1.1, 100, 2)};
+  fits[0].heldout_rms = 3.0;  // piecewise overfits the fitted sweeps
+  fits[1].heldout_rms = 1.5;
+  RankOptions o;
+  o.criterion = RankCriterion::kHeldoutRms;
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws(fits, o, &r, &why)) << why;
+  EXPECT_EQ(r.best, "rebound");
+  EXPECT_NE(r.verdict.find("held-out rms 1.50 vs piecewise 3.00"), std::string::npos) << r.verdict;
+
+  // BIC = 100 + 6 ln 100 = 127.6 against 121 + 2 ln 100 = 130.2: piecewise still wins.
+  o.criterion = RankCriterion::kBic;
+  ASSERT_TRUE(RankLaws(fits, o, &r, &why)) << why;
+  EXPECT_EQ(r.best, "piecewise");
+
+  // Ranking by held-out rms needs it for every law.
+  fits[1].heldout_rms.reset();
+  o.criterion = RankCriterion::kHeldoutRms;
+  EXPECT_FALSE(RankLaws(fits, o, &r, &why));
+  EXPECT_NE(why.find("rebound"), std::string::npos) << why;
+  EXPECT_NE(why.find("heldout_rms"), std::string::npos) << why;
+}
+
+TEST(Rank, TiesBreakOnAicThenParametersThenInputOrder) {
+  Ranking r;
+  std::string why;
+  // Same rms and n; more parameters means a larger AIC: the simpler law is first.
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.5, 100, 5), Fit("rebound", 1.5, 100, 3)}, {}, &r, &why));
+  EXPECT_EQ(r.best, "rebound");
+  EXPECT_NE(r.verdict.find("fit equally well"), std::string::npos) << r.verdict;
+  EXPECT_NE(r.verdict.find("on AIC"), std::string::npos) << r.verdict;
+  // Identical in everything: input order decides, and ranks stay distinct.
+  ASSERT_TRUE(RankLaws({Fit("rebound", 1.5, 100, 3), Fit("piecewise", 1.5, 100, 3)}, {}, &r, &why));
+  EXPECT_EQ(r.entries[0].law, "rebound");
+  EXPECT_EQ(r.entries[0].rank, 1);
+  EXPECT_EQ(r.entries[1].rank, 2);
+  EXPECT_NEAR(r.entries[0].akaike_weight, 0.5, 1e-12);
+  EXPECT_NE(r.verdict.find("by input order"), std::string::npos) << r.verdict;
+}
+
+TEST(Rank, AkaikeWeightsSumToOneAndFollowDeltaAic) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({Fit("a", 1.00, 50, 3), Fit("b", 1.02, 50, 3), Fit("c", 1.05, 50, 2),
+                        Fit("d", 1.5, 50, 1)},
+                       {}, &r, &why)) << why;
+  double sum = 0.0;
+  for (const auto& e : r.entries) {
+    sum += e.akaike_weight;
+    EXPECT_GE(e.delta_aic, 0.0);
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  // w_i / w_j = exp(-(AIC_i - AIC_j) / 2).
+  const RankEntry& x = r.entries[0];
+  const RankEntry& y = r.entries[1];
+  EXPECT_NEAR(x.akaike_weight / y.akaike_weight, std::exp(-(x.aic - y.aic) / 2), 1e-9);
+}
+
+TEST(Rank, WeightsSurviveHugeDifferences) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.0, 10000, 5), Fit("rebound", 30.0, 10000, 4)}, {}, &r, &why));
+  EXPECT_DOUBLE_EQ(r.entries[0].akaike_weight, 1.0);
+  EXPECT_GE(r.entries[1].akaike_weight, 0.0);
+  EXPECT_TRUE(std::isfinite(r.entries[1].akaike_weight));
+}
+
+TEST(Rank, VerdictSaysWhichLawAndHowStrongly) {
+  Ranking r;
+  std::string why;
+  const RankInput pw = Fit("piecewise", 1.02, 300, 5), rb = Fit("rebound", 3.4, 300, 4);
+  ASSERT_TRUE(RankLaws({rb, pw}, {}, &r, &why)) << why;
+  const double d_aic = (2 * rb.cost + 8) - (2 * pw.cost + 10);
+  const std::string expected = "piecewise explains the data best: rms 1.02 vs rebound 3.40; AIC difference " +
+                               FormatSignificant(d_aic) + " — decisive";
+  EXPECT_EQ(r.verdict, expected);
+  EXPECT_EQ(Verdict(r), expected);
+}
+
+TEST(Rank, VerdictSaysWhenAicDisagreesAndWhenUnconverged) {
+  Ranking r;
+  std::string why;
+  // rms 1.00 with 12 parameters against 1.01 with 2: AIC prefers the simpler law.
+  RankInput big = Fit("hunt-crossley", 1.00, 100, 12), small = Fit("piecewise", 1.01, 100, 2);
+  big.converged = false;
+  ASSERT_TRUE(RankLaws({small, big}, {}, &r, &why)) << why;
+  EXPECT_EQ(r.best, "hunt-crossley");
+  EXPECT_NE(r.verdict.find("but AIC prefers piecewise by"), std::string::npos) << r.verdict;
+  EXPECT_NE(r.verdict.find("did not converge"), std::string::npos) << r.verdict;
+}
+
+TEST(Rank, VerdictForOneLawAndWithHeldOut) {
+  Ranking r;
+  std::string why;
+  RankInput pw = Fit("piecewise", 1.2, 100, 5);
+  pw.heldout_rms = 1.7;
+  ASSERT_TRUE(RankLaws({pw}, {}, &r, &why));
+  EXPECT_EQ(r.verdict, "only piecewise was fitted: rms 1.20, held-out rms 1.70 (nothing to compare with)");
+  RankInput rb = Fit("rebound", 2.5, 100, 4);
+  rb.heldout_rms = 4.0;
+  ASSERT_TRUE(RankLaws({pw, rb}, {}, &r, &why));
+  EXPECT_NE(r.verdict.find("rms 1.20 vs rebound 2.50, held-out rms 1.70 vs 4.00"), std::string::npos)
+      << r.verdict;
+}
+
+TEST(Rank, EvidenceLabels) {
+  EXPECT_EQ(EvidenceLabel(1.9), "inconclusive");
+  EXPECT_EQ(EvidenceLabel(2.0), "positive");
+  EXPECT_EQ(EvidenceLabel(5.9), "positive");
+  EXPECT_EQ(EvidenceLabel(6.0), "strong");
+  EXPECT_EQ(EvidenceLabel(10.0), "decisive");
+  EXPECT_EQ(EvidenceLabel(-12.0), "decisive");
+}
+
+TEST(Rank, FormatSignificant) {
+  EXPECT_EQ(FormatSignificant(1.02), "1.02");
+  EXPECT_EQ(FormatSignificant(3.4), "3.40");
+  EXPECT_EQ(FormatSignificant(310.4), "310");
+  EXPECT_EQ(FormatSignificant(12183.2), "12183");
+  EXPECT_EQ(FormatSignificant(9.996), "10.0");
+  EXPECT_EQ(FormatSignificant(-0.0123), "-0.0123");
+  EXPECT_EQ(FormatSignificant(0.0), "0");
+  EXPECT_EQ(FormatSignificant(2.5e-5), "2.50e-05");
+}
+
+TEST(Rank, RejectsBadFits) {
+  Ranking r;
+  std::string why;
+  EXPECT_FALSE(RankLaws({}, {}, &r, &why));
+  EXPECT_FALSE(RankLaws({Fit("piecewise", 1, 10, 2), Fit("piecewise", 2, 10, 2)}, {}, &r, &why));
+  EXPECT_NE(why.find("twice"), std::string::npos) << why;
+  RankInput bad = Fit("rebound", 1, 10, 2);
+  bad.cost = -1;
+  EXPECT_FALSE(RankLaws({bad}, {}, &r, &why));
+  EXPECT_NE(why.find("cost"), std::string::npos) << why;
+  bad = Fit("rebound", 1, 0, 2);
+  EXPECT_FALSE(RankLaws({bad}, {}, &r, &why));
+  EXPECT_NE(why.find("n_residuals"), std::string::npos) << why;
+  bad = Fit("rebound", std::nan(""), 10, 2);
+  EXPECT_FALSE(RankLaws({bad}, {}, &r, &why));
+  RankOptions o;
+  o.tie_tolerance = -1;
+  EXPECT_FALSE(RankLaws({Fit("a", 1, 10, 1)}, o, &r, &why));
+}
+
+class RankFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("rubid-rank-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+    path_ = (dir_ / "result.json").string();
+    std::filesystem::copy_file(std::string(RUBID_TEST_DATA) + "/report_result.json", path_,
+                               std::filesystem::copy_options::overwrite_existing);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+  std::string path_;
+};
+
+TEST_F(RankFile, WritesRankingAndBestIntoResultJson) {
+  const nlohmann::json before = nlohmann::json::parse(Slurp(path_));
+  Ranking r;
+  std::string error;
+  ASSERT_TRUE(RankResultFile(path_, {}, &r, &error)) << error;
+  const nlohmann::json doc = nlohmann::json::parse(Slurp(path_));
+  ASSERT_TRUE(doc["ranking"].is_array());
+  ASSERT_EQ(doc["ranking"].size(), before["models"].size());
+  // The fixture's piecewise fit has the lower rms; the ranking follows the models' numbers.
+  double rms_pw = 0, rms_rb = 0;
+  for (const auto& m : before["models"]) (m["law"] == "piecewise" ? rms_pw : rms_rb) = m["rms"];
+  ASSERT_LT(rms_pw, rms_rb);
+  EXPECT_EQ(doc["best"], "piecewise");
+  EXPECT_EQ(doc["ranked_by"], "rms");
+  const auto& first = doc["ranking"][0];
+  for (const char* key : {"law", "rank", "rms", "aic", "aicc", "bic", "heldout_rms", "akaike_weight"}) {
+    EXPECT_TRUE(first.contains(key)) << key;
+  }
+  EXPECT_EQ(first["rank"], 1);
+  EXPECT_TRUE(first["heldout_rms"].is_null());  // the fixture has no held-out sweeps
+  const auto& m0 = before["models"][0];
+  EXPECT_DOUBLE_EQ(first["aic"].get<double>(),
+                   2 * m0["cost"].get<double>() + 2 * m0["n_parameters"].get<int>());
+  EXPECT_EQ(doc["verdict"], r.verdict);
+  // Everything the fit wrote is still there.
+  EXPECT_EQ(doc["models"], before["models"]);
+  EXPECT_EQ(doc["sweeps"], before["sweeps"]);
+}
+
+TEST_F(RankFile, RankingTwiceChangesNothing) {
+  std::string error;
+  ASSERT_TRUE(RankResultFile(path_, {}, nullptr, &error)) << error;
+  const std::string once = Slurp(path_);
+  ASSERT_TRUE(RankResultFile(path_, {}, nullptr, &error)) << error;
+  EXPECT_EQ(Slurp(path_), once);
+}
+
+TEST_F(RankFile, ModelWithoutAFitIsLeftOut) {
+  nlohmann::json doc = nlohmann::json::parse(Slurp(path_));
+  doc["models"].push_back({{"law", "hunt-crossley"}, {"cost", nullptr}, {"converged", false}});
+  std::string updated, error;
+  Ranking r;
+  ASSERT_TRUE(AddRankingToResultJson(doc.dump(), "x.json", {}, &updated, &r, &error)) << error;
+  const auto out = nlohmann::json::parse(updated);
+  EXPECT_EQ(out["ranking"].size(), 2u);
+  ASSERT_EQ(out["ranking_excluded"].size(), 1u);
+  EXPECT_EQ(out["ranking_excluded"][0]["law"], "hunt-crossley");
+}
+
+TEST_F(RankFile, ErrorsNameTheFileModelAndField) {
+  nlohmann::json doc = nlohmann::json::parse(Slurp(path_));
+  doc["models"][1].erase("n_residuals");
+  std::string updated, error;
+  EXPECT_FALSE(AddRankingToResultJson(doc.dump(), "fit/result.json", {}, &updated, nullptr, &error));
+  EXPECT_NE(error.find("fit/result.json"), std::string::npos) << error;
+  EXPECT_NE(error.find("models[1] (rebound)"), std::string::npos) << error;
+  EXPECT_NE(error.find("n_residuals"), std::string::npos) << error;
+  EXPECT_FALSE(AddRankingToResultJson("{not json", "y.json", {}, &updated, nullptr, &error));
+  EXPECT_NE(error.find("y.json"), std::string::npos) << error;
+  EXPECT_FALSE(RankResultFile((dir_ / "missing.json").string(), {}, nullptr, &error));
+  EXPECT_NE(error.find("missing.json"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace rubid
