@@ -1,6 +1,10 @@
 // Writes a small result.json in the fit's schema from rubid's own simulator, for the report
 // tests: "measured" = the piecewise law (Kc = 2000k, mu = 0.1) plus pk-pk noise; fits of the
-// piecewise and rebound laws at nearby parameters. Build against librubid (see tests/data/README.md).
+// piecewise and rebound laws at nearby parameters. Not part of the build; to regenerate, in build/:
+//   g++ -std=c++20 -O2 -DRUBID_VERSION='"0.1.0"' -I../include -I/usr/include/eigen3 \
+//     ../tests/data/make_report_fixture.cpp -o /tmp/gen $(sed 's/^.*-o rubid //' CMakeFiles/rubid_cli.dir/link.txt)
+//   /tmp/gen ../tests/data/report_result.json
+// (a stepped sweep by hand: SteppedSweep drops the first sample of each hold, see the report).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
