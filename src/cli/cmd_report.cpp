@@ -1,5 +1,6 @@
 // rubid report: rank the laws in DIR/result.json and rebuild DIR/report.html and DIR/report.md
 // from it, without refitting.
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -24,11 +25,12 @@ void RegisterReport(CLI::App& app) {
   cmd->add_option("result", o->result, "The fit's result.json (the report goes beside it)")
       ->required();
   cmd->add_option("--gnuplot", o->gnuplot, "gnuplot program (draws the figures)")->capture_default_str();
-  cmd->add_option("--rank-by", o->rank_by, "Ranking criterion: rms, heldout_rms, aic, aicc, bic")
-      ->capture_default_str();
+  auto* rank_by = cmd->add_option("--rank-by", o->rank_by,
+                                  "Ranking criterion: rms, heldout_rms, aic, aicc, bic")
+                       ->capture_default_str();
   cmd->add_flag("--no-rank-update", o->no_rank_update,
                 "Leave result.json as it is (rank in memory only)");
-  cmd->callback([o]() {
+  cmd->callback([o, rank_by]() {
     RankOptions rank;
     if (!ParseCriterion(o->rank_by, &rank.criterion)) {
       throw std::invalid_argument("--rank-by '" + o->rank_by + "': expected rms, heldout_rms, aic, aicc or bic");
@@ -40,8 +42,13 @@ void RegisterReport(CLI::App& app) {
     }
     ReportOptions options;
     options.plots.gnuplot = o->gnuplot;
+    FitSummary summary;
+    if (!ReadFitSummary(o->result, &summary, &error)) throw std::runtime_error(error);
+    if (rank_by->count() > 0) summary.ranked_by = rank.criterion;  // also with --no-rank-update
+    std::filesystem::path dir = std::filesystem::path(o->result).parent_path();
+    if (dir.empty()) dir = ".";
     ReportFiles files;
-    if (!WriteReportForResultFile(o->result, options, &files, &error)) throw std::runtime_error(error);
+    if (!WriteReport(summary, dir.string(), options, &files, &error)) throw std::runtime_error(error);
     if (!o->no_rank_update) std::cerr << "rubid report: " << ranking.verdict << "\n";
     std::cerr << "rubid report: " << files.plots.size() << " figures -> " << files.markdown << "\n";
     std::cout << files.html << "\n";

@@ -224,6 +224,7 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
       law.orbits.push_back(ReadOrbit((*orbits)[i], where + ".orbits[" + std::to_string(i) + "]", ""));
     }
   }
+  law.singular_values = Numbers(m, "singular_values", where);
   if (const json* corr = Get(m, "correlation")) {
     const std::string w = where + ".correlation";
     if (!corr->is_object()) Fail(w, "expected {\"names\": [...], \"matrix\": [[...]]}");

@@ -156,6 +156,13 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
                std::to_string(l->starts.failed) + " failed";
     }
     s.blocks.push_back(Paragraph(stats + (l->converged ? "." : "; the best start did NOT converge.")));
+    if (!l->singular_values.empty()) {
+      std::string sv = "Singular values of the weighted Jacobian:";
+      for (double v : l->singular_values) sv += " " + Sig(v);
+      const double ratio = l->singular_values.back() / l->singular_values.front();
+      if (l->singular_values.front() > 0) sv += " (smallest/largest " + Sig(ratio) + ")";
+      s.blocks.push_back(Paragraph(sv + "."));
+    }
     if (!l->correlation.empty()) {
       Table c;
       c.header.push_back("correlation");

@@ -68,6 +68,7 @@ struct LawSummary {
   // Correlation of the free parameters (empty when the file has none).
   std::vector<std::string> correlation_names;
   std::vector<std::vector<double>> correlation;
+  std::vector<double> singular_values;  // of the weighted Jacobian, descending (may be empty)
 
   const ReportedParameter* Find(const std::string& name) const;
   const SpeedCurve* CurveFor(const std::string& sweep) const;
