@@ -205,6 +205,36 @@ TEST_F(Report, GnuplotFailureIsReported) {
   EXPECT_FALSE(fs::exists(dir_ / "report.html"));
 }
 
+TEST_F(Report, OneFigurePerClearanceAndHeldOutSweepsMarked) {
+  // A second clearance: copies of the sweeps at 0.5 mm, the down sweep held out.
+  auto sweeps = fixture_["sweeps"];
+  for (auto s : sweeps) {
+    const std::string name = s["name"].get<std::string>() + "_d500";
+    s["name"] = name;
+    s["clearance_m"] = 5e-4;
+    s["heldout"] = s["direction"] == "down";
+    fixture_["sweeps"].push_back(s);
+    for (auto& m : fixture_["models"]) {
+      auto c = m["curves"][0];
+      c["sweep"] = name;
+      m["curves"].push_back(c);
+    }
+  }
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomic(result_, fixture_.dump(), &error));
+  ReportFiles files;
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, &files, &error)) << error;
+  EXPECT_TRUE(fs::exists(dir_ / "plots" / "pkpk-2.svg"));
+  EXPECT_TRUE(fs::exists(dir_ / "plots" / "residuals-2.svg"));
+  EXPECT_FALSE(fs::exists(dir_ / "plots" / "pkpk-3.svg"));
+  const std::string svg = Slurp(dir_ / "plots" / "pkpk-2.svg");
+  EXPECT_NE(svg.find("clearance 500 µm"), std::string::npos);
+  EXPECT_NE(svg.find("d100_down_d500 (down, held out)"), std::string::npos);
+  const std::string md = Slurp(dir_ / "report.md");
+  EXPECT_NE(md.find("held out (scored, not fitted)"), std::string::npos);
+  EXPECT_NE(md.find("| 0.500 |"), std::string::npos) << "clearance in mm";
+}
+
 TEST_F(Report, MeasuredDataHaveNoSyntheticBanner) {
   for (auto& s : fixture_["sweeps"]) s["synthetic"] = false;
   std::string error;

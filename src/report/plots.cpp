@@ -440,9 +440,9 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
   ScriptBuilder b(tmp.path(), options);
   b.s() << "set encoding utf8\n";
   const std::optional<double> critical = CriticalRpm(result);
-  const std::string dashed = groups.size() && groups[0].sweeps.size() > 1
-                                 ? " Up sweeps: filled dots, solid lines; down sweeps: open circles, dashed lines."
-                                 : "";
+  const bool both = std::any_of(groups.begin(), groups.end(), [](const Group& g) { return g.sweeps.size() > 1; });
+  const std::string dashed =
+      both ? " Up sweeps: filled dots, solid lines; down sweeps: open circles, dashed lines." : "";
   const std::string crit_text =
       critical ? " Dotted vertical: the linear critical speed, " + FormatSignificant(*critical, 4) + " rpm." : "";
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
