@@ -6,6 +6,10 @@
 namespace rubid::cli {
 
 void RegisterSimulate(CLI::App& app);
+void RegisterSweep(CLI::App& app);
+void RegisterImport(CLI::App& app);
+void RegisterInfo(CLI::App& app);
+void RegisterSynth(CLI::App& app);
 void RegisterReport(CLI::App& app);
 void RegisterCheck(CLI::App& app);
 

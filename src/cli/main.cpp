@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(RUBID_VERSION));
   rubid::cli::RegisterSimulate(app);
+  rubid::cli::RegisterSweep(app);
+  rubid::cli::RegisterImport(app);
+  rubid::cli::RegisterInfo(app);
+  rubid::cli::RegisterSynth(app);
   rubid::cli::RegisterReport(app);
   rubid::cli::RegisterCheck(app);
   try {

@@ -3,6 +3,7 @@
 // measured record revolution by revolution. Features come from the shared feature code.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,8 +18,16 @@ struct SweepOptions {
   int samples_per_rev = 128;  // shaft-synchronous samples per revolution
   double bin_rpm = 10.0;      // run-ups: width of the speed bins, rpm
   IntegratorOptions integrator;
-  FeatureOptions features;
+  // Simulated motion repeats to rounding once settled: a tight repeat tolerance tells period 4
+  // or a slow drift from period 2 (measured records need the noise allowance instead).
+  FeatureOptions features = [] {
+    FeatureOptions f;
+    f.period_tolerance = 1e-6;
+    return f;
+  }();
   bool keep_records = false;  // keep each point's synchronous samples (for orbits)
+  // Called after each speed (stepped) or bin (continuous) with the count done and the total.
+  std::function<void(int done, int total)> progress;
   bool IsValid(std::string* why) const;
 };
 
