@@ -37,7 +37,17 @@ TEST(Rank, InformationCriteriaArithmetic) {
   EXPECT_DOUBLE_EQ(Aic(0.0, 0), 0.0);
 }
 
-TEST(Rank, EntriesCarryCriteriaFromCost) {
+TEST(Rank, CriteriaUseSumOfSquaresNotRobustCost) {
+  // A Cauchy loss makes the cost smaller than 0.5 sum r^2; the criteria follow the residuals.
+  RankInput robust = Fit("piecewise", 2.0, 100, 3);
+  robust.cost = 0.5 * 100 * 9.0 * std::log(1.0 + 4.0 / 9.0);  // 0.5 sum rho(r^2), rho = b^2 log(1 + s/b^2), b = 3
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({robust}, {}, &r, &why)) << why;
+  EXPECT_DOUBLE_EQ(r.entries[0].aic, 100 * 4.0 + 6.0);
+}
+
+TEST(Rank, EntriesCarryCriteriaFromResiduals) {
   Ranking r;
   std::string why;
   ASSERT_TRUE(RankLaws({Fit("piecewise", 1.0, 200, 5)}, {}, &r, &why)) << why;
@@ -251,8 +261,10 @@ TEST_F(RankFile, WritesRankingAndBestIntoResultJson) {
   EXPECT_EQ(first["rank"], 1);
   EXPECT_TRUE(first["heldout_rms"].is_null());  // the fixture has no held-out sweeps
   const auto& m0 = before["models"][0];
-  EXPECT_DOUBLE_EQ(first["aic"].get<double>(),
-                   2 * m0["cost"].get<double>() + 2 * m0["n_parameters"].get<int>());
+  const double n = m0["n_residuals"].get<double>(), rms = m0["rms"].get<double>();
+  EXPECT_NEAR(first["aic"].get<double>(), n * rms * rms + 2 * m0["n_parameters"].get<int>(), 1e-9);
+  // The fixture's fits use the trivial loss: sum r^2 = 2 cost too.
+  EXPECT_NEAR(n * rms * rms, 2 * m0["cost"].get<double>(), 1e-9);
   EXPECT_EQ(doc["verdict"], r.verdict);
   // Everything the fit wrote is still there.
   EXPECT_EQ(doc["models"], before["models"]);

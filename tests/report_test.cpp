@@ -159,7 +159,10 @@ TEST_F(Report, ParameterTableShowsUserUnits) {
               std::string::npos);
     EXPECT_NE(doc->find("explains the data best"), std::string::npos);
     EXPECT_NE(doc->find(std::string("rubid ") + RUBID_VERSION), std::string::npos);
-    EXPECT_NE(doc->find("levenberg-marquardt"), std::string::npos);  // the fit's settings
+    // The fit's settings; an object of scalars is one row.
+    EXPECT_NE(doc->find("max_iterations = " + fixture_["settings"]["solver"]["max_iterations"].dump()),
+              std::string::npos);
+    EXPECT_NE(doc->find("piecewise, rebound"), std::string::npos);
   }
 }
 

@@ -102,6 +102,7 @@ OrbitSamples ReadOrbit(const json& o, const std::string& where, const std::strin
   if (!o.is_object()) Fail(where, "expected an object");
   OrbitSamples orbit;
   orbit.sweep = String(o, "sweep", where, sweep, sweep.empty());
+  orbit.bin = Integer(o, "bin", where, -1);
   orbit.speed_rpm = Number(o, "speed_rpm", where);
   orbit.x_um = Numbers(o, "x_um", where);
   orbit.y_um = Numbers(o, "y_um", where);
@@ -182,7 +183,7 @@ StartsSummary ReadStarts(const json& m, const std::string& where) {
                                    ? st["status"].get<std::string>() : "";
     const bool failed = status == "failed" || (st.contains("failed") && st["failed"] == true);
     const bool converged = status == "converged" ||
-                           (st.contains("converged") && st["converged"] == true);
+                           (status.empty() && st.contains("converged") && st["converged"] == true);
     if (failed) ++s.failed;
     else if (converged) ++s.converged;
   }
@@ -194,7 +195,7 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
   LawSummary law;
   law.law = String(m, "law", where0, "", true);
   const std::string where = where0 + " (" + law.law + ")";
-  law.fitted = !(m.contains("cost") && m["cost"].is_null());
+  law.fitted = Bool(m, "fitted", where, !(m.contains("cost") && m["cost"].is_null()));
   if (law.fitted) {
     law.cost = Number(m, "cost", where);
     law.n_residuals = Integer(m, "n_residuals", where, 0);
@@ -211,6 +212,27 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
     }
   }
   law.starts = ReadStarts(m, where);
+  if (const json* sweeps = Array(m, "sweeps", where)) {
+    for (std::size_t i = 0; i < sweeps->size(); ++i) {
+      const std::string w = where + ".sweeps[" + std::to_string(i) + "]";
+      const json& sj = (*sweeps)[i];
+      if (!sj.is_object()) Fail(w, "expected an object");
+      SweepMisfit sm;
+      sm.sweep = String(sj, "name", w, "", true);
+      sm.heldout = Bool(sj, "heldout", w, false);
+      sm.ok = Bool(sj, "ok", w, true);
+      sm.message = String(sj, "message", w, "");
+      sm.rms = OptNumber(sj, "rms", w);
+      if (const json* fr = Get(sj, "feature_rms")) {
+        if (!fr->is_object()) Fail(w + ".feature_rms", "expected {COLUMN: value}");
+        for (auto it = fr->begin(); it != fr->end(); ++it) {
+          if (!it.value().is_number()) continue;  // null: the feature could not be computed
+          sm.feature_rms.push_back({it.key(), it.value().get<double>()});
+        }
+      }
+      law.sweep_misfits.push_back(sm);
+    }
+  }
   if (const json* curves = Array(m, "curves", where)) {
     for (std::size_t i = 0; i < curves->size(); ++i) {
       const std::string w = where + ".curves[" + std::to_string(i) + "]";
@@ -254,6 +276,27 @@ std::string ScalarText(const json& v) {
 
 void Flatten(const json& v, const std::string& prefix,
              std::vector<std::pair<std::string, std::string>>* out) {
+  // A nested object of scalars (one parameter's value, bounds, scale) is one row.
+  const auto scalar = [](const json& x) {
+    return x.is_primitive() ||
+           (x.is_array() && std::all_of(x.begin(), x.end(), [](const json& y) { return y.is_primitive(); }));
+  };
+  if (v.is_object() && !prefix.empty() && !v.empty() &&
+      std::all_of(v.begin(), v.end(), scalar)) {
+    std::string row;
+    for (auto it = v.begin(); it != v.end(); ++it) {
+      std::string text;
+      if (it.value().is_array()) {
+        for (const json& y : it.value()) text += (text.empty() ? "" : ", ") + ScalarText(y);
+        text = "[" + text + "]";
+      } else {
+        text = ScalarText(it.value());
+      }
+      row += (row.empty() ? "" : "; ") + it.key() + " = " + text;
+    }
+    out->push_back({prefix, row});
+    return;
+  }
   if (v.is_object()) {
     for (auto it = v.begin(); it != v.end(); ++it) {
       Flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), out);

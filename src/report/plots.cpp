@@ -317,6 +317,13 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
 }
 
 
+// Orbits of the same sweep and bin (or, without bins, the same speed to half an rpm).
+bool SameOrbit(const OrbitSamples& a, const OrbitSamples& b) {
+  if (a.sweep != b.sweep) return false;
+  if (a.bin >= 0 && b.bin >= 0) return a.bin == b.bin;
+  return std::abs(a.speed_rpm - b.speed_rpm) < 0.5;
+}
+
 // Measured (markers) against fitted (closed lines) orbit at one speed, equal scales, with the
 // stop drawn when it is near the orbit. The canvas follows the orbit's aspect (orbits under a
 // rub are flat ellipses), within [0.55, 1.1] of the width.
@@ -334,7 +341,7 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
   const OrbitSamples* measured = nullptr;
   if (sweep) {
     for (const OrbitSamples& m : sweep->orbits)
-      if (std::abs(m.speed_rpm - at.speed_rpm) < 0.5) measured = &m;
+      if (SameOrbit(m, at)) measured = &m;
   }
   if (measured) {
     extent(*measured);
@@ -344,7 +351,7 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
   for (std::size_t li = 0; li < r.laws.size(); ++li) {
     const LawSummary& law = r.laws[li];
     for (const OrbitSamples& f : law.orbits) {
-      if (f.sweep != at.sweep || std::abs(f.speed_rpm - at.speed_rpm) >= 0.5) continue;
+      if (!SameOrbit(f, at)) continue;
       extent(f);
       items.push_back(Q(b->Data({f.x_um, f.y_um}, true)) + " using 1:2 with lines lw 2 lc rgb '" +
                       LawColour(law.law, li) + "' title " + Q(law.law + " fit"));
@@ -392,8 +399,8 @@ std::vector<OrbitSamples> OrbitSpeeds(const FitSummary& r) {
   std::vector<OrbitSamples> keys;
   auto add = [&](const OrbitSamples& o) {
     for (const auto& k : keys)
-      if (k.sweep == o.sweep && std::abs(k.speed_rpm - o.speed_rpm) < 0.5) return;
-    keys.push_back({o.sweep, o.speed_rpm, {}, {}});
+      if (SameOrbit(k, o)) return;
+    keys.push_back({o.sweep, o.bin, o.speed_rpm, {}, {}});
   };
   for (const SweepSummary& s : r.sweeps)
     for (const OrbitSamples& o : s.orbits) add(o);

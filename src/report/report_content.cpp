@@ -1,5 +1,6 @@
 #include "report_content.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -25,6 +26,17 @@ Block TableBlock(Table t) {
   b.kind = Block::kTable;
   b.table = std::move(t);
   return b;
+}
+
+// "pp_x_um" -> "pp_x (µm)", "phase_1x_y_deg" -> "phase_1x_y (deg)".
+std::string ColumnLabel(const std::string& c) {
+  const auto us = c.rfind('_');
+  if (us == std::string::npos) return c;
+  const std::string unit = c.substr(us + 1), stem = c.substr(0, us);
+  if (unit == "um") return stem + " (µm)";
+  if (unit == "deg") return stem + " (deg)";
+  if (unit == "rpm") return stem + " (rpm)";
+  return c;
 }
 
 Section DataSection(const FitSummary& r) {
@@ -78,11 +90,54 @@ Section RankingSection(const FitSummary& r, const Ranking& ranking) {
   if (!not_ranked.empty()) {
     s.blocks.push_back(Paragraph("Not ranked (every start failed): " + not_ranked + ".", Block::kWarning));
   }
+  // Where the misfit lives: per law and sweep, weighted and per feature in user units.
+  std::vector<std::string> columns;
+  for (const LawSummary& l : r.laws)
+    for (const SweepMisfit& m : l.sweep_misfits)
+      for (const auto& [name, v] : m.feature_rms)
+        if (std::find(columns.begin(), columns.end(), name) == columns.end()) columns.push_back(name);
+  Table misfit;
+  misfit.header = {"law", "sweep", "role", "rms (weighted)"};
+  for (const std::string& c : columns) misfit.header.push_back(ColumnLabel(c) + " rms");
+  misfit.numeric.assign(misfit.header.size(), true);
+  misfit.numeric[0] = misfit.numeric[1] = misfit.numeric[2] = false;
+  for (const RankEntry& e : ranking.entries) {
+    const LawSummary* l = r.Find(e.law);
+    if (!l) continue;
+    for (const SweepMisfit& m : l->sweep_misfits) {
+      std::vector<std::string> row{l->law, m.sweep, m.heldout ? "held out" : "fitted",
+                                   m.ok ? OptSig(m.rms) : "failed: " + m.message};
+      for (const std::string& c : columns) {
+        std::string cell = "—";
+        for (const auto& [name, v] : m.feature_rms)
+          if (name == c) cell = Sig(v);
+        row.push_back(cell);
+      }
+      misfit.rows.push_back(row);
+      misfit.flagged_rows.push_back(!m.ok);
+    }
+  }
+  if (!misfit.rows.empty()) {
+    s.blocks.push_back(Paragraph("Misfit by sweep", Block::kHeading));
+    s.blocks.push_back(Paragraph("The weighted rms per sweep, and the unweighted rms misfit of "
+                                 "each feature in its own unit."));
+    s.blocks.push_back(TableBlock(std::move(misfit)));
+  }
+  std::string loss;
+  for (const auto& [k, v] : r.settings)
+    if (k == "loss") loss = v;
+  if (!loss.empty() && loss != "trivial") {
+    s.blocks.push_back(Paragraph(
+        "The fit used a " + loss + " loss: its cost, 0.5 Σρ(r²), is not 0.5 Σr². The criteria "
+        "use Σr² = n·rms², the Gaussian likelihood of the weighted residuals; as the parameters "
+        "minimise the robust cost instead, AIC and BIC are approximate here."));
+  }
   s.blocks.push_back(Paragraph(
       "Ranked by " + std::string(CriterionName(ranking.criterion)) +
       (ranking.criterion == RankCriterion::kRms ? " (the paper's criterion)" : "") +
       ". rms is the weighted rms residual, each residual divided by its noise σ: about 1 means the "
-      "law fits to within the noise. With Σr² = 2·cost, k free parameters and n residuals: "
+      "law fits to within the noise. With Σr² = n·rms² (2·cost for the trivial loss), k free "
+      "parameters and n residuals: "
       "AIC = Σr² + 2k, AICc = AIC + 2k(k+1)/(n−k−1), BIC = Σr² + k ln n (least squares with "
       "known σ). A difference below 2 is inconclusive, 2–6 positive, 6–10 strong, above 10 "
       "decisive. The Akaike weight is exp(−ΔAIC/2) normalised over the laws."));
@@ -126,7 +181,8 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
     for (const ReportedParameter* pp : params) {
       const ReportedParameter& p = *pp;
       const UserUnit u = UserUnitFor(p.name, k, p.unit);
-      std::string value = FormatUser(u, p.value), se = "—", ci = "—", note = p.reason;
+      std::string value = FormatUser(u, p.value), se = "—", ci = "—";
+      std::string note = !p.free && p.reason == "fixed" ? "" : p.reason;  // "fixed" is the status
       if (p.std_error) se = "±" + FormatUser(u, *p.std_error);
       if (p.ci95) ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
       const bool undetermined = p.free && !p.identifiable;
@@ -151,8 +207,10 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
                         std::to_string(l->n_residuals) + " residuals, " +
                         std::to_string(l->n_parameters) + " free parameters";
     if (l->starts.total > 0) {
+      const int unconverged = l->starts.total - l->starts.converged - l->starts.failed;
       stats += "; " + std::to_string(l->starts.total) + " starts: " +
                std::to_string(l->starts.converged) + " converged, " +
+               (unconverged ? std::to_string(unconverged) + " stopped unconverged, " : "") +
                std::to_string(l->starts.failed) + " failed";
     }
     s.blocks.push_back(Paragraph(stats + (l->converged ? "." : "; the best start did NOT converge.")));

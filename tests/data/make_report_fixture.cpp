@@ -74,6 +74,8 @@ std::pair<Out, Out> UpDown(const Model& m, double orbit_rpm) {
   return {u, d};
 }
 
+constexpr int kOrbitBin = 8;  // 1700 rpm in 1300, 1350, ... (up); the down sweep's bin 8 is 1700 too
+
 double R(double v) { return std::round(v * 1000) / 1000; }  // 1 nm: keeps the file small
 std::vector<double> R(std::vector<double> v) {
   for (double& x : v) x = R(x);
@@ -101,16 +103,26 @@ int main(int argc, char** argv) {
   json doc;
   doc["format"] = "rubid-fit-result";
   doc["format_version"] = 1;
+  doc["version"] = RUBID_VERSION;
   doc["rubid_version"] = RUBID_VERSION;
-  doc["settings"] = {{"config", "fits/rk4.toml"},
-                     {"data", {"data/rk4-synthetic.h5"}},
-                     {"laws", {"piecewise", "rebound"}},
-                     {"free", {"e", "beta", "Kc", "mu", "nu"}},
-                     {"features", {"pp_x", "pp_y"}},
-                     {"sigma_um", {{"pp_x", sigma_um}, {"pp_y", sigma_um}}},
-                     {"loss", "trivial"},
-                     {"starts", 8},
-                     {"solver", "levenberg-marquardt"}};
+  // The fit's settings object (a subset of what rubid fit writes; docs/result-schema.md).
+  json settings;
+  settings["config"] = "fits/rk4.toml";
+  settings["data"] = {"data/rk4-synthetic.h5"};
+  settings["sweeps"] = json::array();
+  settings["heldout"] = json::array();
+  settings["laws"] = {"piecewise", "rebound"};
+  settings["free"] = {"e", "beta", "Kc", "mu", "nu"};
+  settings["parameters"] = {
+      {"e", {{"value", 36e-6}, {"lower", 5e-6}, {"upper", 2e-4}, {"scale", "log"}, {"unit", "m"}}},
+      {"Kc", {{"value", 7e7}, {"lower", 7e5}, {"upper", 1.75e9}, {"scale", "log"}, {"unit", "N/m"}}}};
+  settings["features"] = {{"pp_x", {{"weight", 1.0}, {"sigma", sigma_um}, {"floor", 1.0}, {"unit", "um"}}},
+                          {"pp_y", {{"weight", 1.0}, {"sigma", sigma_um}, {"floor", 1.0}, {"unit", "um"}}}};
+  settings["loss"] = "trivial";
+  settings["starts"] = 8;
+  settings["solver"] = {{"max_iterations", 50}, {"function_tolerance", 1e-6}};
+  doc["settings"] = settings;
+  doc["data"] = {{{"file", "data/rk4-synthetic.h5"}, {"sweeps", {"d100_up", "d100_down"}}}};
   json sweeps = json::array();
   const std::pair<const char*, Out*> named[] = {{"d100_up", &tu}, {"d100_down", &td}};
   for (auto [name, o] : named) {
@@ -118,10 +130,13 @@ int main(int argc, char** argv) {
               {"direction", std::string(name).find("up") != std::string::npos ? "up" : "down"},
               {"synthetic", true}, {"heldout", false}, {"clearance_m", truth.d},
               {"noise_m", 1.0e-6}, {"n_bins", o->rpm.size()},
+              {"speed_min_rpm", o->rpm.front() < o->rpm.back() ? o->rpm.front() : o->rpm.back()},
+              {"speed_max_rpm", o->rpm.front() < o->rpm.back() ? o->rpm.back() : o->rpm.front()},
               {"measured", {{"speed_rpm", o->rpm}, {"pp_x_um", R(o->ppx)}, {"pp_y_um", R(o->ppy)}}}};
     json orbits = json::array();
     for (std::size_t i = 0; i < o->orbit_x.size(); ++i) {
-      orbits.push_back({{"speed_rpm", orbit_rpm}, {"x_um", R(o->orbit_x[i])}, {"y_um", R(o->orbit_y[i])}});
+      orbits.push_back({{"sweep", name}, {"bin", kOrbitBin}, {"speed_rpm", orbit_rpm}, {"revolutions", 1},
+                        {"x_um", R(o->orbit_x[i])}, {"y_um", R(o->orbit_y[i])}});
     }
     s["orbits"] = orbits;
     sweeps.push_back(s);
@@ -132,25 +147,33 @@ int main(int argc, char** argv) {
     auto [fu, fd] = UpDown(*m, orbit_rpm);
     double ss = 0;
     int n = 0;
-    auto add = [&](const Out& meas, const Out& fit) {
-      for (std::size_t i = 0; i < meas.rpm.size(); ++i) {
-        const double rx = (meas.ppx[i] - fit.ppx[i]) / sigma_um, ry = (meas.ppy[i] - fit.ppy[i]) / sigma_um;
-        ss += rx * rx + ry * ry;
-        n += 2;
+    json sweep_fits = json::array();
+    auto add = [&](const char* name, const Out& meas, const Out& fit) {
+      double s2 = 0, sx = 0, sy = 0;
+      const std::size_t nb = meas.rpm.size();
+      for (std::size_t i = 0; i < nb; ++i) {
+        const double dx = meas.ppx[i] - fit.ppx[i], dy = meas.ppy[i] - fit.ppy[i];
+        s2 += (dx * dx + dy * dy) / (sigma_um * sigma_um);
+        sx += dx * dx;
+        sy += dy * dy;
       }
+      ss += s2;
+      n += 2 * nb;
+      sweep_fits.push_back({{"name", name}, {"heldout", false}, {"ok", true}, {"message", ""},
+                            {"rms", std::sqrt(s2 / (2 * nb))}, {"n_residuals", 2 * nb},
+                            {"feature_rms", {{"pp_x_um", std::sqrt(sx / nb)}, {"pp_y_um", std::sqrt(sy / nb)}}}});
     };
-    add(tu, fu);
-    add(td, fd);
+    add("d100_up", tu, fu);
+    add("d100_down", td, fd);
     const bool piecewise = m->law == ContactLaw::kPiecewiseLinear;
     json params;
     auto p = [&](const char* name, double v, double se, const char* unit, bool free, bool ident,
                  const char* reason) {
-      json j = {{"value", v}, {"unit", unit}, {"free", free}};
-      if (free) {
+      json j = {{"value", v}, {"stderr", nullptr}, {"ci95", nullptr}, {"unit", unit}, {"free", free},
+                {"identifiable", free && ident}, {"reason", free ? reason : "fixed"}};
+      if (free && ident) {
         j["stderr"] = se;
         j["ci95"] = {v - 1.96 * se, v + 1.96 * se};
-        j["identifiable"] = ident;
-        if (reason[0]) j["reason"] = reason;
       }
       params[name] = j;
     };
@@ -171,31 +194,43 @@ int main(int argc, char** argv) {
     }
     const int k = 4;
     json curves = json::array();
-    curves.push_back({{"sweep", "d100_up"}, {"speed_rpm", fu.rpm}, {"pp_x_um", R(fu.ppx)}, {"pp_y_um", R(fu.ppy)}});
-    curves.push_back({{"sweep", "d100_down"}, {"speed_rpm", fd.rpm}, {"pp_x_um", R(fd.ppx)}, {"pp_y_um", R(fd.ppy)}});
+    curves.push_back({{"sweep", "d100_up"}, {"heldout", false}, {"speed_rpm", fu.rpm}, {"pp_x_um", R(fu.ppx)}, {"pp_y_um", R(fu.ppy)}});
+    curves.push_back({{"sweep", "d100_down"}, {"heldout", false}, {"speed_rpm", fd.rpm}, {"pp_x_um", R(fd.ppx)}, {"pp_y_um", R(fd.ppy)}});
     json orbits = json::array();
     const std::pair<const char*, Out*> fits[] = {{"d100_up", &fu}, {"d100_down", &fd}};
     for (auto [name, o] : fits) {
       for (std::size_t i = 0; i < o->orbit_x.size(); ++i) {
-        orbits.push_back({{"sweep", name}, {"speed_rpm", orbit_rpm}, {"x_um", R(o->orbit_x[i])}, {"y_um", R(o->orbit_y[i])}});
+        orbits.push_back({{"sweep", name}, {"bin", kOrbitBin}, {"speed_rpm", orbit_rpm}, {"revolutions", 1},
+                          {"x_um", R(o->orbit_x[i])}, {"y_um", R(o->orbit_y[i])}});
       }
     }
     json starts = json::array();
     for (int i = 0; i < 8; ++i) {
       const bool failed = !piecewise && i == 5;
-      starts.push_back({{"index", i}, {"status", failed ? "failed" : "converged"},
+      const bool slow = i == 6;  // ran out of iterations
+      starts.push_back({{"index", i}, {"status", failed ? "failed" : slow ? "not converged" : "converged"},
+                        {"converged", !failed && !slow}, {"failed", failed},
                         {"cost", failed ? json(nullptr) : json(0.5 * ss * (1 + 0.1 * i))}});
     }
+    json names = piecewise ? json{"e", "beta", "Kc", "mu"} : json{"e", "beta", "nu", "mu"};
+    json corr = {{1.0, 0.12, -0.31, 0.05}, {0.12, 1.0, 0.02, -0.4}, {-0.31, 0.02, 1.0, 0.62}, {0.05, -0.4, 0.62, 1.0}};
     models.push_back({{"law", piecewise ? "piecewise" : "rebound"},
+                      {"fitted", true},
+                      {"message", ""},
                       {"parameters", params},
                       {"cost", 0.5 * ss},
                       {"rms", std::sqrt(ss / n)},
                       {"n_residuals", n},
+                      {"heldout_rms", nullptr},
                       {"n_parameters", k},
                       {"converged", true},
+                      {"best_start", 0},
                       {"starts", starts},
+                      {"correlation", {{"names", names}, {"matrix", corr}}},
+                      {"singular_values", piecewise ? json{41.0, 12.5, 3.2, 0.8} : json{38.0, 9.1, 2.2, 0.011}},
                       {"curves", curves},
-                      {"orbits", orbits}});
+                      {"orbits", orbits},
+                      {"sweeps", sweep_fits}});
   }
   doc["models"] = models;
   std::ofstream(path) << doc.dump(1) << "\n";

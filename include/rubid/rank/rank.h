@@ -2,7 +2,7 @@
 // criterion), AIC, AICc and BIC for least squares with known sigma, Akaike weights, a verdict.
 //
 // The residuals of a fit are already divided by their sigma, so with Gaussian noise
-//   -2 log L = sum r^2 + const = 2 cost + const,
+//   -2 log L = sum r^2 + const,   sum r^2 = n rms^2 (= 2 cost with the trivial loss),
 // and, with k free parameters and n residuals (docs/ranking.md):
 //   AIC  = sum r^2 + 2k
 //   AICc = AIC + 2k(k+1)/(n-k-1)        (infinite when n <= k+1)
@@ -20,10 +20,10 @@ namespace rubid {
 // One law's fit, as the ranking needs it.
 struct RankInput {
   std::string law;                    // "piecewise", "rebound", ...
-  double cost = 0.0;                  // 0.5 * sum of squared weighted residuals, -
+  double cost = 0.0;                  // the fit's cost, 0.5 * sum rho(r^2) (trivial loss: 0.5 sum r^2), -
   int n_residuals = 0;                // n, residuals in the cost
   int n_parameters = 0;               // k, free parameters
-  double rms = 0.0;                   // weighted rms residual sqrt(sum r^2 / n), -
+  double rms = 0.0;                   // weighted rms residual sqrt(sum r^2 / n), -; the criteria use n rms^2
   std::optional<double> heldout_rms;  // weighted rms on held-out sweeps, - (when configured)
   bool converged = true;              // the best start's solver reported convergence
 };
@@ -67,7 +67,7 @@ struct Ranking {
   std::string verdict;             // one line, see Verdict()
 };
 
-// Information criteria from the sum of squared weighted residuals (= 2 cost).
+// Information criteria from the sum of squared weighted residuals (n rms^2).
 double Aic(double sum_squares, int k);
 double Aicc(double sum_squares, int k, int n);  // +infinity when n - k - 1 <= 0
 double Bic(double sum_squares, int k, int n);

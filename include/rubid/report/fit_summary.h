@@ -32,6 +32,7 @@ struct SpeedCurve {
 // Orbit samples at one speed (one or more revolutions), measured or fitted.
 struct OrbitSamples {
   std::string sweep;
+  int bin = -1;  // speed bin of the sweep, when the file says (measured and fitted match on it)
   double speed_rpm = 0.0;
   std::vector<double> x_um, y_um;
 };
@@ -51,7 +52,18 @@ struct SweepSummary {
 };
 
 struct StartsSummary {
-  int total = 0, converged = 0, failed = 0;
+  int total = 0, converged = 0, failed = 0;  // the rest ran but did not converge
+};
+
+// How well one law fits one sweep.
+struct SweepMisfit {
+  std::string sweep;
+  bool heldout = false;
+  bool ok = true;                // the replay at the best parameters ran
+  std::string message;           // why not
+  std::optional<double> rms;     // weighted, -
+  // Unweighted rms misfit per feature in user units, by column name (pp_x_um, phase_1x_x_deg).
+  std::vector<std::pair<std::string, double>> feature_rms;
 };
 
 struct LawSummary {
@@ -63,6 +75,7 @@ struct LawSummary {
   bool converged = true;
   bool fitted = true;  // false when every start failed (cost null)
   StartsSummary starts;
+  std::vector<SweepMisfit> sweep_misfits;  // per sweep (empty when the file has none)
   std::vector<SpeedCurve> curves;     // one per sweep
   std::vector<OrbitSamples> orbits;
   // Correlation of the free parameters (empty when the file has none).
