@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -269,8 +270,14 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
   return law;
 }
 
+// Settings as a reader wants them: floats to 6 significant digits (5e-06, not 4.9999999999999996e-06).
 std::string ScalarText(const json& v) {
   if (v.is_string()) return v.get<std::string>();
+  if (v.is_number_float()) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v.get<double>());
+    return buf;
+  }
   return v.dump();
 }
 

@@ -144,6 +144,14 @@ Section RankingSection(const FitSummary& r, const Ranking& ranking) {
   return s;
 }
 
+// The status column already says "fixed": keep only what the reason adds to it
+// ("fixed (from the files)" -> "from the files").
+std::string FixedNote(const std::string& reason) {
+  if (reason == "fixed") return "";
+  if (reason.rfind("fixed (", 0) == 0 && reason.back() == ')') return reason.substr(7, reason.size() - 8);
+  return reason;
+}
+
 double ShaftK(const LawSummary& l) {
   const ReportedParameter* k = l.Find("k");
   return k && k->value > 0 ? k->value : Model().k;
@@ -182,7 +190,7 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
       const ReportedParameter& p = *pp;
       const UserUnit u = UserUnitFor(p.name, k, p.unit);
       std::string value = FormatUser(u, p.value), se = "—", ci = "—";
-      std::string note = !p.free && p.reason == "fixed" ? "" : p.reason;  // "fixed" is the status
+      std::string note = p.free ? p.reason : FixedNote(p.reason);
       if (p.std_error) se = "±" + FormatUser(u, *p.std_error);
       if (p.ci95) ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
       const bool undetermined = p.free && !p.identifiable;
@@ -208,7 +216,7 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
                         std::to_string(l->n_parameters) + " free parameters";
     if (l->starts.total > 0) {
       const int unconverged = l->starts.total - l->starts.converged - l->starts.failed;
-      stats += "; " + std::to_string(l->starts.total) + " starts: " +
+      stats += "; " + std::to_string(l->starts.total) + (l->starts.total == 1 ? " start: " : " starts: ") +
                std::to_string(l->starts.converged) + " converged, " +
                (unconverged ? std::to_string(unconverged) + " stopped unconverged, " : "") +
                std::to_string(l->starts.failed) + " failed";
