@@ -76,7 +76,7 @@ TEST_F(Check, PassingThresholdsExitZero) {
   EXPECT_EQ(rc, 0) << out_ << err_;
   EXPECT_NE(out_.find("6 passed, 0 failed"), std::string::npos) << out_;
   EXPECT_NE(out_.find("pass  best_law"), std::string::npos) << out_;
-  EXPECT_EQ(err_.find("FAIL"), std::string::npos) << err_;
+  EXPECT_EQ(out_.find("FAIL"), std::string::npos) << out_;
 }
 
 TEST_F(Check, EveryFailureIsPrintedWithValueAndLimit) {
@@ -90,17 +90,17 @@ TEST_F(Check, EveryFailureIsPrintedWithValueAndLimit) {
       "e = ['30um', '42um']\n");
   EXPECT_EQ(rc, 1) << out_ << err_;
   // best law: measured piecewise, expected rebound.
-  EXPECT_NE(err_.find("FAIL  best_law: best law piecewise, expected rebound"), std::string::npos) << err_;
+  EXPECT_NE(out_.find("FAIL  best_law: best law piecewise, expected rebound"), std::string::npos) << out_;
   // rms: the measured value and the limit, as numbers.
-  EXPECT_NE(err_.find("FAIL  max_rms: rms of piecewise = " + FormatSignificant(rms_) + " > limit " +
+  EXPECT_NE(out_.find("FAIL  max_rms: rms of piecewise = " + FormatSignificant(rms_) + " > limit " +
                       FormatSignificant(limit)),
             std::string::npos)
-      << err_;
+      << out_;
   // Kc: value as a multiple of k, against the range.
-  EXPECT_NE(err_.find("FAIL  parameters.Kc: Kc of piecewise = " + FormatSignificant(kc_over_k_) +
+  EXPECT_NE(out_.find("FAIL  parameters.Kc: Kc of piecewise = " + FormatSignificant(kc_over_k_) +
                       "k outside [1000k, 1500k]"),
             std::string::npos)
-      << err_;
+      << out_;
   // e passes, and is still reported.
   EXPECT_NE(out_.find("pass  parameters.e"), std::string::npos) << out_;
   EXPECT_NE(out_.find("1 passed, 3 failed"), std::string::npos) << out_;
@@ -109,12 +109,12 @@ TEST_F(Check, EveryFailureIsPrintedWithValueAndLimit) {
 TEST_F(Check, NonIdentifiableParameterFailsItsRange) {
   const int rc = Run("law = \"rebound\"\n[parameters]\nnu = [0.0, 1.0]\n");
   EXPECT_EQ(rc, 1) << out_ << err_;
-  EXPECT_NE(err_.find("FAIL  parameters.nu: nu of rebound"), std::string::npos) << err_;
-  EXPECT_NE(err_.find("NOT identifiable"), std::string::npos) << err_;
+  EXPECT_NE(out_.find("FAIL  parameters.nu: nu of rebound"), std::string::npos) << out_;
+  EXPECT_NE(out_.find("NOT identifiable"), std::string::npos) << out_;
   // ... while expecting it to be flagged passes.
   EXPECT_EQ(Run("law = \"rebound\"\nexpect_unidentifiable = [\"nu\"]\n"), 0) << out_ << err_;
   EXPECT_EQ(Run("law = \"rebound\"\nexpect_unidentifiable = [\"mu\"]\n"), 1) << out_ << err_;
-  EXPECT_NE(err_.find("expected the fit to flag it"), std::string::npos) << err_;
+  EXPECT_NE(out_.find("expected the fit to flag it"), std::string::npos) << out_;
 }
 
 TEST_F(Check, HeldOutRmsIsChecked) {
@@ -123,7 +123,7 @@ TEST_F(Check, HeldOutRmsIsChecked) {
   ASSERT_TRUE(WriteFileAtomic(result_, doc_.dump(), &error));
   EXPECT_EQ(Run("max_heldout_rms = 3.0\n"), 0) << out_ << err_;
   EXPECT_EQ(Run("max_heldout_rms = 2.0\n"), 1) << out_ << err_;
-  EXPECT_NE(err_.find("held-out rms of piecewise = 2.50 > limit 2.00"), std::string::npos) << err_;
+  EXPECT_NE(out_.find("held-out rms of piecewise = 2.50 > limit 2.00"), std::string::npos) << out_;
 }
 
 TEST_F(Check, BadThresholdFilesExitTwoNamingFileAndKey) {

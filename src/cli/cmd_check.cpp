@@ -38,7 +38,7 @@ void RegisterCheck(CLI::App& app) {
     }
     for (const ThresholdOutcome& c : outcome.checks) {
       if (c.passed && o->quiet) continue;
-      (c.passed ? std::cout : std::cerr) << (c.passed ? "pass  " : "FAIL  ") << c.line << "\n";
+      std::cout << (c.passed ? "pass  " : "FAIL  ") << c.line << "\n";  // in order, one stream
     }
     const int failed = outcome.failed();
     std::cout << "rubid check: " << outcome.checks.size() - failed << " passed, " << failed
