@@ -127,6 +127,7 @@ TEST_F(Report, WritesSelfContainedHtmlMarkdownAndFigures) {
   const std::string orbit = Slurp(dir_ / "plots" / "orbit-1.svg");
   EXPECT_NE(orbit.find("x (µm)"), std::string::npos);
   EXPECT_NE(orbit.find("stop, d = 100 µm"), std::string::npos);
+  EXPECT_NE(orbit.find("keyphasor mark"), std::string::npos);  // the fixture's orbits say their revolutions
 
   // The synthetic flag, shown first.
   EXPECT_NE(html.find("SYNTHETIC DATA"), std::string::npos);

@@ -104,11 +104,15 @@ OrbitSamples ReadOrbit(const json& o, const std::string& where, const std::strin
   OrbitSamples orbit;
   orbit.sweep = String(o, "sweep", where, sweep, sweep.empty());
   orbit.bin = Integer(o, "bin", where, -1);
+  orbit.revolutions = Integer(o, "revolutions", where, 0);
   orbit.speed_rpm = Number(o, "speed_rpm", where);
   orbit.x_um = Numbers(o, "x_um", where);
   orbit.y_um = Numbers(o, "y_um", where);
   if (orbit.x_um.size() != orbit.y_um.size() || orbit.x_um.empty()) {
     Fail(where, "x_um and y_um must be non-empty and of equal length");
+  }
+  if (orbit.revolutions < 0 || (orbit.revolutions > 0 && orbit.x_um.size() % orbit.revolutions != 0)) {
+    orbit.revolutions = 0;  // not whole revolutions: no keyphasor marks rather than wrong ones
   }
   return orbit;
 }

@@ -343,10 +343,23 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
     for (const OrbitSamples& m : sweep->orbits)
       if (SameOrbit(m, at)) measured = &m;
   }
+  // Keyphasor marks (Bently's dots: sample 0 of each revolution) as open circles, so that the
+  // phase of measured and fitted orbits can be compared.
+  bool any_mark = false;
+  auto marks = [&](const OrbitSamples& orbit, const std::string& colour) {
+    if (orbit.revolutions <= 0) return;
+    const std::size_t per = orbit.x_um.size() / orbit.revolutions;
+    std::vector<double> mx, my;
+    for (std::size_t i = 0; i < orbit.x_um.size(); i += per) mx.push_back(orbit.x_um[i]), my.push_back(orbit.y_um[i]);
+    items.push_back(Q(b->Data({mx, my})) + " using 1:2 with points pt 6 ps 1.6 lw 1.5 lc rgb '" + colour +
+                    "' " + (any_mark ? "notitle" : "title 'keyphasor mark'"));
+    any_mark = true;
+  };
   if (measured) {
     extent(*measured);
     items.push_back(Q(b->Data({measured->x_um, measured->y_um})) +
                     " using 1:2 with points pt 7 ps 0.4 lc rgb '#000000' title 'measured'");
+    marks(*measured, "#000000");
   }
   for (std::size_t li = 0; li < r.laws.size(); ++li) {
     const LawSummary& law = r.laws[li];
@@ -355,11 +368,13 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
       extent(f);
       items.push_back(Q(b->Data({f.x_um, f.y_um}, true)) + " using 1:2 with lines lw 2 lc rgb '" +
                       LawColour(law.law, li) + "' title " + Q(law.law + " fit"));
+      marks(f, LawColour(law.law, li));
       break;
     }
   }
   *caption = std::string(measured ? "Measured orbit (dots)" : "No measured orbit at this speed;") +
-             " against the fitted orbits (lines), equal scales on x and y.";
+             " against the fitted orbits (lines), equal scales on x and y; open circles: the "
+             "keyphasor mark of each revolution.";
   // The stop, when it is within half an orbit height of the orbit: it shows where contact is.
   std::string stop;
   const double yspan0 = ymax - ymin;

@@ -34,6 +34,7 @@ struct OrbitSamples {
   std::string sweep;
   int bin = -1;  // speed bin of the sweep, when the file says (measured and fitted match on it)
   double speed_rpm = 0.0;
+  int revolutions = 0;  // whole revolutions in the samples (0: unknown); sample 0 of each is the keyphasor mark
   std::vector<double> x_um, y_um;
 };
 
