@@ -10,6 +10,8 @@ void RegisterSweep(CLI::App& app);
 void RegisterImport(CLI::App& app);
 void RegisterInfo(CLI::App& app);
 void RegisterSynth(CLI::App& app);
+void RegisterReport(CLI::App& app);
+void RegisterCheck(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   rubid::cli::RegisterImport(app);
   rubid::cli::RegisterInfo(app);
   rubid::cli::RegisterSynth(app);
+  rubid::cli::RegisterReport(app);
+  rubid::cli::RegisterCheck(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
