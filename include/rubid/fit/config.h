@@ -1,0 +1,110 @@
+// What to fit and how: the fit configuration (a TOML file in fits/, overridden by the command
+// line). Every setting and its default is documented in docs/fit-config.md. Contradictions are
+// refused before any work, each with its own message.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rubid/fit/fit_data.h"
+#include "rubid/fit/forward.h"
+#include "rubid/model/model.h"
+
+namespace rubid {
+
+enum class LossKind { kTrivial, kHuber, kCauchy };
+std::string_view LossName(LossKind loss);  // "trivial", "huber", "cauchy"
+enum class Derivatives { kAutomatic, kNumeric };
+std::string_view DerivativesName(Derivatives d);  // "automatic", "numeric"
+
+// One model parameter: its value (fixed value, or start value when free) and its bounds.
+struct ParameterSetting {
+  std::optional<double> value;  // SI; absent: the model default, or the file's (m, c, k, d)
+  double lower = 0.0;           // SI bounds of a free parameter
+  double upper = 0.0;
+  bool value_given = false;     // the config or --set gave a value (for "no law has it")
+};
+
+// Defaults per parameter (value absent for m, c, k, d: they come from each sweep's file).
+ParameterSetting DefaultParameterSetting(const std::string& name);
+// Fitting scale: positive parameters in log(value + offset); mu, nu, beta linear.
+bool ParameterIsLog(const std::string& name, double* offset_si);
+
+// A residual feature: (model - measured) / sigma, times sqrt(weight), per speed bin.
+struct FeatureSetting {
+  std::string name;        // pp_x, pp_y, mean_x, mean_y, amp_1x_x, amp_1x_y, phase_1x_x,
+                           // phase_1x_y, amp_2x_x, amp_2x_y, amp_half_x, amp_half_y
+  double weight = 1.0;
+  bool sigma_auto = true;  // sigma from the sweep's probe-noise estimate (see docs)
+  double sigma = 0.0;      // given sigma, SI (m, or deg for phases)
+  double floor = 0.0;      // lower limit of sigma, SI (m or deg): model error the noise misses
+};
+// The default floor of a feature: 0.5 um for amplitudes, 1 deg for phases.
+double DefaultSigmaFloor(const std::string& feature);
+
+struct SolverSettings {
+  int max_iterations = 50;             // Levenberg-Marquardt iterations per start
+  double function_tolerance = 1e-6;    // relative cost decrease that counts as converged
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;   // relative step (internal coordinates)
+  double initial_trust_region_radius = 1e3;
+  bool bounds_line_search = false;     // Ceres' line search along the projected step at bounds
+};
+
+struct UncertaintySettings {
+  bool scale_by_residual = true;       // multiply the covariance by max(1, chi2 / dof)
+  double max_relative_stderr = 0.5;    // flag when stderr / |value| exceeds this
+  double null_space_tolerance = 1e-5;  // flag directions with singular value / largest below this
+  double null_space_share = 0.3;       // ... for parameters whose weight in them exceeds this
+  double bound_tolerance = 1e-3;       // fraction of the (internal) range: "on a bound"
+};
+
+struct FitConfig {
+  std::string source;                   // the config file ("" = built-in defaults)
+  std::vector<std::string> data;        // measurement stores (paths resolved against source)
+  std::vector<std::string> sweeps;      // sweep names to fit; empty = all but the held-out
+  std::vector<std::string> heldout;     // sweep names scored at the fit, never fitted
+  std::vector<ContactLaw> laws = {ContactLaw::kPiecewiseLinear};
+  std::vector<std::string> free = {"e", "beta", "db", "Kc", "mu"};
+  std::map<std::string, ParameterSetting> parameters;  // every ParameterNames() entry
+  bool rebound_friction = false;        // rebound law: friction impulse (then mu acts in it)
+  std::vector<FeatureSetting> features; // default pp_x, pp_y
+  LossKind loss = LossKind::kTrivial;
+  double loss_scale = 3.0;              // residual (in sigma) where a robust loss bends
+  int starts = 8;                       // multistart: the given start, then a Sobol sample
+  int threads = 2;                      // starts in parallel
+  Derivatives derivatives = Derivatives::kAutomatic;
+  SolverSettings solver;
+  UncertaintySettings uncertainty;
+  ForwardOptions forward;               // start state, settle revs, integrator
+  int speed_smoothing_revs = 5;         // binning of the reduction (see BinningOptions)
+  int min_revs_per_bin = 3;
+  int orbit_revs = 2;                   // fitted orbits kept per bin in fit.h5
+
+  // Settings checked without data: each contradiction with its own message.
+  bool IsValid(std::string* why) const;
+};
+
+FitConfig DefaultFitConfig();
+// Reads a TOML fit config over the defaults. Errors name the file, the line and the key.
+bool LoadFitConfig(const std::string& path, FitConfig* config, std::string* error);
+// The same from text (name stands for the file in messages; data paths are taken as given).
+bool ParseFitConfig(const std::string& text, const std::string& name, FitConfig* config,
+                    std::string* error);
+
+// Command-line overrides of `rubid fit` (empty = keep the config's).
+struct FitOverrides {
+  std::vector<std::string> data;
+  std::string laws;                     // "piecewise,rebound"
+  std::string free;                     // "e,beta,db,Kc,mu,nu"
+  std::vector<std::string> sets;        // NAME=VALUE, NAME.lower=VALUE, NAME.upper=VALUE
+  int starts = 0;                       // 0 = keep
+};
+bool ApplyOverrides(const FitOverrides& overrides, FitConfig* config, std::string* error);
+
+// Whether the parameter acts in the law under these settings (mu in rebound only with friction).
+bool LawUsesParameter(const FitConfig& config, ContactLaw law, const std::string& name);
+
+}  // namespace rubid

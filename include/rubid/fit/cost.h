@@ -1,0 +1,77 @@
+// The Ceres residual block of one sweep: the replayed sweep's features against the measured ones.
+// Jacobians come from ceres::Jet through the simulator (exact, event times included), with the
+// Jet size chosen at run time from the number of free parameters (2, 4, 6, 8 or 12); numeric
+// central differences (ceres::DynamicNumericDiffCostFunction) are the documented fallback.
+// A simulation that fails makes Evaluate return false: Ceres counts a failed evaluation and
+// shrinks its step; it never throws out of Evaluate.
+#pragma once
+
+#include <atomic>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <ceres/cost_function.h>
+
+#include "rubid/fit/config.h"
+#include "rubid/fit/forward.h"
+#include "rubid/fit/problem.h"
+
+namespace rubid {
+
+// Shared by the cost functions of a fit (thread-safe): how much work, where the time went.
+struct EvaluationCounters {
+  std::atomic<long> residual_evaluations{0};  // simulations without derivatives
+  std::atomic<long> jacobian_evaluations{0};  // simulations with derivatives
+  std::atomic<long> failures{0};
+  std::atomic<long> dropped_bins{0};          // bins whose derivatives were dropped (chaos)
+  std::atomic<long long> residual_ns{0}, jacobian_ns{0};
+  std::mutex mutex;
+  std::string last_failure;  // the latest failure's message
+  void Fail(const std::string& message);
+};
+
+// Per start: the latest failure message of its own evaluations (not shared between threads).
+struct StartLog {
+  std::string last_failure;
+  long failures = 0;
+};
+
+// Largest number of free parameters the automatic derivatives handle.
+constexpr int kMaxFreeParameters = 12;
+// The Jet size used for n free parameters (the smallest of 2, 4, 6, 8, 12 that holds them).
+int JetSizeFor(int n_free);
+
+// A new cost function (caller owns it). target, free, counters, log must outlive it.
+ceres::CostFunction* NewSweepCost(const SweepTarget* target, const std::vector<FreeParameter>* free,
+                                  const ForwardOptions& forward, Derivatives derivatives,
+                                  EvaluationCounters* counters, StartLog* log);
+
+// The model of the target's sweep at internal parameters x.
+template <typename T>
+ModelT<T> ModelAt(const SweepTarget& target, const std::vector<FreeParameter>& free, const T* x) {
+  ModelT<T> model = CastModel<T>(target.base, [](double v) { return T(v); });
+  for (size_t i = 0; i < free.size(); ++i) *FindParameter(model, free[i].name) = free[i].FromInternalT(x[i]);
+  return model;
+}
+
+// Residuals (and optionally the whole forward result: features, orbits) at internal x, in double.
+bool EvaluateSweep(const SweepTarget& target, const std::vector<FreeParameter>& free,
+                   const double* x, const ForwardOptions& forward, std::vector<double>* residuals,
+                   ForwardResult* result, std::string* why);
+
+// Residuals and the row-major Jacobian (residuals x free) by the chosen derivatives (Jets of
+// the size JetSizeFor picks, or Ceres' central differences); dropped_bins as below.
+bool EvaluateSweepJacobian(const SweepTarget& target, const std::vector<FreeParameter>& free,
+                           const double* x, const ForwardOptions& forward, Derivatives derivatives,
+                           std::vector<double>* residuals, std::vector<double>* jacobian,
+                           int* dropped_bins, std::string* why);
+
+// Residuals and the row-major Jacobian (residuals x free) with Jets of size N; dropped_bins
+// (optional) counts the bins whose derivatives the chaos guard dropped.
+template <int N>
+bool EvaluateSweepJets(const SweepTarget& target, const std::vector<FreeParameter>& free,
+                       const double* x, const ForwardOptions& forward, double* residuals,
+                       double* jacobian, int* dropped_bins, std::string* why);
+
+}  // namespace rubid

@@ -1,0 +1,101 @@
+// Identification: Levenberg-Marquardt with bounds (Ceres) from a multistart over the bounds,
+// then the uncertainty at the best start (ceres::Covariance, DENSE_SVD) and the parameters the
+// data cannot determine, each named with the reason.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rubid/fit/config.h"
+#include "rubid/fit/fit_data.h"
+#include "rubid/fit/problem.h"
+
+namespace rubid {
+
+// One start of the multistart.
+struct StartOutcome {
+  int index = 0;
+  std::vector<double> initial, final;  // SI, in the order of LawFit::free_names
+  double initial_cost = -1.0, cost = -1.0;  // Ceres cost 0.5 sum rho(r^2); -1: not evaluated
+  int iterations = 0;
+  bool converged = false;  // Ceres reported CONVERGENCE (a tolerance was met)
+  bool failed = false;     // no usable result (the start's simulation failed, ...)
+  std::string termination; // Ceres' message
+  std::string message;     // for failures and failed steps: the simulation's last message
+  long failed_evaluations = 0;
+  double time_s = 0.0;
+};
+
+// An estimate (SI). Non-identifiable parameters keep their value (the curves need it) but no
+// standard error or interval: the reason says why.
+struct ParameterEstimate {
+  std::string name, unit;
+  bool free = false;
+  double value = 0.0;
+  double std_error = -1.0;        // -1: none (fixed, or not identifiable)
+  double ci_lower = 0.0, ci_upper = 0.0;  // 95 % interval (log scale: exp of the log interval)
+  bool identifiable = false;      // free, with a usable standard error
+  std::string reason;             // why not (or "fixed")
+  double lower = 0.0, upper = 0.0;  // bounds of a free parameter
+  bool log_scale = false;
+};
+
+// A sweep at the best parameters.
+struct SweepFit {
+  std::string name;
+  bool heldout = false;
+  bool ok = false;
+  std::string message;             // the simulation's, when !ok
+  std::vector<Features> fitted;    // per bin
+  std::vector<SynchronousRecord> orbits;  // per bin: the last orbit_revs revolutions
+  std::vector<double> residuals;   // weighted, per (bin, feature)
+  double rms = 0.0;                // sqrt(mean of residual^2)
+  std::vector<double> feature_rms; // per feature, in user units (um, deg): unweighted misfit
+  int derivatives_dropped_bins = 0; // bins whose derivatives the chaos guard dropped at the best
+};
+
+struct FitTiming {
+  double wall_s = 0.0;
+  long residual_evaluations = 0, jacobian_evaluations = 0, failed_evaluations = 0;
+  long dropped_bins = 0;  // bins whose derivatives the chaos guard dropped, over all Jacobians
+  double residual_s = 0.0, jacobian_s = 0.0;  // CPU time in each kind (summed over threads)
+};
+
+struct LawFit {
+  ContactLaw law = ContactLaw::kPiecewiseLinear;
+  bool ok = false;                 // at least one start gave a result
+  std::string message;             // when !ok: why
+  std::vector<std::string> free_names;
+  std::vector<ParameterEstimate> parameters;  // free ones (config order), then the fixed ones
+  double cost = 0.0;               // best start's Ceres cost
+  double rms = 0.0;                // sqrt(sum r^2 / n) over the fitted sweeps
+  int n_residuals = 0, n_parameters = 0;
+  bool converged = false;          // the best start converged
+  int best_start = -1;
+  std::vector<StartOutcome> starts;
+  bool covariance_ok = false;
+  std::string covariance_message;
+  double covariance_scale = 1.0;   // chi2 / dof multiplier applied (>= 1), or 1
+  std::vector<std::vector<double>> correlation;  // free x free (internal coordinates)
+  std::vector<double> singular_values;           // of the weighted Jacobian, descending
+  std::vector<SweepFit> sweeps;    // fitted sweeps, then held-out ones
+  double heldout_rms = -1.0;       // -1: no held-out sweep
+  int heldout_n_residuals = 0;
+  FitTiming timing;
+};
+
+// Called with one line of progress (starts done, best cost so far); may be empty.
+using ProgressFn = std::function<void(const std::string&)>;
+
+// Fits one law to the fitted sweeps (scored on the held-out ones). Returns false only for
+// problems found before any simulation (bad settings for these data); failures of the fit
+// itself (every start failed) give true with fit->ok = false and the reason.
+bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
+            const std::vector<FitSweep>& heldout, const ProgressFn& progress, LawFit* fit,
+            std::string* error);
+
+// n points of the dim-dimensional Sobol sequence (GSL) in [0, 1)^dim, skipping the origin.
+std::vector<std::vector<double>> SobolPoints(int dim, int n);
+
+}  // namespace rubid

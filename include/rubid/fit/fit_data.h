@@ -1,0 +1,57 @@
+// The data side of a fit: one measured sweep as the identification sees it — where it came from,
+// the rig it was taken on, its keyphasor marks, which revolutions make each speed bin, and the
+// features measured per bin. Filled from the measurement store (load.h) or, in tests, in memory.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rubid/features/features.h"
+
+namespace rubid {
+
+struct FitSweep {
+  std::string file;            // measurement store it was read from ("" when built in memory)
+  std::string name;            // sweep name, unique within a fit
+  bool synthetic = false;      // made by rubid, not recorded on a rig
+  double clearance_m = 1e-4;   // set clearance to the protrusion, m (the model's d)
+  bool down = false;           // speed falling (a run-down or a down-stepped sweep)
+  double rig_m_kg = 1.25;      // rig values the model uses unless m, c, k are set or fitted
+  double rig_c_kg_per_s = 8.5;
+  double rig_k_N_per_m = 35000.0;
+  int samples_per_rev = 128;   // shaft-synchronous samples per revolution of the reduction
+  double bin_rpm = 10.0;       // speed-bin width of the reduction, rpm
+  std::vector<double> rev_start_s;         // keyphasor marks, s (one more than revolutions)
+  std::vector<std::vector<int>> bins;      // record revolutions of each bin, increasing
+  std::vector<Features> measured;          // per bin, SI, phases in [0, 360) deg
+  double noise_m = 0.0;        // probe noise, m rms, estimated from the record (0: unknown)
+
+  int revolutions() const { return static_cast<int>(rev_start_s.size()) - 1; }
+  // Marks increasing, bins non-empty and inside the record, one measured entry per bin.
+  bool IsValid(std::string* why) const;
+};
+
+std::string_view DirectionName(const FitSweep& sweep);  // "up" or "down"
+
+// How the reduction grouped revolutions into speed bins (the store does not list them, so the
+// fit derives them the same way: see ReduceTracked in src/measurements/reduce.cpp).
+struct BinningOptions {
+  double bin_rpm = 10.0;        // bin width, rpm; bins centred on multiples of it
+  int speed_smoothing_revs = 5; // centred moving mean of this many used revolutions' speeds
+  int min_revs_per_bin = 3;     // bins with fewer revolutions are dropped
+  bool down = false;            // bins in falling speed order
+  bool IsValid(std::string* why) const;
+};
+
+// The bins of the reduction: used revolutions (used[n] != 0; empty = all) grouped by the rounded
+// smoothed speed, each bin's revolutions increasing, bins in sweep order.
+std::vector<std::vector<int>> BinLikeReduction(const std::vector<double>& rev_start_s,
+                                               const std::vector<std::uint8_t>& used,
+                                               const BinningOptions& options);
+
+// Mean speed of the given revolutions, rpm (60 / duration, averaged).
+double MeanRpm(const std::vector<double>& rev_start_s, const std::vector<int>& revs);
+
+}  // namespace rubid

@@ -1,0 +1,60 @@
+// The model side of a fit: a sweep replayed as it was recorded. The speed follows the measured
+// keyphasor marks revolution by revolution (so a run-up keeps its measured profile and a stepped
+// sweep its steps), the motion starts as the record does, and each bin's features come from the
+// same revolutions as the measured bin's, through the same feature code.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rubid/features/features.h"
+#include "rubid/fit/fit_data.h"
+#include "rubid/model/model.h"
+#include "rubid/simulate/simulate.h"
+#include "rubid/simulate/state.h"
+#include "rubid/simulate/sweep.h"
+
+namespace rubid {
+
+// Integrator defaults for fitting: loose enough for many simulations per second, tight enough
+// that the integration error (rtol x amplitude, ~1e-5 um) sits far below probe noise.
+IntegratorOptions FitIntegratorOptions();
+
+struct ForwardOptions {
+  StartState start = StartState::kLinear;  // rest, or the linear steady state at the first speed
+  int settle_revs = 40;         // revolutions at the first speed before the record starts
+  int samples_per_rev = 0;      // model samples per revolution; 0 = the sweep's own
+  int orbit_revs = 0;           // keep the last revolutions of each bin's samples (for output)
+  // Chaotic motion makes trajectory derivatives grow without bound (a Lyapunov exponent > 0):
+  // exact, but useless for a Gauss-Newton step. Where a bin ends with a state sensitivity above
+  // this (|d state / d u| over the orbit's size, u the fitting coordinate), the bin's feature
+  // derivatives are dropped (zero Jacobian rows) and the state's are restarted from zero.
+  // 0 = never: derivatives exact everywhere.
+  double sensitivity_limit = 1e3;
+  IntegratorOptions integrator = FitIntegratorOptions();
+  FeatureOptions features;
+  bool IsValid(std::string* why) const;
+};
+
+// The Jeffcott steady state of the linear rotor at speed omega (rad/s) and shaft angle theta
+// (rad), templated so that a fit carries its derivative with respect to e, beta, m, c, k.
+template <typename T>
+StateT<T> LinearSteadyStateT(const ModelT<T>& model, double omega, double theta);
+
+template <typename T>
+struct ForwardResultT {
+  std::vector<FeaturesT<T>> features;           // one per bin, in bin order
+  std::vector<SynchronousRecordT<T>> orbits;    // per bin the last orbit_revs revolutions
+  std::vector<bool> derivatives_dropped;        // per bin: sensitivity_limit was exceeded
+  int derivative_restarts = 0;                  // times the state's derivatives were restarted
+  SimulationStats stats;
+};
+using ForwardResult = ForwardResultT<double>;
+
+// Replays the sweep with the model (the model's d is used as it is: set it to the clearance).
+// Fails (never throws) with a message naming the sweep.
+template <typename T>
+SimulationStatus SimulateSweep(const ModelT<T>& model, const FitSweep& sweep,
+                               const ForwardOptions& options, ForwardResultT<T>* result);
+
+}  // namespace rubid

@@ -1,0 +1,169 @@
+// Templated forward model (included by forward.cpp for double and by the Jet cost files).
+#pragma once
+
+#include <algorithm>
+#include <exception>
+
+#include "rubid/fit/forward.h"
+#include "rubid/simulate/simulate_impl.h"
+#include "rubid/simulate/sweep_impl.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+
+template <typename T>
+StateT<T> LinearSteadyStateT(const ModelT<T>& p, double omega, double theta) {
+  // z = m e w^2 e^{i(theta + beta)} / (k - m w^2 + i c w), in real arithmetic so Jets pass.
+  using std::cos;
+  using std::sin;
+  const T a = p.k - p.m * (omega * omega), b = p.c * omega;  // denominator a + i b
+  const T den = a * a + b * b;
+  const T f = p.m * p.e * (omega * omega);
+  const T cr = cos(p.beta + theta), ci = sin(p.beta + theta);
+  const T zr = f * (cr * a + ci * b) / den, zi = f * (ci * a - cr * b) / den;
+  StateT<T> s;
+  s.x = zr;
+  s.y = zi;
+  s.vx = -omega * zi;  // v = i w z
+  s.vy = omega * zr;
+  return s;
+}
+
+namespace forward_internal {
+
+// Largest derivative of the state's position (velocity over omega) over the orbit's size.
+template <typename T>
+double RelativeSensitivity(const StateT<T>& s, double omega) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return 0.0;
+  } else {
+    const double size = std::max({std::hypot(s.x.a, s.vx.a / omega),
+                                  std::hypot(s.y.a, s.vy.a / omega), 1e-6});
+    const double d = std::max({s.x.v.cwiseAbs().maxCoeff(), s.y.v.cwiseAbs().maxCoeff(),
+                               s.vx.v.cwiseAbs().maxCoeff() / omega,
+                               s.vy.v.cwiseAbs().maxCoeff() / omega});
+    return d / size;
+  }
+}
+
+// Restarts the state's derivatives from zero (values kept).
+template <typename T>
+void DropDerivatives(StateT<T>* s) {
+  if constexpr (!std::is_arithmetic_v<T>) {
+    for (T* v : {&s->x, &s->y, &s->vx, &s->vy}) v->v.setZero();
+  }
+}
+
+template <typename T>
+void DropDerivatives(FeaturesT<T>* f) {
+  if constexpr (!std::is_arithmetic_v<T>) {
+    for (T* v : {&f->pp_x, &f->pp_y, &f->mean_x, &f->mean_y, &f->amp_1x_x, &f->amp_1x_y,
+                 &f->phase_1x_x, &f->phase_1x_y, &f->amp_2x_x, &f->amp_2x_y, &f->amp_3x_x,
+                 &f->amp_3x_y, &f->amp_half_x, &f->amp_half_y, &f->amp_third_x, &f->amp_third_y}) {
+      v->v.setZero();
+    }
+  }
+}
+
+}  // namespace forward_internal
+
+template <typename T>
+SimulationStatus SimulateSweep(const ModelT<T>& model, const FitSweep& sweep,
+                               const ForwardOptions& options, ForwardResultT<T>* result) {
+  using forward_internal::DropDerivatives;
+  using forward_internal::RelativeSensitivity;
+  *result = ForwardResultT<T>{};
+  SimulationStats* stats = &result->stats;
+  const bool guard = !std::is_arithmetic_v<T> && options.sensitivity_limit > 0;
+  auto fail = [&](const std::string& why) {
+    return SimulationStatus{false, "sweep '" + sweep.name + "': " + why};
+  };
+  std::string why;
+  if (!options.IsValid(&why) || !sweep.IsValid(&why)) return fail(why);
+  const int spr = options.samples_per_rev > 0 ? options.samples_per_rev : sweep.samples_per_rev;
+  const size_t nb = sweep.bins.size();
+  result->features.assign(nb, FeaturesT<T>{});
+  if (options.orbit_revs > 0) result->orbits.assign(nb, SynchronousRecordT<T>{});
+  result->derivatives_dropped.assign(nb, false);
+
+  // Revolution n of the record is the model's revolution n: theta(mark n) = 2 pi n.
+  std::vector<double> marks(sweep.rev_start_s);
+  const double t0 = marks.front();
+  for (double& v : marks) v -= t0;
+  const SpeedProfile profile = SpeedProfile::FromRevolutions(marks);
+  const double rpm0 = 60.0 / marks[1];
+
+  // Settle at the first speed from the start state; the linear start carries its derivatives.
+  PhaseT<T> phase;
+  {
+    const SpeedProfile hold = SpeedProfile::Constant(rpm0);
+    if (options.start == StartState::kLinear) {
+      phase.s = LinearSteadyStateT(model, hold.Omega(0.0), 0.0);
+    }
+    phase.mode = ConsistentMode(model, hold, 0.0, phase.s);
+    const std::vector<double> none;
+    std::vector<SampleT<T>>* no_samples = nullptr;
+    SimulationStatus st = Advance(model, hold, options.integrator, &phase,
+                                  options.settle_revs * 60.0 / rpm0, none, no_samples, stats);
+    if (!st.ok) return fail("settling at " + std::to_string(rpm0) + " rpm: " + st.message);
+    phase.t = T(0.0);  // whole revolutions: the record's first mark
+    if (guard && RelativeSensitivity(phase.s, hold.Omega(0.0)) > options.sensitivity_limit) {
+      DropDerivatives(&phase.s);
+      ++result->derivative_restarts;
+    }
+  }
+
+  // Revolutions in time order with their bin; runs of one bin are sampled in one go.
+  std::vector<std::pair<int, int>> order;  // (revolution, bin)
+  for (size_t b = 0; b < sweep.bins.size(); ++b) {
+    for (int r : sweep.bins[b]) order.emplace_back(r, static_cast<int>(b));
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<SynchronousRecordT<T>> records(sweep.bins.size());
+  for (auto& rec : records) rec.samples_per_rev = spr;
+  SynchronousRecordT<T> run;
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i + 1;
+    while (j < order.size() && order[j].second == order[i].second &&
+           order[j].first == order[j - 1].first + 1) {
+      ++j;
+    }
+    const int first = order[i].first, count = static_cast<int>(j - i);
+    SimulationStatus st = SampleRevolutions(model, profile, options.integrator, &phase, first,
+                                            count, spr, &run, stats);
+    if (!st.ok) return fail(st.message);
+    SynchronousRecordT<T>& rec = records[order[i].second];
+    rec.x.insert(rec.x.end(), run.x.begin(), run.x.end());
+    rec.y.insert(rec.y.end(), run.y.begin(), run.y.end());
+    rec.rpm.insert(rec.rpm.end(), run.rpm.begin(), run.rpm.end());
+    if (guard) {
+      const double omega = RpmToRadPerSec(run.rpm.back());
+      if (RelativeSensitivity(phase.s, omega) > options.sensitivity_limit) {
+        DropDerivatives(&phase.s);
+        ++result->derivative_restarts;
+        result->derivatives_dropped[order[i].second] = true;
+      }
+    }
+    i = j;
+  }
+  try {
+    for (size_t b = 0; b < records.size(); ++b) {
+      result->features[b] = ExtractFeatures(records[b], options.features);
+      if (result->derivatives_dropped[b]) DropDerivatives(&result->features[b]);
+      if (options.orbit_revs > 0) {
+        const SynchronousRecordT<T>& rec = records[b];
+        const int keep = std::min(options.orbit_revs, rec.revs());
+        SynchronousRecordT<T>& o = result->orbits[b];
+        o.samples_per_rev = spr;
+        o.x.assign(rec.x.end() - static_cast<long>(keep) * spr, rec.x.end());
+        o.y.assign(rec.y.end() - static_cast<long>(keep) * spr, rec.y.end());
+        o.rpm.assign(rec.rpm.end() - keep, rec.rpm.end());
+      }
+    }
+  } catch (const std::exception& e) {
+    return fail(std::string("features: ") + e.what());
+  }
+  return SimulationStatus{};
+}
+
+}  // namespace rubid

@@ -1,0 +1,198 @@
+#include "rubid/fit/cost.h"
+
+#include <ceres/dynamic_numeric_diff_cost_function.h>
+
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <memory>
+
+namespace rubid {
+
+void EvaluationCounters::Fail(const std::string& message) {
+  ++failures;
+  std::lock_guard<std::mutex> lock(mutex);
+  last_failure = message;
+}
+
+int JetSizeFor(int n) {
+  for (int size : {2, 4, 6, 8, 12}) {
+    if (n <= size) return size;
+  }
+  return -1;
+}
+
+bool EvaluateSweep(const SweepTarget& target, const std::vector<FreeParameter>& free,
+                   const double* x, const ForwardOptions& forward, std::vector<double>* residuals,
+                   ForwardResult* result, std::string* why) {
+  const Model model = ModelAt(target, free, x);
+  ForwardResult fr;
+  SimulationStatus st;
+  try {
+    st = SimulateSweep(model, *target.sweep, forward, &fr);
+  } catch (const std::exception& e) {
+    st = {false, std::string("sweep '") + target.sweep->name + "': " + e.what()};
+  }
+  if (!st.ok) {
+    *why = st.message;
+    return false;
+  }
+  residuals->resize(target.num_residuals());
+  SweepResiduals(target, fr.features, residuals->data());
+  for (size_t k = 0; k < residuals->size(); ++k) {
+    if (!std::isfinite((*residuals)[k])) {
+      *why = "sweep '" + target.sweep->name + "': non-finite residual " + std::to_string(k);
+      return false;
+    }
+  }
+  if (result) *result = std::move(fr);
+  return true;
+}
+
+namespace {
+
+bool JetDispatch(const SweepTarget& t, const std::vector<FreeParameter>& free, const double* x,
+                 const ForwardOptions& forward, double* r, double* J, int* dropped,
+                 std::string* why) {
+  switch (JetSizeFor(static_cast<int>(free.size()))) {
+    case 2: return EvaluateSweepJets<2>(t, free, x, forward, r, J, dropped, why);
+    case 4: return EvaluateSweepJets<4>(t, free, x, forward, r, J, dropped, why);
+    case 6: return EvaluateSweepJets<6>(t, free, x, forward, r, J, dropped, why);
+    case 8: return EvaluateSweepJets<8>(t, free, x, forward, r, J, dropped, why);
+    case 12: return EvaluateSweepJets<12>(t, free, x, forward, r, J, dropped, why);
+  }
+  *why = "more than " + std::to_string(kMaxFreeParameters) + " free parameters";
+  return false;
+}
+
+using Clock = std::chrono::steady_clock;
+long long Ns(Clock::time_point t0) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+}
+
+class SweepCost final : public ceres::CostFunction {
+ public:
+  SweepCost(const SweepTarget* target, const std::vector<FreeParameter>* free,
+            const ForwardOptions& forward, EvaluationCounters* counters, StartLog* log)
+      : target_(target), free_(free), forward_(forward), counters_(counters), log_(log) {
+    set_num_residuals(target->num_residuals());
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(free->size()));
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Clock::time_point t0 = Clock::now();
+    std::string why;
+    bool ok;
+    if (jacobians && jacobians[0]) {
+      ok = Jets(parameters[0], residuals, jacobians[0], &why);
+      ++counters_->jacobian_evaluations;
+      counters_->jacobian_ns += Ns(t0);
+    } else {
+      std::vector<double> r;
+      ok = EvaluateSweep(*target_, *free_, parameters[0], forward_, &r, nullptr, &why);
+      if (ok) std::copy(r.begin(), r.end(), residuals);
+      ++counters_->residual_evaluations;
+      counters_->residual_ns += Ns(t0);
+    }
+    if (!ok) {
+      counters_->Fail(why);
+      if (log_) {
+        log_->last_failure = why;
+        ++log_->failures;
+      }
+    }
+    return ok;
+  }
+
+ private:
+  bool Jets(const double* x, double* r, double* J, std::string* why) const {
+    int dropped = 0;
+    const bool ok = JetDispatch(*target_, *free_, x, forward_, r, J, &dropped, why);
+    counters_->dropped_bins += dropped;
+    return ok;
+  }
+
+  const SweepTarget* target_;
+  const std::vector<FreeParameter>* free_;
+  ForwardOptions forward_;
+  EvaluationCounters* counters_;
+  StartLog* log_;
+};
+
+// Residuals only, for ceres::DynamicNumericDiffCostFunction (central differences).
+struct ResidualFunctor {
+  const SweepTarget* target;
+  const std::vector<FreeParameter>* free;
+  ForwardOptions forward;
+  EvaluationCounters* counters;
+  StartLog* log;
+  bool operator()(double const* const* parameters, double* residuals) const {
+    const Clock::time_point t0 = Clock::now();
+    std::vector<double> r;
+    std::string why;
+    const bool ok = EvaluateSweep(*target, *free, parameters[0], forward, &r, nullptr, &why);
+    if (ok) std::copy(r.begin(), r.end(), residuals);
+    ++counters->residual_evaluations;
+    counters->residual_ns += Ns(t0);
+    if (!ok) {
+      counters->Fail(why);
+      if (log) {
+        log->last_failure = why;
+        ++log->failures;
+      }
+    }
+    return ok;
+  }
+};
+
+// Steps of 1e-4 in the fitting coordinates (relative for log-scaled parameters): far above the
+// integration noise (rtol 1e-7), far below the scale on which the response curves.
+ceres::NumericDiffOptions NumericOptions() {
+  ceres::NumericDiffOptions o;
+  o.relative_step_size = 1e-4;
+  return o;
+}
+
+}  // namespace
+
+bool EvaluateSweepJacobian(const SweepTarget& target, const std::vector<FreeParameter>& free,
+                           const double* x, const ForwardOptions& forward, Derivatives derivatives,
+                           std::vector<double>* residuals, std::vector<double>* jacobian,
+                           int* dropped_bins, std::string* why) {
+  const int m = target.num_residuals(), p = static_cast<int>(free.size());
+  residuals->assign(m, 0.0);
+  jacobian->assign(static_cast<size_t>(m) * p, 0.0);
+  if (dropped_bins) *dropped_bins = 0;
+  if (derivatives == Derivatives::kAutomatic) {
+    return JetDispatch(target, free, x, forward, residuals->data(), jacobian->data(),
+                       dropped_bins, why);
+  }
+  EvaluationCounters counters;
+  StartLog log;
+  std::unique_ptr<ceres::CostFunction> cost(
+      NewSweepCost(&target, &free, forward, derivatives, &counters, &log));
+  const double* params[] = {x};
+  double* jac[] = {jacobian->data()};
+  if (!cost->Evaluate(params, residuals->data(), jac)) {
+    *why = log.last_failure;
+    return false;
+  }
+  return true;
+}
+
+ceres::CostFunction* NewSweepCost(const SweepTarget* target, const std::vector<FreeParameter>* free,
+                                  const ForwardOptions& forward, Derivatives derivatives,
+                                  EvaluationCounters* counters, StartLog* log) {
+  if (derivatives == Derivatives::kAutomatic) {
+    return new SweepCost(target, free, forward, counters, log);
+  }
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<ResidualFunctor, ceres::CENTRAL>(
+      new ResidualFunctor{target, free, forward, counters, log}, ceres::TAKE_OWNERSHIP,
+      NumericOptions());
+  cost->AddParameterBlock(static_cast<int>(free->size()));
+  cost->SetNumResiduals(target->num_residuals());
+  return cost;
+}
+
+}  // namespace rubid

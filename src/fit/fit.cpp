@@ -1,0 +1,487 @@
+#include "rubid/fit/fit.h"
+
+#include <ceres/ceres.h>
+#include <gsl/gsl_qrng.h>
+
+#include <Eigen/Dense>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "rubid/fit/cost.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+
+std::vector<std::vector<double>> SobolPoints(int dim, int n) {
+  std::vector<std::vector<double>> out;
+  if (dim < 1 || n < 1) return out;
+  gsl_qrng* q = gsl_qrng_alloc(gsl_qrng_sobol, static_cast<unsigned>(dim));
+  std::vector<double> p(dim);
+  while (static_cast<int>(out.size()) < n) {
+    gsl_qrng_get(q, p.data());
+    bool origin = true;
+    for (double v : p) origin = origin && v == 0.0;
+    if (!origin) out.push_back(p);
+  }
+  gsl_qrng_free(q);
+  return out;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string Fmt(double v, int precision = 4) {
+  std::ostringstream os;
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+
+// Everything one law's starts share (read-only during the solves).
+struct LawProblem {
+  const FitConfig* config = nullptr;
+  std::vector<FreeParameter> free;
+  std::vector<SweepTarget> targets;  // fitted sweeps
+  std::vector<double> lower_u, upper_u;  // internal bounds
+  EvaluationCounters counters;
+};
+
+ceres::LossFunction* NewLoss(const FitConfig& c) {
+  switch (c.loss) {
+    case LossKind::kHuber: return new ceres::HuberLoss(c.loss_scale);
+    case LossKind::kCauchy: return new ceres::CauchyLoss(c.loss_scale);
+    default: return nullptr;
+  }
+}
+
+// Builds the Ceres problem over x (one residual block per sweep, one shared parameter block).
+void BuildProblem(LawProblem& lp, std::vector<double>& x, StartLog* log, ceres::Problem* problem) {
+  for (const SweepTarget& t : lp.targets) {
+    problem->AddResidualBlock(NewSweepCost(&t, &lp.free, lp.config->forward,
+                                           lp.config->derivatives, &lp.counters, log),
+                              NewLoss(*lp.config), x.data());
+  }
+  for (size_t i = 0; i < lp.free.size(); ++i) {
+    if (lp.free[i].periodic) continue;
+    problem->SetParameterLowerBound(x.data(), static_cast<int>(i), lp.lower_u[i]);
+    problem->SetParameterUpperBound(x.data(), static_cast<int>(i), lp.upper_u[i]);
+  }
+}
+
+StartOutcome RunStart(LawProblem& lp, int index, std::vector<double> x, int ceres_threads) {
+  const Clock::time_point t0 = Clock::now();
+  StartOutcome out;
+  out.index = index;
+  for (size_t i = 0; i < x.size(); ++i) out.initial.push_back(lp.free[i].FromInternal(x[i]));
+  StartLog log;
+  ceres::Problem problem;
+  BuildProblem(lp, x, &log, &problem);
+  const SolverSettings& s = lp.config->solver;
+  ceres::Solver::Options opt;
+  opt.minimizer_type = ceres::TRUST_REGION;
+  opt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  opt.linear_solver_type = ceres::DENSE_QR;
+  opt.max_num_iterations = s.max_iterations;
+  opt.function_tolerance = s.function_tolerance;
+  opt.gradient_tolerance = s.gradient_tolerance;
+  opt.parameter_tolerance = s.parameter_tolerance;
+  opt.initial_trust_region_radius = s.initial_trust_region_radius;
+  opt.num_threads = ceres_threads;
+  // Ceres handles bounds by projecting the step; its extra line search would cost two
+  // Jacobians (full simulations with derivatives) per iteration.
+  if (!s.bounds_line_search) opt.max_num_line_search_step_size_iterations = 0;
+  opt.logging_type = ceres::SILENT;
+  opt.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(opt, &problem, &summary);
+  out.initial_cost = summary.initial_cost;
+  out.cost = summary.final_cost;
+  out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.failed = !summary.IsSolutionUsable() || !(summary.final_cost >= 0);
+  out.termination = summary.message + " (" + std::to_string(summary.num_residual_evaluations) +
+                    " residual, " + std::to_string(summary.num_jacobian_evaluations) +
+                    " Jacobian evaluations)";
+  out.failed_evaluations = log.failures;
+  out.message = log.last_failure;
+  for (size_t i = 0; i < x.size(); ++i) out.final.push_back(lp.free[i].FromInternal(x[i]));
+  out.time_s = Seconds(t0);
+  return out;
+}
+
+// Dense weighted Jacobian at x (residuals x free, sweeps stacked), loss not applied; the bins
+// whose derivatives the chaos guard dropped, per sweep.
+bool Jacobian(LawProblem& lp, const std::vector<double>& x, Eigen::MatrixXd* J,
+              std::vector<int>* dropped, std::string* why) {
+  const int p = static_cast<int>(lp.free.size());
+  int rows = 0;
+  for (const SweepTarget& t : lp.targets) rows += t.num_residuals();
+  *J = Eigen::MatrixXd::Zero(rows, p);
+  dropped->clear();
+  int row = 0;
+  for (const SweepTarget& t : lp.targets) {
+    std::vector<double> r, jac;
+    int d = 0;
+    if (!EvaluateSweepJacobian(t, lp.free, x.data(), lp.config->forward, lp.config->derivatives,
+                               &r, &jac, &d, why)) {
+      return false;
+    }
+    for (int k = 0; k < t.num_residuals(); ++k) {
+      for (int i = 0; i < p; ++i) (*J)(row + k, i) = jac[static_cast<size_t>(k) * p + i];
+    }
+    row += t.num_residuals();
+    dropped->push_back(d);
+  }
+  return true;
+}
+
+bool HasFeature(const FitConfig& c, const char* prefix) {
+  for (const FeatureSetting& f : c.features) {
+    if (f.name.rfind(prefix, 0) == 0) return true;
+  }
+  return false;
+}
+
+bool OnlyPkPk(const FitConfig& c) {
+  for (const FeatureSetting& f : c.features) {
+    if (f.name != "pp_x" && f.name != "pp_y") return false;
+  }
+  return true;
+}
+
+// What the user can do about a parameter the features cannot determine.
+std::string Advice(const FitConfig& c, const std::string& name) {
+  if (name == "nu" && OnlyPkPk(c)) {
+    return "; pk-pk alone cannot pin down the restitution (the paper found nu barely changes "
+           "pk-pk): add orbit features (mean_y, amp_2x_y, amp_half_y, phase_1x_y) or fix nu";
+  }
+  if (name == "beta" && !HasFeature(c, "phase")) {
+    return "; pk-pk and amplitudes do not depend on the unbalance angle (it shifts the orbit in "
+           "time): add phase_1x_x / phase_1x_y or fix beta";
+  }
+  return "";
+}
+
+// Covariance, correlation, singular values and the identifiability flags at the best start.
+void Uncertainty(LawProblem& lp, const std::vector<double>& x, LawFit* fit) {
+  const FitConfig& c = *lp.config;
+  const UncertaintySettings& u = c.uncertainty;
+  const int p = static_cast<int>(lp.free.size());
+  std::vector<std::string> reasons(p);
+  std::vector<double> s_u(p, -1.0);
+
+  Eigen::MatrixXd J;
+  std::string why;
+  std::vector<int> dropped;
+  if (!Jacobian(lp, x, &J, &dropped, &why)) {
+    fit->covariance_message = "Jacobian at the best start failed: " + why;
+    for (int i = 0; i < p; ++i) reasons[i] = "no uncertainty: " + fit->covariance_message;
+  } else {
+    for (size_t s = 0; s < dropped.size() && s < fit->sweeps.size(); ++s) {
+      fit->sweeps[s].derivatives_dropped_bins = dropped[s];
+    }
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
+    const Eigen::VectorXd sv = svd.singularValues();
+    for (int k = 0; k < sv.size(); ++k) fit->singular_values.push_back(sv[k]);
+    const double smax = sv.size() > 0 ? sv[0] : 0.0;
+    // Null space: directions the features do not see; name the parameters that make them up.
+    for (int k = 0; k < p; ++k) {
+      const double sk = k < sv.size() ? sv[k] : 0.0;
+      if (smax > 0 && sk >= u.null_space_tolerance * smax) continue;
+      const Eigen::VectorXd v = svd.matrixV().col(k);
+      std::vector<int> members;
+      for (int i = 0; i < p; ++i) {
+        if (v[i] * v[i] > u.null_space_share) members.push_back(i);
+      }
+      for (int i : members) {
+        std::string r = "in the null space of the Jacobian (singular value " +
+                        Fmt(smax > 0 ? sk / smax : 0.0, 2) + " of the largest)";
+        if (members.size() > 1) {
+          r += ": only a combination with";
+          for (int j : members) {
+            if (j != i) r += " " + lp.free[j].name;
+          }
+          r += " is determined";
+        } else {
+          r += ": the features do not change with it";
+        }
+        if (reasons[i].empty()) reasons[i] = r + Advice(c, lp.free[i].name);
+      }
+    }
+    // Covariance (J^T J)^+ by Ceres, dropping directions below the null-space tolerance.
+    std::vector<double> xc = x;
+    StartLog log;
+    ceres::Problem problem;
+    for (const SweepTarget& t : lp.targets) {
+      problem.AddResidualBlock(NewSweepCost(&t, &lp.free, c.forward, c.derivatives, &lp.counters,
+                                            &log),
+                               NewLoss(c), xc.data());
+    }
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.null_space_rank = -1;
+    co.min_reciprocal_condition_number = u.null_space_tolerance * u.null_space_tolerance;
+    co.num_threads = 1;
+    ceres::Covariance cov(co);
+    std::vector<double> C(p * p, 0.0);
+    const double* block = xc.data();
+    if (cov.Compute(std::vector<const double*>{block}, &problem) &&
+        cov.GetCovarianceBlock(block, block, C.data())) {
+      fit->covariance_ok = true;
+      const int dof = fit->n_residuals - p;
+      const double chi2 = fit->rms * fit->rms * fit->n_residuals;
+      fit->covariance_scale =
+          u.scale_by_residual && dof > 0 ? std::max(1.0, chi2 / dof) : 1.0;
+      fit->correlation.assign(p, std::vector<double>(p, 0.0));
+      for (int i = 0; i < p; ++i) {
+        s_u[i] = std::sqrt(std::max(0.0, C[i * p + i] * fit->covariance_scale));
+        for (int j = 0; j < p; ++j) {
+          const double d = std::sqrt(C[i * p + i] * C[j * p + j]);
+          fit->correlation[i][j] = d > 0 ? C[i * p + j] / d : (i == j ? 1.0 : 0.0);
+        }
+      }
+    } else {
+      fit->covariance_message = "ceres::Covariance failed (" +
+                                (log.last_failure.empty() ? std::string("rank-deficient Jacobian")
+                                                          : log.last_failure) + ")";
+      for (int i = 0; i < p; ++i) {
+        if (reasons[i].empty()) reasons[i] = "no uncertainty: " + fit->covariance_message;
+      }
+    }
+  }
+
+  for (int i = 0; i < p; ++i) {
+    const FreeParameter& f = lp.free[i];
+    ParameterEstimate e;
+    e.name = f.name;
+    e.unit = std::string(ParameterUnit(f.name));
+    e.free = true;
+    e.log_scale = f.log;
+    e.lower = f.lower;
+    e.upper = f.upper;
+    e.value = f.FromInternal(x[i]);
+    if (f.periodic) e.value = std::remainder(e.value, 2 * kPi);  // into [-pi, pi]
+    std::string& r = reasons[i];
+    // On a bound: the optimum lies outside, the interval means nothing.
+    if (r.empty() && !f.periodic) {
+      const double span = lp.upper_u[i] - lp.lower_u[i];
+      if (x[i] - lp.lower_u[i] <= u.bound_tolerance * span) {
+        r = "at its lower bound " + Fmt(f.lower) + " " + e.unit + " (the data want it lower)";
+      } else if (lp.upper_u[i] - x[i] <= u.bound_tolerance * span) {
+        r = "at its upper bound " + Fmt(f.upper) + " " + e.unit + " (the data want it higher)";
+      }
+    }
+    if (r.empty() && s_u[i] >= 0) {
+      const double rel = f.log ? s_u[i]
+                               : s_u[i] / std::max(std::abs(e.value), 0.1 * (f.upper - f.lower));
+      if (!(rel <= u.max_relative_stderr)) {
+        r = "relative standard error " + Fmt(100 * rel, 3) + " % exceeds " +
+            Fmt(100 * u.max_relative_stderr, 3) + " %" + Advice(c, f.name);
+      }
+    }
+    if (s_u[i] >= 0) {
+      if (f.log) {
+        e.std_error = (e.value + f.offset) * s_u[i];  // delta method
+        e.ci_lower = std::exp(x[i] - 1.96 * s_u[i]) - f.offset;
+        e.ci_upper = std::exp(x[i] + 1.96 * s_u[i]) - f.offset;
+      } else {
+        e.std_error = s_u[i];
+        e.ci_lower = e.value - 1.96 * s_u[i];
+        e.ci_upper = e.value + 1.96 * s_u[i];
+      }
+    }
+    e.identifiable = r.empty() && s_u[i] >= 0;
+    if (!e.identifiable) {
+      e.reason = r.empty() ? "no standard error" : r;
+      e.std_error = -1.0;  // say so rather than print a number
+    }
+    fit->parameters.push_back(e);
+  }
+}
+
+}  // namespace
+
+bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
+            const std::vector<FitSweep>& heldout, const ProgressFn& progress, LawFit* fit,
+            std::string* error) {
+  const Clock::time_point t0 = Clock::now();
+  *fit = LawFit{};
+  fit->law = law;
+  const std::string lname(LawName(law));
+  std::string why;
+  if (!config.IsValid(&why)) {
+    *error = why;
+    return false;
+  }
+  LawProblem lp;
+  lp.config = &config;
+  if (!FreeParameters(config, law, fitted, &lp.free, &why)) {
+    *error = lname + ": " + why;
+    return false;
+  }
+  if (static_cast<int>(lp.free.size()) > kMaxFreeParameters) {
+    *error = lname + ": more than " + std::to_string(kMaxFreeParameters) + " free parameters";
+    return false;
+  }
+  lp.targets.resize(fitted.size());
+  for (size_t s = 0; s < fitted.size(); ++s) {
+    if (!fitted[s].IsValid(&why) || !MakeSweepTarget(config, law, fitted[s], &lp.targets[s], &why)) {
+      *error = lname + ": sweep '" + fitted[s].name + "': " + why;
+      return false;
+    }
+    fit->n_residuals += lp.targets[s].num_residuals();
+  }
+  std::vector<SweepTarget> held(heldout.size());
+  for (size_t s = 0; s < heldout.size(); ++s) {
+    if (!heldout[s].IsValid(&why) || !MakeSweepTarget(config, law, heldout[s], &held[s], &why)) {
+      *error = lname + ": held-out sweep '" + heldout[s].name + "': " + why;
+      return false;
+    }
+  }
+  const int p = static_cast<int>(lp.free.size());
+  fit->n_parameters = p;
+  std::vector<double> x0(p);
+  for (int i = 0; i < p; ++i) {
+    const FreeParameter& f = lp.free[i];
+    fit->free_names.push_back(f.name);
+    lp.lower_u.push_back(f.ToInternal(f.lower));
+    lp.upper_u.push_back(f.ToInternal(f.upper));
+    x0[i] = f.ToInternal(f.start);
+  }
+
+  // Starts: the configured values, then a Sobol sample of the (internal) box.
+  std::vector<std::vector<double>> starts = {x0};
+  for (const auto& q : SobolPoints(p, config.starts - 1)) {
+    std::vector<double> x(p);
+    for (int i = 0; i < p; ++i) x[i] = lp.lower_u[i] + q[i] * (lp.upper_u[i] - lp.lower_u[i]);
+    starts.push_back(x);
+  }
+  const int n = static_cast<int>(starts.size());
+  const int workers = std::max(1, std::min(config.threads, n));
+  const int ceres_threads = std::max(1, config.threads / workers);
+  fit->starts.resize(n);
+  std::atomic<int> next{0};
+  std::mutex mutex;
+  int done = 0;
+  double best = -1.0;
+  auto work = [&]() {
+    for (int i; (i = next++) < n;) {
+      StartOutcome o = RunStart(lp, i, starts[i], ceres_threads);
+      std::lock_guard<std::mutex> lock(mutex);
+      ++done;
+      if (!o.failed && (best < 0 || o.cost < best)) best = o.cost;
+      if (progress) {
+        std::string line = "fit " + lname + ": start " + std::to_string(done) + "/" +
+                           std::to_string(n) + " done (" +
+                           (o.failed ? "failed" : "cost " + Fmt(o.cost, 6) + ", " +
+                                                      std::to_string(o.iterations) + " iterations" +
+                                                      (o.converged ? "" : ", not converged")) +
+                           "), best cost " + (best < 0 ? std::string("-") : Fmt(best, 6));
+        progress(line);
+      }
+      fit->starts[i] = std::move(o);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+
+  for (int i = 0; i < n; ++i) {
+    const StartOutcome& o = fit->starts[i];
+    if (!o.failed && (fit->best_start < 0 || o.cost < fit->starts[fit->best_start].cost)) {
+      fit->best_start = i;
+    }
+  }
+  if (fit->best_start < 0) {
+    fit->ok = false;
+    fit->message = "every start failed";
+    if (!fit->starts.empty() && !fit->starts[0].message.empty()) {
+      fit->message += "; the first: " + fit->starts[0].message;
+    }
+  } else {
+    fit->ok = true;
+    const StartOutcome& b = fit->starts[fit->best_start];
+    fit->cost = b.cost;
+    fit->converged = b.converged;
+    std::vector<double> xb(p);
+    for (int i = 0; i < p; ++i) xb[i] = lp.free[i].ToInternal(b.final[i]);
+
+    // Curves and residuals at the best parameters, fitted and held-out sweeps alike.
+    ForwardOptions fwd = config.forward;
+    fwd.orbit_revs = config.orbit_revs;
+    double ss = 0.0, hss = 0.0;
+    auto score = [&](const SweepTarget& t, bool is_held) {
+      SweepFit sf;
+      sf.name = t.sweep->name;
+      sf.heldout = is_held;
+      std::string w;
+      ForwardResult fr;
+      sf.ok = EvaluateSweep(t, lp.free, xb.data(), fwd, &sf.residuals, &fr, &w);
+      sf.message = w;
+      sf.fitted = std::move(fr.features);
+      sf.orbits = std::move(fr.orbits);
+      if (sf.ok) {
+        double s2 = 0.0;
+        for (double r : sf.residuals) s2 += r * r;
+        sf.rms = std::sqrt(s2 / std::max<size_t>(1, sf.residuals.size()));
+        (is_held ? hss : ss) += s2;
+        const size_t nf = t.features.size();
+        sf.feature_rms.assign(nf, 0.0);
+        for (size_t b2 = 0; b2 < sf.fitted.size(); ++b2) {
+          for (size_t f = 0; f < nf; ++f) {
+            const double d = sf.residuals[b2 * nf + f] / t.scale[b2 * nf + f];
+            sf.feature_rms[f] += FeatureToUser(t.features[f], d) * FeatureToUser(t.features[f], d);
+          }
+        }
+        for (double& v : sf.feature_rms) v = std::sqrt(v / std::max<size_t>(1, sf.fitted.size()));
+      }
+      fit->sweeps.push_back(std::move(sf));
+    };
+    for (const SweepTarget& t : lp.targets) score(t, false);
+    for (const SweepTarget& t : held) {
+      score(t, true);
+      fit->heldout_n_residuals += t.num_residuals();
+    }
+    fit->rms = std::sqrt(ss / std::max(1, fit->n_residuals));
+    if (!held.empty()) fit->heldout_rms = std::sqrt(hss / std::max(1, fit->heldout_n_residuals));
+    Uncertainty(lp, xb, fit);
+  }
+  // Fixed parameters the law has, from the first sweep's model (m, c, k, d from the files).
+  Model base = lp.targets.front().base;
+  for (const std::string& name : ParameterNames()) {
+    if (!LawHasParameter(law, name)) continue;
+    bool is_free = false;
+    for (const FreeParameter& f : lp.free) is_free = is_free || f.name == name;
+    if (is_free) continue;
+    ParameterEstimate e;
+    e.name = name;
+    e.unit = std::string(ParameterUnit(name));
+    e.value = *FindParameter(base, name);
+    e.reason = LawUsesParameter(config, law, name) ? "fixed" : "fixed (no effect in this law)";
+    if (name == "d" || name == "m" || name == "c" || name == "k") {
+      const auto& s = config.parameters.at(name);
+      if (!s.value) e.reason = "fixed (from the files; the first sweep's value)";
+    }
+    fit->parameters.push_back(e);
+  }
+  fit->timing.wall_s = Seconds(t0);
+  fit->timing.residual_evaluations = lp.counters.residual_evaluations;
+  fit->timing.jacobian_evaluations = lp.counters.jacobian_evaluations;
+  fit->timing.failed_evaluations = lp.counters.failures;
+  fit->timing.dropped_bins = lp.counters.dropped_bins;
+  fit->timing.residual_s = lp.counters.residual_ns * 1e-9;
+  fit->timing.jacobian_s = lp.counters.jacobian_ns * 1e-9;
+  return true;
+}
+
+}  // namespace rubid

@@ -1,0 +1,87 @@
+#include "rubid/fit/fit_data.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace rubid {
+
+std::string_view DirectionName(const FitSweep& sweep) { return sweep.down ? "down" : "up"; }
+
+bool FitSweep::IsValid(std::string* why) const {
+  auto bad = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (rev_start_s.size() < 2) return bad("fewer than one revolution of keyphasor marks");
+  for (size_t i = 1; i < rev_start_s.size(); ++i) {
+    if (!(rev_start_s[i] > rev_start_s[i - 1])) {
+      return bad("keyphasor marks not increasing at revolution " + std::to_string(i - 1));
+    }
+  }
+  if (bins.empty()) return bad("no speed bins");
+  if (measured.size() != bins.size()) {
+    return bad(std::to_string(measured.size()) + " measured bins for " +
+               std::to_string(bins.size()) + " revolution bins");
+  }
+  for (size_t b = 0; b < bins.size(); ++b) {
+    if (bins[b].empty()) return bad("bin " + std::to_string(b) + " has no revolutions");
+    for (size_t i = 0; i < bins[b].size(); ++i) {
+      const int r = bins[b][i];
+      if (r < 0 || r >= revolutions() || (i > 0 && r <= bins[b][i - 1])) {
+        return bad("bin " + std::to_string(b) + ": revolution " + std::to_string(r) +
+                   " out of order or outside the record");
+      }
+    }
+  }
+  if (!(clearance_m > 0)) return bad("clearance must be > 0");
+  if (samples_per_rev < 8) return bad("samples_per_rev must be >= 8");
+  return true;
+}
+
+bool BinningOptions::IsValid(std::string* why) const {
+  auto bad = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(bin_rpm > 0)) return bad("bin_rpm must be > 0");
+  if (speed_smoothing_revs < 1) return bad("speed_smoothing_revs must be >= 1");
+  if (min_revs_per_bin < 1) return bad("min_revs_per_bin must be >= 1");
+  return true;
+}
+
+std::vector<std::vector<int>> BinLikeReduction(const std::vector<double>& marks,
+                                               const std::vector<std::uint8_t>& used,
+                                               const BinningOptions& options) {
+  // The reduction's record holds the used revolutions only; smoothing runs over that record.
+  std::vector<int> revs;
+  std::vector<double> rpm;
+  for (int n = 0; n + 1 < static_cast<int>(marks.size()); ++n) {
+    if (!used.empty() && (n >= static_cast<int>(used.size()) || !used[n])) continue;
+    revs.push_back(n);
+    rpm.push_back(60.0 / (marks[n + 1] - marks[n]));
+  }
+  const int N = static_cast<int>(revs.size());
+  const int h = options.speed_smoothing_revs / 2;
+  std::map<long, std::vector<int>> bins;
+  for (int i = 0; i < N; ++i) {
+    const int lo = std::max(0, i - h), hi = std::min(N - 1, i + h);
+    double s = 0.0;
+    for (int k = lo; k <= hi; ++k) s += rpm[k];
+    bins[std::lround(s / (hi - lo + 1) / options.bin_rpm)].push_back(revs[i]);
+  }
+  std::vector<std::vector<int>> out;
+  for (auto& [key, list] : bins) {
+    if (static_cast<int>(list.size()) >= options.min_revs_per_bin) out.push_back(std::move(list));
+  }
+  if (options.down) std::reverse(out.begin(), out.end());
+  return out;
+}
+
+double MeanRpm(const std::vector<double>& marks, const std::vector<int>& revs) {
+  double s = 0.0;
+  for (int r : revs) s += 60.0 / (marks[r + 1] - marks[r]);
+  return revs.empty() ? 0.0 : s / revs.size();
+}
+
+}  // namespace rubid

@@ -1,0 +1,223 @@
+#include "rubid/fit/problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "rubid/util/units.h"
+
+namespace rubid {
+
+namespace {
+
+struct FeatureInfo {
+  FeatureId id;
+  const char* name;
+  bool phase;
+};
+constexpr FeatureInfo kFeatures[] = {
+    {FeatureId::kPpX, "pp_x", false},           {FeatureId::kPpY, "pp_y", false},
+    {FeatureId::kMeanX, "mean_x", false},       {FeatureId::kMeanY, "mean_y", false},
+    {FeatureId::kAmp1xX, "amp_1x_x", false},    {FeatureId::kAmp1xY, "amp_1x_y", false},
+    {FeatureId::kPhase1xX, "phase_1x_x", true}, {FeatureId::kPhase1xY, "phase_1x_y", true},
+    {FeatureId::kAmp2xX, "amp_2x_x", false},    {FeatureId::kAmp2xY, "amp_2x_y", false},
+    {FeatureId::kAmpHalfX, "amp_half_x", false}, {FeatureId::kAmpHalfY, "amp_half_y", false},
+};
+
+const FeatureInfo& Info(FeatureId id) {
+  for (const FeatureInfo& f : kFeatures) {
+    if (f.id == id) return f;
+  }
+  return kFeatures[0];
+}
+
+std::string Fmt(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+
+// The value of a parameter the files set, in a sweep (nullopt for the others).
+std::optional<double> FileValue(const std::string& name, const FitSweep& s) {
+  if (name == "m") return s.rig_m_kg;
+  if (name == "c") return s.rig_c_kg_per_s;
+  if (name == "k") return s.rig_k_N_per_m;
+  if (name == "d") return s.clearance_m;
+  return std::nullopt;
+}
+
+}  // namespace
+
+const std::vector<FeatureId>& AllFeatures() {
+  static const std::vector<FeatureId> all = [] {
+    std::vector<FeatureId> v;
+    for (const FeatureInfo& f : kFeatures) v.push_back(f.id);
+    return v;
+  }();
+  return all;
+}
+
+bool FindFeature(std::string_view name, FeatureId* id) {
+  for (const FeatureInfo& f : kFeatures) {
+    if (name == f.name) {
+      *id = f.id;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string_view FeatureName(FeatureId id) { return Info(id).name; }
+std::string FeatureColumn(FeatureId id) {
+  return std::string(Info(id).name) + (Info(id).phase ? "_deg" : "_um");
+}
+bool IsPhase(FeatureId id) { return Info(id).phase; }
+double FeatureToUser(FeatureId id, double si) { return IsPhase(id) ? si : si * 1e6; }
+
+Model BaseModel(const FitConfig& config, ContactLaw law, const FitSweep& sweep) {
+  Model m;
+  m.law = law;
+  m.rebound_friction = config.rebound_friction;
+  for (const std::string& name : ParameterNames()) {
+    double* slot = FindParameter(m, name);
+    if (const auto f = FileValue(name, sweep)) *slot = *f;
+    const auto it = config.parameters.find(name);
+    if (it != config.parameters.end() && it->second.value) *slot = *it->second.value;
+  }
+  return m;
+}
+
+bool FreeParameters(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
+                    std::vector<FreeParameter>* free, std::string* why) {
+  free->clear();
+  if (fitted.empty()) {
+    *why = "no sweep to fit";
+    return false;
+  }
+  for (const std::string& name : config.free) {
+    if (!LawUsesParameter(config, law, name)) continue;
+    const ParameterSetting& s = config.parameters.at(name);
+    FreeParameter p;
+    p.name = name;
+    p.log = ParameterIsLog(name, &p.offset);
+    p.lower = s.lower;
+    p.upper = s.upper;
+    p.periodic = name == "beta";
+    if (s.value) {
+      p.start = *s.value;
+    } else if (const auto f = FileValue(name, fitted.front())) {
+      // One value for all sweeps: the files must agree (d: one clearance for all).
+      for (const FitSweep& sw : fitted) {
+        if (*FileValue(name, sw) != *f) {
+          *why = "free parameter '" + name + "' is one value for all sweeps, but sweep '" +
+                 sw.name + "' has " + Fmt(*FileValue(name, sw)) + " and sweep '" +
+                 fitted.front().name + "' " + Fmt(*f) + " " + std::string(ParameterUnit(name)) +
+                 (name == "d" ? " (fit each clearance separately to free d)" : "");
+          return false;
+        }
+      }
+      p.start = *f;
+    } else {
+      Model def;
+      p.start = *FindParameter(def, name);
+    }
+    if (p.start < p.lower || p.start > p.upper) {
+      *why = "parameters." + name + ": start value " + Fmt(p.start) + " " +
+             std::string(ParameterUnit(name)) + " (from " +
+             (s.value ? "the config" : "the file of sweep '" + fitted.front().name + "'") +
+             ") lies outside its bounds [" + Fmt(p.lower) + ", " + Fmt(p.upper) + "]";
+      return false;
+    }
+    free->push_back(p);
+  }
+  if (free->empty()) {
+    *why = "law '" + std::string(LawName(law)) + "' has no free parameter";
+    return false;
+  }
+  return true;
+}
+
+bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sweep,
+                     SweepTarget* t, std::string* why) {
+  *t = SweepTarget{};
+  t->sweep = &sweep;
+  t->base = BaseModel(config, law, sweep);
+  // The fixed values must make a valid model; free ones are the solver's business.
+  Model check = t->base;
+  Model def_copy;
+  for (const std::string& name : config.free) {
+    if (LawUsesParameter(config, law, name)) *FindParameter(check, name) = *FindParameter(def_copy, name);
+  }
+  std::string w;
+  if (!check.IsValid(&w)) {
+    *why = "sweep '" + sweep.name + "': " + w;
+    return false;
+  }
+  std::vector<const FeatureSetting*> settings;
+  for (const FeatureSetting& f : config.features) {
+    FeatureId id;
+    if (!FindFeature(f.name, &id)) {
+      *why = "unknown feature '" + f.name + "'";
+      return false;
+    }
+    if (f.sigma_auto && !(sweep.noise_m > 0)) {
+      *why = "sweep '" + sweep.name + "'" + (sweep.file.empty() ? "" : " in " + sweep.file) +
+             " has no probe-noise estimate, so features." + f.name +
+             ".sigma = \"auto\" cannot be used; give sigma (e.g. \"1um\")";
+      return false;
+    }
+    t->features.push_back(id);
+    settings.push_back(&f);
+  }
+  const int spr = sweep.samples_per_rev;
+  for (size_t b = 0; b < sweep.bins.size(); ++b) {
+    const Features& m = sweep.measured[b];
+    const int nrevs = static_cast<int>(sweep.bins[b].size());
+    const int dft_revs = nrevs >= 6 ? nrevs / 6 * 6 : nrevs;
+    const double n = static_cast<double>(dft_revs) * spr;  // samples in the DFT
+    for (size_t i = 0; i < settings.size(); ++i) {
+      const FeatureSetting& f = *settings[i];
+      const FeatureId id = t->features[i];
+      const double meas = FeatureValue(m, id);
+      if (!std::isfinite(meas)) {
+        *why = "sweep '" + sweep.name + "': measured " + std::string(FeatureName(id)) +
+               " is not finite in bin " + std::to_string(b);
+        return false;
+      }
+      double sigma = f.sigma;
+      if (f.sigma_auto) {
+        const double s = sweep.noise_m;
+        switch (id) {
+          case FeatureId::kPpX: case FeatureId::kPpY:
+            sigma = std::sqrt(2.0) * s;  // max and min each carry one sample's noise
+            break;
+          case FeatureId::kMeanX: case FeatureId::kMeanY:
+            sigma = s / std::sqrt(static_cast<double>(nrevs) * spr);
+            break;
+          case FeatureId::kPhase1xX: case FeatureId::kPhase1xY: {
+            // The 1X vector's scatter across it, over its length: 2 s sqrt(2/n) / amp (pk-pk).
+            const double amp = FeatureValue(m, id == FeatureId::kPhase1xX ? FeatureId::kAmp1xX
+                                                                           : FeatureId::kAmp1xY);
+            const double rad = amp > 0 ? 2.0 * s * std::sqrt(2.0 / n) / amp : kPi;
+            sigma = std::min(180.0, rad * 180.0 / kPi);
+            break;
+          }
+          default:  // DFT amplitudes, pk-pk: 2 s sqrt(2/n)
+            sigma = 2.0 * s * std::sqrt(2.0 / n);
+        }
+      }
+      sigma = std::max(sigma, f.floor);
+      if (!(sigma > 0)) {
+        *why = "features." + f.name + ": sigma is 0 for sweep '" + sweep.name +
+               "' (give sigma or a floor > 0)";
+        return false;
+      }
+      t->sigma.push_back(sigma);
+      t->scale.push_back(std::sqrt(f.weight) / sigma);
+    }
+  }
+  return true;
+}
+
+}  // namespace rubid

@@ -1,0 +1,172 @@
+// The residual block's Jacobian (Jets through the simulator, event times included, and through
+// the log scale of the parameters) against central finite differences of the double path.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "fit_test_support.h"
+#include "rubid/fit/cost.h"
+#include "rubid/fit/problem.h"
+
+namespace rubid {
+namespace {
+
+struct Setup {
+  FitSweep sweep;
+  FitConfig config;
+  SweepTarget target;
+  std::vector<FreeParameter> free;
+};
+
+std::unique_ptr<Setup> MakeSetup(ContactLaw law, const std::vector<std::string>& names,
+                                 const std::vector<std::string>& features) {
+  auto s = std::make_unique<Setup>();
+  Model truth;
+  truth.law = law;
+  truth.db = 10e-6;
+  truth.nu = 0.5;
+  // A run-down from above the jump: the motion stays regular (no chaos), so the exact
+  // derivatives are the derivatives of the whole record.
+  test::SynthSpec spec;
+  spec.rpm0 = 1850;
+  spec.rpm1 = 1600;
+  spec.rate_rpm_per_s = 50;
+  ForwardOptions tight = test::TestForward();
+  tight.integrator.rtol = 1e-11;
+  tight.integrator.atol_position = 1e-16;
+  tight.integrator.atol_velocity = 1e-14;
+  s->sweep = test::Synthesize(truth, spec, tight);
+  s->config = test::TestConfig(names, features);
+  s->config.laws = {law};
+  s->config.forward = tight;
+  s->config.parameters["db"].value = truth.db;
+  std::string why;
+  EXPECT_TRUE(FreeParameters(s->config, law, {s->sweep}, &s->free, &why)) << why;
+  EXPECT_TRUE(MakeSweepTarget(s->config, law, s->sweep, &s->target, &why)) << why;
+  return s;
+}
+
+// Checks every Jacobian column at x against (r(x + h) - r(x - h)) / 2h, h in internal units.
+void CheckJacobian(const Setup& s, const std::vector<double>& x, double rel_tol) {
+  const int p = static_cast<int>(s.free.size()), m = s.target.num_residuals();
+  EvaluationCounters counters;
+  std::unique_ptr<ceres::CostFunction> cost(
+      NewSweepCost(&s.target, &s.free, s.config.forward, Derivatives::kAutomatic, &counters, nullptr));
+  std::vector<double> r(m), J(m * p);
+  const double* params[] = {x.data()};
+  double* jac[] = {J.data()};
+  ASSERT_TRUE(cost->Evaluate(params, r.data(), jac)) << counters.last_failure;
+  EXPECT_EQ(counters.jacobian_evaluations, 1);
+  EXPECT_EQ(counters.dropped_bins, 0) << "regular motion: no derivative may be dropped";
+  for (int i = 0; i < p; ++i) {
+    const double h = 1e-5;
+    std::vector<double> xp = x, xm = x, rp, rm;
+    xp[i] += h;
+    xm[i] -= h;
+    std::string why;
+    ASSERT_TRUE(EvaluateSweep(s.target, s.free, xp.data(), s.config.forward, &rp, nullptr, &why)) << why;
+    ASSERT_TRUE(EvaluateSweep(s.target, s.free, xm.data(), s.config.forward, &rm, nullptr, &why)) << why;
+    double scale = 0.0;
+    for (int k = 0; k < m; ++k) scale = std::max(scale, std::abs((rp[k] - rm[k]) / (2 * h)));
+    ASSERT_GT(scale, 0.0) << s.free[i].name << " has no effect on the residuals";
+    int bad = 0;
+    for (int k = 0; k < m; ++k) {
+      const double fd = (rp[k] - rm[k]) / (2 * h);
+      if (std::abs(J[k * p + i] - fd) > rel_tol * scale) {
+        if (++bad <= 3) {
+          ADD_FAILURE() << "d r[" << k << "] / d " << s.free[i].name << ": jet " << J[k * p + i]
+                        << ", fd " << fd << " (column scale " << scale << ")";
+        }
+      }
+    }
+    EXPECT_EQ(bad, 0) << s.free[i].name;
+  }
+}
+
+std::vector<double> Internal(const Setup& s) {
+  std::vector<double> x;
+  for (const FreeParameter& f : s.free) x.push_back(f.ToInternal(f.start * (f.name == "beta" ? 1 : 1.05) + (f.name == "beta" ? 0.3 : 0.0)));
+  return x;
+}
+
+TEST(FitCost, PiecewiseJacobianMatchesCentralDifferences) {
+  auto s = MakeSetup(ContactLaw::kPiecewiseLinear, {"e", "beta", "db", "Kc", "mu"},
+                     {"pp_x", "pp_y", "amp_1x_y", "phase_1x_x", "mean_y"});
+  ASSERT_EQ(s->free.size(), 5u);
+  EXPECT_EQ(JetSizeFor(5), 6);
+  CheckJacobian(*s, Internal(*s), 3e-5);
+}
+
+TEST(FitCost, ReboundJacobianMatchesCentralDifferences) {
+  auto s = MakeSetup(ContactLaw::kRebound, {"e", "nu", "db"}, {"pp_x", "pp_y", "phase_1x_y"});
+  ASSERT_EQ(s->free.size(), 3u);
+  CheckJacobian(*s, Internal(*s), 3e-5);
+}
+
+TEST(FitCost, FailingSimulationIsAFailedEvaluation) {
+  auto s = MakeSetup(ContactLaw::kPiecewiseLinear, {"e", "Kc"}, {"pp_x", "pp_y"});
+  ForwardOptions starved = s->config.forward;
+  starved.integrator.max_events_per_rev = 2;  // any rubbing revolution exceeds it
+  EvaluationCounters counters;
+  StartLog log;
+  std::unique_ptr<ceres::CostFunction> cost(
+      NewSweepCost(&s->target, &s->free, starved, Derivatives::kAutomatic, &counters, &log));
+  std::vector<double> x = Internal(*s), r(s->target.num_residuals()), J(r.size() * 2);
+  const double* params[] = {x.data()};
+  double* jac[] = {J.data()};
+  EXPECT_FALSE(cost->Evaluate(params, r.data(), jac));
+  EXPECT_FALSE(cost->Evaluate(params, r.data(), nullptr));
+  EXPECT_EQ(counters.failures, 2);
+  EXPECT_EQ(log.failures, 2);
+  EXPECT_NE(log.last_failure.find("event budget"), std::string::npos) << log.last_failure;
+  EXPECT_NE(log.last_failure.find("synthetic"), std::string::npos) << "names the sweep";
+}
+
+}  // namespace
+}  // namespace rubid
+
+namespace rubid {
+namespace {
+
+// Rubbing at 0.1 mm with a 10 um bearing clearance between 1500 and 1600 rpm is chaotic
+// (sensitivities grow ~e^0.4 per revolution): the exact derivatives of the record explode.
+// The guard drops them there.
+TEST(FitCost, ChaoticBinsDropTheirDerivatives) {
+  Model truth;
+  truth.db = 10e-6;
+  test::SynthSpec spec;
+  spec.rpm0 = 1500;
+  spec.rpm1 = 1640;
+  spec.rate_rpm_per_s = 35;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "Kc", "mu"});
+  config.parameters["db"].value = truth.db;
+  std::vector<FreeParameter> free;
+  SweepTarget target;
+  std::string why;
+  ASSERT_TRUE(FreeParameters(config, ContactLaw::kPiecewiseLinear, {sweep}, &free, &why)) << why;
+  ASSERT_TRUE(MakeSweepTarget(config, ContactLaw::kPiecewiseLinear, sweep, &target, &why)) << why;
+  std::vector<double> x;
+  for (const FreeParameter& f : free) x.push_back(f.ToInternal(f.start));
+  auto max_abs = [](const std::vector<double>& v) {
+    double m = 0.0;
+    for (double a : v) m = std::max(m, std::abs(a));
+    return m;
+  };
+  ForwardOptions exact = config.forward;
+  exact.sensitivity_limit = 0.0;
+  std::vector<double> r, J_exact, J_guarded;
+  int dropped = -1;
+  ASSERT_TRUE(EvaluateSweepJacobian(target, free, x.data(), exact, Derivatives::kAutomatic, &r,
+                                    &J_exact, &dropped, &why)) << why;
+  EXPECT_EQ(dropped, 0);
+  ASSERT_TRUE(EvaluateSweepJacobian(target, free, x.data(), config.forward,
+                                    Derivatives::kAutomatic, &r, &J_guarded, &dropped, &why)) << why;
+  EXPECT_GT(dropped, 0);
+  EXPECT_LT(dropped, static_cast<int>(sweep.bins.size()));
+  EXPECT_GT(max_abs(J_exact), 1e3 * max_abs(J_guarded));
+}
+
+}  // namespace
+}  // namespace rubid

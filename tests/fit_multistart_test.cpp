@@ -1,0 +1,101 @@
+// The multistart: Sobol starts inside the bounds, run in parallel; a start whose simulation fails
+// is recorded as failed (with the simulation's message) and never ends the fit.
+#include <gtest/gtest.h>
+
+#include <mutex>
+#include <set>
+
+#include "fit_test_support.h"
+#include "rubid/fit/fit.h"
+
+namespace rubid {
+namespace {
+
+TEST(FitMultistart, SobolPointsFillTheUnitCube) {
+  const auto pts = SobolPoints(3, 16);
+  ASSERT_EQ(pts.size(), 16u);
+  std::set<std::vector<double>> distinct(pts.begin(), pts.end());
+  EXPECT_EQ(distinct.size(), 16u);
+  double lo[3] = {1, 1, 1}, hi[3] = {0, 0, 0};
+  for (const auto& p : pts) {
+    ASSERT_EQ(p.size(), 3u);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_GE(p[i], 0.0);
+      EXPECT_LT(p[i], 1.0);
+      lo[i] = std::min(lo[i], p[i]);
+      hi[i] = std::max(hi[i], p[i]);
+    }
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_GT(hi[i] - lo[i], 0.8) << "spread over the whole range";
+}
+
+// The simulator refuses mu > 10 (outside the model's valid range), but the bounds allow up to
+// 20: a start there, or a step there, is a failing simulation.
+struct FailingSetup {
+  FitSweep sweep;
+  FitConfig config;
+  FailingSetup() {
+    Model truth;
+    test::SynthSpec spec;
+    spec.rpm0 = 1900;
+    spec.rpm1 = 1550;
+    sweep = test::Synthesize(truth, spec);
+    config = test::TestConfig({"e", "mu"});
+    config.parameters["e"].lower = 30e-6;
+    config.parameters["e"].upper = 40e-6;
+    config.parameters["e"].value = 35e-6;
+    config.parameters["mu"].lower = 0.0;
+    config.parameters["mu"].upper = 20.0;
+    config.parameters["mu"].value = 15.0;  // the given start fails
+    config.starts = 4;  // then Sobol: mu = 10, 5, 15
+  }
+};
+
+TEST(FitMultistart, FailingStartIsRecordedAndTheFitGoesOn) {
+  FailingSetup s;
+  std::vector<std::string> lines;
+  std::mutex m;
+  LawFit fit;
+  std::string why;
+  ASSERT_TRUE(FitLaw(s.config, ContactLaw::kPiecewiseLinear, {s.sweep}, {},
+                     [&](const std::string& line) {
+                       std::lock_guard<std::mutex> lock(m);
+                       lines.push_back(line);
+                     },
+                     &fit, &why))
+      << why;
+  ASSERT_EQ(fit.starts.size(), 4u);
+  EXPECT_TRUE(fit.starts[0].failed);
+  EXPECT_NE(fit.starts[0].message.find("mu = 15 is outside"), std::string::npos)
+      << fit.starts[0].message;
+  EXPECT_DOUBLE_EQ(fit.starts[0].initial[1], 15.0);
+  int failed = 0;
+  for (const StartOutcome& o : fit.starts) failed += o.failed;
+  EXPECT_GE(failed, 2) << "the starts at mu = 15 (mu = 10 chatters past the event budget)";
+  EXPECT_LT(failed, 4);
+  EXPECT_TRUE(fit.starts[3].failed);
+  ASSERT_TRUE(fit.ok) << fit.message;
+  EXPECT_FALSE(fit.starts[fit.best_start].failed);
+  EXPECT_NEAR(fit.parameters[1].value, 0.1, 0.02) << "mu recovered from mu = 5";
+  EXPECT_GT(fit.timing.failed_evaluations, 0);
+  ASSERT_EQ(lines.size(), 4u) << "one progress line per start";
+  EXPECT_NE(lines.back().find("start 4/4 done"), std::string::npos) << lines.back();
+  EXPECT_NE(lines.back().find("best cost"), std::string::npos) << lines.back();
+}
+
+TEST(FitMultistart, EveryStartFailingIsAFailedFitNotACrash) {
+  FailingSetup s;
+  s.config.parameters["mu"].lower = 12.0;  // every start fails
+  s.config.starts = 2;
+  LawFit fit;
+  std::string why;
+  ASSERT_TRUE(FitLaw(s.config, ContactLaw::kPiecewiseLinear, {s.sweep}, {}, nullptr, &fit, &why))
+      << why;
+  EXPECT_FALSE(fit.ok);
+  EXPECT_NE(fit.message.find("every start failed"), std::string::npos) << fit.message;
+  EXPECT_NE(fit.message.find("outside the allowed range"), std::string::npos) << fit.message;
+  for (const StartOutcome& o : fit.starts) EXPECT_TRUE(o.failed);
+}
+
+}  // namespace
+}  // namespace rubid
