@@ -2,6 +2,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -10,6 +11,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "rubid/measurements/store.h"
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/units.h"
 
@@ -23,9 +25,11 @@ struct SweepArgs {
   std::string direction = "up", start = "continue";
   int settle = 100, measure = 48, spr = 128;
   double ramp = 0;  // rpm/s; 0 = stepped
+  std::string profile;  // CSV time_s,speed_rpm: a tabulated continuous sweep
   double bin = 10;
   std::vector<double> orbits;
   double rtol = 1e-9;
+  bool numeric_only = false;
   int threads = 2;
   std::string out;
 };
@@ -44,6 +48,46 @@ std::vector<double> Speeds(double from, double to, double step) {
   return v;
 }
 
+// Reads a tabulated speed profile: a header naming time_s and speed_rpm, then numbers.
+SpeedProfile ReadProfile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the speed profile");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) head.push_back(c);
+  }
+  int it = -1, ir = -1;
+  for (size_t i = 0; i < head.size(); ++i) {
+    if (head[i] == "time_s") it = static_cast<int>(i);
+    if (head[i] == "speed_rpm") ir = static_cast<int>(i);
+  }
+  if (it < 0 || ir < 0) throw std::runtime_error(path + ":1: header must name time_s and speed_rpm");
+  std::vector<double> t, rpm;
+  for (int lineno = 2; std::getline(in, line); ++lineno) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    try {
+      size_t used = 0;
+      const double tv = std::stod(cells.at(it), &used);
+      const double rv = std::stod(cells.at(ir));
+      t.push_back(tv);
+      rpm.push_back(rv);
+    } catch (const std::exception&) {
+      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a number in time_s or speed_rpm");
+    }
+  }
+  try {
+    return SpeedProfile::Table(t, rpm);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+}
+
 void RunJob(const SweepArgs& a, Job* job) {
   SweepOptions o;
   o.settle_revs = a.settle;
@@ -51,13 +95,38 @@ void RunJob(const SweepArgs& a, Job* job) {
   o.samples_per_rev = a.spr;
   o.bin_rpm = a.bin;
   o.integrator.rtol = a.rtol;
+  o.integrator.closed_form = !a.numeric_only;
   o.keep_records = !a.orbits.empty();
+  // Progress on stderr for anything longer than a few seconds.
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = std::make_shared<double>(0.0);
+  o.progress = [t0, last, tag = job->tag](int done, int total) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (s > 3 && s - *last > 2) {
+      *last = s;
+      std::cerr << "rubid sweep: " << (tag.empty() ? "" : tag + ": ") << done << "/" << total
+                << " speeds, " << static_cast<int>(s) << " s\n";
+    }
+  };
   const StartState start = a.start == "linear" ? StartState::kLinear : StartState::kRest;
   const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
   std::vector<std::string> dirs;
   if (a.direction == "both" || a.direction == "up") dirs.push_back("up");
   if (a.direction == "both" || a.direction == "down") dirs.push_back("down");
   Phase phase;
+  if (!a.profile.empty()) {  // one continuous sweep along the table, in its own direction
+    const SpeedProfile prof = ReadProfile(a.profile);
+    std::vector<SweepPoint> pts;
+    const double t_end = prof.end_time() - prof.start_time();
+    const auto st = ContinuousSweep(job->model, prof, t_end, start, a.settle, o, &pts);
+    if (!st.ok) {
+      job->error = st.message;
+      return;
+    }
+    const bool up = prof.Omega(prof.end_time()) >= prof.Omega(prof.start_time());
+    job->legs.emplace_back(up ? "up" : "down", std::move(pts));
+    return;
+  }
   for (size_t i = 0; i < dirs.size(); ++i) {
     const bool up = dirs[i] == "up";
     std::vector<SweepPoint> pts;
@@ -139,6 +208,46 @@ void WriteOrbits(std::ostream& os, const std::vector<Job>& jobs, const std::vect
   }
 }
 
+// The same sweeps in the measurement store's layout (synthetic, reduced table only), so a
+// simulated sweep can be read wherever a measured one can.
+void WriteStoreFile(const std::string& path, const std::vector<Job>& jobs, const SweepArgs& a) {
+  std::vector<Sweep> sweeps;
+  for (const auto& job : jobs) {
+    for (const auto& [dir, pts] : job.legs) {
+      Sweep sw;
+      std::string tag = job.tag;
+      for (char& ch : tag) {
+        if (ch == '/' || ch == '=') ch = '_';
+      }
+      sw.info.name = (tag.empty() ? "" : tag + "_") + "sim_" + dir;
+      sw.info.synthetic = true;
+      sw.info.clearance_m = job.model.d;
+      ParseDirection(dir, &sw.info.direction);
+      sw.info.source = "rubid sweep (simulation, " + std::string(LawName(job.model.law)) + ")";
+      sw.info.rig_m_kg = job.model.m;
+      sw.info.rig_c_kg_per_s = job.model.c;
+      sw.info.rig_k_N_per_m = job.model.k;
+      sw.info.samples_per_rev = a.spr;
+      sw.info.synthesis.push_back({"law", std::string(LawName(job.model.law))});
+      Model m = job.model;
+      for (const auto& name : ParameterNames()) {
+        std::string unit(ParameterUnit(name));
+        for (char& ch : unit) {
+          if (ch == '/') ch = '_';
+        }
+        sw.info.synthesis.push_back({name + "_" + (unit == "-" ? "1" : unit), *FindParameter(m, name)});
+      }
+      sw.info.synthesis.push_back({"noise_m", 0.0});
+      std::vector<Features> f;
+      for (const auto& p : pts) f.push_back(p.features);
+      sw.reduced = MakeReducedTable(f);
+      sweeps.push_back(std::move(sw));
+    }
+  }
+  std::string error;
+  if (!WriteStore(path, sweeps, StoreOptions{}, &error)) throw std::runtime_error(error);
+}
+
 }  // namespace
 
 void RegisterSweep(CLI::App& app) {
@@ -164,12 +273,20 @@ void RegisterSweep(CLI::App& app) {
   cmd->add_option("--measure-revs", a->measure, "Measured revolutions at each speed")->capture_default_str();
   cmd->add_option("--samples-per-rev", a->spr, "Shaft-synchronous samples per revolution")->capture_default_str();
   cmd->add_option("--ramp", a->ramp, "Continuous sweep at this rate, rpm/s (instead of steps)");
+  cmd->add_option("--profile", a->profile,
+                  "Continuous sweep along a tabulated speed profile: CSV with time_s,speed_rpm")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--bin-rpm", a->bin, "Speed bin of a continuous sweep, rpm")->capture_default_str();
   cmd->add_option("--orbits", a->orbits, "Also write orbits (AC part) at these speeds, rpm, to OUT.orbits.csv")
       ->delimiter(',');
   cmd->add_option("--rtol", a->rtol, "Integrator relative tolerance")->capture_default_str();
+  cmd->add_flag("--numeric-only", a->numeric_only,
+                "Integrate every phase with Dormand-Prince, not the closed form of linear phases "
+                "(a cross-check; slower)");
   cmd->add_option("--threads", a->threads, "Sweeps of a family run in parallel threads")->capture_default_str();
-  cmd->add_option("-o,--output", a->out, "Output CSV")->required();
+  cmd->add_option("-o,--output", a->out,
+                  "Output: CSV (columns direction,speed_rpm,pp_x_um,pp_y_um,...) or, ending in "
+                  ".h5, the measurement store layout (marked synthetic)")->required();
   cmd->callback([a]() {
     if (!(a->step > 0) || !(a->from > 0) || !(a->to > 0) || a->settle < 0 || a->measure < 1) {
       throw std::invalid_argument("--from/--to/--step must be > 0, --measure-revs >= 1");
@@ -214,7 +331,12 @@ void RegisterSweep(CLI::App& app) {
       if (!j.error.empty()) throw std::runtime_error((j.tag.empty() ? "" : j.tag + ": ") + j.error);
     }
     const bool tagged = !a->vary.empty();
-    AtomicWrite(a->out, [&](std::ostream& os) { WriteRows(os, jobs, tagged); });
+    const bool h5 = a->out.size() > 3 && a->out.substr(a->out.size() - 3) == ".h5";
+    if (h5) {
+      WriteStoreFile(a->out, jobs, *a);
+    } else {
+      AtomicWrite(a->out, [&](std::ostream& os) { WriteRows(os, jobs, tagged); });
+    }
     if (!a->orbits.empty()) {
       std::string orb = a->out;
       if (orb.size() > 4 && orb.substr(orb.size() - 4) == ".csv") orb.resize(orb.size() - 4);
