@@ -37,7 +37,8 @@ double HalfWidth(const LawFit& fit, const std::string& name) {
 }
 
 // A run-down from 1900 to 1550 rpm at 0.1 mm: from the low branch up through the critical speed,
-// rubbing from about 1750 rpm down. pk-pk in x and y and the 1X phases; 1 um, 0.5 deg noise.
+// rubbing from about 1750 rpm down. pk-pk in x and y and the 1X phases; 1 um probe noise on
+// every sample (sigma from it, floors 0.5 um and 1 deg).
 TEST(FitRoundTrip, PiecewiseRunDownRecoversEBetaKcMu) {
   Model truth;
   truth.beta = 0.4;
@@ -65,12 +66,12 @@ TEST(FitRoundTrip, PiecewiseRunDownRecoversEBetaKcMu) {
   ExpectRecovered(fit, "beta", truth.beta);
   ExpectRecovered(fit, "Kc", truth.Kc);
   ExpectRecovered(fit, "mu", truth.mu);
-  // Useful intervals (measured: e +-0.05 %, beta +-0.22 deg, Kc +-15 %, mu +-0.004):
-  // e to 0.5 %, beta to 0.5 deg, Kc to 25 %, mu to +-0.01.
+  // Useful intervals (95 % half-widths measured: e 0.07 %, beta 0.44 deg, Kc 22 %, mu 0.008):
+  // e to 0.5 %, beta to 1 deg, Kc to 35 %, mu to +-0.015.
   EXPECT_LT(RelativeHalfWidth(fit, "e"), 0.005);
-  EXPECT_LT(HalfWidth(fit, "beta"), 0.5 * kPi / 180);
-  EXPECT_LT(RelativeHalfWidth(fit, "Kc"), 0.25);
-  EXPECT_LT(HalfWidth(fit, "mu"), 0.01);
+  EXPECT_LT(HalfWidth(fit, "beta"), 1.0 * kPi / 180);
+  EXPECT_LT(RelativeHalfWidth(fit, "Kc"), 0.35);
+  EXPECT_LT(HalfWidth(fit, "mu"), 0.015);
   ASSERT_EQ(fit.correlation.size(), 4u);
   EXPECT_NEAR(fit.correlation[0][0], 1.0, 1e-12);
   ASSERT_EQ(fit.singular_values.size(), 4u);
@@ -106,8 +107,8 @@ TEST(FitRoundTrip, TwoClearancesShareTheParameters) {
   config.parameters["beta"].value = -0.2;
   config.parameters["db"].value = 10e-6;
   config.parameters["Kc"].value = 4e7;
-  // The bin where the 0.5 mm rub ends (about 1520 rpm) changes its pk-pk y by some 40 sigma for
-  // a small change of Kc: a trivial loss gets caught on it (from 4e7 it stops near 3.9e7).
+  // The bin where the 0.5 mm rub ends (about 1520 rpm) changes its pk-pk y by tens of sigma for
+  // a small change of Kc: a trivial loss can get caught on it.
   config.loss = LossKind::kCauchy;
   config.parameters["mu"].value = 0.15;
   config.starts = 1;
@@ -119,7 +120,7 @@ TEST(FitRoundTrip, TwoClearancesShareTheParameters) {
   EXPECT_EQ(fit.n_residuals, static_cast<int>(a.bins.size() + b.bins.size()) * 4);
   ASSERT_EQ(fit.sweeps.size(), 2u);
   EXPECT_LT(fit.sweeps[0].rms, 1.5);
-  EXPECT_LT(fit.sweeps[1].rms, 3.0) << "noise plus the one bin where the rub ends";
+  EXPECT_LT(fit.sweeps[1].rms, 1.5);
   for (const std::string& name : {"e", "beta", "db", "Kc", "mu"}) {
     ExpectRecovered(fit, name, *FindParameter(truth, name));
   }

@@ -1,5 +1,6 @@
 // Synthetic fit data for the fit tests: a run-up simulated with known parameters, binned the way
-// the reduction bins, its features perturbed by Gaussian probe noise.
+// the reduction bins, Gaussian probe noise added to every sample, features extracted from the
+// noisy samples (as the reduction does from a record).
 #pragma once
 
 #include <random>
@@ -20,8 +21,7 @@ struct SynthSpec {
   double rate_rpm_per_s = 40;       // magnitude of the ramp rate
   double bin_rpm = 20;
   int samples_per_rev = 32;
-  double noise_pp_m = 1e-6;         // Gaussian noise on amplitudes (pk-pk, 1X), m
-  double noise_phase_deg = 0.5;     // Gaussian noise on phases, deg
+  double noise_m = 1e-6;            // Gaussian probe noise per sample, m rms
   unsigned seed = 1;
 };
 
@@ -58,22 +58,26 @@ inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
   b.down = s.down;
   s.bins = BinLikeReduction(s.rev_start_s, {}, b);
   s.measured.resize(s.bins.size());  // placeholders so the sweep is valid for the simulation
+  ForwardOptions all = forward;
+  all.orbit_revs = 1 << 30;  // every sample of every bin
   ForwardResult fr;
-  const SimulationStatus st = SimulateSweep(truth, s, forward, &fr);
+  const SimulationStatus st = SimulateSweep(truth, s, all, &fr);
   if (!st.ok) throw std::runtime_error(st.message);
-  std::vector<Features> clean = fr.features;
   std::mt19937 rng(spec.seed);
-  std::normal_distribution<double> amp(0.0, spec.noise_pp_m), ph(0.0, spec.noise_phase_deg);
-  for (Features& f : clean) {
-    for (double* v : {&f.pp_x, &f.pp_y, &f.amp_1x_x, &f.amp_1x_y, &f.amp_2x_x, &f.amp_2x_y}) *v += amp(rng);
-    for (double* v : {&f.phase_1x_x, &f.phase_1x_y}) *v = std::fmod(*v + ph(rng) + 360.0, 360.0);
+  std::normal_distribution<double> noise(0.0, spec.noise_m);
+  for (size_t b = 0; b < fr.orbits.size(); ++b) {
+    SynchronousRecord rec = fr.orbits[b];
+    for (double& v : rec.x) v += noise(rng);
+    for (double& v : rec.y) v += noise(rng);
+    s.measured[b] = ExtractFeatures(rec, forward.features);
+    s.scatter.push_back(RevolutionScatter(rec));
   }
-  s.measured = clean;
-  s.noise_m = spec.noise_pp_m / std::sqrt(2.0);  // so that sigma "auto" for pk-pk is noise_pp_m
+  s.noise_m = spec.noise_m;
   return s;
 }
 
-// A fit config for in-memory data: given features, test-sized simulation.
+// A fit config for in-memory data: given features with sigma from the noise, test-sized
+// simulation.
 inline FitConfig TestConfig(const std::vector<std::string>& free,
                             const std::vector<std::string>& features = {"pp_x", "pp_y"}) {
   FitConfig c = DefaultFitConfig();
@@ -83,9 +87,8 @@ inline FitConfig TestConfig(const std::vector<std::string>& free,
   for (const std::string& f : features) {
     FeatureSetting s;
     s.name = f;
-    s.sigma_auto = f.rfind("phase", 0) != 0;
-    s.sigma = 0.5;  // deg, for phases (= the synthetic phase noise)
-    s.floor = 0.0;
+    s.sigma_auto = true;
+    s.floor = DefaultSigmaFloor(f);  // 0.5 um, 1 deg
     c.features.push_back(s);
   }
   c.forward = TestForward();

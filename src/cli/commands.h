@@ -10,6 +10,7 @@ void RegisterSweep(CLI::App& app);
 void RegisterImport(CLI::App& app);
 void RegisterInfo(CLI::App& app);
 void RegisterSynth(CLI::App& app);
+void RegisterFit(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   rubid::cli::RegisterImport(app);
   rubid::cli::RegisterInfo(app);
   rubid::cli::RegisterSynth(app);
+  rubid::cli::RegisterFit(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -198,6 +198,7 @@ bool FitConfig::IsValid(std::string* why) const {
   if (starts < 1) return bad("starts must be >= 1");
   if (threads < 1) return bad("threads must be >= 1");
   if (orbit_revs < 0) return bad("orbit_revs must be >= 0");
+  if (noise_bias_draws < 1) return bad("noise_bias_draws must be >= 1");
   if (speed_smoothing_revs < 1) return bad("binning.speed_smoothing_revs must be >= 1");
   if (min_revs_per_bin < 1) return bad("binning.min_revs_per_bin must be >= 1");
   if (solver.max_iterations < 0) return bad("solver.max_iterations must be >= 0");
@@ -240,6 +241,8 @@ class Reader {
       else if (key == "derivatives") Deriv(v);
       else if (key == "rebound_friction") c_->rebound_friction = Bool(v, key);
       else if (key == "orbit_revs") c_->orbit_revs = Int(v, key);
+      else if (key == "noise_bias") c_->noise_bias = Bool(v, key);
+      else if (key == "noise_bias_draws") c_->noise_bias_draws = Int(v, key);
       else if (key == "parameters") Parameters(v);
       else if (key == "features") Features(v);
       else if (key == "simulation") Simulation(v);
@@ -414,6 +417,8 @@ class Reader {
       else if (field == "max_step_revs") f.integrator.max_step_revs = Number(x, key);
       else if (field == "max_steps_per_rev") f.integrator.max_steps_per_rev = Int(x, key);
       else if (field == "max_events_per_rev") f.integrator.max_events_per_rev = Int(x, key);
+      else if (field == "closed_form") f.integrator.closed_form = Bool(x, key);
+      else if (field == "sensitivity_limit") f.sensitivity_limit = Number(x, key);
       else Fail(x, key, "unknown setting");
     }
   }
@@ -520,7 +525,22 @@ bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
       c->laws.push_back(law);
     }
   }
-  if (!o.free.empty()) c->free = SplitList(o.free);
+  if (!o.free.empty()) {
+    c->free = SplitList(o.free);
+  } else if (!o.laws.empty()) {
+    // Other laws than the file's: its free list and values stand for its laws, so keep the
+    // free parameters the new laws have, and check only command-line values against them.
+    std::vector<std::string> kept;
+    for (const std::string& n : c->free) {
+      bool used = false;
+      for (ContactLaw l : c->laws) used = used || LawUsesParameter(*c, l, n);
+      if (used) kept.push_back(n);
+    }
+    c->free = kept;
+  }
+  if (!o.laws.empty()) {
+    for (auto& [name, p] : c->parameters) p.value_given = false;
+  }
   if (o.starts > 0) c->starts = o.starts;
   // k first, so that Kc=2000k refers to a k set on the same command line.
   std::vector<std::string> sets;

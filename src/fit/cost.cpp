@@ -6,6 +6,7 @@
 #include <cmath>
 #include <exception>
 #include <memory>
+#include <random>
 
 namespace rubid {
 
@@ -155,6 +156,43 @@ ceres::NumericDiffOptions NumericOptions() {
 }
 
 }  // namespace
+
+bool ComputeNoiseBias(SweepTarget* target, const std::vector<FreeParameter>& free,
+                      const double* x, const ForwardOptions& forward, int draws, std::string* why) {
+  std::fill(target->bias.begin(), target->bias.end(), 0.0);
+  const FitSweep& sweep = *target->sweep;
+  if (!(sweep.noise_m > 0) || draws < 1) return true;
+  ForwardOptions all = forward;
+  all.orbit_revs = 1 << 30;  // keep every sample of every bin
+  ForwardResult fr;
+  std::vector<double> r;
+  if (!EvaluateSweep(*target, free, x, all, &r, &fr, why)) return false;
+  const size_t nf = target->features.size();
+  std::mt19937 rng(20261213u);
+  std::normal_distribution<double> noise(0.0, sweep.noise_m);
+  try {
+    for (size_t b = 0; b < fr.orbits.size(); ++b) {
+      const SynchronousRecord& clean = fr.orbits[b];
+      std::vector<double> sum(nf, 0.0);
+      for (int k = 0; k < draws; ++k) {
+        SynchronousRecord noisy = clean;
+        for (double& v : noisy.x) v += noise(rng);
+        for (double& v : noisy.y) v += noise(rng);
+        const Features f = ExtractFeatures(noisy, forward.features);
+        for (size_t i = 0; i < nf; ++i) sum[i] += FeatureValue(f, target->features[i]);
+      }
+      for (size_t i = 0; i < nf; ++i) {
+        const FeatureId id = target->features[i];
+        if (IsPhase(id)) continue;  // unbiased
+        target->bias[b * nf + i] = sum[i] / draws - FeatureValue(fr.features[b], id);
+      }
+    }
+  } catch (const std::exception& e) {
+    *why = "sweep '" + sweep.name + "': noise bias: " + e.what();
+    return false;
+  }
+  return true;
+}
 
 bool EvaluateSweepJacobian(const SweepTarget& target, const std::vector<FreeParameter>& free,
                            const double* x, const ForwardOptions& forward, Derivatives derivatives,

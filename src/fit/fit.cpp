@@ -357,6 +357,21 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
     lp.upper_u.push_back(f.ToInternal(f.upper));
     x0[i] = f.ToInternal(f.start);
   }
+  // Probe-noise bias of the measured features, from the model at the given start (refined at
+  // the best start below). A start that cannot be simulated leaves it 0 until then.
+  auto update_bias = [&](const std::vector<double>& x) {
+    if (!config.noise_bias) return;
+    for (std::vector<SweepTarget>* ts : {&lp.targets, &held}) {
+      for (SweepTarget& t : *ts) {
+        std::string w;
+        SweepTarget trial = t;
+        if (ComputeNoiseBias(&trial, lp.free, x.data(), config.forward, config.noise_bias_draws, &w)) {
+          t.bias = trial.bias;
+        }
+      }
+    }
+  };
+  update_bias(x0);
 
   // Starts: the configured values, then a Sobol sample of the (internal) box.
   std::vector<std::vector<double>> starts = {x0};
@@ -415,6 +430,20 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
     fit->converged = b.converged;
     std::vector<double> xb(p);
     for (int i = 0; i < p; ++i) xb[i] = lp.free[i].ToInternal(b.final[i]);
+    if (config.noise_bias) {
+      update_bias(xb);
+      fit->polish = RunStart(lp, -1, xb, config.threads);
+      fit->polished = true;
+      if (!fit->polish.failed) {
+        fit->cost = fit->polish.cost;
+        fit->converged = fit->polish.converged;
+        for (int i = 0; i < p; ++i) xb[i] = lp.free[i].ToInternal(fit->polish.final[i]);
+      }
+      if (progress) {
+        progress("fit " + lname + ": polished the best start with the noise bias at it: cost " +
+                 Fmt(fit->cost, 6));
+      }
+    }
 
     // Curves and residuals at the best parameters, fitted and held-out sweeps alike.
     ForwardOptions fwd = config.forward;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <map>
 
 namespace rubid {
@@ -75,6 +76,41 @@ std::vector<std::vector<int>> BinLikeReduction(const std::vector<double>& marks,
     if (static_cast<int>(list.size()) >= options.min_revs_per_bin) out.push_back(std::move(list));
   }
   if (options.down) std::reverse(out.begin(), out.end());
+  return out;
+}
+
+BinScatter RevolutionScatter(const SynchronousRecord& bin) {
+  BinScatter out;
+  const int S = bin.samples_per_rev, n = bin.revs();
+  out.revs = n;
+  if (n < 3 || S < 1) return out;
+  std::vector<double> ppx(n), ppy(n);
+  std::vector<std::complex<double>> vx(n), vy(n);
+  for (int r = 0; r < n; ++r) {
+    double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+    std::complex<double> cx = 0.0, cy = 0.0;
+    for (int j = 0; j < S; ++j) {
+      const double x = bin.x[r * S + j], y = bin.y[r * S + j];
+      xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+      ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+      const std::complex<double> w = std::polar(1.0, -2.0 * 3.14159265358979323846 * j / S);
+      cx += x * w;
+      cy += y * w;
+    }
+    ppx[r] = xmax - xmin;
+    ppy[r] = ymax - ymin;
+    vx[r] = cx * (2.0 / S);
+    vy[r] = cy * (2.0 / S);
+  }
+  auto scatter = [&](auto value) {
+    double s2 = 0.0;
+    for (int r = 1; r + 1 < n; ++r) s2 += std::norm(value(r + 1) - 2.0 * value(r) + value(r - 1));
+    return std::sqrt(s2 / (n - 2) / 6.0);
+  };
+  out.pp_x = scatter([&](int r) { return std::complex<double>(ppx[r]); });
+  out.pp_y = scatter([&](int r) { return std::complex<double>(ppy[r]); });
+  out.v1x_x = scatter([&](int r) { return vx[r]; });
+  out.v1x_y = scatter([&](int r) { return vy[r]; });
   return out;
 }
 

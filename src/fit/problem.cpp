@@ -188,22 +188,36 @@ bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sw
       double sigma = f.sigma;
       if (f.sigma_auto) {
         const double s = sweep.noise_m;
+        // The bin's own revolution-to-revolution scatter, where the raw channels gave it.
+        const bool has = b < sweep.scatter.size() && sweep.scatter[b].revs >= 3;
+        const BinScatter sc = has ? sweep.scatter[b] : BinScatter{};
+        const double nd = std::max(1, dft_revs);
         switch (id) {
           case FeatureId::kPpX: case FeatureId::kPpY:
-            sigma = std::sqrt(2.0) * s;  // max and min each carry one sample's noise
+            // max and min each carry one sample's noise; an irregular bin's extremes wander by
+            // the per-revolution scatter of pk-pk.
+            sigma = std::max(std::sqrt(2.0) * s, id == FeatureId::kPpX ? sc.pp_x : sc.pp_y);
             break;
           case FeatureId::kMeanX: case FeatureId::kMeanY:
             sigma = s / std::sqrt(static_cast<double>(nrevs) * spr);
             break;
           case FeatureId::kPhase1xX: case FeatureId::kPhase1xY: {
-            // The 1X vector's scatter across it, over its length: 2 s sqrt(2/n) / amp (pk-pk).
-            const double amp = FeatureValue(m, id == FeatureId::kPhase1xX ? FeatureId::kAmp1xX
-                                                                           : FeatureId::kAmp1xY);
-            const double rad = amp > 0 ? 2.0 * s * std::sqrt(2.0 / n) / amp : kPi;
+            // The 1X vector's scatter across it, over its length: 2 s sqrt(2/n) / amp (pk-pk),
+            // or the revolutions' own 1X scatter averaged over the DFT's revolutions.
+            const bool x = id == FeatureId::kPhase1xX;
+            const double amp = FeatureValue(m, x ? FeatureId::kAmp1xX : FeatureId::kAmp1xY);
+            const double spread = std::max(2.0 * s * std::sqrt(2.0 / n),
+                                           2.0 * (x ? sc.v1x_x : sc.v1x_y) / std::sqrt(2.0 * nd));
+            const double rad = amp > 0 ? spread / amp : kPi;
             sigma = std::min(180.0, rad * 180.0 / kPi);
             break;
           }
-          default:  // DFT amplitudes, pk-pk: 2 s sqrt(2/n)
+          case FeatureId::kAmp1xX: case FeatureId::kAmp1xY:
+            sigma = std::max(2.0 * s * std::sqrt(2.0 / n),
+                             2.0 * (id == FeatureId::kAmp1xX ? sc.v1x_x : sc.v1x_y) /
+                                 std::sqrt(2.0 * nd));
+            break;
+          default:  // other DFT amplitudes, pk-pk: 2 s sqrt(2/n)
             sigma = 2.0 * s * std::sqrt(2.0 / n);
         }
       }
@@ -215,6 +229,7 @@ bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sw
       }
       t->sigma.push_back(sigma);
       t->scale.push_back(std::sqrt(f.weight) / sigma);
+      t->bias.push_back(0.0);
     }
   }
   return true;

@@ -82,6 +82,8 @@ struct FitConfig {
   int speed_smoothing_revs = 5;         // binning of the reduction (see BinningOptions)
   int min_revs_per_bin = 3;
   int orbit_revs = 2;                   // fitted orbits kept per bin in fit.h5
+  bool noise_bias = true;               // add the probe noise's mean effect to model features
+  int noise_bias_draws = 16;            // noise draws averaged for it
 
   // Settings checked without data: each contradiction with its own message.
   bool IsValid(std::string* why) const;
@@ -94,7 +96,9 @@ bool LoadFitConfig(const std::string& path, FitConfig* config, std::string* erro
 bool ParseFitConfig(const std::string& text, const std::string& name, FitConfig* config,
                     std::string* error);
 
-// Command-line overrides of `rubid fit` (empty = keep the config's).
+// Command-line overrides of `rubid fit` (empty = keep the config's). With --laws but no --free,
+// the config's free list keeps the parameters the new laws have, and the config's values are
+// no longer checked against the laws (they were meant for its own laws); --set values are.
 struct FitOverrides {
   std::vector<std::string> data;
   std::string laws;                     // "piecewise,rebound"

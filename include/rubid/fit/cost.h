@@ -60,6 +60,12 @@ bool EvaluateSweep(const SweepTarget& target, const std::vector<FreeParameter>& 
                    const double* x, const ForwardOptions& forward, std::vector<double>* residuals,
                    ForwardResult* result, std::string* why);
 
+// Sets target->bias: the mean change of each (non-phase) feature when Gaussian probe noise of the
+// sweep's noise_m is added to the model's samples at x, over `draws` fixed-seed draws (the
+// same draws every call, so the result is deterministic). No-op when noise_m is 0.
+bool ComputeNoiseBias(SweepTarget* target, const std::vector<FreeParameter>& free,
+                      const double* x, const ForwardOptions& forward, int draws, std::string* why);
+
 // Residuals and the row-major Jacobian (residuals x free) by the chosen derivatives (Jets of
 // the size JetSizeFor picks, or Ceres' central differences); dropped_bins as below.
 bool EvaluateSweepJacobian(const SweepTarget& target, const std::vector<FreeParameter>& free,

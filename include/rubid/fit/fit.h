@@ -74,6 +74,10 @@ struct LawFit {
   bool converged = false;          // the best start converged
   int best_start = -1;
   std::vector<StartOutcome> starts;
+  // With noise_bias: the bias recomputed at the best start, then Levenberg-Marquardt again from
+  // there (index -1 when not run). Its result is the fit's.
+  StartOutcome polish;
+  bool polished = false;
   bool covariance_ok = false;
   std::string covariance_message;
   double covariance_scale = 1.0;   // chi2 / dof multiplier applied (>= 1), or 1

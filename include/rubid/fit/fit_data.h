@@ -12,6 +12,15 @@
 
 namespace rubid {
 
+// How much a bin's motion varies from one revolution to the next beyond a slow drift: the
+// rms second difference of per-revolution values over sqrt(6) (the scatter of one value).
+struct BinScatter {
+  double pp_x = 0.0, pp_y = 0.0;    // per-revolution pk-pk, m
+  double v1x_x = 0.0, v1x_y = 0.0;  // per-revolution 1X vector (zero-pk), m
+  int revs = 0;                     // revolutions it was computed from (>= 3 for a value)
+};
+BinScatter RevolutionScatter(const SynchronousRecord& bin);
+
 struct FitSweep {
   std::string file;            // measurement store it was read from ("" when built in memory)
   std::string name;            // sweep name, unique within a fit
@@ -27,6 +36,12 @@ struct FitSweep {
   std::vector<std::vector<int>> bins;      // record revolutions of each bin, increasing
   std::vector<Features> measured;          // per bin, SI, phases in [0, 360) deg
   double noise_m = 0.0;        // probe noise, m rms, estimated from the record (0: unknown)
+  // Revolution-to-revolution scatter of each bin's measured motion (RevolutionScatter), from
+  // the raw channels; empty when the store has none. Rubbing that never settles (chaos) makes
+  // a bin's pk-pk a noisy statistic: sigma "auto" takes this into account.
+  std::vector<BinScatter> scatter;
+  std::vector<int> orbit_bins;             // bins whose orbits the output shows
+  std::vector<SynchronousRecord> measured_orbits;  // their measured revolutions (empty: no raw)
 
   int revolutions() const { return static_cast<int>(rev_start_s.size()) - 1; }
   // Marks increasing, bins non-empty and inside the record, one measured entry per bin.

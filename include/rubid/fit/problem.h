@@ -76,13 +76,17 @@ const T& FeatureValue(const FeaturesT<T>& f, FeatureId id) {
 }
 
 // One sweep's share of the problem: residual (bin b, feature i) at b * features.size() + i is
-// scale * (model - measured), scale = sqrt(weight) / sigma; phases differ modulo 360 deg.
+// scale * (model + bias - measured), scale = sqrt(weight) / sigma; phases differ modulo 360 deg.
+// bias is what probe noise adds to a measured feature on average (pk-pk: the extremes of noisy
+// samples lie outside the noise-free ones), so that the noise-free model is compared like with
+// like; 0 unless computed (NoiseBias in cost.h).
 struct SweepTarget {
   const FitSweep* sweep = nullptr;
   Model base;
   std::vector<FeatureId> features;
   std::vector<double> sigma;  // per residual, SI (m or deg)
   std::vector<double> scale;  // per residual, sqrt(weight) / sigma
+  std::vector<double> bias;   // per residual, SI: added to the model's feature
   int num_residuals() const { return static_cast<int>(scale.size()); }
 };
 
@@ -99,7 +103,8 @@ void SweepResiduals(const SweepTarget& target, const std::vector<FeaturesT<T>>& 
     for (size_t i = 0; i < nf; ++i) {
       const size_t k = b * nf + i;
       const FeatureId id = target.features[i];
-      T diff = FeatureValue(model[b], id) - FeatureValue(target.sweep->measured[b], id);
+      T diff = FeatureValue(model[b], id) + target.bias[k] -
+               FeatureValue(target.sweep->measured[b], id);
       if (IsPhase(id)) {  // the shorter way round; the shift carries no derivative
         double dv;
         if constexpr (std::is_arithmetic_v<T>) dv = diff; else dv = diff.a;

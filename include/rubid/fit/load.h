@@ -1,0 +1,28 @@
+// The fit's data: the sweeps of the config's measurement stores, turned into FitSweeps — the
+// keyphasor marks, the revolutions of each bin (the store's first_rev / bin_revs columns), the
+// measured features, the noise estimate, and measured orbits where the store keeps raw channels.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rubid/fit/config.h"
+#include "rubid/fit/fit_data.h"
+#include "rubid/measurements/sweep.h"
+
+namespace rubid {
+
+// The data paths of the config with glob patterns expanded ("measurements/*.h5"), in order.
+// Fails naming the pattern when it matches nothing or a file does not exist.
+bool ExpandDataPaths(const FitConfig& config, std::vector<std::string>* paths, std::string* error);
+
+// One stored sweep as the fit sees it. Errors name the file and the sweep.
+bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitConfig& config,
+                       FitSweep* out, std::string* error);
+
+// Reads the config's data: the sweeps to fit (config.sweeps, or all but the held-out ones) and
+// the held-out ones, each checked (names unique across files, every named sweep found).
+bool LoadFitData(const FitConfig& config, std::vector<FitSweep>* fitted,
+                 std::vector<FitSweep>* heldout, std::string* error);
+
+}  // namespace rubid

@@ -1,0 +1,149 @@
+// rubid fit: identify the contact parameters of each law from measured sweeps (issue 5).
+#include <glog/logging.h>
+
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.h"
+#include "rubid/fit/run.h"
+#include "rubid/util/units.h"
+
+namespace rubid::cli {
+namespace {
+
+constexpr const char* kDefaultConfig = "fits/rk4.toml";
+
+struct FitArgs {
+  std::string config;
+  std::vector<std::string> data, sets;
+  std::string laws, free, out = "out/fit";
+  int starts = 0, threads = 0;
+  bool quiet = false;
+};
+
+// A value in the unit an engineer reads it in.
+std::string UserValue(const std::string& name, double v, double k) {
+  std::ostringstream s;
+  s << std::setprecision(4);
+  if (name == "e" || name == "db" || name == "d" || name == "Rs") s << v * 1e6 << " um";
+  else if (name == "beta") s << v * 180 / kPi << " deg";
+  else if (name == "Kc") s << v / k << "k";
+  else if (name == "k") s << v / 1e3 << " N/mm";
+  else s << v << (ParameterUnit(name) == "-" ? "" : " " + std::string(ParameterUnit(name)));
+  return s.str();
+}
+
+std::string UserError(const std::string& name, double se, double value, double k) {
+  if (name == "Kc" || name == "Kh" || name == "hc_alpha" || name == "e" || name == "db") {
+    std::ostringstream s;
+    s << std::setprecision(2) << 100 * se / std::max(std::abs(value), 1e-300) << " %";
+    return s.str();
+  }
+  return UserValue(name, se, k);
+}
+
+void PrintSummary(const FitRun& run, const std::string& dir) {
+  const double k = run.fitted.empty() ? Model{}.k : run.fitted.front().rig_k_N_per_m;
+  for (const LawFit& f : run.laws) {
+    std::cout << "\n" << LawName(f.law) << ": ";
+    if (!f.ok) {
+      std::cout << "NOT FITTED: " << f.message << "\n";
+      continue;
+    }
+    int conv = 0, failed = 0;
+    for (const StartOutcome& o : f.starts) conv += o.converged, failed += o.failed;
+    std::cout << "rms " << std::setprecision(4) << f.rms << " (weighted, " << f.n_residuals
+              << " residuals, " << f.n_parameters << " parameters), cost " << f.cost
+              << (f.converged ? "" : ", NOT CONVERGED") << "; starts: " << f.starts.size() << ", "
+              << conv << " converged, " << failed << " failed";
+    if (f.heldout_rms >= 0) std::cout << "; held-out rms " << f.heldout_rms;
+    std::cout << "\n";
+    for (const ParameterEstimate& p : f.parameters) {
+      if (!p.free) continue;
+      std::cout << "  " << std::left << std::setw(9) << p.name << std::right
+                << UserValue(p.name, p.value, k);
+      if (p.identifiable) {
+        std::cout << "  +- " << UserError(p.name, p.std_error, p.value, k) << "  95 % ["
+                  << UserValue(p.name, p.ci_lower, k) << ", " << UserValue(p.name, p.ci_upper, k)
+                  << "]\n";
+      } else {
+        std::cout << "  NOT DETERMINED: " << p.reason << "\n";
+      }
+    }
+  }
+  std::cout << "\nwrote " << dir << "/result.json and " << dir << "/fit.h5 (" << std::fixed
+            << std::setprecision(1) << run.wall_s << " s)\n";
+}
+
+int RunFitCommand(const FitArgs& a) {
+  auto fail = [](const std::string& msg) {
+    std::cerr << "rubid fit: error: " << msg << "\n";
+    return 1;
+  };
+  namespace fs = std::filesystem;
+  std::string path = a.config;
+  if (path.empty()) {
+    path = kDefaultConfig;
+    if (!fs::exists(path)) {
+      return fail(std::string("no CONFIG given and ") + kDefaultConfig +
+                  " is not in the current folder (run from the rubid folder, or give CONFIG)");
+    }
+  }
+  FitConfig config;
+  std::string why;
+  if (!LoadFitConfig(path, &config, &why)) return fail(why);
+  FitOverrides o;
+  o.data = a.data;
+  o.laws = a.laws;
+  o.free = a.free;
+  o.sets = a.sets;
+  o.starts = a.starts;
+  if (!ApplyOverrides(o, &config, &why)) return fail(why);
+  if (a.threads > 0) config.threads = a.threads;
+  if (!config.IsValid(&why)) return fail(why);
+
+  FLAGS_minloglevel = google::GLOG_FATAL;  // failed starts are reported by rubid, not by Ceres
+  ProgressFn progress;
+  if (!a.quiet) progress = [](const std::string& line) { std::cerr << line << std::endl; };
+  FitRun run;
+  if (!RunFit(config, progress, &run, &why)) return fail(why);
+  std::error_code ec;
+  fs::create_directories(a.out, ec);
+  if (ec) return fail(a.out + ": cannot create the output folder: " + ec.message());
+  if (!WriteResultJson((fs::path(a.out) / "result.json").string(), run, &why)) return fail(why);
+  if (!WriteFitH5((fs::path(a.out) / "fit.h5").string(), run, &why)) return fail(why);
+  PrintSummary(run, a.out);
+  for (const LawFit& f : run.laws) {
+    if (!f.ok) return 2;  // written, but some law could not be fitted
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterFit(CLI::App& app) {
+  auto a = std::make_shared<FitArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "fit",
+      "Identify each contact law's parameters from measured sweeps (Levenberg-Marquardt with\n"
+      "bounds, multistart, exact derivatives through the simulator), with standard errors, 95 %\n"
+      "intervals and identifiability. Settings: a TOML file (docs/fit-config.md); with no CONFIG\n"
+      "it fits fits/rk4.toml. Writes DIR/result.json and DIR/fit.h5.");
+  cmd->add_option("config", a->config, "fit configuration (TOML); default fits/rk4.toml");
+  cmd->add_option("--data", a->data, "measurement store(s) to fit instead of the config's");
+  cmd->add_option("--laws", a->laws, "laws to fit, comma-separated: piecewise,rebound,hunt-crossley");
+  cmd->add_option("--free", a->free, "free parameters, comma-separated (e,beta,db,Kc,mu,nu); each "
+                                     "law frees those it has");
+  cmd->add_option("--set", a->sets, "NAME=VALUE (fixed value, or start of a free one), "
+                                    "NAME.lower=VALUE, NAME.upper=VALUE; units allowed (36um, 2000k)");
+  cmd->add_option("--starts", a->starts, "number of starts (the given one, then Sobol points)");
+  cmd->add_option("--threads", a->threads, "starts run in parallel");
+  cmd->add_option("-o,--out", a->out, "output folder")->capture_default_str();
+  cmd->add_flag("-q,--quiet", a->quiet, "no progress on stderr");
+  cmd->callback([a] { ExitCode() = RunFitCommand(*a); });
+}
+
+}  // namespace rubid::cli

@@ -1,0 +1,226 @@
+#include "rubid/fit/load.h"
+
+#include <glob.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "rubid/measurements/keyphasor.h"
+#include "rubid/measurements/reduce.h"
+#include "rubid/measurements/store.h"
+
+namespace rubid {
+
+bool ExpandDataPaths(const FitConfig& config, std::vector<std::string>* paths, std::string* error) {
+  paths->clear();
+  const std::string from = config.source.empty() ? "" : " (from " + config.source + ")";
+  for (const std::string& d : config.data) {
+    if (d.find_first_of("*?[") != std::string::npos) {
+      glob_t g;
+      const int rc = glob(d.c_str(), 0, nullptr, &g);
+      if (rc != 0) {
+        globfree(&g);
+        *error = "data pattern " + d + from + " matches no file";
+        return false;
+      }
+      for (size_t i = 0; i < g.gl_pathc; ++i) paths->push_back(g.gl_pathv[i]);
+      globfree(&g);
+    } else {
+      if (!std::filesystem::exists(d)) {
+        *error = "data file " + d + from + " does not exist";
+        return false;
+      }
+      paths->push_back(d);
+    }
+  }
+  return true;
+}
+
+namespace {
+
+// The bin with the largest measured pk-pk y (the rub), and the slowest and fastest bins.
+std::vector<int> DefaultOrbitBins(const FitSweep& s) {
+  std::vector<int> out;
+  int lo = 0, hi = 0, top = 0;
+  for (int b = 0; b < static_cast<int>(s.measured.size()); ++b) {
+    if (s.measured[b].speed_rpm < s.measured[lo].speed_rpm) lo = b;
+    if (s.measured[b].speed_rpm > s.measured[hi].speed_rpm) hi = b;
+    if (s.measured[b].pp_y > s.measured[top].pp_y) top = b;
+  }
+  for (int b : {lo, top, hi}) {
+    if (std::find(out.begin(), out.end(), b) == out.end()) out.push_back(b);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// From the raw channels, order-tracked as the reduction does: each bin's revolution scatter and
+// the measured orbits of the chosen bins.
+bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& config,
+                    FitSweep* out, std::string* error) {
+  RawRecord raw;
+  if (!ReadRaw(file, sweep.info.name, &raw, error)) return false;
+  Revolutions revs;
+  revs.start_s = sweep.revolution_start_s;
+  revs.used = sweep.revolution_used;
+  ReduceOptions ro;
+  ro.samples_per_rev = sweep.info.samples_per_rev > 0 ? sweep.info.samples_per_rev : 128;
+  ro.probe_angle_x_deg = sweep.info.probe_angle_x_deg;
+  ro.probe_angle_y_deg = sweep.info.probe_angle_y_deg;
+  TrackedRecord tracked;
+  std::vector<std::string> notes;
+  if (!OrderTrack(raw, revs, ro, &tracked, &notes, error)) return false;
+  const int S = tracked.record.samples_per_rev;
+  std::vector<int> where(out->rev_start_s.size(), -1);  // revolution -> tracked index
+  for (size_t k = 0; k < tracked.rev_index.size(); ++k) where[tracked.rev_index[k]] = static_cast<int>(k);
+  for (const std::vector<int>& list : out->bins) {
+    SynchronousRecord rec;
+    rec.samples_per_rev = S;
+    for (int r : list) {
+      const int k = where[r];
+      if (k < 0) continue;
+      rec.x.insert(rec.x.end(), tracked.record.x.begin() + k * S, tracked.record.x.begin() + (k + 1) * S);
+      rec.y.insert(rec.y.end(), tracked.record.y.begin() + k * S, tracked.record.y.begin() + (k + 1) * S);
+      rec.rpm.push_back(tracked.record.rpm[k]);
+    }
+    out->scatter.push_back(RevolutionScatter(rec));
+  }
+  if (config.orbit_revs == 0) return true;
+  for (int b : out->orbit_bins) {
+    const std::vector<int>& list = out->bins[b];
+    const int keep = std::min<int>(config.orbit_revs, static_cast<int>(list.size()));
+    SynchronousRecord o;
+    o.samples_per_rev = S;
+    for (size_t i = list.size() - keep; i < list.size(); ++i) {
+      const auto it = std::find(tracked.rev_index.begin(), tracked.rev_index.end(), list[i]);
+      if (it == tracked.rev_index.end()) continue;
+      const size_t k = static_cast<size_t>(it - tracked.rev_index.begin());
+      o.x.insert(o.x.end(), tracked.record.x.begin() + k * S, tracked.record.x.begin() + (k + 1) * S);
+      o.y.insert(o.y.end(), tracked.record.y.begin() + k * S, tracked.record.y.begin() + (k + 1) * S);
+      o.rpm.push_back(tracked.record.rpm[k]);
+    }
+    out->measured_orbits.push_back(std::move(o));
+  }
+  return true;
+}
+
+}  // namespace
+
+bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitConfig& config,
+                       FitSweep* out, std::string* error) {
+  const SweepInfo& in = sweep.info;
+  const std::string where = file + ": sweep '" + in.name + "'";
+  auto fail = [&](const std::string& m) {
+    *error = where + ": " + m;
+    return false;
+  };
+  *out = FitSweep{};
+  out->file = file;
+  out->name = in.name;
+  out->synthetic = in.synthetic;
+  out->clearance_m = in.clearance_m;
+  out->down = in.direction == SweepDirection::kDown;
+  out->rig_m_kg = in.rig_m_kg;
+  out->rig_c_kg_per_s = in.rig_c_kg_per_s;
+  out->rig_k_N_per_m = in.rig_k_N_per_m;
+  out->samples_per_rev = in.samples_per_rev > 0 ? in.samples_per_rev : 128;
+  out->bin_rpm = in.bin_rpm;
+  out->noise_m = in.noise_estimate_m;
+  out->rev_start_s = sweep.revolution_start_s;
+  if (out->rev_start_s.size() < 2) {
+    return fail("no keyphasor revolutions (revolutions/start_s): the fit replays the recorded "
+                "revolutions, so it needs a sweep imported or made by `rubid synth`");
+  }
+  std::string why;
+  if (!FeaturesFromTable(sweep.reduced, &out->measured, &why)) return fail(why);
+  const ReducedColumn* first = sweep.reduced.Find("first_rev");
+  const ReducedColumn* count = sweep.reduced.Find("bin_revs");
+  if (first && count) {
+    for (size_t b = 0; b < first->values.size(); ++b) {
+      const int f = static_cast<int>(std::lround(first->values[b]));
+      const int n = static_cast<int>(std::lround(count->values[b]));
+      std::vector<int> revs(n);
+      for (int i = 0; i < n; ++i) revs[i] = f + i;
+      out->bins.push_back(std::move(revs));
+    }
+  } else {
+    // Older stores: bin the way the reduction did, and check against its table.
+    BinningOptions bo;
+    bo.bin_rpm = in.bin_rpm > 0 ? in.bin_rpm : 10.0;
+    bo.speed_smoothing_revs = config.speed_smoothing_revs;
+    bo.min_revs_per_bin = config.min_revs_per_bin;
+    bo.down = out->down;
+    out->bins = BinLikeReduction(out->rev_start_s, sweep.revolution_used, bo);
+    if (out->bins.size() != out->measured.size()) {
+      return fail("the reduced table has " + std::to_string(out->measured.size()) +
+                  " bins but binning its revolutions gives " + std::to_string(out->bins.size()) +
+                  " (no first_rev/bin_revs columns; re-import the record)");
+    }
+  }
+  // n_revs counts the revolutions of the DFT: the largest multiple of 6 (all below 6).
+  for (size_t b = 0; b < out->bins.size() && b < out->measured.size(); ++b) {
+    const int n = static_cast<int>(out->bins[b].size()), dft = n >= 6 ? n / 6 * 6 : n;
+    if (dft != out->measured[b].n_revs) {
+      return fail("bin " + std::to_string(b) + " (" + std::to_string(out->measured[b].speed_rpm) +
+                  " rpm): " + std::to_string(n) + " revolutions do not match n_revs = " +
+                  std::to_string(out->measured[b].n_revs));
+    }
+  }
+  if (!out->IsValid(&why)) return fail(why);
+  out->orbit_bins = DefaultOrbitBins(*out);
+  if (sweep.raw_samples > 0) {
+    if (!FromRaw(sweep, file, config, out, &why)) return fail("raw channels: " + why);
+  }
+  return true;
+}
+
+bool LoadFitData(const FitConfig& config, std::vector<FitSweep>* fitted,
+                 std::vector<FitSweep>* heldout, std::string* error) {
+  fitted->clear();
+  heldout->clear();
+  std::vector<std::string> paths;
+  if (!ExpandDataPaths(config, &paths, error)) return false;
+  std::vector<FitSweep> all;
+  std::set<std::string> names;
+  for (const std::string& path : paths) {
+    std::vector<Sweep> sweeps;
+    if (!ReadStore(path, false, &sweeps, error)) return false;
+    for (const Sweep& s : sweeps) {
+      if (!names.insert(s.info.name).second) {
+        *error = path + ": sweep '" + s.info.name + "' appears in more than one data file";
+        return false;
+      }
+      const bool wanted = config.sweeps.empty() ||
+                          std::count(config.sweeps.begin(), config.sweeps.end(), s.info.name) ||
+                          std::count(config.heldout.begin(), config.heldout.end(), s.info.name);
+      if (!wanted) continue;
+      FitSweep f;
+      if (!FitSweepFromStore(s, path, config, &f, error)) return false;
+      all.push_back(std::move(f));
+    }
+  }
+  for (const std::vector<std::string>* list : {&config.sweeps, &config.heldout}) {
+    for (const std::string& n : *list) {
+      if (!names.count(n)) {
+        std::string known;
+        for (const std::string& k : names) known += (known.empty() ? "" : ", ") + k;
+        *error = "sweep '" + n + "' (in " + (list == &config.sweeps ? "sweeps" : "heldout") +
+                 ") is in none of the data files (sweeps there: " + known + ")";
+        return false;
+      }
+    }
+  }
+  for (FitSweep& f : all) {
+    const bool held = std::count(config.heldout.begin(), config.heldout.end(), f.name) > 0;
+    (held ? heldout : fitted)->push_back(std::move(f));
+  }
+  if (fitted->empty()) {
+    *error = "no sweep left to fit (every sweep of the data is held out)";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace rubid

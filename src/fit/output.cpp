@@ -1,0 +1,568 @@
+#include "rubid/fit/output.h"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "rubid/util/units.h"
+
+namespace rubid {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+// Every feature column, in the measurement store's order, with its conversion to user units.
+struct Column {
+  const char* name;
+  double Features::*member;  // nullptr: speed_rpm / n_revs / period
+  double scale;
+};
+const std::vector<Column>& Columns() {
+  static const std::vector<Column> c = {
+      {"speed_rpm", nullptr, 1},
+      {"n_revs", nullptr, 1},
+      {"pp_x_um", &Features::pp_x, 1e6},
+      {"pp_y_um", &Features::pp_y, 1e6},
+      {"mean_x_um", &Features::mean_x, 1e6},
+      {"mean_y_um", &Features::mean_y, 1e6},
+      {"amp_1x_x_um", &Features::amp_1x_x, 1e6},
+      {"phase_1x_x_deg", &Features::phase_1x_x, 1},
+      {"amp_1x_y_um", &Features::amp_1x_y, 1e6},
+      {"phase_1x_y_deg", &Features::phase_1x_y, 1},
+      {"amp_2x_x_um", &Features::amp_2x_x, 1e6},
+      {"amp_2x_y_um", &Features::amp_2x_y, 1e6},
+      {"amp_3x_x_um", &Features::amp_3x_x, 1e6},
+      {"amp_3x_y_um", &Features::amp_3x_y, 1e6},
+      {"amp_half_x_um", &Features::amp_half_x, 1e6},
+      {"amp_half_y_um", &Features::amp_half_y, 1e6},
+      {"amp_third_x_um", &Features::amp_third_x, 1e6},
+      {"amp_third_y_um", &Features::amp_third_y, 1e6},
+      {"period", nullptr, 1},
+  };
+  return c;
+}
+
+double ColumnValue(const Features& f, const Column& c) {
+  if (c.member) return f.*(c.member) * c.scale;
+  if (std::string(c.name) == "speed_rpm") return f.speed_rpm;
+  if (std::string(c.name) == "n_revs") return f.n_revs;
+  return f.period;
+}
+
+// Column values along a sweep; phases unwrapped so that the curve does not jump at 360 deg.
+std::vector<double> ColumnValues(const std::vector<Features>& bins, const Column& c) {
+  std::vector<double> v;
+  for (const Features& f : bins) v.push_back(ColumnValue(f, c));
+  if (std::string(c.name).find("phase") == 0) UnwrapPhaseDeg(&v);
+  return v;
+}
+
+json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json Curves(const std::vector<Features>& bins, size_t n_bins) {
+  json o = json::object();
+  for (const Column& c : Columns()) {
+    if (bins.size() == n_bins) {
+      json a = json::array();
+      for (double v : ColumnValues(bins, c)) a.push_back(Number(v));
+      o[c.name] = a;
+    } else {
+      o[c.name] = json(std::vector<std::nullptr_t>(n_bins, nullptr));
+    }
+  }
+  return o;
+}
+
+json OrbitJson(const std::string& sweep, int bin, const SynchronousRecord& r) {
+  json o;
+  o["sweep"] = sweep;
+  o["bin"] = bin;
+  double rpm = 0.0;
+  for (double v : r.rpm) rpm += v / r.rpm.size();
+  o["speed_rpm"] = rpm;
+  o["revolutions"] = r.revs();
+  json x = json::array(), y = json::array();
+  for (double v : r.x) x.push_back(v * 1e6);
+  for (double v : r.y) y.push_back(v * 1e6);
+  o["x_um"] = x;
+  o["y_um"] = y;
+  return o;
+}
+
+json SettingsObject(const FitConfig& c) {
+  json s;
+  s["config"] = c.source;
+  s["data"] = c.data;
+  s["sweeps"] = c.sweeps;
+  s["heldout"] = c.heldout;
+  json laws = json::array();
+  for (ContactLaw l : c.laws) laws.push_back(std::string(LawName(l)));
+  s["laws"] = laws;
+  s["free"] = c.free;
+  json params = json::object();
+  for (const std::string& name : ParameterNames()) {
+    const ParameterSetting& p = c.parameters.at(name);
+    json q;
+    q["value"] = p.value ? json(*p.value) : json("from the files");
+    q["lower"] = p.lower;
+    q["upper"] = p.upper;
+    double offset;
+    q["scale"] = ParameterIsLog(name, &offset) ? "log" : "linear";
+    if (offset > 0) q["log_offset"] = offset;
+    q["unit"] = std::string(ParameterUnit(name));
+    params[name] = q;
+  }
+  s["parameters"] = params;
+  s["rebound_friction"] = c.rebound_friction;
+  json features = json::object();
+  for (const FeatureSetting& f : c.features) {
+    const bool phase = f.name.rfind("phase", 0) == 0;
+    json q;
+    q["weight"] = f.weight;
+    q["sigma"] = f.sigma_auto ? json("auto") : json(phase ? f.sigma : f.sigma * 1e6);
+    q["floor"] = phase ? f.floor : f.floor * 1e6;
+    q["unit"] = phase ? "deg" : "um";
+    features[f.name] = q;
+  }
+  s["features"] = features;
+  s["loss"] = std::string(LossName(c.loss));
+  s["loss_scale"] = c.loss_scale;
+  s["starts"] = c.starts;
+  s["threads"] = c.threads;
+  s["derivatives"] = std::string(DerivativesName(c.derivatives));
+  s["noise_bias"] = c.noise_bias;
+  s["noise_bias_draws"] = c.noise_bias_draws;
+  s["orbit_revs"] = c.orbit_revs;
+  const IntegratorOptions& io = c.forward.integrator;
+  s["simulation"] = {{"start_state", c.forward.start == StartState::kLinear ? "linear" : "rest"},
+                     {"settle_revs", c.forward.settle_revs},
+                     {"samples_per_rev", c.forward.samples_per_rev},
+                     {"rtol", io.rtol},
+                     {"atol_position", io.atol_position},
+                     {"atol_velocity", io.atol_velocity},
+                     {"max_step_revs", io.max_step_revs},
+                     {"max_steps_per_rev", io.max_steps_per_rev},
+                     {"max_events_per_rev", io.max_events_per_rev},
+                     {"closed_form", io.closed_form},
+                     {"sensitivity_limit", c.forward.sensitivity_limit}};
+  s["binning"] = {{"speed_smoothing_revs", c.speed_smoothing_revs},
+                  {"min_revs_per_bin", c.min_revs_per_bin}};
+  const SolverSettings& v = c.solver;
+  s["solver"] = {{"max_iterations", v.max_iterations},
+                 {"function_tolerance", v.function_tolerance},
+                 {"gradient_tolerance", v.gradient_tolerance},
+                 {"parameter_tolerance", v.parameter_tolerance},
+                 {"initial_trust_region_radius", v.initial_trust_region_radius},
+                 {"bounds_line_search", v.bounds_line_search}};
+  const UncertaintySettings& u = c.uncertainty;
+  s["uncertainty"] = {{"scale_by_residual", u.scale_by_residual},
+                      {"max_relative_stderr", u.max_relative_stderr},
+                      {"null_space_tolerance", u.null_space_tolerance},
+                      {"null_space_share", u.null_space_share},
+                      {"bound_tolerance", u.bound_tolerance}};
+  return s;
+}
+
+json StartJson(const StartOutcome& o, const std::vector<std::string>& names) {
+  json s;
+  s["index"] = o.index;
+  s["status"] = o.failed ? "failed" : (o.converged ? "converged" : "not converged");
+  s["converged"] = o.converged;
+  s["failed"] = o.failed;
+  json ini = json::object(), fin = json::object();
+  for (size_t i = 0; i < names.size() && i < o.initial.size(); ++i) ini[names[i]] = o.initial[i];
+  for (size_t i = 0; i < names.size() && i < o.final.size(); ++i) fin[names[i]] = o.final[i];
+  s["initial"] = ini;
+  s["final"] = fin;
+  s["initial_cost"] = o.initial_cost >= 0 ? json(o.initial_cost) : json(nullptr);
+  s["cost"] = !o.failed && o.cost >= 0 ? json(o.cost) : json(nullptr);
+  s["iterations"] = o.iterations;
+  s["time_s"] = o.time_s;
+  s["termination"] = o.termination;
+  s["message"] = o.message;
+  s["failed_evaluations"] = o.failed_evaluations;
+  return s;
+}
+
+const FitSweep* FindSweep(const FitRun& run, const std::string& name) {
+  for (const auto* list : {&run.fitted, &run.heldout}) {
+    for (const FitSweep& s : *list) {
+      if (s.name == name) return &s;
+    }
+  }
+  return nullptr;
+}
+
+json ModelJson(const FitRun& run, const LawFit& f) {
+  json m;
+  m["law"] = std::string(LawName(f.law));
+  m["fitted"] = f.ok;
+  m["message"] = f.message;
+  json params = json::object();
+  for (const ParameterEstimate& p : f.parameters) {
+    json q;
+    q["value"] = p.value;
+    q["stderr"] = p.std_error >= 0 ? json(p.std_error) : json(nullptr);
+    q["ci95"] = p.std_error >= 0 ? json::array({p.ci_lower, p.ci_upper}) : json(nullptr);
+    q["unit"] = p.unit;
+    q["free"] = p.free;
+    q["identifiable"] = p.identifiable;
+    q["reason"] = p.reason;
+    if (p.free) {
+      q["bounds"] = json::array({p.lower, p.upper});
+      q["scale"] = p.log_scale ? "log" : "linear";
+    }
+    params[p.name] = q;
+  }
+  m["parameters"] = params;
+  m["cost"] = f.ok ? json(f.cost) : json(nullptr);
+  m["rms"] = f.ok ? json(f.rms) : json(nullptr);
+  m["heldout_rms"] = f.ok && f.heldout_rms >= 0 ? json(f.heldout_rms) : json(nullptr);
+  m["n_residuals"] = f.n_residuals;
+  m["heldout_n_residuals"] = f.heldout_n_residuals;
+  m["n_parameters"] = f.n_parameters;
+  m["converged"] = f.converged;
+  m["best_start"] = f.best_start;
+  json starts = json::array();
+  for (const StartOutcome& o : f.starts) starts.push_back(StartJson(o, f.free_names));
+  m["starts"] = starts;
+  m["polish"] = f.polished ? StartJson(f.polish, f.free_names) : json(nullptr);
+  m["covariance"] = {{"ok", f.covariance_ok},
+                     {"scale", f.covariance_scale},
+                     {"message", f.covariance_message}};
+  json corr = json::array();
+  for (const auto& row : f.correlation) {
+    json r = json::array();
+    for (double v : row) r.push_back(Number(v));
+    corr.push_back(r);
+  }
+  m["correlation"] = f.correlation.empty() ? json(nullptr)
+                                           : json{{"names", f.free_names}, {"matrix", corr}};
+  m["singular_values"] = f.singular_values;
+  json curves = json::array(), orbits = json::array(), sweeps = json::array();
+  for (const SweepFit& sf : f.sweeps) {
+    const FitSweep* data = FindSweep(run, sf.name);
+    const size_t nb = data ? data->bins.size() : sf.fitted.size();
+    json c = Curves(sf.ok ? sf.fitted : std::vector<Features>{}, nb);
+    json cc;
+    cc["sweep"] = sf.name;
+    cc["heldout"] = sf.heldout;
+    for (auto it = c.begin(); it != c.end(); ++it) cc[it.key()] = it.value();
+    curves.push_back(cc);
+    if (sf.ok && data) {
+      for (int b : data->orbit_bins) {
+        if (b < static_cast<int>(sf.orbits.size())) orbits.push_back(OrbitJson(sf.name, b, sf.orbits[b]));
+      }
+    }
+    json s;
+    s["name"] = sf.name;
+    s["heldout"] = sf.heldout;
+    s["ok"] = sf.ok;
+    s["message"] = sf.message;
+    s["rms"] = sf.ok ? json(sf.rms) : json(nullptr);
+    s["n_residuals"] = sf.residuals.size();
+    json frms = json::object();
+    for (size_t i = 0; i < sf.feature_rms.size() && i < run.config.features.size(); ++i) {
+      FeatureId id;
+      FindFeature(run.config.features[i].name, &id);
+      frms[FeatureColumn(id)] = sf.feature_rms[i];
+    }
+    s["feature_rms"] = frms;
+    s["derivatives_dropped_bins"] = sf.derivatives_dropped_bins;
+    sweeps.push_back(s);
+  }
+  m["curves"] = curves;
+  m["orbits"] = orbits;
+  m["sweeps"] = sweeps;
+  const FitTiming& t = f.timing;
+  m["timing"] = {{"wall_s", t.wall_s},
+                 {"residual_evaluations", t.residual_evaluations},
+                 {"jacobian_evaluations", t.jacobian_evaluations},
+                 {"failed_evaluations", t.failed_evaluations},
+                 {"dropped_bins", t.dropped_bins},
+                 {"residual_cpu_s", t.residual_s},
+                 {"jacobian_cpu_s", t.jacobian_s}};
+  return m;
+}
+
+json SweepJson(const FitSweep& s, bool heldout) {
+  json j;
+  j["name"] = s.name;
+  j["file"] = s.file;
+  j["direction"] = std::string(DirectionName(s));
+  j["synthetic"] = s.synthetic;
+  j["heldout"] = heldout;
+  j["clearance_m"] = s.clearance_m;
+  j["noise_m"] = s.noise_m > 0 ? json(s.noise_m) : json(nullptr);
+  j["n_bins"] = s.bins.size();
+  double lo = 1e300, hi = -1e300;
+  for (const Features& f : s.measured) {
+    lo = std::min(lo, f.speed_rpm);
+    hi = std::max(hi, f.speed_rpm);
+  }
+  j["speed_min_rpm"] = lo;
+  j["speed_max_rpm"] = hi;
+  j["revolutions"] = s.revolutions();
+  j["rig"] = {{"m_kg", s.rig_m_kg}, {"c_kg_per_s", s.rig_c_kg_per_s}, {"k_N_per_m", s.rig_k_N_per_m}};
+  j["measured"] = Curves(s.measured, s.bins.size());
+  json orbits = json::array();
+  for (size_t i = 0; i < s.measured_orbits.size() && i < s.orbit_bins.size(); ++i) {
+    if (s.measured_orbits[i].revs() > 0) orbits.push_back(OrbitJson(s.name, s.orbit_bins[i], s.measured_orbits[i]));
+  }
+  j["orbits"] = orbits;
+  return j;
+}
+
+// Writes through a temporary file in the same folder, renamed on success.
+bool AtomicWriteFile(const std::string& path, const std::string& text, std::string* error) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const fs::path tmp = target.parent_path() /
+                       (".~" + target.filename().string() + "." + std::to_string(getpid()));
+  {
+    std::ofstream os(tmp, std::ios::binary);
+    if (!os) {
+      *error = "cannot write " + tmp.string();
+      return false;
+    }
+    os << text;
+    os.flush();
+    if (!os) {
+      os.close();
+      fs::remove(tmp);
+      *error = "writing " + path + " failed";
+      return false;
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp);
+    *error = "cannot rename " + tmp.string() + " to " + path + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string SettingsJson(const FitConfig& config) { return SettingsObject(config).dump(2); }
+
+std::string ResultJson(const FitRun& run) {
+  json r;
+  r["format"] = "rubid-fit-result";
+  r["format_version"] = 1;
+  r["version"] = RUBID_VERSION;
+  r["rubid_version"] = RUBID_VERSION;
+  r["settings"] = SettingsObject(run.config);
+  json data = json::array();
+  for (const std::string& file : run.data_files) {
+    json d;
+    d["file"] = file;
+    json names = json::array();
+    for (const auto* list : {&run.fitted, &run.heldout}) {
+      for (const FitSweep& s : *list) {
+        if (s.file == file) names.push_back(s.name);
+      }
+    }
+    d["sweeps"] = names;
+    data.push_back(d);
+  }
+  r["data"] = data;
+  json sweeps = json::array();
+  for (const FitSweep& s : run.fitted) sweeps.push_back(SweepJson(s, false));
+  for (const FitSweep& s : run.heldout) sweeps.push_back(SweepJson(s, true));
+  r["sweeps"] = sweeps;
+  json models = json::array();
+  for (const LawFit& f : run.laws) models.push_back(ModelJson(run, f));
+  r["models"] = models;
+  r["wall_s"] = run.wall_s;
+  return r.dump(1);
+}
+
+bool WriteResultJson(const std::string& path, const FitRun& run, std::string* error) {
+  return AtomicWriteFile(path, ResultJson(run) + "\n", error);
+}
+
+// ---- fit.h5 ------------------------------------------------------------------------------
+
+namespace {
+
+struct H5Error : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+hid_t Check(hid_t id, const std::string& what) {
+  if (id < 0) throw H5Error(what);
+  return id;
+}
+
+// Closes an HDF5 object of any kind when it goes out of scope.
+struct Closer {
+  hid_t id;
+  ~Closer() {
+    if (id < 0) return;
+    switch (H5Iget_type(id)) {
+      case H5I_FILE: H5Fclose(id); break;
+      case H5I_GROUP: H5Gclose(id); break;
+      case H5I_DATASET: H5Dclose(id); break;
+      case H5I_DATASPACE: H5Sclose(id); break;
+      case H5I_DATATYPE: H5Tclose(id); break;
+      case H5I_ATTR: H5Aclose(id); break;
+      default: break;
+    }
+  }
+};
+
+hid_t Group(hid_t parent, const std::string& name) {
+  return Check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               "create group " + name);
+}
+
+void Attr(hid_t obj, const std::string& name, double v) {
+  Closer space{Check(H5Screate(H5S_SCALAR), "dataspace")};
+  Closer a{Check(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT, H5P_DEFAULT),
+                 "attribute " + name)};
+  Check(H5Awrite(a.id, H5T_NATIVE_DOUBLE, &v), "write attribute " + name);
+}
+
+void Attr(hid_t obj, const std::string& name, const std::string& v) {
+  Closer type{Check(H5Tcopy(H5T_C_S1), "string type")};
+  H5Tset_size(type.id, std::max<size_t>(1, v.size()));
+  H5Tset_cset(type.id, H5T_CSET_UTF8);
+  Closer space{Check(H5Screate(H5S_SCALAR), "dataspace")};
+  Closer a{Check(H5Acreate2(obj, name.c_str(), type.id, space.id, H5P_DEFAULT, H5P_DEFAULT),
+                 "attribute " + name)};
+  const std::string s = v.empty() ? std::string(1, '\0') : v;
+  Check(H5Awrite(a.id, type.id, s.data()), "write attribute " + name);
+}
+
+// A 1-D (cols = 0) or 2-D (rows x cols) dataset of doubles.
+void Dataset(hid_t parent, const std::string& name, const std::vector<double>& v, size_t cols = 0) {
+  hsize_t dims[2] = {cols ? v.size() / cols : v.size(), cols};
+  Closer space{Check(H5Screate_simple(cols ? 2 : 1, dims, nullptr), "dataspace " + name)};
+  Closer d{Check(H5Dcreate2(parent, name.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT,
+                            H5P_DEFAULT, H5P_DEFAULT),
+                 "dataset " + name)};
+  if (!v.empty()) Check(H5Dwrite(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + name);
+}
+
+void WriteCurves(hid_t g, const std::vector<Features>& bins) {
+  for (const Column& c : Columns()) Dataset(g, c.name, ColumnValues(bins, c));
+}
+
+// Orbits of every bin, each padded with NaN to the longest (bins x samples), in um.
+void WriteOrbits(hid_t g, const std::vector<SynchronousRecord>& orbits, const std::string& prefix) {
+  size_t cols = 0;
+  for (const auto& o : orbits) cols = std::max(cols, o.x.size());
+  if (cols == 0) return;
+  std::vector<double> x, y, rpm;
+  for (const auto& o : orbits) {
+    for (size_t i = 0; i < cols; ++i) {
+      x.push_back(i < o.x.size() ? o.x[i] * 1e6 : NAN);
+      y.push_back(i < o.y.size() ? o.y[i] * 1e6 : NAN);
+    }
+    double r = 0.0;
+    for (double v : o.rpm) r += v / std::max<size_t>(1, o.rpm.size());
+    rpm.push_back(r);
+  }
+  Dataset(g, prefix + "x_um", x, cols);
+  Dataset(g, prefix + "y_um", y, cols);
+  Dataset(g, prefix + "speed_rpm", rpm);
+}
+
+}  // namespace
+
+bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const fs::path tmp = target.parent_path() /
+                       (".~" + target.filename().string() + "." + std::to_string(getpid()));
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  try {
+    {
+      Closer f{Check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                     "create " + tmp.string())};
+      Attr(f.id, "format", std::string("rubid-fit"));
+      Attr(f.id, "format_version", 1.0);
+      Attr(f.id, "rubid_version", std::string(RUBID_VERSION));
+      Attr(f.id, "config", run.config.source);
+      Closer sweeps{Group(f.id, "sweeps")};
+      for (const auto* list : {&run.fitted, &run.heldout}) {
+        for (const FitSweep& s : *list) {
+          Closer g{Group(sweeps.id, s.name)};
+          Attr(g.id, "file", s.file);
+          Attr(g.id, "direction", std::string(DirectionName(s)));
+          Attr(g.id, "clearance_m", s.clearance_m);
+          Attr(g.id, "synthetic", s.synthetic ? 1.0 : 0.0);
+          Attr(g.id, "heldout", list == &run.heldout ? 1.0 : 0.0);
+          Attr(g.id, "noise_m", s.noise_m);
+          Closer m{Group(g.id, "measured")};
+          WriteCurves(m.id, s.measured);
+          if (!s.measured_orbits.empty()) {
+            std::vector<double> bins(s.orbit_bins.begin(), s.orbit_bins.end());
+            Dataset(m.id, "orbit_bin", bins);
+            WriteOrbits(m.id, s.measured_orbits, "orbit_");
+          }
+          Closer fg{Group(g.id, "fitted")};
+          for (const LawFit& law : run.laws) {
+            for (const SweepFit& sf : law.sweeps) {
+              if (sf.name != s.name || !sf.ok) continue;
+              Closer lg{Group(fg.id, std::string(LawName(law.law)))};
+              WriteCurves(lg.id, sf.fitted);
+              WriteOrbits(lg.id, sf.orbits, "orbit_");
+              Dataset(lg.id, "residual", sf.residuals,
+                      run.config.features.empty() ? 0 : run.config.features.size());
+            }
+          }
+        }
+      }
+      Closer models{Group(f.id, "models")};
+      for (const LawFit& law : run.laws) {
+        Closer g{Group(models.id, std::string(LawName(law.law)))};
+        Attr(g.id, "fitted", law.ok ? 1.0 : 0.0);
+        Attr(g.id, "cost", law.ok ? law.cost : NAN);
+        Attr(g.id, "rms", law.ok ? law.rms : NAN);
+        Attr(g.id, "n_residuals", law.n_residuals);
+        Attr(g.id, "n_parameters", law.n_parameters);
+        std::string names;
+        std::vector<double> value, se, lo, hi;
+        for (const ParameterEstimate& p : law.parameters) {
+          names += (names.empty() ? "" : ",") + p.name;
+          value.push_back(p.value);
+          se.push_back(p.std_error >= 0 ? p.std_error : NAN);
+          lo.push_back(p.std_error >= 0 ? p.ci_lower : NAN);
+          hi.push_back(p.std_error >= 0 ? p.ci_upper : NAN);
+        }
+        Attr(g.id, "parameter_names", names);
+        Dataset(g.id, "value", value);
+        Dataset(g.id, "stderr", se);
+        Dataset(g.id, "ci95_lower", lo);
+        Dataset(g.id, "ci95_upper", hi);
+        std::vector<double> corr;
+        for (const auto& row : law.correlation) corr.insert(corr.end(), row.begin(), row.end());
+        if (!corr.empty()) Dataset(g.id, "correlation", corr, law.correlation.size());
+        Dataset(g.id, "singular_values", law.singular_values);
+      }
+      if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) throw H5Error("flush " + tmp.string());
+    }
+  } catch (const std::exception& e) {
+    fs::remove(tmp);
+    *error = path + ": " + e.what();
+    return false;
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp);
+    *error = "cannot rename " + tmp.string() + " to " + path + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace rubid

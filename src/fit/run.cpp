@@ -1,0 +1,46 @@
+#include "rubid/fit/run.h"
+
+#include <chrono>
+
+#include "rubid/fit/load.h"
+
+namespace rubid {
+
+bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, std::string* error) {
+  const auto t0 = std::chrono::steady_clock::now();
+  *run = FitRun{};
+  run->config = config;
+  if (!config.IsValid(error)) return false;
+  if (!ExpandDataPaths(config, &run->data_files, error)) return false;
+  if (!LoadFitData(config, &run->fitted, &run->heldout, error)) return false;
+  if (progress) {
+    progress("fit: " + std::to_string(run->fitted.size()) + " sweep(s) to fit, " +
+             std::to_string(run->heldout.size()) + " held out, " +
+             std::to_string(config.laws.size()) + " law(s), " + std::to_string(config.starts) +
+             " start(s) each");
+  }
+  // Every law's settings against the data first, so that a problem with the last law does not
+  // surface after the first law's fit.
+  for (ContactLaw law : config.laws) {
+    std::vector<FreeParameter> free;
+    if (!FreeParameters(config, law, run->fitted, &free, error)) {
+      *error = std::string(LawName(law)) + ": " + *error;
+      return false;
+    }
+    for (const auto* list : {&run->fitted, &run->heldout}) {
+      for (const FitSweep& s : *list) {
+        SweepTarget t;
+        if (!MakeSweepTarget(config, law, s, &t, error)) return false;
+      }
+    }
+  }
+  for (ContactLaw law : config.laws) {
+    LawFit fit;
+    if (!FitLaw(config, law, run->fitted, run->heldout, progress, &fit, error)) return false;
+    run->laws.push_back(std::move(fit));
+  }
+  run->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
+}  // namespace rubid
