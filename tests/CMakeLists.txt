@@ -15,5 +15,10 @@ foreach(src ${RUBID_TESTS})
     RUBID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RUBID_CLI="$<TARGET_FILE:rubid_cli>")
   add_dependencies(${name} rubid_cli)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # The end-to-end default fit takes minutes on 2 shared cores; every other test seconds.
+  if(name STREQUAL "default_fit_test")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 2400)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endforeach()

@@ -9,6 +9,8 @@
 
 #include "commands.h"
 #include "rubid/fit/run.h"
+#include "rubid/rank/result_file.h"
+#include "rubid/report/report.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -22,6 +24,7 @@ struct FitArgs {
   std::string laws, free, out = "out/fit";
   int starts = 0, threads = 0;
   bool quiet = false;
+  bool no_report = false;
 };
 
 // A value in the unit an engineer reads it in.
@@ -116,6 +119,16 @@ int RunFitCommand(const FitArgs& a) {
   if (!WriteResultJson((fs::path(a.out) / "result.json").string(), run, &why)) return fail(why);
   if (!WriteFitH5((fs::path(a.out) / "fit.h5").string(), run, &why)) return fail(why);
   PrintSummary(run, a.out);
+  if (!a.no_report) {
+    // Rank the laws into result.json and build the report beside it (rubid report does the same
+    // later without refitting).
+    const std::string result = (fs::path(a.out) / "result.json").string();
+    Ranking ranking;
+    ReportFiles files;
+    if (!RankResultFile(result, RankOptions{}, &ranking, &why)) return fail(why);
+    if (!WriteReportForResultFile(result, ReportOptions{}, &files, &why)) return fail(why);
+    std::cout << "report: " << files.html << "\n";
+  }
   for (const LawFit& f : run.laws) {
     if (!f.ok) return 2;  // written, but some law could not be fitted
   }
@@ -143,6 +156,8 @@ void RegisterFit(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "starts run in parallel");
   cmd->add_option("-o,--out", a->out, "output folder")->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "no progress on stderr");
+  cmd->add_flag("--no-report", a->no_report,
+                "only result.json and fit.h5: skip ranking and the report (rubid report builds it later)");
   cmd->callback([a] { ExitCode() = RunFitCommand(*a); });
 }
 
