@@ -154,7 +154,8 @@ bool FitConfig::IsValid(std::string* why) const {
     double offset;
     if (ParameterIsLog(name, &offset) && !(p.lower + offset > 0)) {
       return bad("parameters." + name + ": fitted in log scale, so the lower bound must be > " +
-                 Fmt(-offset) + " " + std::string(ParameterUnit(name)) + ", not " + Fmt(p.lower));
+                 Fmt(offset > 0 ? -offset : 0.0) + " " + std::string(ParameterUnit(name)) +
+                 ", not " + Fmt(p.lower));
     }
     if ((name == "mu" || name == "nu") && p.lower < 0) {
       return bad("parameters." + name + ": lower bound " + Fmt(p.lower) + " is negative");
@@ -418,6 +419,7 @@ class Reader {
       else if (field == "max_steps_per_rev") f.integrator.max_steps_per_rev = Int(x, key);
       else if (field == "max_events_per_rev") f.integrator.max_events_per_rev = Int(x, key);
       else if (field == "closed_form") f.integrator.closed_form = Bool(x, key);
+      else if (field == "smooth_marks_revs") f.smooth_marks_revs = Int(x, key);
       else if (field == "sensitivity_limit") f.sensitivity_limit = Number(x, key);
       else Fail(x, key, "unknown setting");
     }

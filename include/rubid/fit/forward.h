@@ -25,6 +25,10 @@ struct ForwardOptions {
   int settle_revs = 40;         // revolutions at the first speed before the record starts
   int samples_per_rev = 0;      // model samples per revolution; 0 = the sweep's own
   int orbit_revs = 0;           // keep the last revolutions of each bin's samples (for output)
+  // The model's speed from the keyphasor marks smoothed by a local quadratic over this many
+  // revolutions (odd; 0 or 1: the marks as they are). A detected mark jitters (the bundled
+  // records: 8 us rms); the shaft's speed does not, and rubbing bins are sensitive to it.
+  int smooth_marks_revs = 9;
   // Chaotic motion makes trajectory derivatives grow without bound (a Lyapunov exponent > 0):
   // exact, but useless for a Gauss-Newton step. Where a bin ends with a state sensitivity above
   // this (|d state / d u| over the orbit's size, u the fitting coordinate), the bin's feature
@@ -52,6 +56,10 @@ struct ForwardResultT {
   SimulationStats stats;
 };
 using ForwardResult = ForwardResultT<double>;
+
+// The marks the model runs on: a local quadratic least-squares fit of t_n against n over
+// `window` revolutions (the ends use the nearest full window).
+std::vector<double> SmoothMarks(const std::vector<double>& marks, int window);
 
 // Replays the sweep with the model (the model's d is used as it is: set it to the clearance).
 // Fails (never throws) with a message naming the sweep.
