@@ -33,10 +33,11 @@ struct ForwardOptions {
   // exact, but useless for a Gauss-Newton step. Where a bin ends with a state sensitivity above
   // this (|d state / d u| over the orbit's size, u the fitting coordinate), the bin's feature
   // derivatives are dropped (zero Jacobian rows) and the state's are restarted from zero.
-  // 0 = never: derivatives exact everywhere. Regular motion stays far below 10 (|d/du| of the
-  // orbit about its own size); on the bundled sweeps 10 rather than 1000 let the solver move
-  // beta 30 deg instead of stalling on the rubbing bins' erratic derivatives.
-  double sensitivity_limit = 10.0;
+  // 0 = never: derivatives exact everywhere. Regular motion stays below 10-20 (|d/du| of the
+  // orbit about its own size; a transient after the settle reached 15); chaotic motion passes
+  // 100 within a bin or two. On the bundled sweeps 100 rather than 1000 let the solver move
+  // beta by 30 deg instead of stalling on the rubbing bins' erratic derivatives.
+  double sensitivity_limit = 100.0;
   IntegratorOptions integrator = FitIntegratorOptions();
   FeatureOptions features;
   bool IsValid(std::string* why) const;
