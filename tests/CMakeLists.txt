@@ -17,3 +17,5 @@ foreach(src ${RUBID_TESTS})
   add_dependencies(${name} rubid_cli)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+# The fuzz targets' corpus replay also drives the CLI's --set path.
+target_sources(fuzz_corpus_test PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cli_common.cpp)

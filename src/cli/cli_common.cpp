@@ -1,36 +1,84 @@
 #include "cli_common.h"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <stdexcept>
-#include <unistd.h>
 
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
+namespace fs = std::filesystem;
 
-void ApplySetting(const std::string& setting, Model* model) {
+namespace {
+
+// "Kc, mu" for the piecewise law: the contact parameters a --set may name besides the rig's.
+std::string LawOwnParameters(ContactLaw law) {
+  std::string list;
+  for (const char* name : {"Kc", "mu", "nu", "Kh", "hc_alpha"}) {
+    if (LawHasParameter(law, name)) list += (list.empty() ? "" : ", ") + std::string(name);
+  }
+  return list;
+}
+
+// Temporaries ".~NAME.PID" of this target left by runs that were killed (their process is gone).
+void RemoveStaleTemporaries(const fs::path& target) {
+  const std::string prefix = ".~" + target.filename().string() + ".";
+  const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string pid = name.substr(prefix.size());
+    if (pid.find_first_not_of("0123456789") != std::string::npos || pid.size() > 9) continue;
+    if (::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) {
+      std::error_code rm;
+      fs::remove(entry.path(), rm);
+    }
+  }
+}
+
+}  // namespace
+
+void ApplySetting(const std::string& setting, Model* model, const std::string& option) {
   const auto eq = setting.find('=');
   if (eq == std::string::npos) {
-    throw std::invalid_argument("--set '" + setting + "': expected NAME=VALUE");
+    throw std::invalid_argument(option + " '" + setting + "': expected NAME=VALUE");
   }
   const std::string name = setting.substr(0, eq), text = setting.substr(eq + 1);
   if (name == "rebound_friction") {
+    if (model->law != ContactLaw::kRebound) {
+      throw std::invalid_argument(option + " '" + setting + "': rebound_friction belongs to the "
+                                  "rebound law, not to " + std::string(LawName(model->law)));
+    }
     if (text != "0" && text != "1" && text != "true" && text != "false") {
-      throw std::invalid_argument("--set '" + setting + "': rebound_friction takes 0/1");
+      throw std::invalid_argument(option + " '" + setting + "': rebound_friction takes 0/1");
     }
     model->rebound_friction = text == "1" || text == "true";
     return;
   }
   double* slot = FindParameter(*model, name);
   if (!slot) {
-    throw std::invalid_argument("--set '" + setting + "': unknown parameter '" + name +
+    throw std::invalid_argument(option + " '" + setting + "': unknown parameter '" + name +
                                 "' (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha)");
+  }
+  if (!LawHasParameter(model->law, name)) {
+    throw std::invalid_argument(option + " '" + setting + "': the " +
+                                std::string(LawName(model->law)) + " law has no parameter " +
+                                name + " (its contact parameters: " + LawOwnParameters(model->law) +
+                                "; choose the law with --law)");
   }
   std::string why;
   double v;
   if (!ParseParameterValue(name, text, model->k, &v, &why)) {
-    throw std::invalid_argument("--set '" + setting + "': " + why);
+    throw std::invalid_argument(option + " '" + setting + "': " + why);
   }
   *slot = v;
 }
@@ -39,6 +87,15 @@ Model ModelFromArgs(const std::string& law, const std::vector<std::string>& sets
   Model model;
   if (!ParseLaw(law, &model.law)) {
     throw std::invalid_argument("--law '" + law + "': unknown (piecewise, rebound, hunt-crossley)");
+  }
+  std::map<std::string, std::string> seen;  // name -> the setting that gave it
+  for (const auto& s : sets) {
+    const std::string name = s.substr(0, s.find('='));
+    const auto [it, fresh] = seen.emplace(name, s);
+    if (!fresh) {
+      throw std::invalid_argument("--set '" + s + "': " + name + " is already set by '" +
+                                  it->second + "' (give each parameter once)");
+    }
   }
   // k first, so that "Kc=2000k" means a multiple of the k given on the same line.
   for (const auto& s : sets) {
@@ -52,29 +109,77 @@ Model ModelFromArgs(const std::string& law, const std::vector<std::string>& sets
   return model;
 }
 
+void PrepareOutput(const std::string& path, const std::string& option) {
+  if (path.empty()) throw std::invalid_argument(option + ": empty output path");
+  const fs::path target(path);
+  std::error_code ec;
+  if (fs::is_directory(target, ec)) {
+    throw std::invalid_argument(option + " " + path + ": is a folder; give a file name");
+  }
+  const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  if (!fs::exists(folder, ec)) {
+    fs::create_directories(folder, ec);
+    if (ec) {
+      throw std::invalid_argument(option + " " + path + ": cannot create the folder " +
+                                  folder.string() + ": " + ec.message());
+    }
+  }
+  if (!fs::is_directory(folder, ec)) {
+    throw std::invalid_argument(option + " " + path + ": " + folder.string() + " is not a folder");
+  }
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) {
+    throw std::invalid_argument(option + " " + path + ": cannot write in the folder " +
+                                folder.string() + ": " + std::strerror(errno));
+  }
+}
+
 void AtomicWrite(const std::string& path, const std::function<void(std::ostream&)>& write) {
-  namespace fs = std::filesystem;
   const fs::path target(path);
   const fs::path tmp = target.parent_path() /
                        (".~" + target.filename().string() + "." + std::to_string(getpid()));
+  auto discard = [&] {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+  };
   {
     std::ofstream os(tmp);
-    if (!os) throw std::runtime_error("cannot write " + tmp.string());
+    if (!os) {
+      throw std::runtime_error("cannot write " + path + " (temporary " + tmp.string() +
+                               "): " + std::strerror(errno));
+    }
     try {
       write(os);
     } catch (...) {
       os.close();
-      fs::remove(tmp);
+      discard();
       throw;
     }
     os.flush();
+    os.close();
     if (!os) {
-      os.close();
-      fs::remove(tmp);
-      throw std::runtime_error("write to " + path + " failed");
+      discard();
+      throw std::runtime_error("write to " + path + " failed (disk full?)");
     }
   }
-  fs::rename(tmp, target);
+  // On disk before the rename, so that a crash of the machine cannot leave an empty target.
+  if (const int fd = ::open(tmp.c_str(), O_RDONLY); fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    discard();
+    throw std::runtime_error("cannot replace " + path + ": " + ec.message());
+  }
+  RemoveStaleTemporaries(target);
+}
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s.precision(8);
+  s << v;
+  return s.str();
 }
 
 }  // namespace rubid::cli

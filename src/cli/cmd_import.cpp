@@ -4,6 +4,7 @@
 #include <iostream>
 #include <memory>
 
+#include "cli_common.h"
 #include "commands.h"
 #include "measurement_args.h"
 #include "rubid/measurements/import.h"
@@ -41,6 +42,30 @@ int RunImport(const ImportArgs& a) {
   o.name = a.name;
   o.keep_raw = !a.no_raw;
   if (!o.IsValid(&why)) return fail(why);
+  if (a.slow_roll_rpm != 0.0 && o.reduce.slow_roll == SlowRoll::kOff)
+    return fail("--slow-roll-rpm " + Fixed(a.slow_roll_rpm, 0) +
+                " without --slow-roll vector or waveform: no compensation would use it");
+  // The output, checked before the record is read: a folder we can write, not the input itself,
+  // and for --append a store that does not hold a sweep of this name yet.
+  try {
+    PrepareOutput(a.out);
+  } catch (const std::invalid_argument& e) {
+    return fail(e.what());
+  }
+  std::error_code ec;
+  if (std::filesystem::exists(a.out, ec) && std::filesystem::equivalent(a.csv, a.out, ec))
+    return fail("-o " + a.out + " is the input record itself; give another output file");
+  if (a.append && std::filesystem::exists(a.out, ec)) {
+    std::vector<Sweep> existing;
+    if (!ReadStore(a.out, false, &existing, &why)) return fail("--append: " + why);
+    const std::string name =
+        a.name.empty() ? std::filesystem::path(a.csv).stem().string() : a.name;
+    for (const Sweep& s : existing) {
+      if (s.info.name == name)
+        return fail("--append: a sweep named '" + name + "' exists in " + a.out +
+                    " (give another with --name)");
+    }
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Sweep> sweeps(1);  // a vector, so that writing does not copy the raw channels

@@ -42,19 +42,30 @@ void RegisterSimulate(CLI::App& app) {
   cmd->add_option("-o,--output", o->out, "Output CSV (time_s,theta_rad,x_um,y_um,vx_m_s,vy_m_s)")
       ->required();
   cmd->callback([o]() {
+    // Every setting is checked before the simulation starts, each with its own message.
     Model model = ModelFromArgs(o->law, o->sets);
-    if (!(o->rpm > 0) || o->revs < 1 || o->samples_per_rev < 4) {
-      throw std::invalid_argument("--rpm must be > 0, --revs >= 1, --samples-per-rev >= 4");
-    }
-    const SpeedProfile profile = SpeedProfile::Constant(o->rpm);
+    auto refuse = [](const std::string& why) { throw std::invalid_argument(why); };
+    if (!(std::isfinite(o->rpm) && o->rpm > 0))
+      refuse("--rpm " + Num(o->rpm) + ": must be a finite speed > 0 rpm");
+    if (o->revs < 1) refuse("--revs " + std::to_string(o->revs) + ": must be >= 1");
+    if (o->samples_per_rev < 4)
+      refuse("--samples-per-rev " + std::to_string(o->samples_per_rev) + ": must be >= 4");
+    constexpr long kMaxRows = 20000000;  // ~1.5 GB of CSV
+    if (static_cast<long>(o->revs) * o->samples_per_rev > kMaxRows)
+      refuse("--revs " + std::to_string(o->revs) + " x --samples-per-rev " +
+             std::to_string(o->samples_per_rev) + ": more than " + std::to_string(kMaxRows) +
+             " output rows");
+    if (o->start != "rest" && o->start != "linear")
+      refuse("--start must be rest or linear, not '" + o->start + "'");
     IntegratorOptions opt;
     opt.rtol = o->rtol;
+    std::string why;
+    if (!opt.IsValid(&why)) refuse("--rtol " + Num(o->rtol) + ": " + why);
+    PrepareOutput(o->out);
+
+    const SpeedProfile profile = SpeedProfile::Constant(o->rpm);
     Phase phase;
-    if (o->start == "linear") {
-      phase.s = LinearSteadyState(model, profile.Omega(0), 0.0);
-    } else if (o->start != "rest") {
-      throw std::invalid_argument("--start must be rest or linear, not '" + o->start + "'");
-    }
+    if (o->start == "linear") phase.s = LinearSteadyState(model, profile.Omega(0), 0.0);
     phase.mode = ConsistentMode(model, profile, 0.0, phase.s);
     const double period = 60.0 / o->rpm;
     std::vector<double> times;

@@ -30,6 +30,7 @@ struct SweepArgs {
   bool numeric_only = false;
   int threads = 2;
   std::string out;
+  bool step_given = false;  // --step on the command line (contradicts --ramp)
 };
 
 struct Job {
@@ -46,7 +47,7 @@ std::vector<double> Speeds(double from, double to, double step) {
   return v;
 }
 
-void RunJob(const SweepArgs& a, Job* job) {
+SweepOptions MakeOptions(const SweepArgs& a) {
   SweepOptions o;
   o.settle_revs = a.settle;
   o.measure_revs = a.measure;
@@ -55,6 +56,22 @@ void RunJob(const SweepArgs& a, Job* job) {
   o.integrator.rtol = a.rtol;
   o.integrator.closed_form = !a.numeric_only;
   o.keep_records = !a.orbits.empty();
+  return o;
+}
+
+// Runs in a worker thread: anything thrown becomes the job's error (an exception escaping a
+// std::thread would end the program).
+void RunJobIn(const SweepArgs& a, Job* job);
+void RunJob(const SweepArgs& a, Job* job) {
+  try {
+    RunJobIn(a, job);
+  } catch (const std::exception& e) {
+    job->error = e.what();
+  }
+}
+
+void RunJobIn(const SweepArgs& a, Job* job) {
+  const SweepOptions o = MakeOptions(a);
   const StartState start = a.start == "linear" ? StartState::kLinear : StartState::kRest;
   const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
   std::vector<std::string> dirs;
@@ -182,6 +199,49 @@ void WriteStoreFile(const std::string& path, const std::vector<Job>& jobs, const
   if (!WriteStore(path, sweeps, StoreOptions{}, &error)) throw std::runtime_error(error);
 }
 
+// Every setting is checked before any simulation starts, each with its own message.
+void CheckArgs(const SweepArgs& a) {
+  auto refuse = [](const std::string& why) { throw std::invalid_argument(why); };
+  if (!(std::isfinite(a.from) && a.from > 0)) refuse("--from " + Num(a.from) + ": must be a finite speed > 0 rpm");
+  if (!(std::isfinite(a.to) && a.to > 0)) refuse("--to " + Num(a.to) + ": must be a finite speed > 0 rpm");
+  if (a.settle < 0) refuse("--settle-revs " + std::to_string(a.settle) + ": must be >= 0");
+  if (a.measure < 1) refuse("--measure-revs " + std::to_string(a.measure) + ": must be >= 1");
+  if (a.spr < 8 || a.spr > 4096)
+    refuse("--samples-per-rev " + std::to_string(a.spr) + ": must be in [8, 4096]");
+  if (a.threads < 1) refuse("--threads " + std::to_string(a.threads) + ": must be >= 1");
+  const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
+  const int legs = a.direction == "both" ? 2 : 1;
+  double revs = 0;  // simulated revolutions per sweep, to refuse a run of days
+  if (a.ramp != 0) {
+    if (!(std::isfinite(a.ramp) && a.ramp > 0))
+      refuse("--ramp " + Num(a.ramp) + ": must be a rate > 0 rpm/s (--direction gives the sign)");
+    if (a.step_given) refuse("--ramp and --step: a sweep is either continuous or stepped");
+    if (!(hi > lo)) refuse("--ramp: --from and --to must differ (both are " + Num(lo) + " rpm)");
+    if (!(std::isfinite(a.bin) && a.bin > 0)) refuse("--bin-rpm " + Num(a.bin) + ": must be > 0 rpm");
+    revs = legs * (a.settle + 0.5 * (lo + hi) / 60.0 * (hi - lo) / a.ramp);
+  } else {
+    if (!(std::isfinite(a.step) && a.step > 0))
+      refuse("--step " + Num(a.step) + ": must be > 0 rpm (or give --ramp for a continuous sweep)");
+    const double speeds = std::floor((hi - lo) / a.step + 1e-9) + 1;
+    if (speeds > 100000)
+      refuse("--from " + Num(a.from) + " --to " + Num(a.to) + " --step " + Num(a.step) + ": " +
+             Num(speeds) + " speeds, more than 100000");
+    revs = legs * speeds * (a.settle + a.measure) + a.settle;
+  }
+  if (revs > 1e7)
+    refuse("this sweep would simulate " + Num(revs) + " revolutions (more than 1e7, hours of "
+           "work): fewer speeds, --settle-revs, --measure-revs or a faster --ramp");
+  for (double rpm : a.orbits) {
+    if (!(rpm >= lo - 0.5 * std::max(a.step, a.bin) && rpm <= hi + 0.5 * std::max(a.step, a.bin)))
+      refuse("--orbits " + Num(rpm) + ": outside the sweep, " + Num(lo) + "-" + Num(hi) + " rpm");
+  }
+  IntegratorOptions integ;
+  integ.rtol = a.rtol;
+  std::string why;
+  if (!integ.IsValid(&why)) refuse("--rtol " + Num(a.rtol) + ": " + why);
+  if (!MakeOptions(a).IsValid(&why)) refuse(why);
+}
+
 }  // namespace
 
 void RegisterSweep(CLI::App& app) {
@@ -195,7 +255,8 @@ void RegisterSweep(CLI::App& app) {
                   "A family: NAME=V1,V2,... runs one sweep per value (e.g. Kc=500k,1000k,2000k)");
   cmd->add_option("--from", a->from, "First speed, rpm")->capture_default_str();
   cmd->add_option("--to", a->to, "Last speed, rpm")->capture_default_str();
-  cmd->add_option("--step", a->step, "Speed step of a stepped sweep, rpm")->capture_default_str();
+  cmd->add_option("--step", a->step, "Speed step of a stepped sweep, rpm")->capture_default_str()
+      ->each([a](const std::string&) { a->step_given = true; });
   cmd->add_option("--direction", a->direction, "up, down or both (down continues from the top)")
       ->check(CLI::IsMember({"up", "down", "both"}))->capture_default_str();
   cmd->add_option("--start", a->start,
@@ -219,9 +280,7 @@ void RegisterSweep(CLI::App& app) {
                   "Output: CSV (columns direction,speed_rpm,pp_x_um,pp_y_um,...) or, ending in "
                   ".h5, the measurement store layout (marked synthetic)")->required();
   cmd->callback([a]() {
-    if (!(a->step > 0) || !(a->from > 0) || !(a->to > 0) || a->settle < 0 || a->measure < 1) {
-      throw std::invalid_argument("--from/--to/--step must be > 0, --measure-revs >= 1");
-    }
+    CheckArgs(*a);
     const Model base = ModelFromArgs(a->law, a->sets);
     std::vector<Job> jobs;
     if (a->vary.empty()) {
@@ -230,16 +289,26 @@ void RegisterSweep(CLI::App& app) {
     for (const auto& v : a->vary) {
       const auto eq = v.find('=');
       if (eq == std::string::npos) throw std::invalid_argument("--vary '" + v + "': expected NAME=V1,V2,...");
+      const std::string name = v.substr(0, eq);
+      for (const auto& s : a->sets) {
+        if (s.substr(0, s.find('=')) == name)
+          throw std::invalid_argument("--vary '" + v + "': " + name + " is also fixed by --set '" +
+                                      s + "' (vary it or set it, not both)");
+      }
       std::stringstream ss(v.substr(eq + 1));
       std::string val;
+      int values = 0;
       while (std::getline(ss, val, ',')) {
-        Job job{v.substr(0, eq) + "=" + val, base, {}, ""};
-        ApplySetting(job.tag, &job.model);
+        Job job{name + "=" + val, base, {}, ""};
+        ApplySetting(job.tag, &job.model, "--vary");
         std::string why;
         if (!job.model.IsValid(&why)) throw std::invalid_argument("--vary " + job.tag + ": " + why);
         jobs.push_back(job);
+        ++values;
       }
+      if (values == 0) throw std::invalid_argument("--vary '" + v + "': no values after '='");
     }
+    PrepareOutput(a->out);
     // Independent sweeps in parallel threads, progress on stderr.
     std::atomic<size_t> next{0}, done{0};
     std::mutex mu;

@@ -1,9 +1,11 @@
 #include "rubid/measurements/store.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -36,6 +38,23 @@ class TempFile {
     }
   }
   const std::string& path() const { return path_; }
+  // Temporaries ".NAME.tmp-PID-..." of the target left by killed runs (their process is gone).
+  static void RemoveStale(const std::string& target) {
+    const fs::path p(target);
+    const std::string prefix = "." + p.filename().string() + ".tmp-";
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(p.parent_path().empty() ? "." : p.parent_path(), ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.compare(0, prefix.size(), prefix) != 0) continue;
+      const std::string pid = name.substr(prefix.size(), name.find('-', prefix.size()) - prefix.size());
+      if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos)
+        continue;
+      if (::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) {
+        std::error_code rm;
+        fs::remove(e.path(), rm);
+      }
+    }
+  }
   // Flushes the bytes to disk, then renames onto the target.
   void Commit(const std::string& target) {
     const int fd = ::open(path_.c_str(), O_RDONLY);
@@ -47,6 +66,7 @@ class TempFile {
     fs::rename(path_, target, ec);
     if (ec) throw H5Failure("cannot rename " + path_ + " to " + target + ": " + ec.message());
     committed_ = true;
+    RemoveStale(target);
   }
 
  private:

@@ -97,9 +97,15 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     std::ostringstream os;
     os.precision(6);
     os << "simulation failed at t = " << t << " s, " << profile.Omega(t) * 60 / (2 * kPi)
-       << " rpm (law " << LawName(pv.law) << ", e = " << pv.e << " m, d = " << pv.d
-       << " m, db = " << pv.db << " m, Kc = " << pv.Kc << " N/m, mu = " << pv.mu
-       << ", nu = " << pv.nu << "): " << why;
+       << " rpm (law " << LawName(pv.law);
+    Model named = pv;  // every parameter that acts in this law, with its unit
+    for (const std::string& name : ParameterNames()) {
+      if (!LawHasParameter(pv.law, name)) continue;
+      const std::string_view unit = ParameterUnit(name);
+      os << ", " << name << " = " << *FindParameter(named, name)
+         << (unit == "-" ? "" : " ") << (unit == "-" ? std::string_view() : unit);
+    }
+    os << "): " << why;
     status.ok = false;
     status.message = os.str();
     merge();
