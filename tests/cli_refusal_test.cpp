@@ -96,6 +96,7 @@ TEST(CliRefusal, Sweep) {
       {"--direction sideways -o OUT", "--direction"},
       {"-o DIR", "is a folder; give a file name"},
       {"-o /dev/null/x.csv", "/dev/null is not a folder"},
+      {"-o DIR/missing/x.csv", "/missing does not exist (create it first)"},
   });
 }
 
@@ -134,7 +135,20 @@ TEST(CliRefusal, Import) {
       {ok + "-o CSV", "is the input record itself"},
       {ok + "--append -o CSV", "is the input record itself"},
       {ok + "-o DIR", "is a folder"},
+      {ok + "-o DIR/missing/m.h5", "/missing does not exist (create it first)"},
   }, src.File("rec.csv"));
+}
+
+// A relative output folder that does not exist yet is made (the README's `-o out/sweep.csv`).
+TEST(CliRefusal, RelativeOutputFolderIsMade) {
+  TempDir dir;
+  const std::string cmd = "cd " + dir.path().string() + " && " + RUBID_CLI +
+                          " sweep --from 1500 --to 1600 --step 100 --settle-revs 5 "
+                          "--measure-revs 6 -o out/deeper/sweep.csv >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string text = Slurp(dir.File("out/deeper/sweep.csv"));
+  EXPECT_EQ(text.rfind("direction,speed_rpm,", 0), 0u) << text;
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3);
 }
 
 }  // namespace

@@ -118,6 +118,12 @@ void PrepareOutput(const std::string& path, const std::string& option) {
   }
   const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   if (!fs::exists(folder, ec)) {
+    // A relative folder is made (as `-o out/sweep.csv`); a missing absolute one is more likely a
+    // typo or a disk that is not mounted, and writing there could fill the wrong file system.
+    if (folder.is_absolute()) {
+      throw std::invalid_argument(option + " " + path + ": the folder " + folder.string() +
+                                  " does not exist (create it first)");
+    }
     fs::create_directories(folder, ec);
     if (ec) {
       throw std::invalid_argument(option + " " + path + ": cannot create the folder " +

@@ -18,8 +18,9 @@ Model ModelFromArgs(const std::string& law, const std::vector<std::string>& sets
 // Applies one NAME=VALUE setting to a model (option names the flag in messages); throws as above.
 void ApplySetting(const std::string& setting, Model* model, const std::string& option = "--set");
 
-// Checks an output path before any work starts: creates its folder when missing, refuses a
-// folder, a folder that cannot be written and an empty path (std::invalid_argument).
+// Checks an output path before any work starts: creates its folder when missing and relative
+// (out/sweep.csv), refuses a missing absolute folder, a folder given as the file, a folder that
+// cannot be written and an empty path (std::invalid_argument).
 void PrepareOutput(const std::string& path, const std::string& option = "-o");
 
 // Writes a file through a temporary in the same folder (".~NAME.PID"), flushed to disk and

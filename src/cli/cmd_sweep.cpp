@@ -2,6 +2,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -24,13 +25,14 @@ struct SweepArgs {
   std::string direction = "up", start = "continue";
   int settle = 100, measure = 48, spr = 128;
   double ramp = 0;  // rpm/s; 0 = stepped
+  std::string profile;  // CSV time_s,speed_rpm: a tabulated continuous sweep
   double bin = 10;
   std::vector<double> orbits;
   double rtol = 1e-9;
   bool numeric_only = false;
+  bool step_given = false;  // --step on the command line (contradicts --ramp)
   int threads = 2;
   std::string out;
-  bool step_given = false;  // --step on the command line (contradicts --ramp)
 };
 
 struct Job {
@@ -45,6 +47,46 @@ std::vector<double> Speeds(double from, double to, double step) {
   const int n = static_cast<int>(std::floor(std::abs(to - from) / step + 1e-9));
   for (int i = 0; i <= n; ++i) v.push_back(from + (to >= from ? 1 : -1) * step * i);
   return v;
+}
+
+// Reads a tabulated speed profile: a header naming time_s and speed_rpm, then numbers.
+SpeedProfile ReadProfile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the speed profile");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) head.push_back(c);
+  }
+  int it = -1, ir = -1;
+  for (size_t i = 0; i < head.size(); ++i) {
+    if (head[i] == "time_s") it = static_cast<int>(i);
+    if (head[i] == "speed_rpm") ir = static_cast<int>(i);
+  }
+  if (it < 0 || ir < 0) throw std::runtime_error(path + ":1: header must name time_s and speed_rpm");
+  std::vector<double> t, rpm;
+  for (int lineno = 2; std::getline(in, line); ++lineno) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    try {
+      size_t used = 0;
+      const double tv = std::stod(cells.at(it), &used);
+      const double rv = std::stod(cells.at(ir));
+      t.push_back(tv);
+      rpm.push_back(rv);
+    } catch (const std::exception&) {
+      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a number in time_s or speed_rpm");
+    }
+  }
+  try {
+    return SpeedProfile::Table(t, rpm);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
 }
 
 SweepOptions MakeOptions(const SweepArgs& a) {
@@ -71,13 +113,37 @@ void RunJob(const SweepArgs& a, Job* job) {
 }
 
 void RunJobIn(const SweepArgs& a, Job* job) {
-  const SweepOptions o = MakeOptions(a);
+  SweepOptions o = MakeOptions(a);
+  // Progress on stderr for anything longer than a few seconds.
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = std::make_shared<double>(0.0);
+  o.progress = [t0, last, tag = job->tag](int done, int total) {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (s > 3 && s - *last > 2) {
+      *last = s;
+      std::cerr << "rubid sweep: " << (tag.empty() ? "" : tag + ": ") << done << "/" << total
+                << " speeds, " << static_cast<int>(s) << " s\n";
+    }
+  };
   const StartState start = a.start == "linear" ? StartState::kLinear : StartState::kRest;
   const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
   std::vector<std::string> dirs;
   if (a.direction == "both" || a.direction == "up") dirs.push_back("up");
   if (a.direction == "both" || a.direction == "down") dirs.push_back("down");
   Phase phase;
+  if (!a.profile.empty()) {  // one continuous sweep along the table, in its own direction
+    const SpeedProfile prof = ReadProfile(a.profile);
+    std::vector<SweepPoint> pts;
+    const double t_end = prof.end_time() - prof.start_time();
+    const auto st = ContinuousSweep(job->model, prof, t_end, start, a.settle, o, &pts);
+    if (!st.ok) {
+      job->error = st.message;
+      return;
+    }
+    const bool up = prof.Omega(prof.end_time()) >= prof.Omega(prof.start_time());
+    job->legs.emplace_back(up ? "up" : "down", std::move(pts));
+    return;
+  }
   for (size_t i = 0; i < dirs.size(); ++i) {
     const bool up = dirs[i] == "up";
     std::vector<SweepPoint> pts;
@@ -209,10 +275,21 @@ void CheckArgs(const SweepArgs& a) {
   if (a.spr < 8 || a.spr > 4096)
     refuse("--samples-per-rev " + std::to_string(a.spr) + ": must be in [8, 4096]");
   if (a.threads < 1) refuse("--threads " + std::to_string(a.threads) + ": must be >= 1");
-  const double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
+  double lo = std::min(a.from, a.to), hi = std::max(a.from, a.to);
   const int legs = a.direction == "both" ? 2 : 1;
   double revs = 0;  // simulated revolutions per sweep, to refuse a run of days
-  if (a.ramp != 0) {
+  if (!a.profile.empty()) {
+    if (a.ramp != 0) refuse("--profile and --ramp: the profile gives the speed");
+    if (a.step_given) refuse("--profile and --step: a profile sweep is continuous, not stepped");
+    if (!(std::isfinite(a.bin) && a.bin > 0)) refuse("--bin-rpm " + Num(a.bin) + ": must be > 0 rpm");
+    const SpeedProfile prof = ReadProfile(a.profile);  // its errors now, not after settling
+    revs = a.settle + (prof.Theta(prof.end_time()) - prof.Theta(prof.start_time())) / (2 * kPi);
+    lo = hi = RadPerSecToRpm(prof.Omega(prof.start_time()));
+    for (double t : prof.knots()) {
+      lo = std::min(lo, RadPerSecToRpm(prof.Omega(t)));
+      hi = std::max(hi, RadPerSecToRpm(prof.Omega(t)));
+    }
+  } else if (a.ramp != 0) {
     if (!(std::isfinite(a.ramp) && a.ramp > 0))
       refuse("--ramp " + Num(a.ramp) + ": must be a rate > 0 rpm/s (--direction gives the sign)");
     if (a.step_given) refuse("--ramp and --step: a sweep is either continuous or stepped");
@@ -268,6 +345,9 @@ void RegisterSweep(CLI::App& app) {
   cmd->add_option("--measure-revs", a->measure, "Measured revolutions at each speed")->capture_default_str();
   cmd->add_option("--samples-per-rev", a->spr, "Shaft-synchronous samples per revolution")->capture_default_str();
   cmd->add_option("--ramp", a->ramp, "Continuous sweep at this rate, rpm/s (instead of steps)");
+  cmd->add_option("--profile", a->profile,
+                  "Continuous sweep along a tabulated speed profile: CSV with time_s,speed_rpm")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--bin-rpm", a->bin, "Speed bin of a continuous sweep, rpm")->capture_default_str();
   cmd->add_option("--orbits", a->orbits, "Also write orbits (AC part) at these speeds, rpm, to OUT.orbits.csv")
       ->delimiter(',');

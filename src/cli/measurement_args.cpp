@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
+#include "cli_common.h"
+#include "rubid/measurements/store.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -77,6 +80,36 @@ bool ApplyRigSettings(const std::vector<std::string>& sets, ImportOptions* o, st
   return true;
 }
 
+bool CheckStoreOutput(const std::string& out, bool append, const std::string& sweep_name,
+                      const std::string& input, std::string* why) {
+  try {
+    PrepareOutput(out);
+  } catch (const std::invalid_argument& e) {
+    *why = e.what();
+    return false;
+  }
+  std::error_code ec;
+  if (!input.empty() && std::filesystem::exists(out, ec) &&
+      std::filesystem::equivalent(input, out, ec)) {
+    *why = "-o " + out + " is the input record itself; give another output file";
+    return false;
+  }
+  if (!append || !std::filesystem::exists(out, ec)) return true;
+  std::vector<Sweep> existing;
+  if (!ReadStore(out, false, &existing, why)) {
+    *why = "--append: " + *why;
+    return false;
+  }
+  for (const Sweep& s : existing) {
+    if (s.info.name == sweep_name) {
+      *why = "--append: a sweep named '" + sweep_name + "' exists in " + out +
+             " (give another with --name)";
+      return false;
+    }
+  }
+  return true;
+}
+
 std::string DescribeSweep(const Sweep& sw, bool verbose) {
   const SweepInfo& in = sw.info;
   std::ostringstream s;
@@ -116,12 +149,24 @@ std::string DescribeSweep(const Sweep& sw, bool verbose) {
     << (sw.raw_samples > 0 ? std::to_string(sw.raw_samples) + " samples" : std::string("none"))
     << "\n";
   if (!in.synthesis.empty()) {
-    s << "  synthesised with:";
+    // name=value pairs, wrapped; the command that made it on a line of its own.
+    std::string line = "  synthesised with:", command;
     for (const NamedValue& nv : in.synthesis) {
-      s << " " << nv.name << "=";
-      std::visit([&](const auto& v) { s << v; }, nv.value);
+      std::ostringstream v;
+      std::visit([&](const auto& x) { v << x; }, nv.value);
+      if (nv.name == "command") {
+        command = v.str();
+        continue;
+      }
+      const std::string item = " " + nv.name + "=" + v.str();
+      if (line.size() + item.size() > 100) {
+        s << line << "\n";
+        line = "   ";
+      }
+      line += item;
     }
-    s << "\n";
+    s << line << "\n";
+    if (!command.empty()) s << "  made by: " << command << "\n";
   }
   const std::size_t shown = std::min<std::size_t>(in.findings.size(), 12);
   for (std::size_t i = 0; i < shown; ++i) s << "  - " << in.findings[i] << "\n";

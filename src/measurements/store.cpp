@@ -11,6 +11,7 @@
 #include <random>
 
 #include "hdf5_io.h"
+#include "isolate.h"
 
 namespace rubid {
 namespace fs = std::filesystem;
@@ -320,7 +321,40 @@ bool Guard(const std::string& path, std::string* error, F&& body) {
   }
 }
 
+// Guard, with the body probed in a child process first (see StoreReadOptions).
+template <typename F>
+bool IsolatedGuard(const std::string& path, const StoreReadOptions& o, std::string* error,
+                   F&& body) {
+  std::string why;
+  if (!o.IsValid(&why)) {
+    *error = path + ": " + why;
+    return false;
+  }
+  if (o.isolate) {
+    std::error_code ec;
+    const auto bytes = fs::file_size(path, ec);
+    const double limit = o.timeout_s > 0 ? o.timeout_s : 10.0 + (ec ? 0.0 : bytes / 1e7);
+    const auto probe = [&] {
+      h5::Silence();
+      body();
+    };
+    if (!ProbeInChild(probe, limit, &why)) {
+      *error = path + ": " + why;
+      return false;
+    }
+  }
+  return Guard(path, error, body);
+}
+
 }  // namespace
+
+bool StoreReadOptions::IsValid(std::string* why) const {
+  if (!(timeout_s >= 0.0)) {
+    *why = "read timeout must be >= 0 s";
+    return false;
+  }
+  return true;
+}
 
 bool StoreOptions::IsValid(std::string* why) const {
   if (deflate_level < 0 || deflate_level > 9) {
@@ -342,8 +376,8 @@ bool IsValidSweepName(const std::string& name, std::string* why) {
   return true;
 }
 
-bool CheckStore(const std::string& path, std::string* error) {
-  return Guard(path, error, [&] { OpenStore(path); });
+bool CheckStore(const std::string& path, std::string* error, const StoreReadOptions& o) {
+  return IsolatedGuard(path, o, error, [&] { OpenStore(path); });
 }
 
 bool WriteStore(const std::string& path, const std::vector<Sweep>& sweeps,
@@ -374,6 +408,12 @@ bool AppendSweep(const std::string& path, const Sweep& sweep, const StoreOptions
                  std::string* error) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return WriteStore(path, {sweep}, options, error);
+  {
+    // The whole existing file read first (in a child process): HDF5 must not meet a damaged
+    // part of it for the first time while the copy is being modified.
+    std::vector<Sweep> existing;
+    if (!ReadStore(path, false, &existing, error)) return false;
+  }
   return Guard(path, error, [&] {
     std::string why;
     if (!options.IsValid(&why)) throw H5Failure(why);
@@ -399,8 +439,8 @@ bool AppendSweep(const std::string& path, const Sweep& sweep, const StoreOptions
 }
 
 bool ReadStore(const std::string& path, bool with_raw, std::vector<Sweep>* sweeps,
-               std::string* error) {
-  return Guard(path, error, [&] {
+               std::string* error, const StoreReadOptions& o) {
+  return IsolatedGuard(path, o, error, [&] {
     sweeps->clear();
     Handle f = OpenStore(path);
     Handle g = h5::OpenGroup(f.get(), "sweeps");
@@ -410,8 +450,8 @@ bool ReadStore(const std::string& path, bool with_raw, std::vector<Sweep>* sweep
 }
 
 bool ReadRaw(const std::string& path, const std::string& sweep_name, RawRecord* raw,
-             std::string* error) {
-  return Guard(path, error, [&] {
+             std::string* error, const StoreReadOptions& o) {
+  return IsolatedGuard(path, o, error, [&] {
     Handle f = OpenStore(path);
     Handle g = h5::OpenGroup(f.get(), "sweeps");
     if (!h5::Exists(g.get(), sweep_name)) throw H5Failure("no sweep named '" + sweep_name + "'");
