@@ -22,3 +22,5 @@ foreach(src ${RUBID_TESTS})
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
 endforeach()
+# The fuzz targets' corpus replay also drives the CLI's --set path.
+target_sources(fuzz_corpus_test PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cli_common.cpp)

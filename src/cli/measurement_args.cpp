@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
+#include "cli_common.h"
+#include "rubid/measurements/store.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -73,6 +76,36 @@ bool ApplyRigSettings(const std::vector<std::string>& sets, ImportOptions* o, st
     double v = 0.0;
     if (!ParseParameterValue(name, s.substr(eq + 1), o->rig_k_N_per_m, &v, why)) return false;
     (name == "m" ? o->rig_m_kg : name == "c" ? o->rig_c_kg_per_s : o->rig_k_N_per_m) = v;
+  }
+  return true;
+}
+
+bool CheckStoreOutput(const std::string& out, bool append, const std::string& sweep_name,
+                      const std::string& input, std::string* why) {
+  try {
+    PrepareOutput(out);
+  } catch (const std::invalid_argument& e) {
+    *why = e.what();
+    return false;
+  }
+  std::error_code ec;
+  if (!input.empty() && std::filesystem::exists(out, ec) &&
+      std::filesystem::equivalent(input, out, ec)) {
+    *why = "-o " + out + " is the input record itself; give another output file";
+    return false;
+  }
+  if (!append || !std::filesystem::exists(out, ec)) return true;
+  std::vector<Sweep> existing;
+  if (!ReadStore(out, false, &existing, why)) {
+    *why = "--append: " + *why;
+    return false;
+  }
+  for (const Sweep& s : existing) {
+    if (s.info.name == sweep_name) {
+      *why = "--append: a sweep named '" + sweep_name + "' exists in " + out +
+             " (give another with --name)";
+      return false;
+    }
   }
   return true;
 }

@@ -23,27 +23,39 @@ struct StoreOptions {
   bool IsValid(std::string* why) const;
 };
 
+// How stores are read. The HDF5 library (1.10) can crash or loop forever on some damaged files,
+// inside calls that cannot return an error; so by default each read runs first in a child
+// process, and a read the child could not finish is an error ("the HDF5 library crashed reading
+// it", "did not finish within N s") instead of a crash or a hang of the program. A read that
+// the child finished is repeated here (on a file of 100 MB, ~0.1 s more).
+struct StoreReadOptions {
+  bool isolate = true;     // probe each read in a child process first
+  double timeout_s = 0.0;  // the child's time limit, s; 0: 10 s + 1 s per 10 MB of file
+  bool IsValid(std::string* why) const;
+};
+
 // Checks that the file is a rubid measurement store this version reads. The error says which
 // case it is: missing, empty, not HDF5, truncated or damaged, another format, another version.
-bool CheckStore(const std::string& path, std::string* error);
+bool CheckStore(const std::string& path, std::string* error,
+                const StoreReadOptions& read_options = {});
 
 // Writes the sweeps as a new file (replacing any file at path). Names must be unique.
 bool WriteStore(const std::string& path, const std::vector<Sweep>& sweeps,
                 const StoreOptions& options, std::string* error);
 
 // Adds a sweep to an existing store (or creates one), rewriting the file atomically.
-// Fails if a sweep of that name exists.
+// Fails if a sweep of that name exists. The existing file is probed as by ReadStore.
 bool AppendSweep(const std::string& path, const Sweep& sweep, const StoreOptions& options,
                  std::string* error);
 
 // Reads every sweep (in the order written): metadata, reduced table and revolutions, and the raw
 // channels when with_raw is set.
 bool ReadStore(const std::string& path, bool with_raw, std::vector<Sweep>* sweeps,
-               std::string* error);
+               std::string* error, const StoreReadOptions& read_options = {});
 
 // Reads the raw channels of one sweep. Fails if the sweep has none (e.g. a simulated sweep).
 bool ReadRaw(const std::string& path, const std::string& sweep_name, RawRecord* raw,
-             std::string* error);
+             std::string* error, const StoreReadOptions& read_options = {});
 
 // Whether a sweep name can be an HDF5 group name here: not empty, no '/', not "." or "..".
 bool IsValidSweepName(const std::string& name, std::string* why);
