@@ -10,7 +10,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int Run(const std::string& args, std::string* out) {
+int RunRubid(const std::string& args, std::string* out) {
   const std::string cmd = "cd " + std::string(RUBID_SOURCE_DIR) + " && " + RUBID_CLI + " " +
                           args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
@@ -24,13 +24,13 @@ TEST(DefaultFit, RecoversTheBundledTruthAndPassesTheGate) {
   const fs::path dir = fs::temp_directory_path() / "rubid_default_fit_test";
   fs::remove_all(dir);
   std::string out;
-  ASSERT_EQ(Run("fit --quiet --out " + dir.string(), &out), 0) << out;
+  ASSERT_EQ(RunRubid("fit --quiet --out " + dir.string(), &out), 0) << out;
   EXPECT_TRUE(fs::exists(dir / "result.json"));
   EXPECT_TRUE(fs::exists(dir / "fit.h5"));
   EXPECT_TRUE(fs::exists(dir / "report.html"));
   EXPECT_NE(out.find("report: "), std::string::npos) << out;
   std::string check;
-  EXPECT_EQ(Run("check " + (dir / "result.json").string() + " --thresholds fits/quality.toml",
+  EXPECT_EQ(RunRubid("check " + (dir / "result.json").string() + " --thresholds fits/quality.toml",
                 &check), 0) << check;
 }
 
