@@ -91,6 +91,7 @@ TEST(SimulateFailure, StepBudgetStops) {
 TEST(SimulateFailure, MessageNamesTheLawsOwnParameters) {
   IntegratorOptions opt;
   opt.max_steps_per_rev = 10;
+  opt.closed_form = false;  // the closed form takes 8 steps a revolution: under this budget
   const std::vector<std::pair<ContactLaw, std::string>> laws = {
       {ContactLaw::kPiecewiseLinear, "Kc = 7e+07 N/m"},
       {ContactLaw::kRebound, "nu = 0.1"},
