@@ -44,6 +44,7 @@ std::unique_ptr<Setup> MakeSetup(ContactLaw law, const std::vector<std::string>&
   s->config.laws = {law};
   s->config.forward = tight;
   s->config.parameters["db"].value = truth.db;
+  s->config.irregular_scatter = 0.0;  // every row's derivative, to compare them all
   std::string why;
   EXPECT_TRUE(FreeParameters(s->config, law, {s->sweep}, &s->free, &why)) << why;
   EXPECT_TRUE(MakeSweepTarget(s->config, law, s->sweep, &s->target, &why)) << why;

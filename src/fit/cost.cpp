@@ -155,6 +155,38 @@ ceres::NumericDiffOptions NumericOptions() {
   return o;
 }
 
+// Ceres' central differences, with the irregular bins' rows zeroed as in the Jet path.
+class NumericSweepCost final : public ceres::CostFunction {
+ public:
+  NumericSweepCost(const SweepTarget* target, const std::vector<FreeParameter>* free,
+                   const ForwardOptions& forward, EvaluationCounters* counters, StartLog* log)
+      : target_(target),
+        inner_(new ResidualFunctor{target, free, forward, counters, log}, ceres::TAKE_OWNERSHIP,
+               NumericOptions()) {
+    inner_.AddParameterBlock(static_cast<int>(free->size()));
+    inner_.SetNumResiduals(target->num_residuals());
+    set_num_residuals(target->num_residuals());
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(free->size()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (!inner_.Evaluate(parameters, residuals, jacobians)) return false;
+    if (jacobians && jacobians[0]) {
+      const size_t nf = target_->features.size(), p = parameter_block_sizes()[0];
+      for (size_t k = 0; k < static_cast<size_t>(num_residuals()); ++k) {
+        if (target_->irregular[k / nf]) {
+          std::fill(jacobians[0] + k * p, jacobians[0] + (k + 1) * p, 0.0);
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  const SweepTarget* target_;
+  ceres::DynamicNumericDiffCostFunction<ResidualFunctor, ceres::CENTRAL> inner_;
+};
+
 }  // namespace
 
 bool ComputeNoiseBias(SweepTarget* target, const std::vector<FreeParameter>& free,
@@ -225,12 +257,7 @@ ceres::CostFunction* NewSweepCost(const SweepTarget* target, const std::vector<F
   if (derivatives == Derivatives::kAutomatic) {
     return new SweepCost(target, free, forward, counters, log);
   }
-  auto* cost = new ceres::DynamicNumericDiffCostFunction<ResidualFunctor, ceres::CENTRAL>(
-      new ResidualFunctor{target, free, forward, counters, log}, ceres::TAKE_OWNERSHIP,
-      NumericOptions());
-  cost->AddParameterBlock(static_cast<int>(free->size()));
-  cost->SetNumResiduals(target->num_residuals());
-  return cost;
+  return new NumericSweepCost(target, free, forward, counters, log);
 }
 
 }  // namespace rubid

@@ -49,7 +49,8 @@ bool EvaluateSweepJets(const SweepTarget& target, const std::vector<FreeParamete
       return false;
     }
     residuals[k] = r[k].a;
-    for (int i = 0; i < p; ++i) jacobian[k * p + i] = r[k].v[i];
+    const bool use = !target.irregular[k / target.features.size()];
+    for (int i = 0; i < p; ++i) jacobian[k * p + i] = use ? r[k].v[i] : 0.0;
   }
   return true;
 }

@@ -453,6 +453,7 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
       SweepFit sf;
       sf.name = t.sweep->name;
       sf.heldout = is_held;
+      sf.irregular_bins = t.irregular_bins();
       std::string w;
       ForwardResult fr;
       sf.ok = EvaluateSweep(t, lp.free, xb.data(), fwd, &sf.residuals, &fr, &w);

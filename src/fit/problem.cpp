@@ -138,16 +138,21 @@ bool FreeParameters(const FitConfig& config, ContactLaw law, const std::vector<F
   return true;
 }
 
+int SweepTarget::irregular_bins() const {
+  return static_cast<int>(std::count(irregular.begin(), irregular.end(), true));
+}
+
 bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sweep,
                      SweepTarget* t, std::string* why) {
   *t = SweepTarget{};
   t->sweep = &sweep;
   t->base = BaseModel(config, law, sweep);
   // The fixed values must make a valid model; free ones are the solver's business.
-  Model check = t->base;
-  Model def_copy;
+  Model check = t->base, defaults;
   for (const std::string& name : config.free) {
-    if (LawUsesParameter(config, law, name)) *FindParameter(check, name) = *FindParameter(def_copy, name);
+    if (LawUsesParameter(config, law, name)) {
+      *FindParameter(check, name) = *FindParameter(defaults, name);
+    }
   }
   std::string w;
   if (!check.IsValid(&w)) {
@@ -171,7 +176,14 @@ bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sw
     settings.push_back(&f);
   }
   const int spr = sweep.samples_per_rev;
+  t->irregular.assign(sweep.bins.size(), false);
   for (size_t b = 0; b < sweep.bins.size(); ++b) {
+    if (config.irregular_scatter > 0 && b < sweep.scatter.size() && sweep.scatter[b].revs >= 3 &&
+        sweep.noise_m > 0) {
+      const double calm = std::sqrt(2.0) * sweep.noise_m;
+      t->irregular[b] = std::max(sweep.scatter[b].pp_x, sweep.scatter[b].pp_y) >
+                        config.irregular_scatter * calm;
+    }
     const Features& m = sweep.measured[b];
     const int nrevs = static_cast<int>(sweep.bins[b].size());
     const int dft_revs = nrevs >= 6 ? nrevs / 6 * 6 : nrevs;

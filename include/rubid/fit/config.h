@@ -84,6 +84,10 @@ struct FitConfig {
   int orbit_revs = 2;                   // fitted orbits kept per bin in fit.h5
   bool noise_bias = true;               // add the probe noise's mean effect to model features
   int noise_bias_draws = 16;            // noise draws averaged for it
+  // A bin whose measured pk-pk scatters from revolution to revolution by more than this times
+  // what the probe noise explains (sqrt(2) x noise) is irregular (rubbing that never settles):
+  // its residuals count, its derivatives (erratic there) do not. 0 = off. Needs raw channels.
+  double irregular_scatter = 3.0;
 
   // Settings checked without data: each contradiction with its own message.
   bool IsValid(std::string* why) const;

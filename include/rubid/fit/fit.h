@@ -53,6 +53,7 @@ struct SweepFit {
   double rms = 0.0;                // sqrt(mean of residual^2)
   std::vector<double> feature_rms; // per feature, in user units (um, deg): unweighted misfit
   int derivatives_dropped_bins = 0; // bins whose derivatives the chaos guard dropped at the best
+  int irregular_bins = 0;           // bins whose measured motion is irregular (no derivatives)
 };
 
 struct FitTiming {

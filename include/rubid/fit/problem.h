@@ -87,6 +87,10 @@ struct SweepTarget {
   std::vector<double> sigma;  // per residual, SI (m or deg)
   std::vector<double> scale;  // per residual, sqrt(weight) / sigma
   std::vector<double> bias;   // per residual, SI: added to the model's feature
+  // Per bin: the measured motion is irregular (its revolution scatter of pk-pk exceeds
+  // irregular_scatter x the noise's): the bin's residuals count, its derivatives do not.
+  std::vector<bool> irregular;
+  int irregular_bins() const;
   int num_residuals() const { return static_cast<int>(scale.size()); }
 };
 

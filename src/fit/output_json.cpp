@@ -1,12 +1,12 @@
 #include "rubid/fit/output.h"
 
-#include <hdf5.h>
-#include <unistd.h>
+#include "output_internal.h"
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "rubid/util/units.h"
 
@@ -14,52 +14,7 @@ namespace rubid {
 namespace {
 
 using json = nlohmann::ordered_json;
-
-// Every feature column, in the measurement store's order, with its conversion to user units.
-struct Column {
-  const char* name;
-  double Features::*member;  // nullptr: speed_rpm / n_revs / period
-  double scale;
-};
-const std::vector<Column>& Columns() {
-  static const std::vector<Column> c = {
-      {"speed_rpm", nullptr, 1},
-      {"n_revs", nullptr, 1},
-      {"pp_x_um", &Features::pp_x, 1e6},
-      {"pp_y_um", &Features::pp_y, 1e6},
-      {"mean_x_um", &Features::mean_x, 1e6},
-      {"mean_y_um", &Features::mean_y, 1e6},
-      {"amp_1x_x_um", &Features::amp_1x_x, 1e6},
-      {"phase_1x_x_deg", &Features::phase_1x_x, 1},
-      {"amp_1x_y_um", &Features::amp_1x_y, 1e6},
-      {"phase_1x_y_deg", &Features::phase_1x_y, 1},
-      {"amp_2x_x_um", &Features::amp_2x_x, 1e6},
-      {"amp_2x_y_um", &Features::amp_2x_y, 1e6},
-      {"amp_3x_x_um", &Features::amp_3x_x, 1e6},
-      {"amp_3x_y_um", &Features::amp_3x_y, 1e6},
-      {"amp_half_x_um", &Features::amp_half_x, 1e6},
-      {"amp_half_y_um", &Features::amp_half_y, 1e6},
-      {"amp_third_x_um", &Features::amp_third_x, 1e6},
-      {"amp_third_y_um", &Features::amp_third_y, 1e6},
-      {"period", nullptr, 1},
-  };
-  return c;
-}
-
-double ColumnValue(const Features& f, const Column& c) {
-  if (c.member) return f.*(c.member) * c.scale;
-  if (std::string(c.name) == "speed_rpm") return f.speed_rpm;
-  if (std::string(c.name) == "n_revs") return f.n_revs;
-  return f.period;
-}
-
-// Column values along a sweep; phases unwrapped so that the curve does not jump at 360 deg.
-std::vector<double> ColumnValues(const std::vector<Features>& bins, const Column& c) {
-  std::vector<double> v;
-  for (const Features& f : bins) v.push_back(ColumnValue(f, c));
-  if (std::string(c.name).find("phase") == 0) UnwrapPhaseDeg(&v);
-  return v;
-}
+using namespace output_internal;
 
 json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
@@ -136,6 +91,7 @@ json SettingsObject(const FitConfig& c) {
   s["derivatives"] = std::string(DerivativesName(c.derivatives));
   s["noise_bias"] = c.noise_bias;
   s["noise_bias_draws"] = c.noise_bias_draws;
+  s["irregular_scatter"] = c.irregular_scatter;
   s["orbit_revs"] = c.orbit_revs;
   const IntegratorOptions& io = c.forward.integrator;
   s["simulation"] = {{"start_state", c.forward.start == StartState::kLinear ? "linear" : "rest"},
@@ -274,6 +230,7 @@ json ModelJson(const FitRun& run, const LawFit& f) {
     }
     s["feature_rms"] = frms;
     s["derivatives_dropped_bins"] = sf.derivatives_dropped_bins;
+    s["irregular_bins"] = sf.irregular_bins;
     sweeps.push_back(s);
   }
   m["curves"] = curves;
@@ -318,37 +275,6 @@ json SweepJson(const FitSweep& s, bool heldout) {
   return j;
 }
 
-// Writes through a temporary file in the same folder, renamed on success.
-bool AtomicWriteFile(const std::string& path, const std::string& text, std::string* error) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() /
-                       (".~" + target.filename().string() + "." + std::to_string(getpid()));
-  {
-    std::ofstream os(tmp, std::ios::binary);
-    if (!os) {
-      *error = "cannot write " + tmp.string();
-      return false;
-    }
-    os << text;
-    os.flush();
-    if (!os) {
-      os.close();
-      fs::remove(tmp);
-      *error = "writing " + path + " failed";
-      return false;
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp);
-    *error = "cannot rename " + tmp.string() + " to " + path + ": " + ec.message();
-    return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 std::string SettingsJson(const FitConfig& config) { return SettingsObject(config).dump(2); }
@@ -389,181 +315,41 @@ bool WriteResultJson(const std::string& path, const FitRun& run, std::string* er
   return AtomicWriteFile(path, ResultJson(run) + "\n", error);
 }
 
-// ---- fit.h5 ------------------------------------------------------------------------------
+namespace output_internal {
 
-namespace {
-
-struct H5Error : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-hid_t Check(hid_t id, const std::string& what) {
-  if (id < 0) throw H5Error(what);
-  return id;
+std::string TemporaryPath(const std::string& path) {
+  const std::filesystem::path target(path);
+  return (target.parent_path() /
+          (".~" + target.filename().string() + "." + std::to_string(getpid()))).string();
 }
 
-// Closes an HDF5 object of any kind when it goes out of scope.
-struct Closer {
-  hid_t id;
-  ~Closer() {
-    if (id < 0) return;
-    switch (H5Iget_type(id)) {
-      case H5I_FILE: H5Fclose(id); break;
-      case H5I_GROUP: H5Gclose(id); break;
-      case H5I_DATASET: H5Dclose(id); break;
-      case H5I_DATASPACE: H5Sclose(id); break;
-      case H5I_DATATYPE: H5Tclose(id); break;
-      case H5I_ATTR: H5Aclose(id); break;
-      default: break;
-    }
-  }
-};
-
-hid_t Group(hid_t parent, const std::string& name) {
-  return Check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-               "create group " + name);
-}
-
-void Attr(hid_t obj, const std::string& name, double v) {
-  Closer space{Check(H5Screate(H5S_SCALAR), "dataspace")};
-  Closer a{Check(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT, H5P_DEFAULT),
-                 "attribute " + name)};
-  Check(H5Awrite(a.id, H5T_NATIVE_DOUBLE, &v), "write attribute " + name);
-}
-
-void Attr(hid_t obj, const std::string& name, const std::string& v) {
-  Closer type{Check(H5Tcopy(H5T_C_S1), "string type")};
-  H5Tset_size(type.id, std::max<size_t>(1, v.size()));
-  H5Tset_cset(type.id, H5T_CSET_UTF8);
-  Closer space{Check(H5Screate(H5S_SCALAR), "dataspace")};
-  Closer a{Check(H5Acreate2(obj, name.c_str(), type.id, space.id, H5P_DEFAULT, H5P_DEFAULT),
-                 "attribute " + name)};
-  const std::string s = v.empty() ? std::string(1, '\0') : v;
-  Check(H5Awrite(a.id, type.id, s.data()), "write attribute " + name);
-}
-
-// A 1-D (cols = 0) or 2-D (rows x cols) dataset of doubles.
-void Dataset(hid_t parent, const std::string& name, const std::vector<double>& v, size_t cols = 0) {
-  hsize_t dims[2] = {cols ? v.size() / cols : v.size(), cols};
-  Closer space{Check(H5Screate_simple(cols ? 2 : 1, dims, nullptr), "dataspace " + name)};
-  Closer d{Check(H5Dcreate2(parent, name.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT,
-                            H5P_DEFAULT, H5P_DEFAULT),
-                 "dataset " + name)};
-  if (!v.empty()) Check(H5Dwrite(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + name);
-}
-
-void WriteCurves(hid_t g, const std::vector<Features>& bins) {
-  for (const Column& c : Columns()) Dataset(g, c.name, ColumnValues(bins, c));
-}
-
-// Orbits of every bin, each padded with NaN to the longest (bins x samples), in um.
-void WriteOrbits(hid_t g, const std::vector<SynchronousRecord>& orbits, const std::string& prefix) {
-  size_t cols = 0;
-  for (const auto& o : orbits) cols = std::max(cols, o.x.size());
-  if (cols == 0) return;
-  std::vector<double> x, y, rpm;
-  for (const auto& o : orbits) {
-    for (size_t i = 0; i < cols; ++i) {
-      x.push_back(i < o.x.size() ? o.x[i] * 1e6 : NAN);
-      y.push_back(i < o.y.size() ? o.y[i] * 1e6 : NAN);
-    }
-    double r = 0.0;
-    for (double v : o.rpm) r += v / std::max<size_t>(1, o.rpm.size());
-    rpm.push_back(r);
-  }
-  Dataset(g, prefix + "x_um", x, cols);
-  Dataset(g, prefix + "y_um", y, cols);
-  Dataset(g, prefix + "speed_rpm", rpm);
-}
-
-}  // namespace
-
-bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) {
+bool AtomicWriteFile(const std::string& path, const std::string& text, std::string* error) {
   namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() /
-                       (".~" + target.filename().string() + "." + std::to_string(getpid()));
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  try {
-    {
-      Closer f{Check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                     "create " + tmp.string())};
-      Attr(f.id, "format", std::string("rubid-fit"));
-      Attr(f.id, "format_version", 1.0);
-      Attr(f.id, "rubid_version", std::string(RUBID_VERSION));
-      Attr(f.id, "config", run.config.source);
-      Closer sweeps{Group(f.id, "sweeps")};
-      for (const auto* list : {&run.fitted, &run.heldout}) {
-        for (const FitSweep& s : *list) {
-          Closer g{Group(sweeps.id, s.name)};
-          Attr(g.id, "file", s.file);
-          Attr(g.id, "direction", std::string(DirectionName(s)));
-          Attr(g.id, "clearance_m", s.clearance_m);
-          Attr(g.id, "synthetic", s.synthetic ? 1.0 : 0.0);
-          Attr(g.id, "heldout", list == &run.heldout ? 1.0 : 0.0);
-          Attr(g.id, "noise_m", s.noise_m);
-          Closer m{Group(g.id, "measured")};
-          WriteCurves(m.id, s.measured);
-          if (!s.measured_orbits.empty()) {
-            std::vector<double> bins(s.orbit_bins.begin(), s.orbit_bins.end());
-            Dataset(m.id, "orbit_bin", bins);
-            WriteOrbits(m.id, s.measured_orbits, "orbit_");
-          }
-          Closer fg{Group(g.id, "fitted")};
-          for (const LawFit& law : run.laws) {
-            for (const SweepFit& sf : law.sweeps) {
-              if (sf.name != s.name || !sf.ok) continue;
-              Closer lg{Group(fg.id, std::string(LawName(law.law)))};
-              WriteCurves(lg.id, sf.fitted);
-              WriteOrbits(lg.id, sf.orbits, "orbit_");
-              Dataset(lg.id, "residual", sf.residuals,
-                      run.config.features.empty() ? 0 : run.config.features.size());
-            }
-          }
-        }
-      }
-      Closer models{Group(f.id, "models")};
-      for (const LawFit& law : run.laws) {
-        Closer g{Group(models.id, std::string(LawName(law.law)))};
-        Attr(g.id, "fitted", law.ok ? 1.0 : 0.0);
-        Attr(g.id, "cost", law.ok ? law.cost : NAN);
-        Attr(g.id, "rms", law.ok ? law.rms : NAN);
-        Attr(g.id, "n_residuals", law.n_residuals);
-        Attr(g.id, "n_parameters", law.n_parameters);
-        std::string names;
-        std::vector<double> value, se, lo, hi;
-        for (const ParameterEstimate& p : law.parameters) {
-          names += (names.empty() ? "" : ",") + p.name;
-          value.push_back(p.value);
-          se.push_back(p.std_error >= 0 ? p.std_error : NAN);
-          lo.push_back(p.std_error >= 0 ? p.ci_lower : NAN);
-          hi.push_back(p.std_error >= 0 ? p.ci_upper : NAN);
-        }
-        Attr(g.id, "parameter_names", names);
-        Dataset(g.id, "value", value);
-        Dataset(g.id, "stderr", se);
-        Dataset(g.id, "ci95_lower", lo);
-        Dataset(g.id, "ci95_upper", hi);
-        std::vector<double> corr;
-        for (const auto& row : law.correlation) corr.insert(corr.end(), row.begin(), row.end());
-        if (!corr.empty()) Dataset(g.id, "correlation", corr, law.correlation.size());
-        Dataset(g.id, "singular_values", law.singular_values);
-      }
-      if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) throw H5Error("flush " + tmp.string());
+  const std::string tmp = TemporaryPath(path);
+  {
+    std::ofstream os(tmp, std::ios::binary);
+    if (!os) {
+      *error = "cannot write " + tmp;
+      return false;
     }
-  } catch (const std::exception& e) {
-    fs::remove(tmp);
-    *error = path + ": " + e.what();
-    return false;
+    os << text;
+    os.flush();
+    if (!os) {
+      os.close();
+      fs::remove(tmp);
+      *error = "writing " + path + " failed";
+      return false;
+    }
   }
   std::error_code ec;
-  fs::rename(tmp, target, ec);
+  fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp);
-    *error = "cannot rename " + tmp.string() + " to " + path + ": " + ec.message();
+    *error = "cannot rename " + tmp + " to " + path + ": " + ec.message();
     return false;
   }
   return true;
 }
 
+}  // namespace output_internal
 }  // namespace rubid
