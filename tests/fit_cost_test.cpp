@@ -172,5 +172,46 @@ TEST(FitCost, ChaoticBinsDropTheirDerivatives) {
   EXPECT_GT(max_abs(J_exact), 1e3 * max_abs(J_guarded));
 }
 
+// The same chaotic stretch seen from the data: bins whose measured pk-pk scatters from
+// revolution to revolution far beyond the probe noise keep their residuals but no derivatives.
+TEST(FitCost, IrregularMeasuredBinsGiveNoDerivatives) {
+  Model truth;
+  truth.db = 10e-6;
+  test::SynthSpec spec;
+  spec.rpm0 = 1500;
+  spec.rpm1 = 1640;
+  spec.rate_rpm_per_s = 35;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "mu"});
+  config.parameters["db"].value = truth.db;
+  config.forward.sensitivity_limit = 0.0;  // the data's verdict alone
+  std::vector<FreeParameter> free;
+  SweepTarget target;
+  std::string why;
+  ASSERT_TRUE(FreeParameters(config, ContactLaw::kPiecewiseLinear, {sweep}, &free, &why)) << why;
+  ASSERT_TRUE(MakeSweepTarget(config, ContactLaw::kPiecewiseLinear, sweep, &target, &why)) << why;
+  const int irregular = target.irregular_bins();
+  EXPECT_GT(irregular, 0);
+  EXPECT_LT(irregular, static_cast<int>(sweep.bins.size()));
+  std::vector<double> x, r, J;
+  for (const FreeParameter& f : free) x.push_back(f.ToInternal(f.start));
+  int dropped;
+  ASSERT_TRUE(EvaluateSweepJacobian(target, free, x.data(), config.forward, Derivatives::kAutomatic,
+                                    &r, &J, &dropped, &why)) << why;
+  const size_t nf = target.features.size(), p = free.size();
+  for (size_t b = 0; b < sweep.bins.size(); ++b) {
+    double row = 0.0;
+    for (size_t i = 0; i < nf * p; ++i) row += std::abs(J[b * nf * p + i]);
+    if (target.irregular[b]) {
+      EXPECT_EQ(row, 0.0) << "bin " << b;
+      // sigma from the bin's own scatter, above sqrt(2) x noise
+      EXPECT_GT(std::max(target.sigma[b * nf], target.sigma[b * nf + 1]),
+                3.0 * std::sqrt(2.0) * sweep.noise_m) << "bin " << b;
+    } else {
+      EXPECT_GT(row, 0.0) << "bin " << b;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rubid
