@@ -242,8 +242,8 @@ json ModelJson(const FitRun& run, const LawFit& f) {
                  {"jacobian_evaluations", t.jacobian_evaluations},
                  {"failed_evaluations", t.failed_evaluations},
                  {"dropped_bins", t.dropped_bins},
-                 {"residual_cpu_s", t.residual_s},
-                 {"jacobian_cpu_s", t.jacobian_s}};
+                 {"residual_eval_s", t.residual_s},
+                 {"jacobian_eval_s", t.jacobian_s}};
   return m;
 }
 

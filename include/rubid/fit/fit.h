@@ -60,7 +60,7 @@ struct FitTiming {
   double wall_s = 0.0;
   long residual_evaluations = 0, jacobian_evaluations = 0, failed_evaluations = 0;
   long dropped_bins = 0;  // bins whose derivatives the chaos guard dropped, over all Jacobians
-  double residual_s = 0.0, jacobian_s = 0.0;  // CPU time in each kind (summed over threads)
+  double residual_s = 0.0, jacobian_s = 0.0;  // wall time inside each kind, summed over threads
 };
 
 struct LawFit {
