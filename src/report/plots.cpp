@@ -1,27 +1,19 @@
 #include "rubid/report/plots.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <map>
 #include <optional>
 #include <sstream>
 
+#include "gnuplot_run.h"
 #include "rubid/model/model.h"
 #include "rubid/rank/rank.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
-
-extern char** environ;
 
 namespace rubid {
 namespace fs = std::filesystem;
@@ -39,84 +31,7 @@ bool PlotOptions::IsValid(std::string* why) const {
   return true;
 }
 
-bool FindGnuplot(const std::string& program, std::string* path, std::string* error) {
-  const std::string hint =
-      "the report's figures are drawn by gnuplot; install it (Debian: apt-get install "
-      "gnuplot-nox) or name the program with --gnuplot PATH";
-  if (program.find('/') != std::string::npos) {
-    if (access(program.c_str(), X_OK) == 0 && fs::is_regular_file(program)) {
-      *path = program;
-      return true;
-    }
-    if (error) *error = "gnuplot program '" + program + "' does not exist or is not executable: " + hint;
-    return false;
-  }
-  const char* env = std::getenv("PATH");
-  std::stringstream dirs(env ? env : "/usr/bin:/bin");
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    const fs::path p = fs::path(dir.empty() ? "." : dir) / program;
-    std::error_code ec;
-    if (fs::is_regular_file(p, ec) && access(p.c_str(), X_OK) == 0) {
-      *path = p.string();
-      return true;
-    }
-  }
-  if (error) *error = "gnuplot ('" + program + "') not found on PATH: " + hint;
-  return false;
-}
-
 namespace {
-
-// A private temporary folder, removed with everything in it when it goes out of scope.
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "rubid-report-XXXXXX").string();
-    if (mkdtemp(tmpl.data())) path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    if (!path_.empty()) fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
-
-// Runs program with args, stdout and stderr into log; returns the exit status (-1: no start).
-int Run(const std::string& program, const std::vector<std::string>& args, const std::string& log,
-        std::string* error) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(program.c_str()));
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid;
-  const int rc = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    if (error) *error = "cannot start " + program + ": " + std::strerror(rc);
-    return -1;
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) {
-      if (error) *error = "waiting for " + program + ": " + std::strerror(errno);
-      return -1;
-    }
-  }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (error) *error = program + " was killed by signal " + std::to_string(WTERMSIG(status));
-  return -1;
-}
 
 // gnuplot single-quoted string: only ' needs escaping, as ''.
 std::string Q(const std::string& s) {
@@ -415,7 +330,11 @@ std::vector<OrbitSamples> OrbitSpeeds(const FitSummary& r) {
   auto add = [&](const OrbitSamples& o) {
     for (const auto& k : keys)
       if (SameOrbit(k, o)) return;
-    keys.push_back({o.sweep, o.bin, o.speed_rpm, {}, {}});
+    OrbitSamples key;  // which orbit, without its samples
+    key.sweep = o.sweep;
+    key.bin = o.bin;
+    key.speed_rpm = o.speed_rpm;
+    keys.push_back(key);
   };
   for (const SweepSummary& s : r.sweeps)
     for (const OrbitSamples& o : s.orbits) add(o);
@@ -454,7 +373,7 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
 
   std::string gnuplot;
   if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
-  TempDir tmp;
+  report_internal::TempDir tmp;
   if (tmp.path().empty()) {
     if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
     return false;
@@ -499,7 +418,7 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
   const std::string script_path = tmp.path() + "/report.gp", log = tmp.path() + "/gnuplot.log";
   if (!WriteFileAtomic(script_path, script, error)) return false;
   std::string run_error;
-  const int rc = Run(gnuplot, {script_path}, log, &run_error);
+  const int rc = report_internal::RunProgram(gnuplot, {script_path}, log, &run_error);
   std::string log_text;
   ReadWholeFile(log, &log_text, nullptr);
   if (rc != 0) {
