@@ -10,6 +10,7 @@ void RegisterSweep(CLI::App& app);
 void RegisterImport(CLI::App& app);
 void RegisterInfo(CLI::App& app);
 void RegisterSynth(CLI::App& app);
+void RegisterFit(CLI::App& app);
 void RegisterReport(CLI::App& app);
 void RegisterCheck(CLI::App& app);
 

@@ -1,0 +1,100 @@
+// Synthetic fit data for the fit tests: a run-up simulated with known parameters, binned the way
+// the reduction bins, Gaussian probe noise added to every sample, features extracted from the
+// noisy samples (as the reduction does from a record).
+#pragma once
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "rubid/fit/config.h"
+#include "rubid/fit/fit_data.h"
+#include "rubid/fit/forward.h"
+#include "rubid/simulate/speed_profile.h"
+#include "rubid/util/units.h"
+
+namespace rubid::test {
+
+struct SynthSpec {
+  std::string name = "synthetic";
+  double rpm0 = 1400, rpm1 = 1800;  // start and end speed, rpm (rpm1 < rpm0: a run-down)
+  double rate_rpm_per_s = 40;       // magnitude of the ramp rate
+  double bin_rpm = 20;
+  int samples_per_rev = 32;
+  double noise_m = 1e-6;            // Gaussian probe noise per sample, m rms
+  unsigned seed = 1;
+};
+
+// Small, fast simulation settings for tests.
+inline ForwardOptions TestForward() {
+  ForwardOptions f;
+  f.settle_revs = 30;
+  f.integrator.rtol = 1e-7;
+  return f;
+}
+
+inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
+                           const ForwardOptions& forward = TestForward()) {
+  FitSweep s;
+  s.name = spec.name;
+  s.synthetic = true;
+  s.clearance_m = truth.d;
+  s.down = spec.rpm1 < spec.rpm0;
+  s.rig_m_kg = truth.m;
+  s.rig_c_kg_per_s = truth.c;
+  s.rig_k_N_per_m = truth.k;
+  s.samples_per_rev = spec.samples_per_rev;
+  s.bin_rpm = spec.bin_rpm;
+  const double duration = std::abs(spec.rpm1 - spec.rpm0) / spec.rate_rpm_per_s;
+  const SpeedProfile ramp = SpeedProfile::Ramp(
+      spec.rpm0, s.down ? -spec.rate_rpm_per_s : spec.rate_rpm_per_s, duration);
+  for (int n = 0;; ++n) {
+    const double t = ramp.TimeAtAngle(2 * kPi * n);
+    if (t > duration) break;
+    s.rev_start_s.push_back(t);
+  }
+  BinningOptions b;
+  b.bin_rpm = spec.bin_rpm;
+  b.down = s.down;
+  s.bins = BinLikeReduction(s.rev_start_s, {}, b);
+  s.measured.resize(s.bins.size());  // placeholders so the sweep is valid for the simulation
+  ForwardOptions all = forward;
+  all.orbit_revs = 1 << 30;  // every sample of every bin
+  ForwardResult fr;
+  const SimulationStatus st = SimulateSweep(truth, s, all, &fr);
+  if (!st.ok) throw std::runtime_error(st.message);
+  std::mt19937 rng(spec.seed);
+  std::normal_distribution<double> noise(0.0, spec.noise_m);
+  for (size_t b = 0; b < fr.orbits.size(); ++b) {
+    SynchronousRecord rec = fr.orbits[b];
+    for (double& v : rec.x) v += noise(rng);
+    for (double& v : rec.y) v += noise(rng);
+    s.measured[b] = ExtractFeatures(rec, forward.features);
+    s.scatter.push_back(RevolutionScatter(rec));
+  }
+  s.noise_m = spec.noise_m;
+  return s;
+}
+
+// A fit config for in-memory data: given features with sigma from the noise, test-sized
+// simulation.
+inline FitConfig TestConfig(const std::vector<std::string>& free,
+                            const std::vector<std::string>& features = {"pp_x", "pp_y"}) {
+  FitConfig c = DefaultFitConfig();
+  c.data = {"(in memory)"};
+  c.free = free;
+  c.features.clear();
+  for (const std::string& f : features) {
+    FeatureSetting s;
+    s.name = f;
+    s.sigma_auto = true;
+    s.floor = DefaultSigmaFloor(f);  // 0.5 um, 1 deg
+    c.features.push_back(s);
+  }
+  c.forward = TestForward();
+  c.starts = 2;
+  c.threads = 2;
+  return c;
+}
+
+}  // namespace rubid::test
