@@ -199,3 +199,51 @@ TEST(QualityFile, ProjectThresholdsParse) {
 
 }  // namespace
 }  // namespace rubid
+
+namespace rubid {
+namespace {
+
+// The pipeline end to end on a bundled store, kept small (one law, one free parameter, one
+// start, ~6 s): rubid fit ranks into result.json, writes the report and prints its path;
+// rubid check then gates the result.
+TEST(Pipeline, FitRanksReportsAndIsGated) {
+  const fs::path dir = fs::temp_directory_path() / ("rubid-pipeline-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string src = RUBID_SOURCE_DIR;
+  const std::string fit = "cd '" + src + "' && " + RUBID_CLI + " fit fits/rk4.toml --data " +
+                          "measurements/rk4_synthetic_d0.1mm.h5 --laws piecewise --free e " +
+                          "--starts 1 --threads 1 -q -o '" + dir.string() + "' > '" + dir.string() +
+                          ".out' 2> '" + dir.string() + ".err'";
+  const int status = std::system(fit.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << Slurp(dir.string() + ".err");
+  // The last line of the output is the report's path (the main job prints it).
+  const std::string out = Slurp(dir.string() + ".out");
+  const std::string last_line = (dir / "report.html").string() + "\n";
+  ASSERT_GE(out.size(), last_line.size());
+  EXPECT_EQ(out.substr(out.size() - last_line.size()), last_line) << out;
+  EXPECT_TRUE(fs::exists(dir / "report.md"));
+  EXPECT_TRUE(fs::exists(dir / "plots" / "pkpk-1.svg"));
+  const auto doc = nlohmann::json::parse(Slurp(dir / "result.json"));
+  EXPECT_EQ(doc["best"], "piecewise");
+  ASSERT_EQ(doc["ranking"].size(), 1u);
+  const double rms = doc["models"][0]["rms"];
+  EXPECT_DOUBLE_EQ(doc["ranking"][0]["rms"].get<double>(), rms);
+
+  std::string error;
+  const std::string toml = (dir / "q.toml").string();
+  ASSERT_TRUE(WriteFileAtomic(toml, "best_law = \"piecewise\"\nmax_rms = " + std::to_string(rms * 1.01) +
+                                        "\n[parameters]\ne = ['30um', '42um']\n", &error));
+  const std::string check = std::string(RUBID_CLI) + " check '" + (dir / "result.json").string() +
+                            "' --thresholds '" + toml + "' > /dev/null 2>&1";
+  const int st = std::system(check.c_str());
+  EXPECT_EQ(WEXITSTATUS(st), 0);
+  ASSERT_TRUE(WriteFileAtomic(toml, "max_rms = " + std::to_string(rms * 0.99) + "\n", &error));
+  EXPECT_EQ(WEXITSTATUS(std::system(check.c_str())), 1);
+  fs::remove_all(dir);
+  fs::remove(dir.string() + ".out");
+  fs::remove(dir.string() + ".err");
+}
+
+}  // namespace
+}  // namespace rubid

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,7 @@
 
 #include "rubid/report/fit_summary.h"
 #include "rubid/report/report.h"
+#include "rubid/report/user_units.h"
 #include "rubid/util/atomic_write.h"
 
 namespace rubid {
@@ -147,8 +149,11 @@ TEST_F(Report, ParameterTableShowsUserUnits) {
   // Kc as a multiple of k, e in um, with the standard error and interval beside.
   const std::string kc_text = std::to_string(static_cast<long>(std::lround(kc / k))) + "k";
   const std::string se_text = "±" + std::to_string(static_cast<long>(std::lround(kc_se / k))) + "k";
+  // e in um, to the decimal place of the second significant digit of its standard error.
+  const double e_se_um = p["e"]["stderr"].get<double>() * 1e6;
+  const int decimals = std::max(0, 1 - static_cast<int>(std::floor(std::log10(e_se_um))));
   char e_text[32];
-  std::snprintf(e_text, sizeof e_text, "%.1f", e * 1e6);
+  std::snprintf(e_text, sizeof e_text, "%.*f", decimals, e * 1e6);
   for (const std::string* doc : {&html, &md}) {
     EXPECT_NE(doc->find(kc_text), std::string::npos) << kc_text;
     EXPECT_NE(doc->find(se_text), std::string::npos) << se_text;
@@ -281,6 +286,18 @@ TEST_F(Report, BadResultNamesTheField) {
   ASSERT_TRUE(WriteFileAtomic(result_, fixture_.dump(), &error));
   EXPECT_FALSE(WriteReportForResultFile(result_, {}, nullptr, &error));
   EXPECT_NE(error.find("parameters.mu.value: not a number"), std::string::npos) << error;
+}
+
+TEST(UserUnits, EstimatesQuotedToTheirUncertainty) {
+  const UserUnit um = UserUnitFor("e", 35000.0), k = UserUnitFor("Kc", 35000.0);
+  EXPECT_EQ(um.label, "µm");
+  EXPECT_EQ(FormatUserAt(um, 35.99383e-6, 0.00989e-6), "35.9938");
+  EXPECT_EQ(FormatUserAt(um, 35.99383e-6, 0.4e-6), "35.99");
+  EXPECT_EQ(FormatUserAt(k, 1691.4 * 35000.0, 28.3 * 35000.0), "1691k");
+  EXPECT_EQ(FormatUserAt(k, 1691.4 * 35000.0, 0.0), "1691k");  // no error: 3 significant digits
+  EXPECT_EQ(FormatUser(UserUnitFor("beta", 35000.0), 30.0 * 3.14159265358979 / 180.0), "30.0");
+  EXPECT_EQ(UserUnitFor("k", 35000.0).label, "N/mm");
+  EXPECT_EQ(FormatUser(UserUnitFor("k", 35000.0), 35000.0), "35.0");
 }
 
 TEST(InlineSvg, PrefixesIdsAndDropsNamespaces) {

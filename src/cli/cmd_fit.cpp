@@ -1,6 +1,7 @@
 // rubid fit: identify the contact parameters of each law from measured sweeps (issue 5).
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -9,6 +10,8 @@
 
 #include "commands.h"
 #include "rubid/fit/run.h"
+#include "rubid/rank/result_file.h"
+#include "rubid/report/report.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -116,6 +119,22 @@ int RunFitCommand(const FitArgs& a) {
   if (!WriteResultJson((fs::path(a.out) / "result.json").string(), run, &why)) return fail(why);
   if (!WriteFitH5((fs::path(a.out) / "fit.h5").string(), run, &why)) return fail(why);
   PrintSummary(run, a.out);
+  // Rank the laws into result.json and write the report beside it (rubid report redoes both).
+  const std::string result_path = (fs::path(a.out) / "result.json").string();
+  const bool any_fitted = std::any_of(run.laws.begin(), run.laws.end(), [](const LawFit& f) { return f.ok; });
+  if (any_fitted) {
+    Ranking ranking;
+    if (!RankResultFile(result_path, RankOptions{}, &ranking, &why)) return fail(why);
+    std::cerr << "rubid fit: " << ranking.verdict << "\n";
+  }
+  ReportFiles report;
+  if (!any_fitted) {
+    std::cerr << "rubid fit: no law could be fitted; no ranking, no report\n";
+  } else if (!WriteReportForResultFile(result_path, ReportOptions{}, &report, &why)) {
+    return fail(why);
+  } else {
+    std::cout << report.html << "\n";  // the path of the report, for the main job
+  }
   for (const LawFit& f : run.laws) {
     if (!f.ok) return 2;  // written, but some law could not be fitted
   }
@@ -131,7 +150,8 @@ void RegisterFit(CLI::App& app) {
       "Identify each contact law's parameters from measured sweeps (Levenberg-Marquardt with\n"
       "bounds, multistart, exact derivatives through the simulator), with standard errors, 95 %\n"
       "intervals and identifiability. Settings: a TOML file (docs/fit-config.md); with no CONFIG\n"
-      "it fits fits/rk4.toml. Writes DIR/result.json and DIR/fit.h5.");
+      "it fits fits/rk4.toml. Writes DIR/result.json and DIR/fit.h5, ranks the laws into\n"
+      "result.json and writes DIR/report.html and DIR/report.md (printing the report's path).");
   cmd->add_option("config", a->config, "fit configuration (TOML); default fits/rk4.toml");
   cmd->add_option("--data", a->data, "measurement store(s) to fit instead of the config's");
   cmd->add_option("--laws", a->laws, "laws to fit, comma-separated: piecewise,rebound,hunt-crossley");

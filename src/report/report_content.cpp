@@ -191,12 +191,19 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
       const UserUnit u = UserUnitFor(p.name, k, p.unit);
       std::string value = FormatUser(u, p.value), se = "—", ci = "—";
       std::string note = p.free ? p.reason : FixedNote(p.reason);
-      if (p.std_error) se = "±" + FormatUser(u, *p.std_error);
-      if (p.ci95) ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
+      if (p.std_error) {
+        // Value, error and interval to the decimal place the error allows.
+        const double e = *p.std_error;
+        value = FormatUserAt(u, p.value, e);
+        se = "±" + FormatUserAt(u, e, e);
+        if (p.ci95) ci = "[" + FormatUserAt(u, p.ci95->first, e) + ", " + FormatUserAt(u, p.ci95->second, e) + "]";
+      } else if (p.ci95) {
+        ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
+      }
       const bool undetermined = p.free && !p.identifiable;
       if (undetermined) {
         note = (p.reason.empty() ? "the data do not determine it" : p.reason) +
-               " (the fit ended at " + value + ", which means nothing)";
+               " (the fit stopped at " + value + "; not an estimate)";
         value = "not determined";
         se = ci = "—";
       }

@@ -1,5 +1,9 @@
 #include "rubid/report/user_units.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 #include "rubid/rank/rank.h"
 #include "rubid/util/units.h"
 
@@ -19,8 +23,19 @@ UserUnit UserUnitFor(std::string_view name, double shaft_k, std::string_view si_
   return {1.0, "", si_unit.empty() ? std::string("SI") : std::string(si_unit)};
 }
 
-std::string FormatUser(const UserUnit& unit, double si_value) {
-  return FormatSignificant(si_value * unit.per_si, 3) + unit.suffix;
+std::string FormatUser(const UserUnit& unit, double value_si) {
+  return FormatSignificant(value_si * unit.per_si, 3) + unit.suffix;
+}
+
+std::string FormatUserAt(const UserUnit& unit, double value_si, double uncertainty_si) {
+  const double v = value_si * unit.per_si, u = std::abs(uncertainty_si * unit.per_si);
+  if (!(u > 0) || !std::isfinite(u) || !std::isfinite(v) || std::abs(v) >= 1e6 || u < 1e-8) {
+    return FormatUser(unit, value_si);
+  }
+  const int decimals = std::max(0, 1 - static_cast<int>(std::floor(std::log10(u))));
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf + unit.suffix;
 }
 
 }  // namespace rubid

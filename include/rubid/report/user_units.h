@@ -18,6 +18,11 @@ struct UserUnit {
 UserUnit UserUnitFor(std::string_view name, double shaft_k, std::string_view si_unit = "");
 
 // "2000k", "36.0", "30.0": three significant digits in the user unit, with the suffix.
-std::string FormatUser(const UserUnit& unit, double si_value);
+std::string FormatUser(const UserUnit& unit, double value_si);
+
+// A number to the decimal place of its uncertainty's second significant digit (the usual way
+// of quoting an estimate): 35.9983 with a standard error 0.0099, 1691k with 28k. Falls back to
+// FormatUser for a zero or non-finite uncertainty, or magnitudes that would need an exponent.
+std::string FormatUserAt(const UserUnit& unit, double value_si, double uncertainty_si);
 
 }  // namespace rubid
