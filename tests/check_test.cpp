@@ -205,7 +205,8 @@ namespace {
 
 // The pipeline end to end on a bundled store, kept small (one law, one free parameter, one
 // start, ~6 s): rubid fit ranks into result.json, writes the report and prints its path;
-// rubid check then gates the result.
+// rubid check then passes and fails the real result. (tests/default_fit_test.cpp runs the
+// default fit against fits/quality.toml.)
 TEST(Pipeline, FitRanksReportsAndIsGated) {
   const fs::path dir = fs::temp_directory_path() / ("rubid-pipeline-" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -217,11 +218,9 @@ TEST(Pipeline, FitRanksReportsAndIsGated) {
   const int status = std::system(fit.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 0) << Slurp(dir.string() + ".err");
-  // The last line of the output is the report's path (the main job prints it).
+  // The output names the report (the main job prints it).
   const std::string out = Slurp(dir.string() + ".out");
-  const std::string last_line = (dir / "report.html").string() + "\n";
-  ASSERT_GE(out.size(), last_line.size());
-  EXPECT_EQ(out.substr(out.size() - last_line.size()), last_line) << out;
+  EXPECT_NE(out.find("report: " + (dir / "report.html").string() + "\n"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(dir / "report.md"));
   EXPECT_TRUE(fs::exists(dir / "plots" / "pkpk-1.svg"));
   const auto doc = nlohmann::json::parse(Slurp(dir / "result.json"));

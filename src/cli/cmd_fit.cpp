@@ -1,7 +1,6 @@
 // rubid fit: identify the contact parameters of each law from measured sweeps (issue 5).
 #include <glog/logging.h>
 
-#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -25,6 +24,7 @@ struct FitArgs {
   std::string laws, free, out = "out/fit";
   int starts = 0, threads = 0;
   bool quiet = false;
+  bool no_report = false;
 };
 
 // A value in the unit an engineer reads it in.
@@ -119,21 +119,15 @@ int RunFitCommand(const FitArgs& a) {
   if (!WriteResultJson((fs::path(a.out) / "result.json").string(), run, &why)) return fail(why);
   if (!WriteFitH5((fs::path(a.out) / "fit.h5").string(), run, &why)) return fail(why);
   PrintSummary(run, a.out);
-  // Rank the laws into result.json and write the report beside it (rubid report redoes both).
-  const std::string result_path = (fs::path(a.out) / "result.json").string();
-  const bool any_fitted = std::any_of(run.laws.begin(), run.laws.end(), [](const LawFit& f) { return f.ok; });
-  if (any_fitted) {
+  if (!a.no_report) {
+    // Rank the laws into result.json and build the report beside it (rubid report does the same
+    // later without refitting).
+    const std::string result = (fs::path(a.out) / "result.json").string();
     Ranking ranking;
-    if (!RankResultFile(result_path, RankOptions{}, &ranking, &why)) return fail(why);
-    std::cerr << "rubid fit: " << ranking.verdict << "\n";
-  }
-  ReportFiles report;
-  if (!any_fitted) {
-    std::cerr << "rubid fit: no law could be fitted; no ranking, no report\n";
-  } else if (!WriteReportForResultFile(result_path, ReportOptions{}, &report, &why)) {
-    return fail(why);
-  } else {
-    std::cout << report.html << "\n";  // the path of the report, for the main job
+    ReportFiles files;
+    if (!RankResultFile(result, RankOptions{}, &ranking, &why)) return fail(why);
+    if (!WriteReportForResultFile(result, ReportOptions{}, &files, &why)) return fail(why);
+    std::cout << "report: " << files.html << "\n";
   }
   for (const LawFit& f : run.laws) {
     if (!f.ok) return 2;  // written, but some law could not be fitted
@@ -150,8 +144,7 @@ void RegisterFit(CLI::App& app) {
       "Identify each contact law's parameters from measured sweeps (Levenberg-Marquardt with\n"
       "bounds, multistart, exact derivatives through the simulator), with standard errors, 95 %\n"
       "intervals and identifiability. Settings: a TOML file (docs/fit-config.md); with no CONFIG\n"
-      "it fits fits/rk4.toml. Writes DIR/result.json and DIR/fit.h5, ranks the laws into\n"
-      "result.json and writes DIR/report.html and DIR/report.md (printing the report's path).");
+      "it fits fits/rk4.toml. Writes DIR/result.json and DIR/fit.h5.");
   cmd->add_option("config", a->config, "fit configuration (TOML); default fits/rk4.toml");
   cmd->add_option("--data", a->data, "measurement store(s) to fit instead of the config's");
   cmd->add_option("--laws", a->laws, "laws to fit, comma-separated: piecewise,rebound,hunt-crossley");
@@ -163,6 +156,8 @@ void RegisterFit(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "starts run in parallel");
   cmd->add_option("-o,--out", a->out, "output folder")->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "no progress on stderr");
+  cmd->add_flag("--no-report", a->no_report,
+                "only result.json and fit.h5: skip ranking and the report (rubid report builds it later)");
   cmd->callback([a] { ExitCode() = RunFitCommand(*a); });
 }
 

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <memory>
 
+#include "cli_common.h"
 #include "commands.h"
 #include "measurement_args.h"
 #include "rubid/measurements/import.h"
@@ -41,6 +42,11 @@ int RunImport(const ImportArgs& a) {
   o.name = a.name;
   o.keep_raw = !a.no_raw;
   if (!o.IsValid(&why)) return fail(why);
+  if (a.slow_roll_rpm != 0.0 && o.reduce.slow_roll == SlowRoll::kOff)
+    return fail("--slow-roll-rpm " + Fixed(a.slow_roll_rpm, 0) +
+                " without --slow-roll vector or waveform: no compensation would use it");
+  const std::string name = a.name.empty() ? std::filesystem::path(a.csv).stem().string() : a.name;
+  if (!CheckStoreOutput(a.out, a.append, name, a.csv, &why)) return fail(why);
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Sweep> sweeps(1);  // a vector, so that writing does not copy the raw channels

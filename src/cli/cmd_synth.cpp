@@ -101,6 +101,23 @@ int RunSynth(const SynthArgs& a) {
   io.reduce.probe_angle_x_deg = o.probe_angle_x_deg;
   io.reduce.probe_angle_y_deg = o.probe_angle_y_deg;
   if (!io.IsValid(&why)) return fail(why);
+  // Before the simulation: a record that fits in memory, outputs that can be written.
+  const double samples_wanted = o.sample_rate_hz * std::abs(a.to - a.from) / o.rate_rpm_per_s;
+  if (samples_wanted > 5e7)
+    return fail("--rate " + Fixed(a.rate, 6) + " rpm/s over " + Fixed(std::abs(a.to - a.from), 0) +
+                " rpm at " + Fixed(a.sample_rate, 0) + " Hz: " + Fixed(samples_wanted, 0) +
+                " samples, more than 50000000 (a faster --rate or a lower --sample-rate)");
+  if (!CheckStoreOutput(a.out, a.append, io.name, "", &why)) return fail(why);
+  if (!a.csv.empty()) {
+    namespace fs = std::filesystem;
+    if (fs::absolute(a.csv).lexically_normal() == fs::absolute(a.out).lexically_normal())
+      return fail("--csv and -o name the same file, " + a.out);
+    try {
+      PrepareOutput(a.csv, "--csv");
+    } catch (const std::invalid_argument& e) {
+      return fail(e.what());
+    }
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   RawRecord record;

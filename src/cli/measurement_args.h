@@ -17,6 +17,10 @@ bool ParseProbeAngles(const std::string& text, double* x_deg, double* y_deg, std
 // NAME=VALUE for the rig parameters m, c, k (e.g. k=35N/mm).
 bool ApplyRigSettings(const std::vector<std::string>& sets, ImportOptions* options,
                       std::string* why);
+// Before any work: the output's folder can be written (made when missing), the output is not the
+// input record, and with --append an existing output is a store without a sweep of this name.
+bool CheckStoreOutput(const std::string& out, bool append, const std::string& sweep_name,
+                      const std::string& input, std::string* why);
 // A one-paragraph summary of a sweep for the terminal (used by import, synth and info).
 std::string DescribeSweep(const Sweep& sweep, bool verbose);
 std::string Fixed(double v, int decimals);

@@ -21,6 +21,8 @@ namespace detail {
 // its value is needed: it scales the implicit-function correction of the event time).
 inline double EventRate(EventKind kind, const Model& p, const Mode& mode,
                         const SpeedProfile& profile, double t, const State& s, const State& f) {
+  const double exact = EventRateAnalytic(kind, p, mode, Kinematics(profile, t), s, f);
+  if (!std::isnan(exact)) return exact;
   const double eps = 1e-6 * 2.0 * kPi / std::max(1.0, profile.Omega(t));
   auto h = [&](double dt) {
     return EventFunction(kind, p, mode, Kinematics(profile, t + dt), Axpy(s, dt, f));
@@ -97,9 +99,15 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     std::ostringstream os;
     os.precision(6);
     os << "simulation failed at t = " << t << " s, " << profile.Omega(t) * 60 / (2 * kPi)
-       << " rpm (law " << LawName(pv.law) << ", e = " << pv.e << " m, d = " << pv.d
-       << " m, db = " << pv.db << " m, Kc = " << pv.Kc << " N/m, mu = " << pv.mu
-       << ", nu = " << pv.nu << "): " << why;
+       << " rpm (law " << LawName(pv.law);
+    Model named = pv;  // every parameter that acts in this law, with its unit
+    for (const std::string& name : ParameterNames()) {
+      if (!LawHasParameter(pv.law, name)) continue;
+      const std::string_view unit = ParameterUnit(name);
+      os << ", " << name << " = " << *FindParameter(named, name)
+         << (unit == "-" ? "" : " ") << (unit == "-" ? std::string_view() : unit);
+    }
+    os << "): " << why;
     status.ok = false;
     status.message = os.str();
     merge();
@@ -127,7 +135,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     out.t = ts;
     if constexpr (std::is_same_v<T, double>) {
       if (exact) {  // the closed form is exact between the step's ends
-        const State z = exact->At(ts - ta);
+        const State z = exact->Sample(ts - ta);
         out.x = z.x;
         out.y = z.y;
         out.vx = z.vx;
@@ -239,7 +247,8 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     }
     // Step length: the controller's proposal (or the closed form's resolution), capped per
     // revolution, ending on knots and t_end.
-    const double hmax = opt.max_step_revs * 2 * kPi / omega;
+    const double hmax = (flow ? std::max(opt.max_step_revs, opt.closed_form_step_revs)
+                              : opt.max_step_revs) * 2 * kPi / omega;
     if (!(h > 0)) h = 0.05 * hmax;
     const double h_ctrl = h;  // the controller's proposal survives closed-form steps
     h = flow ? std::min(flow->max_step(), hmax) : std::min(h, hmax);
