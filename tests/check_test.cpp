@@ -213,6 +213,7 @@ TEST(Pipeline, FitRanksReportsAndIsGated) {
   const std::string src = RUBID_SOURCE_DIR;
   const std::string fit = "cd '" + src + "' && " + RUBID_CLI + " fit fits/rk4.toml --data " +
                           "measurements/rk4_synthetic_d0.1mm.h5 --laws piecewise --free e " +
+                          "--set db=20um beta=30deg " +
                           "--starts 1 --threads 1 -q -o '" + dir.string() + "' > '" + dir.string() +
                           ".out' 2> '" + dir.string() + ".err'";
   const int status = std::system(fit.c_str());

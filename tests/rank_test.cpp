@@ -291,6 +291,27 @@ TEST_F(RankFile, ModelWithoutAFitIsLeftOut) {
   EXPECT_EQ(out["ranking_excluded"][0]["law"], "hunt-crossley");
 }
 
+TEST_F(RankFile, FailedReplayIsLeftOutAndNothingRankableIsNoError) {
+  nlohmann::json doc = nlohmann::json::parse(Slurp(path_));
+  doc["models"][1]["sweeps"][0]["ok"] = false;  // rebound's replay failed on its first sweep
+  std::string updated, error;
+  Ranking r;
+  ASSERT_TRUE(AddRankingToResultJson(doc.dump(), "x.json", {}, &updated, &r, &error)) << error;
+  auto out = nlohmann::json::parse(updated);
+  ASSERT_EQ(out["ranking"].size(), 1u);
+  EXPECT_EQ(out["best"], "piecewise");
+  ASSERT_EQ(out["ranking_excluded"].size(), 1u);
+  EXPECT_NE(out["ranking_excluded"][0]["reason"].get<std::string>().find(
+                doc["models"][1]["sweeps"][0]["name"].get<std::string>()),
+            std::string::npos);
+  doc["models"][0]["sweeps"][1]["ok"] = false;
+  ASSERT_TRUE(AddRankingToResultJson(doc.dump(), "x.json", {}, &updated, &r, &error)) << error;
+  out = nlohmann::json::parse(updated);
+  EXPECT_TRUE(out["ranking"].empty());
+  EXPECT_TRUE(out["best"].is_null());
+  EXPECT_EQ(out["verdict"].get<std::string>().rfind("no law could be ranked", 0), 0u) << out["verdict"];
+}
+
 TEST_F(RankFile, ErrorsNameTheFileModelAndField) {
   nlohmann::json doc = nlohmann::json::parse(Slurp(path_));
   doc["models"][1].erase("n_residuals");

@@ -244,6 +244,38 @@ TEST_F(Report, OneFigurePerClearanceAndHeldOutSweepsMarked) {
   EXPECT_NE(md.find("| 0.500 |"), std::string::npos) << "clearance in mm";
 }
 
+TEST_F(Report, FailedReplayIsNotRankedAndStillReported) {
+  // The rebound law's replay failed on one sweep: its curves are null there, its rms is void.
+  auto& rb = fixture_["models"][1];
+  rb["sweeps"][0]["ok"] = false;
+  rb["sweeps"][0]["message"] = "simulation failed at t = 6.4 s";
+  for (auto& v : rb["curves"][0]["pp_x_um"]) v = nullptr;
+  for (auto& v : rb["curves"][0]["pp_y_um"]) v = nullptr;
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomic(result_, fixture_.dump(), &error));
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
+  const std::string md = Slurp(dir_ / "report.md");
+  EXPECT_NE(md.find("only piecewise was fitted"), std::string::npos) << md;
+  EXPECT_NE(md.find("rebound: the replay at the best parameters failed on d100_up"), std::string::npos);
+  EXPECT_NE(md.find("### rebound (not ranked)"), std::string::npos);
+  EXPECT_NE(md.find("failed: simulation failed at t = 6.4 s"), std::string::npos);
+
+  // Both failed: no ranking, but a report that says so, and figures gnuplot could draw.
+  auto& pw = fixture_["models"][0];
+  pw["sweeps"][1]["ok"] = false;
+  for (auto& c : pw["curves"])
+    for (const char* k : {"pp_x_um", "pp_y_um"})
+      for (auto& v : c[k]) v = nullptr;
+  for (auto& c : rb["curves"])
+    for (const char* k : {"pp_x_um", "pp_y_um"})
+      for (auto& v : c[k]) v = nullptr;
+  fixture_["sweeps"][1]["measured"]["pp_y_um"] = std::vector<std::nullptr_t>(17, nullptr);
+  ASSERT_TRUE(WriteFileAtomic(result_, fixture_.dump(), &error));
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
+  EXPECT_NE(Slurp(dir_ / "report.md").find("no law could be ranked"), std::string::npos);
+  EXPECT_NE(Slurp(dir_ / "plots" / "residuals-1.svg").find("no finite values"), std::string::npos);
+}
+
 TEST_F(Report, MeasuredDataHaveNoSyntheticBanner) {
   for (auto& s : fixture_["sweeps"]) s["synthetic"] = false;
   std::string error;

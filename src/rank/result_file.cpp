@@ -14,6 +14,18 @@ using json = nlohmann::ordered_json;
 // A model whose every start failed has a null cost: it is left out of the ranking, and listed.
 bool HasNoFit(const json& m) { return m.contains("cost") && m["cost"].is_null(); }
 
+// A law whose replay failed on a sweep at its best parameters has no valid rms there: it is left
+// out too, naming the sweep. Returns "" when every sweep replayed.
+std::string FailedSweep(const json& m) {
+  if (!m.contains("sweeps") || !m["sweeps"].is_array()) return "";
+  for (const json& s : m["sweeps"]) {
+    if (s.is_object() && s.contains("ok") && s["ok"] == false) {
+      return s.contains("name") && s["name"].is_string() ? s["name"].get<std::string>() : "?";
+    }
+  }
+  return "";
+}
+
 bool ReadModels(const json& doc, const std::string& source, std::vector<RankInput>* fits,
                 std::vector<std::pair<std::string, std::string>>* excluded, std::string* error) {
   auto fail = [&](const std::string& where, const std::string& msg) {
@@ -35,6 +47,10 @@ bool ReadModels(const json& doc, const std::string& source, std::vector<RankInpu
     where += " (" + f.law + ")";
     if (HasNoFit(m)) {
       if (excluded) excluded->push_back({f.law, "no successful start (cost is null)"});
+      continue;
+    }
+    if (const std::string bad = FailedSweep(m); !bad.empty()) {
+      if (excluded) excluded->push_back({f.law, "the replay at the best parameters failed on sweep " + bad});
       continue;
     }
     auto number = [&](const char* key, double* out) {
@@ -101,7 +117,12 @@ bool AddRankingToResultJson(const std::string& json_text, const std::string& sou
   if (!ReadModels(doc, source, &fits, &excluded, error)) return false;
   Ranking r;
   std::string why;
-  if (!RankLaws(fits, options, &r, &why)) {
+  if (fits.empty() && !excluded.empty()) {
+    // Nothing to rank, but the result is still worth a report that says why.
+    r.criterion = options.criterion;
+    r.verdict = "no law could be ranked:";
+    for (const auto& [law, reason] : excluded) r.verdict += " " + law + " (" + reason + ")";
+  } else if (!RankLaws(fits, options, &r, &why)) {
     if (error) *error = source + ": cannot rank: " + why;
     return false;
   }
@@ -123,7 +144,7 @@ bool AddRankingToResultJson(const std::string& json_text, const std::string& sou
   }
   doc["ranking"] = rows;
   doc["ranked_by"] = std::string(CriterionName(r.criterion));
-  doc["best"] = r.best;
+  doc["best"] = r.best.empty() ? json(nullptr) : json(r.best);
   doc["verdict"] = r.verdict;
   json ex = json::array();
   for (const auto& [law, reason] : excluded) ex.push_back({{"law", law}, {"reason", reason}});

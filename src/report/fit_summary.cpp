@@ -332,6 +332,12 @@ const ReportedParameter* LawSummary::Find(const std::string& name) const {
   return nullptr;
 }
 
+std::string LawSummary::FailedSweep() const {
+  for (const auto& m : sweep_misfits)
+    if (!m.ok) return m.sweep;
+  return "";
+}
+
 const SpeedCurve* LawSummary::CurveFor(const std::string& sweep) const {
   for (const auto& c : curves)
     if (c.sweep == sweep) return &c;
@@ -399,12 +405,21 @@ bool ReadFitSummary(const std::string& path, FitSummary* result, std::string* er
 
 bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* error) {
   std::vector<RankInput> fits;
+  std::string excluded;
   for (const LawSummary& l : result.laws) {
-    if (!l.fitted) continue;
-    fits.push_back({l.law, l.cost, l.n_residuals, l.n_parameters, l.rms, l.heldout_rms, l.converged});
+    const std::string bad = l.FailedSweep();
+    if (!l.fitted) excluded += " " + l.law + " (no successful start)";
+    else if (!bad.empty()) excluded += " " + l.law + " (the replay at the best parameters failed on sweep " + bad + ")";
+    else fits.push_back({l.law, l.cost, l.n_residuals, l.n_parameters, l.rms, l.heldout_rms, l.converged});
   }
   RankOptions options;
   options.criterion = result.ranked_by;
+  if (fits.empty() && !excluded.empty()) {
+    *ranking = Ranking{};
+    ranking->criterion = options.criterion;
+    ranking->verdict = "no law could be ranked:" + excluded;
+    return true;
+  }
   std::string why;
   if (!RankLaws(fits, options, ranking, &why)) {
     if (error) *error = result.source + ": cannot rank the laws: " + why;

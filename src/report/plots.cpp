@@ -164,6 +164,19 @@ std::string GroupTitle(const Group& g) {
   return t;
 }
 
+// Whether a series has a point gnuplot can draw (a series of NaN alone makes it fail).
+bool AnyFinite(const std::vector<double>& x, const std::vector<double>& y) {
+  for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
+    if (std::isfinite(x[i]) && std::isfinite(y[i])) return true;
+  return false;
+}
+
+// A panel with nothing to draw: fixed ranges and a note, so that gnuplot has a valid plot.
+std::string EmptyPlot(const std::string& note) {
+  return "set xrange [0:1]\nset yrange [0:1]\nset label 9 " + Q(note) +
+         " at graph 0.5, graph 0.5 center\nplot NaN notitle\nunset label 9\nset autoscale\n";
+}
+
 // One figure of two panels (x, y) against speed. residuals: measured minus fitted.
 void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std::string& out,
                  std::optional<double> critical, const PlotOptions& o, ScriptBuilder* b) {
@@ -195,7 +208,8 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
       const bool up = sw->direction == "up";
       const std::string dir = g.sweeps.size() > 1 ? std::string(" ") + (up ? "up" : "down") : "";
       const auto& m = sw->measured;
-      if (!residuals && !m.speed_rpm.empty()) {
+      const auto& m_col = panel == 0 ? m.pp_x_um : m.pp_y_um;
+      if (!residuals && AnyFinite(m.speed_rpm, m_col)) {
         const std::string f = b->Data({m.speed_rpm, m.pp_x_um, m.pp_y_um});
         items.push_back(Q(f) + " using 1:" + std::to_string(col) + " with points pt " +
                         (up ? "7" : "6") + " ps 0.55 lc rgb '#000000' title " + Q("measured" + dir));
@@ -203,7 +217,7 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
       for (std::size_t li = 0; li < r.laws.size(); ++li) {
         const LawSummary& law = r.laws[li];
         const SpeedCurve* fit = law.CurveFor(sw->name);
-        if (!fit || fit->speed_rpm.empty()) continue;
+        if (!fit || !AnyFinite(fit->speed_rpm, panel == 0 ? fit->pp_x_um : fit->pp_y_um)) continue;
         const std::string style = std::string(" lw 2 dt ") + (up ? "1" : "2") + " lc rgb '" +
                                   LawColour(law.law, li) + "'";
         if (residuals) {
@@ -213,6 +227,7 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
             rx.push_back(m.pp_x_um[i] - FitAt(*fit, &SpeedCurve::pp_x_um, m.speed_rpm[i]));
             ry.push_back(m.pp_y_um[i] - FitAt(*fit, &SpeedCurve::pp_y_um, m.speed_rpm[i]));
           }
+          if (!AnyFinite(m.speed_rpm, panel == 0 ? rx : ry)) continue;
           const std::string f = b->Data({m.speed_rpm, rx, ry});
           items.push_back(Q(f) + " using 1:" + std::to_string(col) + " with linespoints pt " +
                           (up ? "7" : "6") + " ps 0.45" + style + " title " + Q(law.law + dir));
@@ -223,7 +238,10 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
         }
       }
     }
-    if (items.empty()) items.push_back("NaN notitle");
+    if (items.empty()) {
+      s << EmptyPlot("no finite values to plot (did the replay fail?)");
+      continue;
+    }
     s << "plot ";
     for (std::size_t i = 0; i < items.size(); ++i) s << (i ? ", \\\n     " : "") << items[i];
     s << "\n";
@@ -270,6 +288,7 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
                     "' " + (any_mark ? "notitle" : "title 'keyphasor mark'"));
     any_mark = true;
   };
+  if (measured && !AnyFinite(measured->x_um, measured->y_um)) measured = nullptr;
   if (measured) {
     extent(*measured);
     items.push_back(Q(b->Data({measured->x_um, measured->y_um})) +
@@ -279,7 +298,7 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
   for (std::size_t li = 0; li < r.laws.size(); ++li) {
     const LawSummary& law = r.laws[li];
     for (const OrbitSamples& f : law.orbits) {
-      if (!SameOrbit(f, at)) continue;
+      if (!SameOrbit(f, at) || !AnyFinite(f.x_um, f.y_um)) continue;
       extent(f);
       items.push_back(Q(b->Data({f.x_um, f.y_um}, true)) + " using 1:2 with lines lw 2 lc rgb '" +
                       LawColour(law.law, li) + "' title " + Q(law.law + " fit"));
@@ -318,7 +337,10 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
   s << "set xlabel 'x (µm)'\nset ylabel 'y (µm)'\n";
   s << "set key below horizontal Left reverse samplen 3 width 1 font '," << o.font_pt - 1 << "'\n";
   s << stop;
-  if (items.empty()) items.push_back("NaN notitle");
+  if (items.empty()) {
+    s << EmptyPlot("no finite orbit samples") << "set output\n";
+    return;
+  }
   s << "plot ";
   for (std::size_t i = 0; i < items.size(); ++i) s << (i ? ", \\\n     " : "") << items[i];
   s << "\nset output\n";

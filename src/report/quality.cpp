@@ -150,14 +150,21 @@ bool CheckQuality(const FitSummary& result, const QualityThresholds& t, QualityO
                  const std::string& limit, const std::string& line) {
     out.checks.push_back({name, passed, measured, limit, name + ": " + line});
   };
+  const std::string best = ranking.best.empty() ? "(none)" : ranking.best;
   if (t.best_law) {
-    add("best_law", ranking.best == *t.best_law, ranking.best, *t.best_law,
-        "best law " + ranking.best + ", expected " + *t.best_law + " (" + ranking.verdict + ")");
+    add("best_law", ranking.best == *t.best_law, best, *t.best_law,
+        "best law " + best + ", expected " + *t.best_law + " (" + ranking.verdict + ")");
   }
   const std::string law_name = t.law ? *t.law : t.best_law ? *t.best_law : ranking.best;
-  const LawSummary* law = result.Find(law_name);
   const bool needs_law = t.max_rms || t.max_heldout_rms || !t.parameters.empty() ||
                          !t.expect_unidentifiable.empty();
+  if (needs_law && law_name.empty()) {
+    // Nothing was ranked and no law is named: the fit failed, which is a failed gate.
+    add("law", false, "(none)", "a ranked law", "no law to check: " + ranking.verdict);
+    *outcome = std::move(out);
+    return true;
+  }
+  const LawSummary* law = result.Find(law_name);
   if (needs_law && (!law || !law->fitted)) {
     if (error) {
       *error = src + "models: no fitted law '" + law_name + "', which " + t.source +
@@ -165,7 +172,11 @@ bool CheckQuality(const FitSummary& result, const QualityThresholds& t, QualityO
     }
     return false;
   }
-  if (t.max_rms) {
+  const std::string failed_sweep = law->FailedSweep();
+  if (t.max_rms && !failed_sweep.empty()) {
+    add("max_rms", false, "none", FormatSignificant(*t.max_rms),
+        "rms of " + law_name + " unknown: the replay at the best parameters failed on sweep " + failed_sweep);
+  } else if (t.max_rms) {
     const std::string v = FormatSignificant(law->rms), lim = FormatSignificant(*t.max_rms);
     add("max_rms", law->rms <= *t.max_rms, v, lim,
         "rms of " + law_name + " = " + v + (law->rms <= *t.max_rms ? " <= " : " > ") + "limit " + lim);

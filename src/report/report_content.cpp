@@ -39,6 +39,19 @@ std::string ColumnLabel(const std::string& c) {
   return c;
 }
 
+// The ranked laws in rank order, then those that were not ranked, in file order.
+std::vector<const LawSummary*> LawsInRankOrder(const FitSummary& r, const Ranking& ranking) {
+  std::vector<const LawSummary*> order;
+  for (const RankEntry& e : ranking.entries)
+    if (const LawSummary* l = r.Find(e.law)) order.push_back(l);
+  for (const LawSummary& l : r.laws) {
+    const bool ranked = std::any_of(ranking.entries.begin(), ranking.entries.end(),
+                                    [&](const RankEntry& e) { return e.law == l.law; });
+    if (!ranked) order.push_back(&l);
+  }
+  return order;
+}
+
 Section DataSection(const FitSummary& r) {
   Section s{"Data", {}};
   if (r.sweeps.empty()) {
@@ -85,10 +98,13 @@ Section RankingSection(const FitSummary& r, const Ranking& ranking) {
   }
   s.blocks.push_back(TableBlock(std::move(t)));
   std::string not_ranked;
-  for (const LawSummary& l : r.laws)
-    if (!l.fitted) not_ranked += (not_ranked.empty() ? "" : ", ") + l.law;
+  for (const LawSummary& l : r.laws) {
+    const std::string bad = l.FailedSweep();
+    if (!l.fitted) not_ranked += "; " + l.law + ": every start failed";
+    else if (!bad.empty()) not_ranked += "; " + l.law + ": the replay at the best parameters failed on " + bad;
+  }
   if (!not_ranked.empty()) {
-    s.blocks.push_back(Paragraph("Not ranked (every start failed): " + not_ranked + ".", Block::kWarning));
+    s.blocks.push_back(Paragraph("Not ranked" + not_ranked + ".", Block::kWarning));
   }
   // Where the misfit lives: per law and sweep, weighted and per feature in user units.
   std::vector<std::string> columns;
@@ -101,9 +117,7 @@ Section RankingSection(const FitSummary& r, const Ranking& ranking) {
   for (const std::string& c : columns) misfit.header.push_back(ColumnLabel(c) + " rms");
   misfit.numeric.assign(misfit.header.size(), true);
   misfit.numeric[0] = misfit.numeric[1] = misfit.numeric[2] = false;
-  for (const RankEntry& e : ranking.entries) {
-    const LawSummary* l = r.Find(e.law);
-    if (!l) continue;
+  for (const LawSummary* l : LawsInRankOrder(r, ranking)) {
     for (const SweepMisfit& m : l->sweep_misfits) {
       std::vector<std::string> row{l->law, m.sweep, m.heldout ? "held out" : "fitted",
                                    m.ok ? OptSig(m.rms) : "failed: " + m.message};
@@ -163,18 +177,13 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
       "Values in user units: lengths in µm, β in degrees, K_c as a multiple of the shaft "
       "stiffness k. ± is one standard error; the 95 % interval is the fit's. A parameter the data "
       "cannot determine is shown as not determined, with the reason, instead of a number."));
-  // In rank order, then any law that was not ranked.
-  std::vector<const LawSummary*> order;
-  for (const RankEntry& e : ranking.entries)
-    if (const LawSummary* l = r.Find(e.law)) order.push_back(l);
-  for (const LawSummary& l : r.laws)
-    if (!l.fitted) order.push_back(&l);
-  for (const LawSummary* l : order) {
+  for (const LawSummary* l : LawsInRankOrder(r, ranking)) {
     int rank = 0;
     for (const RankEntry& e : ranking.entries)
       if (e.law == l->law) rank = e.rank;
     const double k = ShaftK(*l);
-    s.blocks.push_back(Paragraph(l->law + (rank ? " (rank " + std::to_string(rank) + ")" : " (not fitted)"),
+    s.blocks.push_back(Paragraph(l->law + (rank ? " (rank " + std::to_string(rank) + ")"
+                                           : l->fitted ? " (not ranked)" : " (not fitted)"),
                                  Block::kHeading));
     Table t;
     t.header = {"parameter", "value", "± std. error", "95 % interval", "unit", "status",

@@ -86,6 +86,9 @@ struct LawSummary {
 
   const ReportedParameter* Find(const std::string& name) const;
   const SpeedCurve* CurveFor(const std::string& sweep) const;
+  // The first sweep whose replay at the best parameters failed ("" when none): such a law is
+  // not ranked, and its rms means nothing.
+  std::string FailedSweep() const;
 };
 
 struct FitSummary {
@@ -107,7 +110,9 @@ bool ParseFitSummary(const std::string& json_text, const std::string& source, Fi
                     std::string* error);
 bool ReadFitSummary(const std::string& path, FitSummary* result, std::string* error);
 
-// The ranking of the fitted laws (by the file's "ranked_by", default rms).
+// The ranking of the fitted laws (by the file's "ranked_by", default rms). Laws without a fit
+// or with a failed replay are left out; when that leaves none, the ranking is empty and its
+// verdict says why (not an error).
 bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* error);
 
 }  // namespace rubid
