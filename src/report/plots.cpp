@@ -1,27 +1,19 @@
 #include "rubid/report/plots.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <map>
 #include <optional>
 #include <sstream>
 
+#include "gnuplot_run.h"
 #include "rubid/model/model.h"
 #include "rubid/rank/rank.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
-
-extern char** environ;
 
 namespace rubid {
 namespace fs = std::filesystem;
@@ -39,84 +31,7 @@ bool PlotOptions::IsValid(std::string* why) const {
   return true;
 }
 
-bool FindGnuplot(const std::string& program, std::string* path, std::string* error) {
-  const std::string hint =
-      "the report's figures are drawn by gnuplot; install it (Debian: apt-get install "
-      "gnuplot-nox) or name the program with --gnuplot PATH";
-  if (program.find('/') != std::string::npos) {
-    if (access(program.c_str(), X_OK) == 0 && fs::is_regular_file(program)) {
-      *path = program;
-      return true;
-    }
-    if (error) *error = "gnuplot program '" + program + "' does not exist or is not executable: " + hint;
-    return false;
-  }
-  const char* env = std::getenv("PATH");
-  std::stringstream dirs(env ? env : "/usr/bin:/bin");
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    const fs::path p = fs::path(dir.empty() ? "." : dir) / program;
-    std::error_code ec;
-    if (fs::is_regular_file(p, ec) && access(p.c_str(), X_OK) == 0) {
-      *path = p.string();
-      return true;
-    }
-  }
-  if (error) *error = "gnuplot ('" + program + "') not found on PATH: " + hint;
-  return false;
-}
-
 namespace {
-
-// A private temporary folder, removed with everything in it when it goes out of scope.
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "rubid-report-XXXXXX").string();
-    if (mkdtemp(tmpl.data())) path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    if (!path_.empty()) fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
-
-// Runs program with args, stdout and stderr into log; returns the exit status (-1: no start).
-int Run(const std::string& program, const std::vector<std::string>& args, const std::string& log,
-        std::string* error) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(program.c_str()));
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid;
-  const int rc = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    if (error) *error = "cannot start " + program + ": " + std::strerror(rc);
-    return -1;
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) {
-      if (error) *error = "waiting for " + program + ": " + std::strerror(errno);
-      return -1;
-    }
-  }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (error) *error = program + " was killed by signal " + std::to_string(WTERMSIG(status));
-  return -1;
-}
 
 // gnuplot single-quoted string: only ' needs escaping, as ''.
 std::string Q(const std::string& s) {
@@ -249,6 +164,19 @@ std::string GroupTitle(const Group& g) {
   return t;
 }
 
+// Whether a series has a point gnuplot can draw (a series of NaN alone makes it fail).
+bool AnyFinite(const std::vector<double>& x, const std::vector<double>& y) {
+  for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
+    if (std::isfinite(x[i]) && std::isfinite(y[i])) return true;
+  return false;
+}
+
+// A panel with nothing to draw: fixed ranges and a note, so that gnuplot has a valid plot.
+std::string EmptyPlot(const std::string& note) {
+  return "set xrange [0:1]\nset yrange [0:1]\nset label 9 " + Q(note) +
+         " at graph 0.5, graph 0.5 center\nplot NaN notitle\nunset label 9\nset autoscale\n";
+}
+
 // One figure of two panels (x, y) against speed. residuals: measured minus fitted.
 void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std::string& out,
                  std::optional<double> critical, const PlotOptions& o, ScriptBuilder* b) {
@@ -280,7 +208,8 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
       const bool up = sw->direction == "up";
       const std::string dir = g.sweeps.size() > 1 ? std::string(" ") + (up ? "up" : "down") : "";
       const auto& m = sw->measured;
-      if (!residuals && !m.speed_rpm.empty()) {
+      const auto& m_col = panel == 0 ? m.pp_x_um : m.pp_y_um;
+      if (!residuals && AnyFinite(m.speed_rpm, m_col)) {
         const std::string f = b->Data({m.speed_rpm, m.pp_x_um, m.pp_y_um});
         items.push_back(Q(f) + " using 1:" + std::to_string(col) + " with points pt " +
                         (up ? "7" : "6") + " ps 0.55 lc rgb '#000000' title " + Q("measured" + dir));
@@ -288,7 +217,7 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
       for (std::size_t li = 0; li < r.laws.size(); ++li) {
         const LawSummary& law = r.laws[li];
         const SpeedCurve* fit = law.CurveFor(sw->name);
-        if (!fit || fit->speed_rpm.empty()) continue;
+        if (!fit || !AnyFinite(fit->speed_rpm, panel == 0 ? fit->pp_x_um : fit->pp_y_um)) continue;
         const std::string style = std::string(" lw 2 dt ") + (up ? "1" : "2") + " lc rgb '" +
                                   LawColour(law.law, li) + "'";
         if (residuals) {
@@ -298,6 +227,7 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
             rx.push_back(m.pp_x_um[i] - FitAt(*fit, &SpeedCurve::pp_x_um, m.speed_rpm[i]));
             ry.push_back(m.pp_y_um[i] - FitAt(*fit, &SpeedCurve::pp_y_um, m.speed_rpm[i]));
           }
+          if (!AnyFinite(m.speed_rpm, panel == 0 ? rx : ry)) continue;
           const std::string f = b->Data({m.speed_rpm, rx, ry});
           items.push_back(Q(f) + " using 1:" + std::to_string(col) + " with linespoints pt " +
                           (up ? "7" : "6") + " ps 0.45" + style + " title " + Q(law.law + dir));
@@ -308,7 +238,10 @@ void SpeedFigure(const FitSummary& r, const Group& g, bool residuals, const std:
         }
       }
     }
-    if (items.empty()) items.push_back("NaN notitle");
+    if (items.empty()) {
+      s << EmptyPlot("no finite values to plot (did the replay fail?)");
+      continue;
+    }
     s << "plot ";
     for (std::size_t i = 0; i < items.size(); ++i) s << (i ? ", \\\n     " : "") << items[i];
     s << "\n";
@@ -355,6 +288,7 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
                     "' " + (any_mark ? "notitle" : "title 'keyphasor mark'"));
     any_mark = true;
   };
+  if (measured && !AnyFinite(measured->x_um, measured->y_um)) measured = nullptr;
   if (measured) {
     extent(*measured);
     items.push_back(Q(b->Data({measured->x_um, measured->y_um})) +
@@ -364,7 +298,7 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
   for (std::size_t li = 0; li < r.laws.size(); ++li) {
     const LawSummary& law = r.laws[li];
     for (const OrbitSamples& f : law.orbits) {
-      if (!SameOrbit(f, at)) continue;
+      if (!SameOrbit(f, at) || !AnyFinite(f.x_um, f.y_um)) continue;
       extent(f);
       items.push_back(Q(b->Data({f.x_um, f.y_um}, true)) + " using 1:2 with lines lw 2 lc rgb '" +
                       LawColour(law.law, li) + "' title " + Q(law.law + " fit"));
@@ -403,7 +337,10 @@ void OrbitFigure(const FitSummary& r, const SweepSummary* sweep, const OrbitSamp
   s << "set xlabel 'x (µm)'\nset ylabel 'y (µm)'\n";
   s << "set key below horizontal Left reverse samplen 3 width 1 font '," << o.font_pt - 1 << "'\n";
   s << stop;
-  if (items.empty()) items.push_back("NaN notitle");
+  if (items.empty()) {
+    s << EmptyPlot("no finite orbit samples") << "set output\n";
+    return;
+  }
   s << "plot ";
   for (std::size_t i = 0; i < items.size(); ++i) s << (i ? ", \\\n     " : "") << items[i];
   s << "\nset output\n";
@@ -415,7 +352,11 @@ std::vector<OrbitSamples> OrbitSpeeds(const FitSummary& r) {
   auto add = [&](const OrbitSamples& o) {
     for (const auto& k : keys)
       if (SameOrbit(k, o)) return;
-    keys.push_back({o.sweep, o.bin, o.speed_rpm, {}, {}});
+    OrbitSamples key;  // which orbit, without its samples
+    key.sweep = o.sweep;
+    key.bin = o.bin;
+    key.speed_rpm = o.speed_rpm;
+    keys.push_back(key);
   };
   for (const SweepSummary& s : r.sweeps)
     for (const OrbitSamples& o : s.orbits) add(o);
@@ -454,7 +395,7 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
 
   std::string gnuplot;
   if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
-  TempDir tmp;
+  report_internal::TempDir tmp;
   if (tmp.path().empty()) {
     if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
     return false;
@@ -499,7 +440,7 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
   const std::string script_path = tmp.path() + "/report.gp", log = tmp.path() + "/gnuplot.log";
   if (!WriteFileAtomic(script_path, script, error)) return false;
   std::string run_error;
-  const int rc = Run(gnuplot, {script_path}, log, &run_error);
+  const int rc = report_internal::RunProgram(gnuplot, {script_path}, log, &run_error);
   std::string log_text;
   ReadWholeFile(log, &log_text, nullptr);
   if (rc != 0) {
