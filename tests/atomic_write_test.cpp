@@ -141,6 +141,22 @@ TEST(AtomicWrite, KilledSweepBeforeWritingLeavesNothing) {
   EXPECT_EQ(dir.List(), std::vector<std::string>{"sweep.csv"});
 }
 
+// The fit (minutes on the bundled data) killed half-way: the previous result folder untouched.
+TEST(AtomicWrite, KilledFitLeavesPreviousResultIntact) {
+  TempDir dir;
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  const std::vector<std::pair<std::string, std::string>> previous = {
+      {"result.json", "{\"previous\": true}\n"}, {"fit.h5", "previous fit"}, {"report.html", "<p>old</p>"}};
+  for (const auto& [name, text] : previous) WriteText((out / name).string(), text);
+  const Killed k = StartAndKill({"fit", std::string(RUBID_SOURCE_DIR) + "/fits/rk4.toml", "--quiet",
+                                 "-o", out.string()},
+                                out, ".~", -1, 3.0);
+  ASSERT_FALSE(k.exited_first) << "the fit ended within 3 s";
+  for (const auto& [name, text] : previous) EXPECT_EQ(Slurp((out / name).string()), text) << name;
+  EXPECT_EQ(Matching(out, "").size(), previous.size()) << "no partial or temporary files";
+}
+
 SyntheticSpec LongRecord(double seconds) {
   SyntheticSpec s;
   s.rpm0 = 1200.0;

@@ -139,6 +139,36 @@ TEST(CliRefusal, Import) {
   }, src.File("rec.csv"));
 }
 
+TEST(CliRefusal, SweepProfile) {
+  TempDir src;
+  testing::WriteText(src.File("p.csv"), "time_s,speed_rpm\n0,1500\n1e9,1600\n");
+  ExpectRefused("sweep", {
+      {"--profile CSV --ramp 5 -o OUT", "--profile and --ramp: the profile gives the speed"},
+      {"--profile CSV --step 5 -o OUT", "--profile and --step: a profile sweep is continuous"},
+      {"--profile CSV -o OUT", "revolutions (more than 1e7"},
+  }, src.File("p.csv"));
+}
+
+TEST(CliRefusal, Synth) {
+  ExpectRefused("synth", {
+      {"--clearance 0.1mm --rate 0.0001 -o OUT", "samples, more than 50000000"},
+      {"--clearance 0.1mm --csv OUT -o OUT", "--csv and -o name the same file"},
+      {"--clearance 0.1mm -o DIR/missing/s.h5", "/missing does not exist (create it first)"},
+      {"--clearance 0.1mm --csv DIR/missing/s.csv -o OUT", "/missing/s.csv: the folder"},
+  });
+}
+
+// The fit's own contradictions are refused by its config (FitConfig.*, FitCli.*); here the
+// output folder, checked before the fit starts (it used to be made after the fit).
+TEST(CliRefusal, Fit) {
+  const std::string config = std::string(RUBID_SOURCE_DIR) + "/fits/rk4.toml";
+  ExpectRefused("fit", {
+      {config + " -o /dev/null/out", "/dev/null/out: cannot be the output folder (/dev/null is not a folder)"},
+      {config + " --set e=1mm -o OUT", "parameters.e: start value 0.001 m lies outside its bounds"},
+      {config + " --free e,Kh -o OUT", "free parameter 'Kh': none of the laws (piecewise, rebound) has it"},
+  });
+}
+
 // A relative output folder that does not exist yet is made (the README's `-o out/sweep.csv`).
 TEST(CliRefusal, RelativeOutputFolderIsMade) {
   TempDir dir;

@@ -3,6 +3,7 @@
 // crashed on (regression_*), must end in a success or a clean error.
 #define RUBID_FUZZ_NO_ENTRY
 #include "fuzz/fuzz_csv.cpp"
+#include "fuzz/fuzz_fit_config.cpp"
 #include "fuzz/fuzz_store.cpp"
 #include "fuzz/fuzz_units.cpp"
 
@@ -35,6 +36,7 @@ void ReplayCorpus(const std::string& name, int (*target)(const std::uint8_t*, st
 TEST(FuzzCorpus, CsvReaderAndImport) { ReplayCorpus("csv", FuzzCsv); }
 TEST(FuzzCorpus, StoreReader) { ReplayCorpus("store", FuzzStore); }
 TEST(FuzzCorpus, UnitValues) { ReplayCorpus("units", FuzzUnits); }
+TEST(FuzzCorpus, FitConfig) { ReplayCorpus("fit_config", FuzzFitConfig); }
 
 }  // namespace
 }  // namespace rubid::fuzz

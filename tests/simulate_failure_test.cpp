@@ -78,7 +78,7 @@ TEST(SimulateFailure, DivergenceStops) {
 
 TEST(SimulateFailure, StepBudgetStops) {
   IntegratorOptions opt;
-  opt.max_steps_per_rev = 10;  // fewer than the 16 steps a revolution takes at most-step length
+  opt.max_steps_per_rev = 10;  // fewer than a rubbing revolution takes, numerically or closed form
   for (bool closed_form : {true, false}) {
     opt.closed_form = closed_form;
     const SimulationStatus st = RunAt(Model(), 1600, 20, opt);
@@ -90,7 +90,8 @@ TEST(SimulateFailure, StepBudgetStops) {
 // Each law's message names the parameters that act in it, with units, and not the others'.
 TEST(SimulateFailure, MessageNamesTheLawsOwnParameters) {
   IntegratorOptions opt;
-  opt.max_steps_per_rev = 10;
+  opt.max_steps_per_rev = 10;  // Dormand-Prince steps are at most 1/16 revolution
+  opt.closed_form = false;
   const std::vector<std::pair<ContactLaw, std::string>> laws = {
       {ContactLaw::kPiecewiseLinear, "Kc = 7e+07 N/m"},
       {ContactLaw::kRebound, "nu = 0.1"},

@@ -1,6 +1,9 @@
 // rubid fit: identify the contact parameters of each law from measured sweeps (issue 5).
 #include <glog/logging.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -111,6 +114,19 @@ int RunFitCommand(const FitArgs& a) {
   FLAGS_minloglevel = google::GLOG_FATAL;  // failed starts are reported by rubid, not by Ceres
   ProgressFn progress;
   if (!a.quiet) progress = [](const std::string& line) { std::cerr << line << std::endl; };
+  // The output folder, checked before the fit (which can take long) without making it yet: it,
+  // or the nearest folder above it that exists, must be a folder we can write in.
+  {
+    std::error_code ec;
+    fs::path f = fs::absolute(a.out, ec).lexically_normal();
+    while (!f.empty() && !fs::exists(f, ec) && f.has_parent_path() && f.parent_path() != f)
+      f = f.parent_path();
+    if (!fs::is_directory(f, ec))
+      return fail(a.out + ": cannot be the output folder (" + f.string() + " is not a folder)");
+    if (::access(f.c_str(), W_OK | X_OK) != 0)
+      return fail(a.out + ": cannot write the output folder in " + f.string() + ": " +
+                  std::strerror(errno));
+  }
   FitRun run;
   if (!RunFit(config, progress, &run, &why)) return fail(why);
   std::error_code ec;

@@ -23,6 +23,41 @@ std::string Lower(std::string_view s) {
   return out;
 }
 
+// Whether the bytes are well-formed UTF-8 (then a message may show them as they are).
+bool IsUtf8(std::string_view s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const int more = c < 0x80 ? 0 : (c >> 5) == 6 ? 1 : (c >> 4) == 14 ? 2 : (c >> 3) == 30 ? 3 : -1;
+    if (more < 0 || i + more > s.size() - 1) return false;
+    for (int k = 1; k <= more; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 2) return false;
+    i += more + 1;
+  }
+  return true;
+}
+
+// Text from the file as a message shows it: at most 60 bytes, control bytes (and any byte of
+// text that is not UTF-8) as \xNN, so a binary file does not fill the terminal with garbage.
+std::string Shown(std::string_view s) {
+  std::size_t n = std::min<std::size_t>(s.size(), 60);
+  while (n < s.size() && n > 0 && (static_cast<unsigned char>(s[n]) >> 6) == 2) --n;  // whole characters
+  const bool utf8 = IsUtf8(s.substr(0, n));
+  std::string out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if ((c >= 0x20 && c < 0x7f) || (utf8 && c >= 0x80)) {
+      out.push_back(static_cast<char>(c));
+    } else {
+      static const char* hex = "0123456789abcdef";
+      out += "\\x";
+      out.push_back(hex[c >> 4]);
+      out.push_back(hex[c & 15]);
+    }
+  }
+  if (s.size() > n) out += "... (" + std::to_string(s.size()) + " bytes)";
+  return out;
+}
+
 // Splits a line on the separator into views (no quoting inside cells: these are numbers).
 void Split(std::string_view line, char sep, std::vector<std::string_view>* cells) {
   cells->clear();
@@ -49,15 +84,15 @@ bool ParseNumber(std::string_view cell, double* value, std::string* why) {
   if (digits.front() == '+') digits.remove_prefix(1);
   const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), *value);
   if (ec == std::errc::result_out_of_range) {
-    *why = "value '" + std::string(s) + "' is out of range";
+    *why = "value '" + Shown(s) + "' is out of range";
     return false;
   }
   if (ec != std::errc() || ptr != digits.data() + digits.size()) {
-    *why = "not a number: '" + std::string(s) + "'";
+    *why = "not a number: '" + Shown(s) + "'";
     return false;
   }
   if (!std::isfinite(*value)) {
-    *why = std::string(std::isnan(*value) ? "NaN" : "Inf") + " value '" + std::string(s) + "'";
+    *why = std::string(std::isnan(*value) ? "NaN" : "Inf") + " value '" + Shown(s) + "'";
     return false;
   }
   return true;
@@ -177,6 +212,14 @@ bool CsvRecordReader::ReadLine(std::string_view* line, bool* eof, std::string* e
 }
 
 bool CsvRecordReader::ParseHeader(std::string_view line, std::string* error) {
+  if (line.substr(0, 4) == "\x89HDF") {
+    *error = Where() + ": an HDF5 file (a measurement store? see rubid info), not a CSV record";
+    return false;
+  }
+  if (line.find('\0') != std::string_view::npos) {
+    *error = Where() + ": binary data (a NUL byte in the header row), not a CSV record";
+    return false;
+  }
   // The separator is whichever of , ; tab the header uses most.
   const char seps[] = {',', ';', '\t'};
   layout_.separator = ',';
@@ -193,14 +236,14 @@ bool CsvRecordReader::ParseHeader(std::string_view line, std::string* error) {
     const std::string name(Trim(cells_[i]));
     layout_.names.push_back(name);
     const std::string low = Lower(name);
-    const std::string col = "column " + std::to_string(i + 1) + " '" + name + "'";
+    const std::string col = "column " + std::to_string(i + 1) + " '" + Shown(name) + "'";
     const auto underscore = low.find('_');
     const std::string stem = low.substr(0, underscore);
     const std::string unit = underscore == std::string::npos ? "" : name.substr(underscore + 1);
     auto assign = [&](int* slot) {
       if (*slot >= 0) {
         *error = where + col + " repeats column " + std::to_string(*slot + 1) + " '" +
-                 layout_.names[*slot] + "'";
+                 Shown(layout_.names[*slot]) + "'";
         return false;
       }
       *slot = i;
@@ -245,7 +288,7 @@ bool CsvRecordReader::ParseHeader(std::string_view line, std::string* error) {
   std::string header;
   for (const auto& n : layout_.names) header += (header.empty() ? "" : ",") + n;
   auto missing = [&](const std::string& what) {
-    *error = where + "no " + what + " column (header is '" + header + "')";
+    *error = where + "no " + what + " column (header is '" + Shown(header) + "')";
     return false;
   };
   if (layout_.time < 0) return missing("time_s");
@@ -279,7 +322,7 @@ bool CsvRecordReader::ParseRow(std::string_view line, RawBlock* block, std::stri
   for (int k = 0; k < 4; ++k) {
     if (!ParseNumber(cells_[cols[k]], &v[k], &why)) {
       *error = Where() + ": column " + std::to_string(cols[k] + 1) + " (" +
-               layout_.names[cols[k]] + "): " + why;
+               Shown(layout_.names[cols[k]]) + "): " + why;
       return false;
     }
   }

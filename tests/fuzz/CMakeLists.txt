@@ -5,7 +5,7 @@
 #   build/tests/fuzz/corpus_csv tests/fuzz/corpus/csv   (see docs/reliability.md)
 set(RUBID_FUZZ_SECONDS 5 CACHE STRING "Seconds each fuzz target runs under ctest")
 
-set(RUBID_FUZZ_TARGETS csv store units)
+set(RUBID_FUZZ_TARGETS csv store units fit_config)
 foreach(name ${RUBID_FUZZ_TARGETS})
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(fuzz_${name} PRIVATE rubid::rubid)

@@ -2,11 +2,16 @@
 // `rubid info` and a fit would: CheckStore, ReadStore with the raw channels, ReadRaw, and the
 // reduced table back to features. Every input must end in success or an error naming the file,
 // and leave no HDF5 object open (a leaked handle would keep the file open across inputs).
-// Reads are isolated as in the program (a crash or loop inside HDF5 is an error message); a
-// child that ended by a sanitizer report (a bug in rubid's own, instrumented code) is a finding.
+// Reads are isolated as in the program: a crash or loop inside HDF5 is an error message (so this
+// mode checks the containment, not who crashed: under ASan an HDF5 overrun caught by a memcpy
+// interceptor ends the child like a report on rubid's own code would).
+// RUBID_FUZZ_STORE_DIRECT=1 reads in-process instead: ~100x the executions per second, for a
+// run with -fork=1 -ignore_crashes=1 whose crashes are then sorted into HDF5's and rubid's by
+// their stacks (docs/reliability.md).
 #include <hdf5.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <string>
 
 #include "fuzz_support.h"
@@ -16,12 +21,13 @@ namespace rubid::fuzz {
 
 int FuzzStore(const std::uint8_t* data, std::size_t size) {
   const std::string path = WriteScratch(".h5", data, size);
+  static const bool direct = std::getenv("RUBID_FUZZ_STORE_DIRECT") != nullptr;
   rubid::StoreReadOptions isolated;
   isolated.timeout_s = 2.0;
+  isolated.isolate = !direct;
   std::string error;
   auto clean = [&](const std::string& e) {
     Require(e.rfind(path, 0) == 0, "a store error names the file first");
-    Require(e.find("ended abnormally") == std::string::npos, "no sanitizer report in the child");
   };
   const bool checked = rubid::CheckStore(path, &error, isolated);
   if (!checked) {  // ReadStore would fail the same way (it opens through the same check)
