@@ -57,6 +57,20 @@ TEST(StoreDamage, HdfLoopIsAnErrorNotAHang) {
   EXPECT_NE(error.find("timeout must be >= 0"), std::string::npos) << error;
 }
 
+// Found by fuzz_store in rubid's own code: a damaged dataspace claimed 2^36 doubles (or 2^40
+// strings), allocated before reading (bad_alloc in a release build, an ASan abort under it).
+// Now the claimed size is checked against what the file stores first.
+TEST(StoreDamage, ImpossibleDatasetLengthIsRefusedBeforeAllocating) {
+  const std::string dir = std::string(RUBID_SOURCE_DIR) + "/tests/fuzz/corpus/store/";
+  for (const char* name : {"regression_huge_dataset_length.h5", "regression_huge_string_count.h5"}) {
+    std::vector<Sweep> sweeps;
+    std::string error;
+    EXPECT_FALSE(ReadStore(dir + name, true, &sweeps, &error)) << name;
+    EXPECT_NE(error.find("values ("), std::string::npos) << error;
+    EXPECT_NE(error.find("bytes of it: damaged"), std::string::npos) << error;
+  }
+}
+
 // A good store reads the same with and without the probe.
 TEST(StoreDamage, IsolationChangesNothingForAGoodStore) {
   const std::string good = std::string(RUBID_SOURCE_DIR) + "/tests/fuzz/corpus/store/valid_measured_raw.h5";

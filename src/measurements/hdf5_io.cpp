@@ -63,10 +63,24 @@ void WriteNumbers(hid_t parent, const std::string& name, const std::vector<T>& v
                 "writing dataset " + name);
 }
 
+// A damaged file can claim any length for a dataset; the values must fit in what the file stores
+// for it (compressed: at most ~1000 x smaller, deflate's limit), or nothing is allocated.
+void CheckStoredSize(hid_t dataset, std::size_t n, const std::string& name) {
+  Handle t = Check(H5Dget_type(dataset), H5Tclose, "dataset type " + name);
+  const double need = static_cast<double>(n) * static_cast<double>(H5Tget_size(t.get()));
+  const double have = static_cast<double>(H5Dget_storage_size(dataset));
+  if (need > 1100.0 * have + 65536.0) {
+    throw H5Failure("dataset '" + name + "' claims " + std::to_string(n) + " values (" +
+                    std::to_string(static_cast<long long>(need)) + " bytes) but the file holds " +
+                    std::to_string(static_cast<long long>(have)) + " bytes of it: damaged");
+  }
+}
+
 template <typename T>
 std::vector<T> ReadNumbers(hid_t parent, const std::string& name, hid_t mem_type) {
   const std::size_t n = DatasetLength(parent, name);
   Handle d = Check(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose, "dataset " + name);
+  CheckStoredSize(d.get(), n, name);
   std::vector<T> v(n);
   if (n > 0)
     CheckStatus(H5Dread(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
@@ -265,7 +279,15 @@ std::vector<double> ReadAttrDoubles(hid_t obj, const std::string& name) {
   if (!HasAttr(obj, name)) throw H5Failure("missing attribute '" + name + "'");
   Handle a = Check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose, "attribute " + name);
   Handle s = Check(H5Aget_space(a.get()), H5Sclose, "attribute " + name);
-  std::vector<double> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(s.get())));
+  const hssize_t n = H5Sget_simple_extent_npoints(s.get());
+  // The values are stored with the attribute: a count they cannot fill is damage.
+  Handle t = Check(H5Aget_type(a.get()), H5Tclose, "attribute type " + name);
+  const double need = static_cast<double>(n) * static_cast<double>(H5Tget_size(t.get()));
+  if (n < 0 || need > static_cast<double>(H5Aget_storage_size(a.get())))
+    throw H5Failure("attribute '" + name + "' claims " + std::to_string(n) +
+                    " values but stores " + std::to_string(H5Aget_storage_size(a.get())) +
+                    " bytes: damaged");
+  std::vector<double> v(static_cast<std::size_t>(n));
   if (!v.empty()) CheckStatus(H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()), "attribute " + name);
   return v;
 }
@@ -333,6 +355,7 @@ std::vector<std::string> ReadStrings(hid_t parent, const std::string& name) {
   Handle ft = Check(H5Dget_type(d.get()), H5Tclose, "dataset type " + name);
   if (H5Tget_class(ft.get()) != H5T_STRING || H5Tis_variable_str(ft.get()) <= 0)
     throw H5Failure("dataset '" + name + "' is not a list of variable-length strings");
+  CheckStoredSize(d.get(), n, name);
   std::vector<char*> p(n, nullptr);
   Handle t = StringType(H5Tget_cset(ft.get()));
   if (n > 0)
