@@ -78,7 +78,7 @@ TEST(SimulateFailure, DivergenceStops) {
 
 TEST(SimulateFailure, StepBudgetStops) {
   IntegratorOptions opt;
-  opt.max_steps_per_rev = 10;  // fewer than the 16 steps a revolution takes at most-step length
+  opt.max_steps_per_rev = 10;  // fewer than a rubbing revolution takes, numerically or closed form
   for (bool closed_form : {true, false}) {
     opt.closed_form = closed_form;
     const SimulationStatus st = RunAt(Model(), 1600, 20, opt);
