@@ -119,7 +119,8 @@ TEST(AtomicWrite, KilledSimulateLeavesPreviousCsvIntact) {
   EXPECT_EQ(Slurp(out), previous);
   const auto temps = Matching(dir.path(), ".~run.csv.");
   ASSERT_EQ(temps.size(), 1u);
-  EXPECT_EQ(temps[0].filename().string(), ".~run.csv." + std::to_string(k.pid));
+  EXPECT_EQ(temps[0].filename().string().rfind(".~run.csv." + std::to_string(k.pid) + ".", 0), 0u)
+      << temps[0];
 
   ASSERT_EQ(RunRubid("simulate --rpm 1600 --revs 2 --samples-per-rev 16 -o " + out), 0);
   const std::string now = Slurp(out);
@@ -186,7 +187,7 @@ TEST(AtomicWrite, KilledImportLeavesPreviousStoreIntact) {
       std::vector<std::string> args = {"import", big, "--clearance", "0.1mm", "--direction", "up",
                                        "-o", store};
       if (append) args.push_back("--append");
-      k = StartAndKill(args, dir.path(), ".m.h5.tmp-PID-", 1);
+      k = StartAndKill(args, dir.path(), ".~m.h5.PID.", 1);
       if (!k.exited_first) break;
       ASSERT_EQ(RunRubid("import " + small + opts + " -o " + store), 0);  // back to before
     }
@@ -198,8 +199,8 @@ TEST(AtomicWrite, KilledImportLeavesPreviousStoreIntact) {
     ASSERT_EQ(sweeps.size(), 1u);
     EXPECT_EQ(sweeps[0].info.name, "small");
     // One temporary per killed run (this one's and, for --append, the first run's).
-    EXPECT_EQ(Matching(dir.path(), ".m.h5.tmp-" + std::to_string(k.pid) + "-").size(), 1u);
-    EXPECT_EQ(Matching(dir.path(), ".m.h5.tmp-").size(), append ? 2u : 1u);
+    EXPECT_EQ(Matching(dir.path(), ".~m.h5." + std::to_string(k.pid) + ".").size(), 1u);
+    EXPECT_EQ(Matching(dir.path(), ".~m.h5.").size(), append ? 2u : 1u);
   }
 
   // A later successful run replaces the target (and clears the killed runs' temporaries).
@@ -208,7 +209,7 @@ TEST(AtomicWrite, KilledImportLeavesPreviousStoreIntact) {
   std::string error;
   ASSERT_TRUE(ReadStore(store, false, &sweeps, &error)) << error;
   EXPECT_EQ(sweeps.size(), 2u);
-  EXPECT_TRUE(Matching(dir.path(), ".m.h5.tmp-").empty());
+  EXPECT_TRUE(Matching(dir.path(), ".~m.h5.").empty());
 }
 
 }  // namespace

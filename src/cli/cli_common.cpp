@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -26,23 +27,6 @@ std::string LawOwnParameters(ContactLaw law) {
     if (LawHasParameter(law, name)) list += (list.empty() ? "" : ", ") + std::string(name);
   }
   return list;
-}
-
-// Temporaries ".~NAME.PID" of this target left by runs that were killed (their process is gone).
-void RemoveStaleTemporaries(const fs::path& target) {
-  const std::string prefix = ".~" + target.filename().string() + ".";
-  const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(folder, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
-    const std::string pid = name.substr(prefix.size());
-    if (pid.find_first_not_of("0123456789") != std::string::npos || pid.size() > 9) continue;
-    if (::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) {
-      std::error_code rm;
-      fs::remove(entry.path(), rm);
-    }
-  }
 }
 
 }  // namespace
@@ -140,45 +124,8 @@ void PrepareOutput(const std::string& path, const std::string& option) {
 }
 
 void AtomicWrite(const std::string& path, const std::function<void(std::ostream&)>& write) {
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() /
-                       (".~" + target.filename().string() + "." + std::to_string(getpid()));
-  auto discard = [&] {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-  };
-  {
-    std::ofstream os(tmp);
-    if (!os) {
-      throw std::runtime_error("cannot write " + path + " (temporary " + tmp.string() +
-                               "): " + std::strerror(errno));
-    }
-    try {
-      write(os);
-    } catch (...) {
-      os.close();
-      discard();
-      throw;
-    }
-    os.flush();
-    os.close();
-    if (!os) {
-      discard();
-      throw std::runtime_error("write to " + path + " failed (disk full?)");
-    }
-  }
-  // On disk before the rename, so that a crash of the machine cannot leave an empty target.
-  if (const int fd = ::open(tmp.c_str(), O_RDONLY); fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    discard();
-    throw std::runtime_error("cannot replace " + path + ": " + ec.message());
-  }
-  RemoveStaleTemporaries(target);
+  std::string error;
+  if (!WriteFileAtomic(path, write, &error)) throw std::runtime_error(error);
 }
 
 std::string Num(double v) {

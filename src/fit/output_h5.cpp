@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "output_internal.h"
+#include "rubid/util/atomic_write.h"
 #include "rubid/fit/output.h"
 
 namespace rubid {
@@ -97,9 +98,8 @@ void WriteOrbits(hid_t g, const std::vector<SynchronousRecord>& orbits, const st
 }  // namespace
 
 bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path tmp = TemporaryPath(path);
+  TemporaryFile temporary(path);
+  const std::filesystem::path tmp = temporary.path();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   try {
     {
@@ -169,18 +169,10 @@ bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) 
       if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) throw H5Error("flush " + tmp.string());
     }
   } catch (const std::exception& e) {
-    fs::remove(tmp);
     *error = path + ": " + e.what();
     return false;
   }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp);
-    *error = "cannot rename " + tmp.string() + " to " + path + ": " + ec.message();
-    return false;
-  }
-  return true;
+  return temporary.Commit(error);
 }
 
 }  // namespace rubid

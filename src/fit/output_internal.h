@@ -54,9 +54,4 @@ inline std::vector<double> ColumnValues(const std::vector<Features>& bins, const
   return v;
 }
 
-// The temporary file a writer uses beside its target (renamed over it on success).
-std::string TemporaryPath(const std::string& path);
-// Writes text through the temporary, then renames it onto path.
-bool AtomicWriteFile(const std::string& path, const std::string& text, std::string* error);
-
 }  // namespace rubid::output_internal

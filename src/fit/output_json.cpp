@@ -1,6 +1,7 @@
 #include "rubid/fit/output.h"
 
 #include "output_internal.h"
+#include "rubid/util/atomic_write.h"
 
 #include <cmath>
 #include <filesystem>
@@ -312,44 +313,7 @@ std::string ResultJson(const FitRun& run) {
 }
 
 bool WriteResultJson(const std::string& path, const FitRun& run, std::string* error) {
-  return AtomicWriteFile(path, ResultJson(run) + "\n", error);
+  return WriteFileAtomic(path, ResultJson(run) + "\n", error);
 }
 
-namespace output_internal {
-
-std::string TemporaryPath(const std::string& path) {
-  const std::filesystem::path target(path);
-  return (target.parent_path() /
-          (".~" + target.filename().string() + "." + std::to_string(getpid()))).string();
-}
-
-bool AtomicWriteFile(const std::string& path, const std::string& text, std::string* error) {
-  namespace fs = std::filesystem;
-  const std::string tmp = TemporaryPath(path);
-  {
-    std::ofstream os(tmp, std::ios::binary);
-    if (!os) {
-      *error = "cannot write " + tmp;
-      return false;
-    }
-    os << text;
-    os.flush();
-    if (!os) {
-      os.close();
-      fs::remove(tmp);
-      *error = "writing " + path + " failed";
-      return false;
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    *error = "cannot rename " + tmp + " to " + path + ": " + ec.message();
-    return false;
-  }
-  return true;
-}
-
-}  // namespace output_internal
 }  // namespace rubid

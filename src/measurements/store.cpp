@@ -11,6 +11,7 @@
 #include <random>
 
 #include "hdf5_io.h"
+#include "rubid/util/atomic_write.h"
 #include "isolate.h"
 
 namespace rubid {
@@ -19,61 +20,6 @@ using h5::H5Failure;
 using h5::Handle;
 
 namespace {
-
-// A temporary file next to the target (same file system, so rename is atomic), removed unless
-// committed.
-class TempFile {
- public:
-  explicit TempFile(const std::string& target) {
-    static std::atomic<unsigned> counter{0};
-    const fs::path p(target);
-    std::random_device rd;
-    path_ = (p.parent_path() / ("." + p.filename().string() + ".tmp-" + std::to_string(getpid()) +
-                                "-" + std::to_string(counter++) + "-" + std::to_string(rd())))
-                .string();
-  }
-  ~TempFile() {
-    if (!committed_) {
-      std::error_code ec;
-      fs::remove(path_, ec);
-    }
-  }
-  const std::string& path() const { return path_; }
-  // Temporaries ".NAME.tmp-PID-..." of the target left by killed runs (their process is gone).
-  static void RemoveStale(const std::string& target) {
-    const fs::path p(target);
-    const std::string prefix = "." + p.filename().string() + ".tmp-";
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(p.parent_path().empty() ? "." : p.parent_path(), ec)) {
-      const std::string name = e.path().filename().string();
-      if (name.compare(0, prefix.size(), prefix) != 0) continue;
-      const std::string pid = name.substr(prefix.size(), name.find('-', prefix.size()) - prefix.size());
-      if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos)
-        continue;
-      if (::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) {
-        std::error_code rm;
-        fs::remove(e.path(), rm);
-      }
-    }
-  }
-  // Flushes the bytes to disk, then renames onto the target.
-  void Commit(const std::string& target) {
-    const int fd = ::open(path_.c_str(), O_RDONLY);
-    if (fd >= 0) {
-      ::fsync(fd);
-      ::close(fd);
-    }
-    std::error_code ec;
-    fs::rename(path_, target, ec);
-    if (ec) throw H5Failure("cannot rename " + path_ + " to " + target + ": " + ec.message());
-    committed_ = true;
-    RemoveStale(target);
-  }
-
- private:
-  std::string path_;
-  bool committed_ = false;
-};
 
 Handle OpenFile(const std::string& path, unsigned flags) {
   const hid_t id = H5Fopen(path.c_str(), flags, H5P_DEFAULT);
@@ -389,7 +335,7 @@ bool WriteStore(const std::string& path, const std::vector<Sweep>& sweeps,
     std::error_code ec;
     if (!folder.empty() && !fs::is_directory(folder, ec))
       throw H5Failure("cannot write: the folder " + folder.string() + " does not exist");
-    TempFile tmp(path);
+    TemporaryFile tmp(path);
     {
       Handle f = CreateFile(tmp.path());
       bool synthetic = false;
@@ -400,7 +346,7 @@ bool WriteStore(const std::string& path, const std::vector<Sweep>& sweeps,
       g.Close("closing /sweeps");
       f.Close("writing " + tmp.path());
     }
-    tmp.Commit(path);
+    if (std::string why; !tmp.Commit(&why)) throw H5Failure(why);
   });
 }
 
@@ -423,7 +369,7 @@ bool AppendSweep(const std::string& path, const Sweep& sweep, const StoreOptions
       if (h5::Exists(g.get(), sweep.info.name))
         throw H5Failure("a sweep named '" + sweep.info.name + "' exists already (use --name)");
     }
-    TempFile tmp(path);
+    TemporaryFile tmp(path);
     fs::copy_file(path, tmp.path(), fs::copy_options::overwrite_existing);
     {
       Handle f = OpenFile(tmp.path(), H5F_ACC_RDWR);
@@ -434,7 +380,7 @@ bool AppendSweep(const std::string& path, const Sweep& sweep, const StoreOptions
       h5::OverwriteAttr(f.get(), "synthetic", synthetic ? 1 : 0);
       f.Close("writing " + tmp.path());
     }
-    tmp.Commit(path);
+    if (std::string why; !tmp.Commit(&why)) throw H5Failure(why);
   });
 }
 

@@ -5,10 +5,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <ostream>
 #include <random>
 
 #include "rubid/simulate/speed_profile.h"
 #include "rubid/simulate/sweep.h"
+#include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
 
 namespace rubid {
@@ -156,31 +158,20 @@ std::vector<NamedValue> SynthesisAttributes(const SynthOptions& o) {
 }
 
 bool WriteRawCsv(const RawRecord& r, const std::string& path, std::string* error) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  std::string name = ".";  // built piecewise: GCC 12 warns falsely on "." + string
-  name += target.filename().string();
-  name += ".tmp-" + std::to_string(getpid());
-  const fs::path tmp = target.parent_path() / name;
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f) {
-    *error = path + ": cannot write";
-    return false;
-  }
   const bool kp = r.reference == SpeedReference::kKeyphasor;
-  bool ok = std::fprintf(f, "time_s,x_um,y_um,%s\n", kp ? "keyphasor_V" : "speed_rpm") > 0;
-  for (std::size_t i = 0; ok && i < r.size(); ++i)
-    ok = std::fprintf(f, "%.9g,%.7g,%.7g,%.5g\n", r.time_s[i], r.x_m[i] * 1e6, r.y_m[i] * 1e6,
-                      kp ? r.keyphasor_V[i] : r.speed_rpm[i]) > 0;
-  ok = (std::fclose(f) == 0) && ok;
-  std::error_code ec;
-  if (ok) fs::rename(tmp, target, ec);
-  if (!ok || ec) {
-    fs::remove(tmp, ec);
-    *error = path + ": write failed";
-    return false;
-  }
-  return true;
+  return WriteFileAtomic(
+      path,
+      [&](std::ostream& os) {
+        os << "time_s,x_um,y_um," << (kp ? "keyphasor_V" : "speed_rpm") << "\n";
+        char line[128];
+        for (std::size_t i = 0; i < r.size() && os; ++i) {
+          const int n = std::snprintf(line, sizeof line, "%.9g,%.7g,%.7g,%.5g\n", r.time_s[i],
+                                      r.x_m[i] * 1e6, r.y_m[i] * 1e6,
+                                      kp ? r.keyphasor_V[i] : r.speed_rpm[i]);
+          os.write(line, n);
+        }
+      },
+      error);
 }
 
 }  // namespace rubid
