@@ -42,7 +42,7 @@ struct SimulationStats {
   long rhs = 0;         // right-hand-side evaluations
   long events = 0;      // switching events handled (contact entry/exit, dead band, slip, stick)
   long impacts = 0;     // rebound impacts
-  long closed_form_steps = 0;  // of the accepted steps, those propagated in closed form
+  long closed_form_steps = 0;  // of the accepted steps (events included), those in closed form
   struct Event {
     double t;          // s
     int kind;          // EventKind, see events.h

@@ -30,6 +30,20 @@ inline double EventRate(EventKind kind, const Model& p, const Mode& mode,
   return (h(eps) - h(-eps)) / (2.0 * eps);
 }
 
+// Typical size of an event function, to tell "on the surface" (|h| below kOnSurface times it:
+// the rounding left by HandleEvent's projection) from a state clearly on one side.
+inline double EventScale(EventKind kind, const Model& p, double omega) {
+  switch (kind) {
+    case EventKind::kContact: return p.d;
+    case EventKind::kDeadband: return p.db * p.db;
+    case EventKind::kSlip: return omega * p.Rs;
+    case EventKind::kRelease: return p.k * p.d + p.m * p.e * omega * omega;
+    case EventKind::kHcSeparate: return 1.0;
+  }
+  return 1.0;
+}
+constexpr double kOnSurface = 1e-9;
+
 // Cubic Hermite model of h on [0, 1]: extremum of a0 + a1 u + a2 u^2 + a3 u^3 inside (0, 1).
 inline bool CubicExtremum(double h0, double d0, double h1, double d1, bool want_max, double* u,
                           double* value) {
@@ -158,6 +172,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
   StateT<T> f = Derivative(model, mode, Kinematics(profile, t), s);
   ++stats.rhs;
   double h = phase->h;
+  double cf_cap = HUGE_VAL;  // closed-form step cap after a grazing rejection
   long zero_time_events = 0;
   // Closed-form flows, one per mode seen (the mode fixes A; the speed only the forcing).
   struct CachedFlow {
@@ -198,15 +213,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       for (EventKind kind : kAllEvents) {
         if (!EventActive(kind, pv, mode)) continue;
         const double hv = EventFunction(kind, pv, mode, kin, sv);
-        double scale = 1.0;
-        switch (kind) {
-          case EventKind::kContact: scale = pv.d; break;
-          case EventKind::kDeadband: scale = pv.db * pv.db; break;
-          case EventKind::kSlip: scale = omega * pv.Rs; break;
-          case EventKind::kRelease: scale = pv.k * pv.d + pv.m * pv.e * omega * omega; break;
-          case EventKind::kHcSeparate: scale = 1.0; break;
-        }
-        if (hv > 1e-9 * scale) {
+        if (hv > detail::kOnSurface * detail::EventScale(kind, pv, omega)) {
           HandleEvent(kind, model, Kinematics(profile, t), &s, &mode, &stats.impacts);
           ++stats.events;
           if (opt.record_events) stats.log.push_back({tv, static_cast<int>(kind), mode});
@@ -251,7 +258,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
                               : opt.max_step_revs) * 2 * kPi / omega;
     if (!(h > 0)) h = 0.05 * hmax;
     const double h_ctrl = h;  // the controller's proposal survives closed-form steps
-    h = flow ? std::min(flow->max_step(), hmax) : std::min(h, hmax);
+    h = flow ? std::min({flow->max_step(), hmax, cf_cap}) : std::min(h, hmax);
     double t_stop = t_end;
     const auto knot = std::upper_bound(knots.begin(), knots.end(), tv * (1 + 1e-15) + 1e-300);
     if (knot != knots.end()) t_stop = std::min(t_stop, *knot);
@@ -309,7 +316,13 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       if (!EventActive(kind, pv, mode)) continue;
       double h0 = EventFunction(kind, pv, mode, Kinematics(profile, tv), sv);
       const double h1 = EventFunction(kind, pv, mode, Kinematics(profile, tv + h), s1v);
-      if (h0 > 0) h0 = 0;  // below the firing threshold above: on the surface
+      // Just after an event the state lies on the surface up to rounding, of either sign; so
+      // does the propagated state a tiny time later, and the closed form's rounding differs
+      // from the projection's. A bracket [0, b] there finds a root in that rounding and the
+      // event chatters (issue 7); the direction test below decides instead.
+      const bool on_surface =
+          std::abs(h0) <= detail::kOnSurface * detail::EventScale(kind, pv, omega);
+      if (h0 > 0 || on_surface) h0 = 0;
       const double d0 = detail::EventRate(kind, pv, mode, profile, tv, sv, f0v) * h;
       const double d1 = detail::EventRate(kind, pv, mode, profile, tv + h, s1v, f1v) * h;
       double a = -1, b = -1;  // bracket in step fractions, h(a) <= 0 < h(b)
@@ -319,9 +332,18 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         } else if (d0 > 0) {
           a = 0; b = 1;  // leaves the surface on the wrong side at once
         } else {
+          // Moves into the mode's side: bracket from a time where h is verifiably negative,
+          // the cubic model's minimum or, failing that, halvings toward the start (h ~ d0 u).
           double um, vm;
           if (detail::CubicExtremum(h0, d0, h1, d1, false, &um, &vm) && substep_h(kind, um) <= 0) {
-            a = um; b = 1;
+            a = um;
+          }
+          for (int k = 0; k < 8 && a < 0 && d0 < 0; ++k) {
+            um = std::ldexp(0.5, -2 * k);
+            if (substep_h(kind, um) < 0) a = um;
+          }
+          if (a >= 0) {
+            b = 1;
           } else {
             reject_for_event = true;  // grazing: cannot tell; retry with a shorter step
           }
@@ -358,6 +380,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     }
     if (reject_for_event && best_u > 1.0) {
       h *= 0.25;
+      if (flow) cf_cap = h;  // the closed form's step is fixed: cap it until a step is taken
       ++stats.rejected;
       if (h < 1e-13 * std::max(1.0, tv)) return fail("cannot resolve a grazing contact", tv);
       continue;
@@ -406,6 +429,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       HandleEvent(best_kind, model, Kinematics(profile, t), &s, &mode, &stats.impacts);
       ++stats.events;
       ++stats.steps;
+      if (flow) ++stats.closed_form_steps;
       if (opt.record_events) stats.log.push_back({tev, static_cast<int>(best_kind), mode});
       f = Derivative(model, mode, Kinematics(profile, t), s);
       ++stats.rhs;
@@ -419,6 +443,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         ++stats.rhs;
       }
       zero_time_events = best_u * h > 0 ? 0 : zero_time_events + 1;
+      cf_cap = HUGE_VAL;
       continue;
     }
 
@@ -434,6 +459,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     f = r.f1;
     ++stats.steps;
     zero_time_events = 0;
+    cf_cap = HUGE_VAL;
     if (flow) {
       ++stats.closed_form_steps;
       h = h_ctrl;
