@@ -10,10 +10,6 @@ IntegratorOptions FitIntegratorOptions() {
   o.atol_position = 1e-12;
   o.atol_velocity = 1e-10;
   o.max_steps_per_rev = 5000;  // a fit must not stall on a stiff corner of the bounds
-  // The closed-form path engages on almost no step of a replay (2 of 67 000 on a bundled sweep:
-  // the speed changes every revolution) and, with a dead band, can exceed the event budget
-  // where the numerical path does not (piecewise at 1575 rpm, rebound at 1750 rpm): off.
-  o.closed_form = false;
   return o;
 }
 
