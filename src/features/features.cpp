@@ -47,13 +47,22 @@ void CheckRecord(int samples_per_rev, std::size_t nx, std::size_t ny, std::size_
 }
 
 void DftKernel(int n, std::vector<double>* cos_table, std::vector<double>* sin_table) {
-  cos_table->resize(n);
-  sin_table->resize(n);
-  for (int m = 0; m < n; ++m) {
-    const double angle = 2.0 * 3.14159265358979323846 * m / n;
-    (*cos_table)[m] = std::cos(angle);
-    (*sin_table)[m] = std::sin(angle);
+  // A sweep's records all have the same length: the table is made once per length and thread
+  // (it was 7 % of a closed-form sweep's instructions, 2 n trig calls per record).
+  thread_local int cached_n = -1;
+  thread_local std::vector<double> c, s;
+  if (n != cached_n) {
+    c.resize(n);
+    s.resize(n);
+    for (int m = 0; m < n; ++m) {
+      const double angle = 2.0 * 3.14159265358979323846 * m / n;
+      c[m] = std::cos(angle);
+      s[m] = std::sin(angle);
+    }
+    cached_n = n;
   }
+  *cos_table = c;
+  *sin_table = s;
 }
 
 int ClassifyPeriod(const std::vector<double>& zx, const std::vector<double>& zy, double tolerance,

@@ -38,16 +38,21 @@ bool LinearFlow::Build(const Model& p, const Mode& mode) {
   if (es.info() != Eigen::Success) return false;
   V_ = es.eigenvectors();
   lambda_ = es.eigenvalues();
+  for (int i = 0; i < 4; ++i) {
+    conj_with_prev_[i] = i > 0 && !conj_with_prev_[i - 1] && lambda_(i).imag() != 0 &&
+                         lambda_(i) == std::conj(lambda_(i - 1));
+    // The conjugate eigenvalue's eigenvector is the conjugate one, exactly: then V^-1 z is a
+    // conjugate pair for a real z too, and Homogeneous() needs one of the pair's terms.
+    if (conj_with_prev_[i]) V_.col(i) = V_.col(i - 1).conjugate();
+  }
+  Vre_ = V_.real();
+  Vim_ = V_.imag();
   Eigen::FullPivLU<Eigen::Matrix4cd> vlu(V_);
   if (!vlu.isInvertible()) return false;
   Vinv_ = vlu.inverse();
   const double cond = V_.cwiseAbs().rowwise().sum().maxCoeff() *
                       Vinv_.cwiseAbs().rowwise().sum().maxCoeff();
   if (!(cond < 1e8)) return false;
-  for (int i = 0; i < 4; ++i) {
-    conj_with_prev_[i] = i > 0 && !conj_with_prev_[i - 1] && lambda_(i).imag() != 0 &&
-                         lambda_(i) == std::conj(lambda_(i - 1));
-  }
   double fastest = 0;
   for (int i = 0; i < 4; ++i) fastest = std::max(fastest, std::abs(lambda_(i)));
   max_step_ = fastest > 0 ? 2.0 * 3.14159265358979323846 / fastest / 8.0 : HUGE_VAL;
@@ -56,22 +61,19 @@ bool LinearFlow::Build(const Model& p, const Mode& mode) {
 
 void LinearFlow::SetSpeed(double omega) {
   omega_ = omega;
+  at_tau_ = -1;
+  last_delta_ = 0;
   const Eigen::Matrix4cd M =
       std::complex<double>(0.0, omega) * Eigen::Matrix4cd::Identity() - A_.cast<std::complex<double>>();
   Z_ = M.fullPivLu().solve(F_ * (omega * omega));
 }
 
-Eigen::Vector4d LinearFlow::Particular(double theta) const {
-  const std::complex<double> rot = std::polar(1.0, theta + beta_);
-  return zc_ + (Z_ * rot).real();
-}
-
 void LinearFlow::Start(const State& s0, double theta0) {
   theta0_ = theta0;
   last_tau_ = -1;
-  last_delta_ = 0;
   const Eigen::Vector4d z0(s0.x, s0.y, s0.vx, s0.vy);
-  c_ = Vinv_ * (z0 - Particular(theta0)).cast<std::complex<double>>();
+  rot0_ = std::polar(1.0, theta0 + beta_);
+  c_ = Vinv_ * (z0 - zc_ - (Z_ * rot0_).real()).cast<std::complex<double>>();
 }
 
 void LinearFlow::ExpLambda(double tau, Eigen::Vector4cd* e) const {
@@ -85,12 +87,26 @@ void LinearFlow::ExpLambda(double tau, Eigen::Vector4cd* e) const {
   }
 }
 
+Eigen::Vector4d LinearFlow::Homogeneous(const Eigen::Vector4cd& e) const {
+  // Re(V_i e_i) = Re V_i Re e_i - Im V_i Im e_i, in real arithmetic (the sample loop's hot spot).
+  Eigen::Vector4d z = Eigen::Vector4d::Zero();
+  for (int i = 0; i < 4; ++i) {
+    if (conj_with_prev_[i]) continue;  // the conjugate of the previous term
+    const double w = i < 3 && conj_with_prev_[i + 1] ? 2.0 : 1.0;
+    z += (w * e(i).real()) * Vre_.col(i) - (w * e(i).imag()) * Vim_.col(i);
+  }
+  return z;
+}
+
 State LinearFlow::At(double tau) const {
-  Eigen::Vector4cd e;
-  ExpLambda(tau, &e);
-  e = e.cwiseProduct(c_);
-  const std::complex<double> rot = std::polar(1.0, theta0_ + omega_ * tau + beta_);
-  const Eigen::Vector4d z = zc_ + (Z_ * rot).real() + (V_ * e).real();
+  if (tau != at_tau_) {
+    ExpLambda(tau, &at_e_);
+    at_rot_ = std::polar(1.0, omega_ * tau);
+    at_tau_ = tau;
+  }
+  const Eigen::Vector4cd e = at_e_.cwiseProduct(c_);
+  const std::complex<double> rot = rot0_ * at_rot_;
+  const Eigen::Vector4d z = zc_ + (Z_ * rot).real() + Homogeneous(e);
   return State{z(0), z(1), z(2), z(3)};
 }
 
@@ -99,22 +115,22 @@ State LinearFlow::Sample(double tau) const {
   // Sample times carry rounding of ~1e-15 s (absolute times of seconds): spacings within 1e-14 s
   // of the last one count as equal; the phase error that admits is below 1e-10 even in contact.
   if (!(last_tau_ >= 0 && delta > 1e-9 && std::abs(delta - last_delta_) <= 1e-14)) {
-    if (last_tau_ >= 0 && delta > 1e-9) {  // remember this spacing for the next sample
+    // Remember this spacing for the next sample; it outlives Start() (the next segment's
+    // samples have the same spacing), only SetSpeed() forgets it.
+    if (last_tau_ >= 0 && delta > 1e-9) {
       ExpLambda(delta, &step_e_);
       step_rot_ = std::polar(1.0, omega_ * delta);
       last_delta_ = delta;
-    } else {
-      last_delta_ = 0;
     }
     ExpLambda(tau, &last_e_);
     last_e_ = last_e_.cwiseProduct(c_);
-    last_rot_ = std::polar(1.0, theta0_ + omega_ * tau + beta_);
+    last_rot_ = rot0_ * std::polar(1.0, omega_ * tau);
   } else {
     last_e_ = last_e_.cwiseProduct(step_e_);
     last_rot_ *= step_rot_;
   }
   last_tau_ = tau;
-  const Eigen::Vector4d z = zc_ + (Z_ * last_rot_).real() + (V_ * last_e_).real();
+  const Eigen::Vector4d z = zc_ + (Z_ * last_rot_).real() + Homogeneous(last_e_);
   return State{z(0), z(1), z(2), z(3)};
 }
 

@@ -87,6 +87,7 @@ void SpeedProfile::Build(std::vector<double> t, std::vector<double> w) {
 
 int SpeedProfile::Segment(double t) const {
   const int n = static_cast<int>(t_.size());
+  if (n == 1) return 0;  // constant speed (a stepped sweep's holds): one segment, no search
   const int h = hint_.load(std::memory_order_relaxed);
   for (int i = h; i <= h + 1 && i < n; ++i) {  // the hinted segment or the next
     if (t_[i] <= t && (i + 1 == n || t < t_[i + 1])) {

@@ -32,17 +32,24 @@ class LinearFlow {
   State Sample(double tau) const;
 
  private:
-  Eigen::Vector4d Particular(double theta) const;
   void ExpLambda(double tau, Eigen::Vector4cd* e) const;  // e^{lambda_i tau}
+  Eigen::Vector4d Homogeneous(const Eigen::Vector4cd& e) const;  // Re(V e), pairs counted once
   bool conj_with_prev_[4] = {false, false, false, false};
   Eigen::Matrix4d A_;
   Eigen::Vector4d zc_;        // constant particular solution -A^-1 b0
   Eigen::Vector4cd F_;        // complex forcing amplitude, per unit e^{i(theta+beta)}
   Eigen::Vector4cd Z_;        // harmonic particular solution (i omega - A)^-1 F
   Eigen::Matrix4cd V_, Vinv_;
+  Eigen::Matrix4d Vre_, Vim_;  // V's real and imaginary parts
   Eigen::Vector4cd lambda_;
   Eigen::Vector4cd c_;        // V^-1 z_h(0) of the current segment
   double beta_ = 0, omega_ = 0, theta0_ = 0, max_step_ = 0;
+  std::complex<double> rot0_;  // e^{i(theta0 + beta)} of the current segment
+  // At()'s last tau and its e^{lambda tau}, e^{i omega tau}: a closed-form step of the usual
+  // length (1/8 revolution) then costs no exp or sincos.
+  mutable double at_tau_ = -1;
+  mutable Eigen::Vector4cd at_e_;
+  mutable std::complex<double> at_rot_;
   // Sample()'s state: the last sample time, spacing, e^{lambda tau} c and rotation.
   mutable double last_tau_ = -1, last_delta_ = 0;
   mutable Eigen::Vector4cd last_e_, step_e_;

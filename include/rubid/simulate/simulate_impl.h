@@ -312,6 +312,14 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       stats.rhs += q.rhs;
       return EventFunction(kind, p, mode, Kinematics(profile, tu), q.s1);
     };
+    // The event function and its exact rate on the closed form (value and rate, no stepping).
+    auto exact_h = [&](EventKind kind, double u, double* rate) {
+      const KinematicsT<double> kin = Kinematics(profile, tv + u * h);
+      const State z = flow->At(u * h);
+      const bool needs_f = kind == EventKind::kSlip || kind == EventKind::kHcSeparate;
+      *rate = EventRateAnalytic(kind, pv, mode, kin, z, needs_f ? Derivative(pv, mode, kin, z) : z);
+      return EventFunction(kind, pv, mode, kin, z);
+    };
     for (EventKind kind : kAllEvents) {
       if (!EventActive(kind, pv, mode)) continue;
       double h0 = EventFunction(kind, pv, mode, Kinematics(profile, tv), sv);
@@ -356,13 +364,19 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         }
       }
       if (b < 0 || a >= best_u) continue;
-      // Illinois regula falsi on the true (re-stepped) event function.
+      // Illinois regula falsi on the true (re-stepped) event function. On the closed form the
+      // rate is exact too: Newton steps inside the bracket, done once a step is below tolerance
+      // (3-4 evaluations where regula falsi took 10-15).
       double fa = a == 0 ? h0 : substep_h(kind, a), fb = b == 1 ? h1 : substep_h(kind, b);
       int side = 0;
-      for (int it = 0; it < 100 && (b - a) * h > 4e-16 * std::max(1.0, tv); ++it) {
+      const double tol = 4e-16 * std::max(1.0, tv);
+      double u_newton = -1;
+      for (int it = 0; it < 100 && (b - a) * h > tol; ++it) {
         double u = (fb - fa) != 0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+        if (u_newton > a && u_newton < b) u = u_newton;
         if (!(u > a && u < b)) u = 0.5 * (a + b);
-        const double fu = substep_h(kind, u);
+        double rate = 0;
+        const double fu = flow ? exact_h(kind, u, &rate) : substep_h(kind, u);
         if (fu > 0) {
           b = u; fb = fu;
           if (side == 1) fa *= 0.5;
@@ -371,6 +385,14 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
           a = u; fa = fu;
           if (side == -1) fb *= 0.5;
           side = -1;
+        }
+        if (flow && rate != 0 && std::isfinite(rate)) {
+          const double step = -fu / (rate * h);
+          if (std::abs(step) * h <= tol) {
+            b = std::clamp(u + step, a, b);  // the root to rounding; the event-time correction
+            break;                           // below absorbs what is left of h there
+          }
+          u_newton = u + step;
         }
       }
       if (b < best_u) {
