@@ -26,8 +26,11 @@ bool LinearFlow::Build(const Model& p, const Mode& mode) {
   // Unbalance m e w^2 (cos phi, sin phi) = Re(m e w^2 (1, -i) e^{i phi}); w^2 applied in SetSpeed.
   F_ << 0.0, 0.0, std::complex<double>(p.e, 0.0), std::complex<double>(0.0, -p.e);
   beta_ = p.beta;
+  mode_ = mode;
   Eigen::FullPivLU<Eigen::Matrix4d> lu(A_);
+  Ainv_neg_.setZero();
   if (lu.isInvertible()) {
+    Ainv_neg_ = -lu.inverse();
     zc_ = -lu.solve(b0);
   } else if (b0.isZero()) {
     zc_.setZero();  // inside the dead band: no spring, no constant load
@@ -65,7 +68,16 @@ void LinearFlow::SetSpeed(double omega) {
   last_delta_ = 0;
   const Eigen::Matrix4cd M =
       std::complex<double>(0.0, omega) * Eigen::Matrix4cd::Identity() - A_.cast<std::complex<double>>();
-  Z_ = M.fullPivLu().solve(F_ * (omega * omega));
+  const auto lu = M.fullPivLu();
+  Z_ = lu.solve(F_ * (omega * omega));
+  Zu_ = lu.solve(Eigen::Vector4cd(0.0, 0.0, 1.0, std::complex<double>(0.0, -1.0)) *
+                 (omega * omega));
+}
+
+Eigen::Matrix4d LinearFlow::Phi(double tau) const {
+  Eigen::Vector4cd e;
+  ExpLambda(tau, &e);
+  return (V_ * e.asDiagonal() * Vinv_).real();
 }
 
 void LinearFlow::Start(const State& s0, double theta0) {

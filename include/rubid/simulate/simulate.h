@@ -20,7 +20,8 @@ struct IntegratorOptions {
   bool record_events = false;      // keep every event's time and kind in SimulationStats::log
   // Constant-speed stretches of linear modes (free flight, piecewise-linear contact, inside the
   // dead band) propagate in closed form (linear_flow.h); only switching times are searched.
-  // Applies to the double path; derivatives (Jet) always integrate numerically.
+  // Derivatives (Jet) take it too where the mode's matrix carries none (m, c, k and, in contact,
+  // Kc, mu not free); otherwise that mode integrates numerically.
   bool closed_form = true;
   double closed_form_step_revs = 1.0 / 8;  // closed-form steps only detect events: at most this long
   bool IsValid(std::string* why) const;

@@ -147,17 +147,23 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
                   const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact) {
     SampleT<T> out;
     out.t = ts;
-    if constexpr (std::is_same_v<T, double>) {
-      if (exact) {  // the closed form is exact between the step's ends
+    if (exact) {  // the closed form is exact between the step's ends
+      if constexpr (std::is_same_v<T, double>) {
         const State z = exact->Sample(ts - ta);
         out.x = z.x;
         out.y = z.y;
         out.vx = z.vx;
         out.vy = z.vy;
-        out.theta = profile.Theta(ts);
-        samples->push_back(out);
-        return;
+      } else {
+        const StateT<T> z = exact->AtT(model, sa, profile.Theta(ValueOf(ta)), ts - ValueOf(ta));
+        out.x = z.x;
+        out.y = z.y;
+        out.vx = z.vx;
+        out.vy = z.vy;
       }
+      out.theta = T(profile.Theta(ts));
+      samples->push_back(out);
+      return;
     }
     // Step times carry no derivatives (they are reset to plain values after each event), so the
     // interpolation weights are plain numbers.
@@ -230,9 +236,11 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     }
 
     // Closed form where the mode is linear and the speed constant (the step ends on a knot).
+    // With derivatives (Jet) too, as long as the flow's matrix carries none (linear_flow.h).
     LinearFlow* flow = nullptr;
-    if constexpr (std::is_same_v<T, double>) {
-      if (opt.closed_form && profile.Acceleration(tv) == 0.0) {
+    {
+      if (opt.closed_form && profile.Acceleration(tv) == 0.0 &&
+          LinearFlow::MatrixIsConstant(model, mode)) {
         CachedFlow* c = nullptr;
         for (auto& cf : flows) {
           if (same_mode(cf.mode, mode)) c = &cf;
@@ -274,7 +282,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       if constexpr (std::is_same_v<T, double>) {
         return flow->At(tau);
       } else {
-        return StateT<T>{};
+        return flow->AtT(model, s, profile.Theta(tv), tau);
       }
     };
     StepResult<T> r;
