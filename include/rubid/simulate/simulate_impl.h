@@ -30,6 +30,20 @@ inline double EventRate(EventKind kind, const Model& p, const Mode& mode,
   return (h(eps) - h(-eps)) / (2.0 * eps);
 }
 
+// Typical size of an event function, to tell "on the surface" (|h| below kOnSurface times it:
+// the rounding left by HandleEvent's projection) from a state clearly on one side.
+inline double EventScale(EventKind kind, const Model& p, double omega) {
+  switch (kind) {
+    case EventKind::kContact: return p.d;
+    case EventKind::kDeadband: return p.db * p.db;
+    case EventKind::kSlip: return omega * p.Rs;
+    case EventKind::kRelease: return p.k * p.d + p.m * p.e * omega * omega;
+    case EventKind::kHcSeparate: return 1.0;
+  }
+  return 1.0;
+}
+constexpr double kOnSurface = 1e-9;
+
 // Cubic Hermite model of h on [0, 1]: extremum of a0 + a1 u + a2 u^2 + a3 u^3 inside (0, 1).
 inline bool CubicExtremum(double h0, double d0, double h1, double d1, bool want_max, double* u,
                           double* value) {
@@ -133,17 +147,23 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
                   const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact) {
     SampleT<T> out;
     out.t = ts;
-    if constexpr (std::is_same_v<T, double>) {
-      if (exact) {  // the closed form is exact between the step's ends
+    if (exact) {  // the closed form is exact between the step's ends
+      if constexpr (std::is_same_v<T, double>) {
         const State z = exact->Sample(ts - ta);
         out.x = z.x;
         out.y = z.y;
         out.vx = z.vx;
         out.vy = z.vy;
-        out.theta = profile.Theta(ts);
-        samples->push_back(out);
-        return;
+      } else {
+        const StateT<T> z = exact->AtT(model, sa, profile.Theta(ValueOf(ta)), ts - ValueOf(ta));
+        out.x = z.x;
+        out.y = z.y;
+        out.vx = z.vx;
+        out.vy = z.vy;
       }
+      out.theta = T(profile.Theta(ts));
+      samples->push_back(out);
+      return;
     }
     // Step times carry no derivatives (they are reset to plain values after each event), so the
     // interpolation weights are plain numbers.
@@ -158,6 +178,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
   StateT<T> f = Derivative(model, mode, Kinematics(profile, t), s);
   ++stats.rhs;
   double h = phase->h;
+  double cf_cap = HUGE_VAL;  // closed-form step cap after a grazing rejection
   long zero_time_events = 0;
   // Closed-form flows, one per mode seen (the mode fixes A; the speed only the forcing).
   struct CachedFlow {
@@ -198,15 +219,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       for (EventKind kind : kAllEvents) {
         if (!EventActive(kind, pv, mode)) continue;
         const double hv = EventFunction(kind, pv, mode, kin, sv);
-        double scale = 1.0;
-        switch (kind) {
-          case EventKind::kContact: scale = pv.d; break;
-          case EventKind::kDeadband: scale = pv.db * pv.db; break;
-          case EventKind::kSlip: scale = omega * pv.Rs; break;
-          case EventKind::kRelease: scale = pv.k * pv.d + pv.m * pv.e * omega * omega; break;
-          case EventKind::kHcSeparate: scale = 1.0; break;
-        }
-        if (hv > 1e-9 * scale) {
+        if (hv > detail::kOnSurface * detail::EventScale(kind, pv, omega)) {
           HandleEvent(kind, model, Kinematics(profile, t), &s, &mode, &stats.impacts);
           ++stats.events;
           if (opt.record_events) stats.log.push_back({tv, static_cast<int>(kind), mode});
@@ -223,9 +236,11 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     }
 
     // Closed form where the mode is linear and the speed constant (the step ends on a knot).
+    // With derivatives (Jet) too, as long as the flow's matrix carries none (linear_flow.h).
     LinearFlow* flow = nullptr;
-    if constexpr (std::is_same_v<T, double>) {
-      if (opt.closed_form && profile.Acceleration(tv) == 0.0) {
+    {
+      if (opt.closed_form && profile.Acceleration(tv) == 0.0 &&
+          LinearFlow::MatrixIsConstant(model, mode)) {
         CachedFlow* c = nullptr;
         for (auto& cf : flows) {
           if (same_mode(cf.mode, mode)) c = &cf;
@@ -251,7 +266,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
                               : opt.max_step_revs) * 2 * kPi / omega;
     if (!(h > 0)) h = 0.05 * hmax;
     const double h_ctrl = h;  // the controller's proposal survives closed-form steps
-    h = flow ? std::min(flow->max_step(), hmax) : std::min(h, hmax);
+    h = flow ? std::min({flow->max_step(), hmax, cf_cap}) : std::min(h, hmax);
     double t_stop = t_end;
     const auto knot = std::upper_bound(knots.begin(), knots.end(), tv * (1 + 1e-15) + 1e-300);
     if (knot != knots.end()) t_stop = std::min(t_stop, *knot);
@@ -267,7 +282,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       if constexpr (std::is_same_v<T, double>) {
         return flow->At(tau);
       } else {
-        return StateT<T>{};
+        return flow->AtT(model, s, profile.Theta(tv), tau);
       }
     };
     StepResult<T> r;
@@ -305,11 +320,25 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       stats.rhs += q.rhs;
       return EventFunction(kind, p, mode, Kinematics(profile, tu), q.s1);
     };
+    // The event function and its exact rate on the closed form (value and rate, no stepping).
+    auto exact_h = [&](EventKind kind, double u, double* rate) {
+      const KinematicsT<double> kin = Kinematics(profile, tv + u * h);
+      const State z = flow->At(u * h);
+      const bool needs_f = kind == EventKind::kSlip || kind == EventKind::kHcSeparate;
+      *rate = EventRateAnalytic(kind, pv, mode, kin, z, needs_f ? Derivative(pv, mode, kin, z) : z);
+      return EventFunction(kind, pv, mode, kin, z);
+    };
     for (EventKind kind : kAllEvents) {
       if (!EventActive(kind, pv, mode)) continue;
       double h0 = EventFunction(kind, pv, mode, Kinematics(profile, tv), sv);
       const double h1 = EventFunction(kind, pv, mode, Kinematics(profile, tv + h), s1v);
-      if (h0 > 0) h0 = 0;  // below the firing threshold above: on the surface
+      // Just after an event the state lies on the surface up to rounding, of either sign; so
+      // does the propagated state a tiny time later, and the closed form's rounding differs
+      // from the projection's. A bracket [0, b] there finds a root in that rounding and the
+      // event chatters (issue 7); the direction test below decides instead.
+      const bool on_surface =
+          std::abs(h0) <= detail::kOnSurface * detail::EventScale(kind, pv, omega);
+      if (h0 > 0 || on_surface) h0 = 0;
       const double d0 = detail::EventRate(kind, pv, mode, profile, tv, sv, f0v) * h;
       const double d1 = detail::EventRate(kind, pv, mode, profile, tv + h, s1v, f1v) * h;
       double a = -1, b = -1;  // bracket in step fractions, h(a) <= 0 < h(b)
@@ -319,9 +348,18 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         } else if (d0 > 0) {
           a = 0; b = 1;  // leaves the surface on the wrong side at once
         } else {
+          // Moves into the mode's side: bracket from a time where h is verifiably negative,
+          // the cubic model's minimum or, failing that, halvings toward the start (h ~ d0 u).
           double um, vm;
           if (detail::CubicExtremum(h0, d0, h1, d1, false, &um, &vm) && substep_h(kind, um) <= 0) {
-            a = um; b = 1;
+            a = um;
+          }
+          for (int k = 0; k < 8 && a < 0 && d0 < 0; ++k) {
+            um = std::ldexp(0.5, -2 * k);
+            if (substep_h(kind, um) < 0) a = um;
+          }
+          if (a >= 0) {
+            b = 1;
           } else {
             reject_for_event = true;  // grazing: cannot tell; retry with a shorter step
           }
@@ -334,13 +372,19 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         }
       }
       if (b < 0 || a >= best_u) continue;
-      // Illinois regula falsi on the true (re-stepped) event function.
+      // Illinois regula falsi on the true (re-stepped) event function. On the closed form the
+      // rate is exact too: Newton steps inside the bracket, done once a step is below tolerance
+      // (3-4 evaluations where regula falsi took 10-15).
       double fa = a == 0 ? h0 : substep_h(kind, a), fb = b == 1 ? h1 : substep_h(kind, b);
       int side = 0;
-      for (int it = 0; it < 100 && (b - a) * h > 4e-16 * std::max(1.0, tv); ++it) {
+      const double tol = 4e-16 * std::max(1.0, tv);
+      double u_newton = -1;
+      for (int it = 0; it < 100 && (b - a) * h > tol; ++it) {
         double u = (fb - fa) != 0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+        if (u_newton > a && u_newton < b) u = u_newton;
         if (!(u > a && u < b)) u = 0.5 * (a + b);
-        const double fu = substep_h(kind, u);
+        double rate = 0;
+        const double fu = flow ? exact_h(kind, u, &rate) : substep_h(kind, u);
         if (fu > 0) {
           b = u; fb = fu;
           if (side == 1) fa *= 0.5;
@@ -350,6 +394,14 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
           if (side == -1) fb *= 0.5;
           side = -1;
         }
+        if (flow && rate != 0 && std::isfinite(rate)) {
+          const double step = -fu / (rate * h);
+          if (std::abs(step) * h <= tol) {
+            b = std::clamp(u + step, a, b);  // the root to rounding; the event-time correction
+            break;                           // below absorbs what is left of h there
+          }
+          u_newton = u + step;
+        }
       }
       if (b < best_u) {
         best_u = b;
@@ -358,6 +410,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     }
     if (reject_for_event && best_u > 1.0) {
       h *= 0.25;
+      if (flow) cf_cap = h;  // the closed form's step is fixed: cap it until a step is taken
       ++stats.rejected;
       if (h < 1e-13 * std::max(1.0, tv)) return fail("cannot resolve a grazing contact", tv);
       continue;
@@ -406,6 +459,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       HandleEvent(best_kind, model, Kinematics(profile, t), &s, &mode, &stats.impacts);
       ++stats.events;
       ++stats.steps;
+      if (flow) ++stats.closed_form_steps;
       if (opt.record_events) stats.log.push_back({tev, static_cast<int>(best_kind), mode});
       f = Derivative(model, mode, Kinematics(profile, t), s);
       ++stats.rhs;
@@ -419,6 +473,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         ++stats.rhs;
       }
       zero_time_events = best_u * h > 0 ? 0 : zero_time_events + 1;
+      cf_cap = HUGE_VAL;
       continue;
     }
 
@@ -434,6 +489,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     f = r.f1;
     ++stats.steps;
     zero_time_events = 0;
+    cf_cap = HUGE_VAL;
     if (flow) {
       ++stats.closed_form_steps;
       h = h_ctrl;
