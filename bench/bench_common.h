@@ -92,5 +92,7 @@ const std::string& AgreementError(const std::string& baseline, double db_m);
 // Benchmark registration (bench_simulate.cpp, bench_sweep.cpp); full: also the 10-rpm sweeps.
 void RegisterSimulateBenchmarks();
 void RegisterSweepBenchmarks(bool full);
+// The fit's benchmarks (bench_fit.cpp), with --rubid_fit.
+void RegisterFitBenchmarks();
 
 }  // namespace rubid::bench

@@ -1,8 +1,9 @@
 // rubid_bench: Google Benchmark programs of issue 7 and, at the end, the table of ratios
 // (time of each baseline / time of rubid in the same run, CPU time) with each one's pk-pk error.
 //
-//   rubid_bench [--rubid_full] [--rubid_calibrate] [Google Benchmark flags]
+//   rubid_bench [--rubid_full] [--rubid_fit] [--rubid_calibrate] [Google Benchmark flags]
 //     --rubid_full       also the full 10-rpm sweeps (once each; a few minutes in all)
+//     --rubid_fit        also the fit benchmarks (bench_fit.cpp: full fits, minutes each)
 //     --rubid_calibrate  instead of benchmarking: pk-pk error and time of every integrator at
 //                        several tolerances on the quick sweeps (how the baselines' tolerances were chosen)
 #include <benchmark/benchmark.h>
@@ -73,7 +74,7 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
       std::printf("ERROR %s: %s\n", name.c_str(), r.error_message.c_str());
       continue;
     }
-    if (name.rfind("Scale/", 0) == 0) continue;
+    if (name.rfind("Scale/", 0) == 0 || name.rfind("Fit/", 0) == 0) continue;
     const std::string group = name.substr(0, name.rfind('/'));
     if (!groups.count(group)) order.push_back(group);
     groups[group].push_back(&r);
@@ -195,11 +196,13 @@ void Calibrate(bool full) {
 int main(int argc, char** argv) {
   using namespace rubid::bench;
   gsl_set_error_handler_off();  // failures come back as status codes, reported by the baseline
-  bool full = false, calibrate = false;
+  bool full = false, calibrate = false, fit = false;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rubid_full") == 0) {
       full = true;
+    } else if (std::strcmp(argv[i], "--rubid_fit") == 0) {
+      fit = true;
     } else if (std::strcmp(argv[i], "--rubid_calibrate") == 0) {
       calibrate = true;
     } else {
@@ -215,6 +218,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 2;
   RegisterSimulateBenchmarks();
   RegisterSweepBenchmarks(full);
+  if (fit) RegisterFitBenchmarks();
   CollectingReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   const int errors = reporter.runs().empty() ? 0 : PrintTable(reporter.runs());
