@@ -17,7 +17,9 @@ void EvaluationCounters::Fail(const std::string& message) {
 }
 
 int JetSizeFor(int n) {
-  for (int size : {2, 4, 6, 8, 12}) {
+  // The defaults' own sizes exactly (rebound 4, piecewise 5 free parameters); SSE2 packs two
+  // derivatives, so the odd size buys little (Fit/eval/jacobian/jet:5 against jet:6, bench_fit).
+  for (int size : {2, 4, 5, 6, 8, 12}) {
     if (n <= size) return size;
   }
   return -1;
@@ -58,6 +60,7 @@ bool JetDispatch(const SweepTarget& t, const std::vector<FreeParameter>& free, c
   switch (JetSizeFor(static_cast<int>(free.size()))) {
     case 2: return EvaluateSweepJets<2>(t, free, x, forward, r, J, dropped, why);
     case 4: return EvaluateSweepJets<4>(t, free, x, forward, r, J, dropped, why);
+    case 5: return EvaluateSweepJets<5>(t, free, x, forward, r, J, dropped, why);
     case 6: return EvaluateSweepJets<6>(t, free, x, forward, r, J, dropped, why);
     case 8: return EvaluateSweepJets<8>(t, free, x, forward, r, J, dropped, why);
     case 12: return EvaluateSweepJets<12>(t, free, x, forward, r, J, dropped, why);

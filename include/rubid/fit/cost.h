@@ -1,6 +1,6 @@
 // The Ceres residual block of one sweep: the replayed sweep's features against the measured ones.
 // Jacobians come from ceres::Jet through the simulator (exact, event times included), with the
-// Jet size chosen at run time from the number of free parameters (2, 4, 6, 8 or 12); numeric
+// Jet size chosen at run time from the number of free parameters (2, 4, 5, 6, 8 or 12); numeric
 // central differences (ceres::DynamicNumericDiffCostFunction) are the documented fallback.
 // A simulation that fails makes Evaluate return false: Ceres counts a failed evaluation and
 // shrinks its step; it never throws out of Evaluate.
@@ -39,7 +39,7 @@ struct StartLog {
 
 // Largest number of free parameters the automatic derivatives handle.
 constexpr int kMaxFreeParameters = 12;
-// The Jet size used for n free parameters (the smallest of 2, 4, 6, 8, 12 that holds them).
+// The Jet size used for n free parameters (the smallest of 2, 4, 5, 6, 8, 12 that holds them).
 int JetSizeFor(int n_free);
 
 // A new cost function (caller owns it). target, free, counters, log must outlive it.
