@@ -40,6 +40,7 @@ laws = ["piecewise", "rebound"]
 free = ["e", "beta", "Kc", "nu"]
 starts = 5
 threads = 1
+screen_points = 24
 loss = "huber"
 loss_scale = 2.5
 derivatives = "numeric"
@@ -76,6 +77,7 @@ max_relative_stderr = 0.25
   EXPECT_EQ(c.laws.size(), 2u);
   EXPECT_EQ(c.laws[1], ContactLaw::kRebound);
   EXPECT_EQ(c.starts, 5);
+  EXPECT_EQ(c.screen_points, 24);
   EXPECT_EQ(c.loss, LossKind::kHuber);
   EXPECT_DOUBLE_EQ(c.loss_scale, 2.5);
   EXPECT_EQ(c.derivatives, Derivatives::kNumeric);
@@ -151,6 +153,7 @@ TEST(FitConfig, RefusesOtherContradictionsEachWithItsMessage) {
   ExpectRefused(d + "laws = [\"piecewise\", \"piecewise\"]\n", "law 'piecewise' listed twice");
   ExpectRefused(d + "laws = [\"rebound\"]\nfree = [\"Kc\"]\n", "none of the laws (rebound)");
   ExpectRefused(d + "starts = 0\n", "starts must be >= 1");
+  ExpectRefused(d + "screen_points = -1\n", "screen_points must be >= 0");
   ExpectRefused(d + "[features.pp_x]\nweight = -1\n", "features.pp_x: weight must be > 0");
   ExpectRefused(d + "[features.pp_x]\nsigma = \"0um\"\n", "features.pp_x: sigma must be > 0");
 }

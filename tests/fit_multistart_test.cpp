@@ -2,6 +2,7 @@
 // is recorded as failed (with the simulation's message) and never ends the fit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <mutex>
 #include <set>
 
@@ -82,6 +83,54 @@ TEST(FitMultistart, FailingStartIsRecordedAndTheFitGoesOn) {
   EXPECT_NE(lines[3].find("start 4/4 done"), std::string::npos) << lines[3];
   EXPECT_NE(lines[3].find("best cost"), std::string::npos) << lines[3];
   EXPECT_NE(lines[4].find("polished"), std::string::npos) << lines[4];
+}
+
+// Screening: of the first screen_points Sobol points, Levenberg-Marquardt starts from those whose
+// residual-only cost is lowest, cheapest first; the configured start always runs first.
+TEST(FitMultistart, ScreeningStartsFromTheCheapestSobolPoints) {
+  Model truth;
+  test::SynthSpec spec;
+  spec.rpm0 = 1400;
+  spec.rpm1 = 1800;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "Kc"});
+  config.solver.max_iterations = 0;  // the starts' costs are all this test needs
+  config.noise_bias = false;
+  config.threads = 2;
+  // Unscreened: the configured start and the first 8 Sobol points, each with its Ceres cost.
+  config.starts = 9;
+  config.screen_points = 0;
+  LawFit all;
+  std::string why;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &all, &why)) << why;
+  ASSERT_EQ(all.starts.size(), 9u);
+  std::vector<const StartOutcome*> sobol;
+  for (size_t i = 1; i < all.starts.size(); ++i) {
+    EXPECT_EQ(all.starts[i].screen_rank, -1);
+    sobol.push_back(&all.starts[i]);
+  }
+  std::stable_sort(sobol.begin(), sobol.end(), [](const StartOutcome* a, const StartOutcome* b) {
+    const double ca = a->failed ? 1e300 : a->initial_cost, cb = b->failed ? 1e300 : b->initial_cost;
+    return ca < cb;
+  });
+  // Screened: 3 starts from the same 8 points.
+  config.starts = 3;
+  config.screen_points = 8;
+  LawFit screened;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &screened, &why))
+      << why;
+  ASSERT_EQ(screened.starts.size(), 3u);
+  EXPECT_EQ(screened.starts[0].screen_rank, -1);
+  EXPECT_EQ(screened.starts[0].initial, all.starts[0].initial) << "the configured start";
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(screened.starts[k + 1].screen_rank, k);
+    EXPECT_EQ(screened.starts[k + 1].initial, sobol[k]->initial) << "cheapest " << k;
+    // Ceres' first evaluation goes through Jets, the screen's through doubles: same arithmetic.
+    EXPECT_NEAR(screened.starts[k + 1].initial_cost, sobol[k]->initial_cost,
+                1e-9 * sobol[k]->initial_cost);
+  }
+  EXPECT_EQ(screened.timing.screen_evaluations, 8);
+  EXPECT_GE(screened.timing.residual_evaluations, 8);
 }
 
 TEST(FitMultistart, EveryStartFailingIsAFailedFitNotACrash) {

@@ -195,12 +195,14 @@ bool FitConfig::IsValid(std::string* why) const {
   if (!(loss_scale > 0 && std::isfinite(loss_scale))) return bad("loss_scale must be > 0");
   if (starts < 1) return bad("starts must be >= 1");
   if (threads < 1) return bad("threads must be >= 1");
+  if (screen_points < 0) return bad("screen_points must be >= 0 (0: off)");
   if (orbit_revs < 0) return bad("orbit_revs must be >= 0");
   if (noise_bias_draws < 1) return bad("noise_bias_draws must be >= 1");
   if (!(irregular_scatter >= 0)) return bad("irregular_scatter must be >= 0 (0: off)");
   if (speed_smoothing_revs < 1) return bad("binning.speed_smoothing_revs must be >= 1");
   if (min_revs_per_bin < 1) return bad("binning.min_revs_per_bin must be >= 1");
   if (solver.max_iterations < 0) return bad("solver.max_iterations must be >= 0");
+  if (solver.start_iterations < 0) return bad("solver.start_iterations must be >= 0 (0: off)");
   if (!(solver.function_tolerance > 0 && solver.gradient_tolerance > 0 &&
         solver.parameter_tolerance > 0 && solver.initial_trust_region_radius > 0)) {
     return bad("solver tolerances and initial_trust_region_radius must be > 0");

@@ -32,6 +32,7 @@ class Reader {
       else if (key == "free") c_->free = Strings(v, key);
       else if (key == "starts") c_->starts = Int(v, key);
       else if (key == "threads") c_->threads = Int(v, key);
+      else if (key == "screen_points") c_->screen_points = Int(v, key);
       else if (key == "loss") Loss(v);
       else if (key == "loss_scale") c_->loss_scale = Number(v, key);
       else if (key == "derivatives") Deriv(v);
@@ -233,6 +234,7 @@ class Reader {
     for (const auto& [field, x] : Table(v, "solver")) {
       const std::string key = "solver." + field;
       if (field == "max_iterations") s.max_iterations = Int(x, key);
+      else if (field == "start_iterations") s.start_iterations = Int(x, key);
       else if (field == "function_tolerance") s.function_tolerance = Number(x, key);
       else if (field == "gradient_tolerance") s.gradient_tolerance = Number(x, key);
       else if (field == "parameter_tolerance") s.parameter_tolerance = Number(x, key);

@@ -4,9 +4,11 @@
 #include <gsl/gsl_qrng.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -63,6 +65,47 @@ ceres::LossFunction* NewLoss(const FitConfig& c) {
   }
 }
 
+// Runs fn(i) for i in [0, n) in up to `threads` threads, handing out one index at a time (the
+// items, sweeps or points, differ in cost). Each fn(i) must touch only its own outputs.
+template <typename Fn>
+void ParallelFor(int n, int threads, const Fn& fn) {
+  std::atomic<int> next{0};
+  auto work = [&]() {
+    for (int i; (i = next++) < n;) fn(i);
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < std::min(threads, n); ++w) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+}
+
+// Ceres' cost 0.5 sum over residual blocks of rho(|r_block|^2) at x, from residuals alone (no
+// derivatives: a sixth of a Jacobian's price); +inf where a simulation fails, so that such a
+// point ranks last. Its simulations count among the residual evaluations.
+double ScreenCost(LawProblem& lp, const std::vector<double>& x) {
+  std::unique_ptr<ceres::LossFunction> loss(NewLoss(*lp.config));
+  double cost = 0.0;
+  for (const SweepTarget& t : lp.targets) {
+    const Clock::time_point t0 = Clock::now();
+    std::vector<double> r;
+    std::string why;
+    const bool ok = EvaluateSweep(t, lp.free, x.data(), lp.config->forward, &r, nullptr, &why);
+    ++lp.counters.residual_evaluations;
+    lp.counters.residual_ns +=
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+    if (!ok) {
+      lp.counters.Fail(why);
+      return std::numeric_limits<double>::infinity();
+    }
+    double s2 = 0.0;
+    for (double v : r) s2 += v * v;
+    double rho[3] = {s2, 1.0, 0.0};
+    if (loss) loss->Evaluate(s2, rho);
+    cost += 0.5 * rho[0];
+  }
+  return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
+}
+
 // Builds the Ceres problem over x (one residual block per sweep, one shared parameter block).
 void BuildProblem(LawProblem& lp, std::vector<double>& x, StartLog* log, ceres::Problem* problem) {
   for (const SweepTarget& t : lp.targets) {
@@ -77,7 +120,8 @@ void BuildProblem(LawProblem& lp, std::vector<double>& x, StartLog* log, ceres::
   }
 }
 
-StartOutcome RunStart(LawProblem& lp, int index, std::vector<double> x, int ceres_threads) {
+StartOutcome RunStart(LawProblem& lp, int index, std::vector<double> x, int ceres_threads,
+                      int max_iterations) {
   const Clock::time_point t0 = Clock::now();
   StartOutcome out;
   out.index = index;
@@ -90,7 +134,7 @@ StartOutcome RunStart(LawProblem& lp, int index, std::vector<double> x, int cere
   opt.minimizer_type = ceres::TRUST_REGION;
   opt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   opt.linear_solver_type = ceres::DENSE_QR;
-  opt.max_num_iterations = s.max_iterations;
+  opt.max_num_iterations = max_iterations;
   opt.function_tolerance = s.function_tolerance;
   opt.gradient_tolerance = s.gradient_tolerance;
   opt.parameter_tolerance = s.parameter_tolerance;
@@ -126,20 +170,28 @@ bool Jacobian(LawProblem& lp, const std::vector<double>& x, Eigen::MatrixXd* J,
   int rows = 0;
   for (const SweepTarget& t : lp.targets) rows += t.num_residuals();
   *J = Eigen::MatrixXd::Zero(rows, p);
-  dropped->clear();
+  const int ns = static_cast<int>(lp.targets.size());
+  dropped->assign(ns, 0);
+  std::vector<std::vector<double>> jac(ns);
+  std::vector<std::string> whys(ns);
+  std::vector<char> ok(ns, 0);
+  // The sweeps are independent: in parallel (nothing else runs at this point of the fit).
+  ParallelFor(ns, lp.config->threads, [&](int s) {
+    std::vector<double> r;
+    ok[s] = EvaluateSweepJacobian(lp.targets[s], lp.free, x.data(), lp.config->forward,
+                                  lp.config->derivatives, &r, &jac[s], &(*dropped)[s], &whys[s]);
+  });
   int row = 0;
-  for (const SweepTarget& t : lp.targets) {
-    std::vector<double> r, jac;
-    int d = 0;
-    if (!EvaluateSweepJacobian(t, lp.free, x.data(), lp.config->forward, lp.config->derivatives,
-                               &r, &jac, &d, why)) {
+  for (int s = 0; s < ns; ++s) {
+    if (!ok[s]) {
+      *why = whys[s];
       return false;
     }
+    const SweepTarget& t = lp.targets[s];
     for (int k = 0; k < t.num_residuals(); ++k) {
-      for (int i = 0; i < p; ++i) (*J)(row + k, i) = jac[static_cast<size_t>(k) * p + i];
+      for (int i = 0; i < p; ++i) (*J)(row + k, i) = jac[s][static_cast<size_t>(k) * p + i];
     }
     row += t.num_residuals();
-    dropped->push_back(d);
   }
   return true;
 }
@@ -230,7 +282,7 @@ void Uncertainty(LawProblem& lp, const std::vector<double>& x, LawFit* fit) {
     co.algorithm_type = ceres::DENSE_SVD;
     co.null_space_rank = -1;
     co.min_reciprocal_condition_number = u.null_space_tolerance * u.null_space_tolerance;
-    co.num_threads = 1;
+    co.num_threads = c.threads;  // the Jacobian's sweeps (residual blocks) in parallel
     ceres::Covariance cov(co);
     std::vector<double> C(p * p, 0.0);
     const double* block = xc.data();
@@ -359,30 +411,74 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   }
   // Probe-noise bias of the measured features, from the model at the given start (refined at
   // the best start below). A start that cannot be simulated leaves it 0 until then.
+  // Each sweep's bias is its own (fixed-seed draws per sweep): the sweeps run in parallel.
+  std::vector<SweepTarget*> all_targets;
+  for (SweepTarget& t : lp.targets) all_targets.push_back(&t);
+  for (SweepTarget& t : held) all_targets.push_back(&t);
   auto update_bias = [&](const std::vector<double>& x) {
     if (!config.noise_bias) return;
-    for (std::vector<SweepTarget>* ts : {&lp.targets, &held}) {
-      for (SweepTarget& t : *ts) {
-        std::string w;
-        SweepTarget trial = t;
-        if (ComputeNoiseBias(&trial, lp.free, x.data(), config.forward, config.noise_bias_draws, &w)) {
-          t.bias = trial.bias;
-        }
+    ParallelFor(static_cast<int>(all_targets.size()), config.threads, [&](int i) {
+      SweepTarget& t = *all_targets[i];
+      std::string w;
+      SweepTarget trial = t;
+      if (ComputeNoiseBias(&trial, lp.free, x.data(), config.forward, config.noise_bias_draws, &w)) {
+        t.bias = trial.bias;
       }
-    }
+    });
   };
   update_bias(x0);
 
-  // Starts: the configured values, then a Sobol sample of the (internal) box.
-  std::vector<std::vector<double>> starts = {x0};
-  for (const auto& q : SobolPoints(p, config.starts - 1)) {
+  // Starts: the configured values, then Sobol points of the (internal) box: the first
+  // starts - 1, or with screening the starts - 1 of the first screen_points whose residual-only
+  // cost is lowest. A far start costs as many Jacobians as a near one and mostly ends in a local
+  // minimum (cost 1e4-1e5 against ~80 on the bundled sweeps); a residual costs a sixth of a
+  // Jacobian, so ranking many points by cost is cheap next to one wasted descent.
+  const int n_sobol = config.starts - 1;
+  const int n_screen = config.screen_points > 0 && n_sobol > 0
+                           ? std::max(config.screen_points, n_sobol) : 0;
+  std::vector<std::vector<double>> sobol;
+  for (const auto& q : SobolPoints(p, n_screen > 0 ? n_screen : n_sobol)) {
     std::vector<double> x(p);
     for (int i = 0; i < p; ++i) x[i] = lp.lower_u[i] + q[i] * (lp.upper_u[i] - lp.lower_u[i]);
-    starts.push_back(x);
+    sobol.push_back(x);
+  }
+  std::vector<std::vector<double>> starts = {x0};
+  std::vector<int> screen_rank = {-1};
+  if (n_screen > 0) {
+    const Clock::time_point ts = Clock::now();
+    std::vector<double> cost(sobol.size());
+    ParallelFor(static_cast<int>(sobol.size()), config.threads,
+                [&](int i) { cost[i] = ScreenCost(lp, sobol[i]); });
+    std::vector<int> order(sobol.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
+    for (int k = 0; k < n_sobol; ++k) {
+      starts.push_back(sobol[order[k]]);
+      screen_rank.push_back(k);
+    }
+    fit->timing.screen_s = Seconds(ts);
+    fit->timing.screen_evaluations = static_cast<long>(sobol.size() * lp.targets.size());
+    if (progress) {
+      progress("fit " + lname + ": screened " + std::to_string(sobol.size()) +
+               " Sobol points by their residuals (costs " + Fmt(cost[order.front()], 4) + " to " +
+               Fmt(cost[order.back()], 4) + "), starting from the " + std::to_string(n_sobol) +
+               " cheapest");
+    }
+  } else {
+    for (const auto& x : sobol) {
+      starts.push_back(x);
+      screen_rank.push_back(-1);
+    }
   }
   const int n = static_cast<int>(starts.size());
   const int workers = std::max(1, std::min(config.threads, n));
   const int ceres_threads = std::max(1, config.threads / workers);
+  // With start_iterations, every start stops early and only the best continues (below): most of
+  // a start's Jacobians go into creeping through the rugged bottom of its basin, which only the
+  // best start needs to do.
+  const int budget = config.solver.start_iterations > 0
+                         ? std::min(config.solver.start_iterations, config.solver.max_iterations)
+                         : config.solver.max_iterations;
   fit->starts.resize(n);
   std::atomic<int> next{0};
   std::mutex mutex;
@@ -390,7 +486,8 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   double best = -1.0;
   auto work = [&]() {
     for (int i; (i = next++) < n;) {
-      StartOutcome o = RunStart(lp, i, starts[i], ceres_threads);
+      StartOutcome o = RunStart(lp, i, starts[i], ceres_threads, budget);
+      o.screen_rank = screen_rank[i];
       std::lock_guard<std::mutex> lock(mutex);
       ++done;
       if (!o.failed && (best < 0 || o.cost < best)) best = o.cost;
@@ -430,9 +527,9 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
     fit->converged = b.converged;
     std::vector<double> xb(p);
     for (int i = 0; i < p; ++i) xb[i] = lp.free[i].ToInternal(b.final[i]);
-    if (config.noise_bias) {
+    if (config.noise_bias || config.solver.start_iterations > 0) {
       update_bias(xb);
-      fit->polish = RunStart(lp, -1, xb, config.threads);
+      fit->polish = RunStart(lp, -1, xb, config.threads, config.solver.max_iterations);
       fit->polished = true;
       if (!fit->polish.failed) {
         fit->cost = fit->polish.cost;
@@ -440,8 +537,10 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
         for (int i = 0; i < p; ++i) xb[i] = lp.free[i].ToInternal(fit->polish.final[i]);
       }
       if (progress) {
-        progress("fit " + lname + ": polished the best start with the noise bias at it: cost " +
-                 Fmt(fit->cost, 6));
+        progress("fit " + lname + ": " +
+                 (config.noise_bias ? "polished the best start with the noise bias at it"
+                                    : "continued the best start") +
+                 ": cost " + Fmt(fit->cost, 6));
       }
     }
 

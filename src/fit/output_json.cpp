@@ -88,6 +88,7 @@ json SettingsObject(const FitConfig& c) {
   s["loss_scale"] = c.loss_scale;
   s["starts"] = c.starts;
   s["threads"] = c.threads;
+  s["screen_points"] = c.screen_points;
   s["derivatives"] = std::string(DerivativesName(c.derivatives));
   s["noise_bias"] = c.noise_bias;
   s["noise_bias_draws"] = c.noise_bias_draws;
@@ -110,6 +111,7 @@ json SettingsObject(const FitConfig& c) {
                   {"min_revs_per_bin", c.min_revs_per_bin}};
   const SolverSettings& v = c.solver;
   s["solver"] = {{"max_iterations", v.max_iterations},
+                 {"start_iterations", v.start_iterations},
                  {"function_tolerance", v.function_tolerance},
                  {"gradient_tolerance", v.gradient_tolerance},
                  {"parameter_tolerance", v.parameter_tolerance},
@@ -136,6 +138,7 @@ json StartJson(const StartOutcome& o, const std::vector<std::string>& names) {
   s["initial"] = ini;
   s["final"] = fin;
   s["initial_cost"] = o.initial_cost >= 0 ? json(o.initial_cost) : json(nullptr);
+  s["screen_rank"] = o.screen_rank >= 0 ? json(o.screen_rank) : json(nullptr);
   s["cost"] = !o.failed && o.cost >= 0 ? json(o.cost) : json(nullptr);
   s["iterations"] = o.iterations;
   s["time_s"] = o.time_s;
@@ -243,7 +246,9 @@ json ModelJson(const FitRun& run, const LawFit& f) {
                  {"failed_evaluations", t.failed_evaluations},
                  {"dropped_bins", t.dropped_bins},
                  {"residual_eval_s", t.residual_s},
-                 {"jacobian_eval_s", t.jacobian_s}};
+                 {"jacobian_eval_s", t.jacobian_s},
+                 {"screen_evaluations", t.screen_evaluations},
+                 {"screen_s", t.screen_s}};
   return m;
 }
 

@@ -46,6 +46,9 @@ double DefaultSigmaFloor(const std::string& feature);
 
 struct SolverSettings {
   int max_iterations = 50;             // Levenberg-Marquardt iterations per start
+  // > 0: each start of the multistart runs at most this many iterations, and only the best
+  // then continues (as the polish, up to max_iterations). 0: every start runs to the end.
+  int start_iterations = 0;
   double function_tolerance = 1e-6;    // relative cost decrease that counts as converged
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;   // relative step (internal coordinates)
@@ -75,6 +78,11 @@ struct FitConfig {
   double loss_scale = 3.0;              // residual (in sigma) where a robust loss bends
   int starts = 8;                       // multistart: the given start, then a Sobol sample
   int threads = 2;                      // starts in parallel
+  // Screening of the multistart: this many Sobol points (at least starts - 1) are costed by
+  // residuals alone (no derivatives, in `threads` threads), and Levenberg-Marquardt starts from
+  // the configured values and the starts - 1 cheapest of them. 0 = off: the first starts - 1
+  // Sobol points, whatever their cost.
+  int screen_points = 0;
   Derivatives derivatives = Derivatives::kAutomatic;
   SolverSettings solver;
   UncertaintySettings uncertainty;

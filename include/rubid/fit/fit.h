@@ -18,6 +18,9 @@ struct StartOutcome {
   int index = 0;
   std::vector<double> initial, final;  // SI, in the order of LawFit::free_names
   double initial_cost = -1.0, cost = -1.0;  // Ceres cost 0.5 sum rho(r^2); -1: not evaluated
+  // With screen_points: the rank of its Sobol point's residual-only cost among the screened
+  // points (0: the cheapest); -1: not screened (the configured start, or screening off).
+  int screen_rank = -1;
   int iterations = 0;
   bool converged = false;  // Ceres reported CONVERGENCE (a tolerance was met)
   bool failed = false;     // no usable result (the start's simulation failed, ...)
@@ -61,6 +64,8 @@ struct FitTiming {
   long residual_evaluations = 0, jacobian_evaluations = 0, failed_evaluations = 0;
   long dropped_bins = 0;  // bins whose derivatives the chaos guard dropped, over all Jacobians
   double residual_s = 0.0, jacobian_s = 0.0;  // wall time inside each kind, summed over threads
+  double screen_s = 0.0;     // wall time of the screening (screen_points), its simulations
+  long screen_evaluations = 0;  // are counted among the residual evaluations too
 };
 
 struct LawFit {
@@ -76,7 +81,8 @@ struct LawFit {
   int best_start = -1;
   std::vector<StartOutcome> starts;
   // With noise_bias: the bias recomputed at the best start, then Levenberg-Marquardt again from
-  // there (index -1 when not run). Its result is the fit's.
+  // there (index -1 when not run); with solver.start_iterations: the best start continued to
+  // max_iterations. Its result is the fit's.
   StartOutcome polish;
   bool polished = false;
   bool covariance_ok = false;
