@@ -10,11 +10,13 @@
 #include <ceres/jet.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "bench_common.h"
@@ -22,6 +24,7 @@
 #include "rubid/fit/cost.h"
 #include "rubid/fit/fit.h"
 #include "rubid/fit/load.h"
+#include "rubid/measurements/store.h"
 #include "rubid/simulate/simulate_impl.h"
 #include "rubid/simulate/sweep_impl.h"
 #include "rubid/util/units.h"
@@ -57,7 +60,8 @@ double Load1() {
   return getloadavg(l, 1) == 1 ? l[0] : -1.0;
 }
 
-void BM_Fit(benchmark::State& state, int starts) {
+// screen: screen_points, budget: solver.start_iterations (-1: the config's).
+void BM_Fit(benchmark::State& state, int starts, int screen, int budget) {
   const FitCase& fc = DefaultCase();
   if (!fc.error.empty()) {
     state.SkipWithError(fc.error.c_str());
@@ -65,6 +69,8 @@ void BM_Fit(benchmark::State& state, int starts) {
   }
   FitConfig config = fc.config;
   config.starts = starts;
+  if (screen >= 0) config.screen_points = screen;
+  if (budget >= 0) config.solver.start_iterations = budget;
   LawFit fit;
   const double load0 = Load1();
   for (auto _ : state) {
@@ -85,15 +91,16 @@ void BM_Fit(benchmark::State& state, int starts) {
   state.counters["ms_per_res"] = 1e3 * t.residual_s / std::max(1L, t.residual_evaluations);
   state.counters["ms_per_jac"] = 1e3 * t.jacobian_s / std::max(1L, t.jacobian_evaluations);
   state.counters["cost"] = fit.cost;
+  state.counters["screen_s"] = t.screen_s;
   state.counters["load1"] = 0.5 * (load0 + Load1());
   // The per-start breakdown (task 3 of the issue: where a start's time goes).
-  std::printf("\nFit/starts:%d  wall %.1f s, cost %.6g, %ld residual + %ld Jacobian sweep simulations"
+  std::printf("\nFit/starts:%d (screen_points %d, start_iterations %d)  wall %.1f s, cost %.6g, %ld residual + %ld Jacobian sweep simulations"
               " (%.1f s + %.1f s inside them, summed over threads)\n",
-              starts, t.wall_s, fit.cost, t.residual_evaluations, t.jacobian_evaluations,
+              starts, config.screen_points, config.solver.start_iterations, t.wall_s, fit.cost, t.residual_evaluations, t.jacobian_evaluations,
               t.residual_s, t.jacobian_s);
   for (const StartOutcome& o : fit.starts) {
-    std::printf("  start %d: cost %.4g -> %.6g, %d iterations, %.1f s; %s\n", o.index,
-                o.initial_cost, o.cost, o.iterations, o.time_s, o.termination.c_str());
+    std::printf("  start %d (screen rank %d): cost %.4g -> %.6g, %d iterations, %.1f s; %s\n",
+                o.index, o.screen_rank, o.initial_cost, o.cost, o.iterations, o.time_s, o.termination.c_str());
   }
   if (fit.polished) {
     std::printf("  polish: cost %.6g, %d iterations, %.1f s\n", fit.polish.cost,
@@ -135,8 +142,22 @@ const EvalCase& DefaultEval() {
   return c;
 }
 
-// One evaluation of all four sweeps: residuals only (double), or residuals + Jacobian (Jets).
-void BM_Eval(benchmark::State& state, bool jacobian) {
+// Residuals and Jacobian of one sweep with Jets of size n (>= the free parameters).
+bool JetsOfSize(int n, const SweepTarget& t, const std::vector<FreeParameter>& free,
+                const double* x, const ForwardOptions& fwd, double* r, double* J, std::string* why) {
+  switch (n) {
+    case 5: return EvaluateSweepJets<5>(t, free, x, fwd, r, J, nullptr, why);
+    case 6: return EvaluateSweepJets<6>(t, free, x, fwd, r, J, nullptr, why);
+    case 8: return EvaluateSweepJets<8>(t, free, x, fwd, r, J, nullptr, why);
+  }
+  *why = "no Jets of size " + std::to_string(n);
+  return false;
+}
+
+// One evaluation of all four sweeps: residuals only (double, jet_size 0), or residuals +
+// Jacobian with Jets of the given size (the fit uses JetSizeFor(free parameters)).
+void BM_Eval(benchmark::State& state, int jet_size) {
+  const bool jacobian = jet_size > 0;
   const EvalCase& ec = DefaultEval();
   if (!ec.error.empty()) {
     state.SkipWithError(ec.error.c_str());
@@ -149,8 +170,10 @@ void BM_Eval(benchmark::State& state, bool jacobian) {
   for (auto _ : state) {
     for (const SweepTarget& t : ec.targets) {
       std::string why;
-      const bool ok = jacobian ? EvaluateSweepJacobian(t, ec.free, ec.x.data(), fwd,
-                                                       Derivatives::kAutomatic, &r, &J, nullptr, &why)
+      r.resize(t.num_residuals());
+      J.resize(r.size() * ec.free.size());
+      const bool ok = jacobian ? JetsOfSize(jet_size, t, ec.free, ec.x.data(), fwd, r.data(),
+                                            J.data(), &why)
                                : EvaluateSweep(t, ec.free, ec.x.data(), fwd, &r, nullptr, &why);
       if (!ok) {
         state.SkipWithError(why.c_str());
@@ -161,7 +184,47 @@ void BM_Eval(benchmark::State& state, bool jacobian) {
   state.counters["sweeps"] = static_cast<double>(ec.targets.size());
   state.counters["revs_per_s"] =
       benchmark::Counter(static_cast<double>(revs) * state.iterations(), benchmark::Counter::kIsRate);
-  state.counters["jet_size"] = jacobian ? JetSizeFor(static_cast<int>(ec.free.size())) : 0;
+  state.counters["jet_size"] = jet_size;
+  state.counters["fit_jet_size"] = JetSizeFor(static_cast<int>(ec.free.size()));
+}
+
+// Cost against revolutions: one residual evaluation of the first `bins` bins of d0.1mm_up (the
+// record cut after the last of them), so the replay is that much shorter.
+void BM_EvalBins(benchmark::State& state, int bins) {
+  const FitCase& fc = DefaultCase();
+  if (!fc.error.empty()) {
+    state.SkipWithError(fc.error.c_str());
+    return;
+  }
+  FitSweep cut = fc.fitted.front();
+  bins = std::min<int>(bins, static_cast<int>(cut.bins.size()));
+  cut.bins.resize(bins);
+  cut.measured.resize(bins);
+  if (!cut.scatter.empty()) cut.scatter.resize(bins);
+  cut.orbit_bins.clear();
+  cut.measured_orbits.clear();
+  cut.rev_start_s.resize(cut.bins.back().back() + 2);
+  std::vector<FreeParameter> free;
+  SweepTarget t;
+  std::string why;
+  if (!FreeParameters(fc.config, ContactLaw::kPiecewiseLinear, {cut}, &free, &why) ||
+      !MakeSweepTarget(fc.config, ContactLaw::kPiecewiseLinear, cut, &t, &why)) {
+    state.SkipWithError(why.c_str());
+    return;
+  }
+  std::vector<double> x;
+  for (const FreeParameter& f : free) x.push_back(f.ToInternal(f.start));
+  std::vector<double> r;
+  for (auto _ : state) {
+    if (!EvaluateSweep(t, free, x.data(), fc.config.forward, &r, nullptr, &why)) {
+      state.SkipWithError(why.c_str());
+      return;
+    }
+  }
+  const double revs = cut.revolutions() + fc.config.forward.settle_revs;
+  state.counters["revs"] = revs;
+  state.counters["revs_per_s"] =
+      benchmark::Counter(revs * state.iterations(), benchmark::Counter::kIsRate);
 }
 
 // The quasi-static alternative, measured: per bin of a sweep, the periodic orbit at the bin's
@@ -182,18 +245,28 @@ struct ShootResult {
 };
 
 ShootResult ShootSweep(const Model& model, const FitSweep& sweep, const IntegratorOptions& opt,
-                       int spr) {
+                       int spr, int settle_revs) {
   ShootResult res;
   const ModelT<Jet4> mj = CastModel<Jet4>(model, [](double v) { return Jet4(v); });
   State x;  // the orbit's state at theta = 0
-  bool have = false;
   for (size_t b = 0; b < sweep.bins.size(); ++b) {
     const double rpm = sweep.measured[b].speed_rpm;
     const SpeedProfile hold = SpeedProfile::Constant(rpm);
     const double period = 60.0 / rpm;
-    if (!have) {
-      x = LinearSteadyState(model, hold.Omega(0.0), 0.0);
-      have = true;
+    if (b == 0) {
+      // As the replay starts: the linear steady state, settled settle_revs at the first speed
+      // (Newton from the linear state alone can land on another orbit, e.g. one inside the
+      // dead band).
+      Phase ph;
+      ph.s = LinearSteadyState(model, hold.Omega(0.0), 0.0);
+      ph.mode = ConsistentMode(model, hold, 0.0, ph.s);
+      if (!Advance(model, hold, opt, &ph, settle_revs * period, kNoSamples,
+                   static_cast<std::vector<SampleT<double>>*>(nullptr)).ok) {
+        res.ok = false;
+        res.message = "settling failed";
+        return res;
+      }
+      x = ph.s;
     }
     bool converged = false;
     Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
@@ -227,8 +300,12 @@ ShootResult ShootSweep(const Model& model, const FitSweep& sweep, const Integrat
         converged = true;
         break;
       }
-      const Eigen::Vector4d dx = (M - Eigen::Matrix4d::Identity()).fullPivLu().solve(-F);
+      Eigen::Vector4d dx = (M - Eigen::Matrix4d::Identity()).fullPivLu().solve(-F);
       if (!dx.allFinite()) break;
+      // The map is only piecewise smooth (contact, dead band): limit a step to a fifth of the
+      // orbit's size so that Newton stays on the branch it continues.
+      const double step = dx.cwiseProduct(scale).cwiseAbs().maxCoeff();
+      if (step > 0.2 * size) dx *= 0.2 * size / step;
       x.x += dx[0];
       x.y += dx[1];
       x.vx += dx[2];
@@ -279,10 +356,36 @@ void BM_Shooting(benchmark::State& state, std::string sweep_name) {
     return;
   }
   const ForwardOptions& fwd = DefaultCase().config.forward;
-  const Model model = ModelAt(*target, ec.free, ec.x.data());
+  // At the generating parameters of the bundled synthetic sweep (its store's synthesis group),
+  // where replay and measurement agree; otherwise at the configured start.
+  std::vector<double> x = ec.x;
+  bool at_truth = false;
+  {
+    std::vector<Sweep> stored;
+    std::string error;
+    if (ReadStore(target->sweep->file, false, &stored, &error)) {
+      for (const Sweep& sw : stored) {
+        if (sw.info.name != sweep_name) continue;
+        for (const NamedValue& v : sw.info.synthesis) {
+          const double* d = std::get_if<double>(&v.value);
+          if (!d) continue;
+          for (size_t i = 0; i < ec.free.size(); ++i) {
+            const std::string& n = ec.free[i].name;
+            if (v.name == n + "_m" || v.name == n + "_rad" || v.name == n + "_N_per_m" ||
+                v.name == n) {
+              x[i] = ec.free[i].ToInternal(*d);
+              at_truth = true;
+            }
+          }
+        }
+      }
+    }
+  }
+  const Model model = ModelAt(*target, ec.free, x.data());
   ShootResult shot;
   for (auto _ : state) {
-    shot = ShootSweep(model, *target->sweep, fwd.integrator, target->sweep->samples_per_rev);
+    shot = ShootSweep(model, *target->sweep, fwd.integrator, target->sweep->samples_per_rev,
+                      fwd.settle_revs);
     if (!shot.ok) {
       state.SkipWithError(shot.message.c_str());
       return;
@@ -293,7 +396,7 @@ void BM_Shooting(benchmark::State& state, std::string sweep_name) {
   std::vector<double> r;
   std::string why;
   const auto t0 = std::chrono::steady_clock::now();
-  if (!EvaluateSweep(*target, ec.free, ec.x.data(), fwd, &r, &replay, &why)) {
+  if (!EvaluateSweep(*target, ec.free, x.data(), fwd, &r, &replay, &why)) {
     state.SkipWithError(why.c_str());
     return;
   }
@@ -322,6 +425,7 @@ void BM_Shooting(benchmark::State& state, std::string sweep_name) {
   }
   std::fflush(stdout);
   const double per_iter = state.iterations();
+  state.counters["at_truth"] = at_truth;
   state.counters["bins"] = static_cast<double>(nb);
   state.counters["newton_per_bin"] = shot.newton / static_cast<double>(nb);
   state.counters["unconverged"] = shot.unconverged;
@@ -338,16 +442,31 @@ void BM_Shooting(benchmark::State& state, std::string sweep_name) {
 }  // namespace
 
 void RegisterFitBenchmarks() {
-  benchmark::RegisterBenchmark("Fit/eval/residual", BM_Eval, false)->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("Fit/eval/jacobian", BM_Eval, true)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("Fit/eval/residual", BM_Eval, 0)->Unit(benchmark::kMillisecond);
+  for (int n : {5, 6, 8}) {
+    benchmark::RegisterBenchmark(("Fit/eval/jacobian/jet:" + std::to_string(n)).c_str(), BM_Eval, n)
+        ->Unit(benchmark::kMillisecond);
+  }
+  for (int bins : {18, 36, 71}) {
+    benchmark::RegisterBenchmark(("Fit/eval/residual/bins:" + std::to_string(bins)).c_str(),
+                                 BM_EvalBins, bins)
+        ->Unit(benchmark::kMillisecond);
+  }
   for (const char* s : {"d0.5mm_up", "d0.5mm_down"}) {
     benchmark::RegisterBenchmark((std::string("Fit/shooting/") + s).c_str(), BM_Shooting,
                                  std::string(s))
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
-  for (int starts : {1, 8}) {
-    benchmark::RegisterBenchmark(("Fit/starts:" + std::to_string(starts)).c_str(), BM_Fit, starts)
+  // As configured (fits/rk4.toml), screened, and with an iteration budget per start.
+  struct Case {
+    int starts, screen, budget;
+  };
+  for (const Case& c : {Case{1, -1, -1}, Case{8, -1, -1}, Case{8, 32, -1}, Case{8, -1, 10}}) {
+    const std::string name = "Fit/starts:" + std::to_string(c.starts) +
+                             (c.screen >= 0 ? "/screen:" + std::to_string(c.screen) : "") +
+                             (c.budget >= 0 ? "/start_iterations:" + std::to_string(c.budget) : "");
+    benchmark::RegisterBenchmark(name.c_str(), BM_Fit, c.starts, c.screen, c.budget)
         ->Unit(benchmark::kSecond)
         ->Iterations(1)
         ->Repetitions(1)

@@ -79,11 +79,12 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
     if (!groups.count(group)) order.push_back(group);
     groups[group].push_back(&r);
   }
-  std::printf("\nTime of each integrator / time of rubid (CPU time, same binary, same run);\n"
+  // No ratio table when only Fit/ or Scale/ rows ran.
+  if (!order.empty()) std::printf("\nTime of each integrator / time of rubid (CPU time, same binary, same run);\n"
               "pk-pk error: max (median) over speeds of |pp - pp_ref| / pp_ref, x and y, against\n"
               "rubid numerical at rtol 1e-12, at the speeds where rubid's closed form agrees with it to 1e-8;\n"
               "flips: such speeds off by more than 1e-3 (another branch).\n\n");
-  std::printf("%-18s %-18s %12s %12s %9s %11s %11s %6s %8s\n", "scenario", "integrator",
+  if (!order.empty()) std::printf("%-18s %-18s %12s %12s %9s %11s %11s %6s %8s\n", "scenario", "integrator",
               "revs_per_s", "time_s", "ratio", "pp_err_max", "pp_err_med", "flips", "rhs/rev");
   for (const auto& g : order) {
     const benchmark::BenchmarkReporter::Run* base = nullptr;
