@@ -69,6 +69,7 @@ rtol = 1e-8
 sensitivity_limit = 0
 [solver]
 max_iterations = 7
+start_iterations = 3
 [uncertainty]
 max_relative_stderr = 0.25
 )", "full.toml", &c, &why)) << why;
@@ -78,6 +79,7 @@ max_relative_stderr = 0.25
   EXPECT_EQ(c.laws[1], ContactLaw::kRebound);
   EXPECT_EQ(c.starts, 5);
   EXPECT_EQ(c.screen_points, 24);
+  EXPECT_EQ(c.solver.start_iterations, 3);
   EXPECT_EQ(c.loss, LossKind::kHuber);
   EXPECT_DOUBLE_EQ(c.loss_scale, 2.5);
   EXPECT_EQ(c.derivatives, Derivatives::kNumeric);
@@ -154,6 +156,7 @@ TEST(FitConfig, RefusesOtherContradictionsEachWithItsMessage) {
   ExpectRefused(d + "laws = [\"rebound\"]\nfree = [\"Kc\"]\n", "none of the laws (rebound)");
   ExpectRefused(d + "starts = 0\n", "starts must be >= 1");
   ExpectRefused(d + "screen_points = -1\n", "screen_points must be >= 0");
+  ExpectRefused(d + "[solver]\nstart_iterations = -2\n", "solver.start_iterations must be >= 0");
   ExpectRefused(d + "[features.pp_x]\nweight = -1\n", "features.pp_x: weight must be > 0");
   ExpectRefused(d + "[features.pp_x]\nsigma = \"0um\"\n", "features.pp_x: sigma must be > 0");
 }

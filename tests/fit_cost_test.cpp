@@ -98,7 +98,7 @@ TEST(FitCost, PiecewiseJacobianMatchesCentralDifferences) {
   auto s = MakeSetup(ContactLaw::kPiecewiseLinear, {"e", "beta", "db", "Kc", "mu"},
                      {"pp_x", "pp_y", "amp_1x_y", "phase_1x_x", "mean_y"});
   ASSERT_EQ(s->free.size(), 5u);
-  EXPECT_EQ(JetSizeFor(5), 6);
+  EXPECT_EQ(JetSizeFor(5), 5) << "Jets of the law's own size";
   CheckJacobian(*s, Internal(*s), 3e-5);
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 #include <set>
 
@@ -131,6 +132,34 @@ TEST(FitMultistart, ScreeningStartsFromTheCheapestSobolPoints) {
   }
   EXPECT_EQ(screened.timing.screen_evaluations, 8);
   EXPECT_GE(screened.timing.residual_evaluations, 8);
+}
+
+// An iteration budget per start: every start stops at it, the best continues (the polish runs
+// even without the noise bias) and the fit's result is the continuation's.
+TEST(FitMultistart, StartBudgetContinuesOnlyTheBestStart) {
+  Model truth;
+  test::SynthSpec spec;
+  spec.rpm0 = 1400;
+  spec.rpm1 = 1800;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "Kc"});
+  config.noise_bias = false;
+  config.starts = 3;
+  config.solver.start_iterations = 2;
+  LawFit fit;
+  std::string why;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &fit, &why)) << why;
+  ASSERT_TRUE(fit.ok) << fit.message;
+  for (const StartOutcome& o : fit.starts) EXPECT_LE(o.iterations, 2);
+  ASSERT_TRUE(fit.polished);
+  const StartOutcome& best = fit.starts[fit.best_start];
+  ASSERT_EQ(fit.polish.initial.size(), best.final.size());
+  for (size_t i = 0; i < best.final.size(); ++i) {  // through the log scale and back
+    EXPECT_NEAR(fit.polish.initial[i], best.final[i], 1e-12 * std::abs(best.final[i]))
+        << "continued from the best start";
+  }
+  EXPECT_LE(fit.polish.cost, best.cost);
+  EXPECT_DOUBLE_EQ(fit.cost, fit.polish.cost);
 }
 
 TEST(FitMultistart, EveryStartFailingIsAFailedFitNotACrash) {
