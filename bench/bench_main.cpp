@@ -1,8 +1,9 @@
 // rubid_bench: Google Benchmark programs of issue 7 and, at the end, the table of ratios
 // (time of each baseline / time of rubid in the same run, CPU time) with each one's pk-pk error.
 //
-//   rubid_bench [--rubid_full] [--rubid_calibrate] [Google Benchmark flags]
+//   rubid_bench [--rubid_full] [--rubid_fit] [--rubid_calibrate] [Google Benchmark flags]
 //     --rubid_full       also the full 10-rpm sweeps (once each; a few minutes in all)
+//     --rubid_fit        also the fit benchmarks (bench_fit.cpp: full fits, minutes each)
 //     --rubid_calibrate  instead of benchmarking: pk-pk error and time of every integrator at
 //                        several tolerances on the quick sweeps (how the baselines' tolerances were chosen)
 #include <benchmark/benchmark.h>
@@ -73,16 +74,17 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
       std::printf("ERROR %s: %s\n", name.c_str(), r.error_message.c_str());
       continue;
     }
-    if (name.rfind("Scale/", 0) == 0) continue;
+    if (name.rfind("Scale/", 0) == 0 || name.rfind("Fit/", 0) == 0) continue;
     const std::string group = name.substr(0, name.rfind('/'));
     if (!groups.count(group)) order.push_back(group);
     groups[group].push_back(&r);
   }
-  std::printf("\nTime of each integrator / time of rubid (CPU time, same binary, same run);\n"
+  // No ratio table when only Fit/ or Scale/ rows ran.
+  if (!order.empty()) std::printf("\nTime of each integrator / time of rubid (CPU time, same binary, same run);\n"
               "pk-pk error: max (median) over speeds of |pp - pp_ref| / pp_ref, x and y, against\n"
               "rubid numerical at rtol 1e-12, at the speeds where rubid's closed form agrees with it to 1e-8;\n"
               "flips: such speeds off by more than 1e-3 (another branch).\n\n");
-  std::printf("%-18s %-18s %12s %12s %9s %11s %11s %6s %8s\n", "scenario", "integrator",
+  if (!order.empty()) std::printf("%-18s %-18s %12s %12s %9s %11s %11s %6s %8s\n", "scenario", "integrator",
               "revs_per_s", "time_s", "ratio", "pp_err_max", "pp_err_med", "flips", "rhs/rev");
   for (const auto& g : order) {
     const benchmark::BenchmarkReporter::Run* base = nullptr;
@@ -195,11 +197,13 @@ void Calibrate(bool full) {
 int main(int argc, char** argv) {
   using namespace rubid::bench;
   gsl_set_error_handler_off();  // failures come back as status codes, reported by the baseline
-  bool full = false, calibrate = false;
+  bool full = false, calibrate = false, fit = false;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rubid_full") == 0) {
       full = true;
+    } else if (std::strcmp(argv[i], "--rubid_fit") == 0) {
+      fit = true;
     } else if (std::strcmp(argv[i], "--rubid_calibrate") == 0) {
       calibrate = true;
     } else {
@@ -215,6 +219,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 2;
   RegisterSimulateBenchmarks();
   RegisterSweepBenchmarks(full);
+  if (fit) RegisterFitBenchmarks();
   CollectingReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   const int errors = reporter.runs().empty() ? 0 : PrintTable(reporter.runs());
