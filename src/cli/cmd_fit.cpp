@@ -78,6 +78,17 @@ void PrintSummary(const FitRun& run, const std::string& dir) {
       } else {
         std::cout << "  NOT DETERMINED: " << p.reason << "\n";
       }
+      if (const ParameterProfile* pr = f.FindProfile(p.name)) {
+        std::cout << "  " << std::setw(9) << "" << "profile 95 % [";
+        if (!pr->ok) {
+          std::cout << "failed: " << pr->message << "]\n";
+          continue;
+        }
+        std::cout << (pr->lower_found ? UserValue(p.name, pr->lower, k) : "open") << ", "
+                  << (pr->upper_found ? UserValue(p.name, pr->upper, k) : "open") << "] ("
+                  << pr->points.size() << " refits, delta chi2 " << pr->threshold << ")"
+                  << (pr->message.empty() ? "" : "; " + pr->message) << "\n";
+      }
     }
   }
   std::cout << "\nwrote " << dir << "/result.json and " << dir << "/fit.h5 (" << std::fixed

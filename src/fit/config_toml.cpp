@@ -250,6 +250,10 @@ class Reader {
       else if (field == "null_space_tolerance") u.null_space_tolerance = Number(x, key);
       else if (field == "null_space_share") u.null_space_share = Number(x, key);
       else if (field == "bound_tolerance") u.bound_tolerance = Number(x, key);
+      else if (field == "profile") u.profile = Strings(x, key);
+      else if (field == "profile_threshold") u.profile_threshold = Number(x, key);
+      else if (field == "profile_max_steps") u.profile_max_steps = Int(x, key);
+      else if (field == "profile_max_iterations") u.profile_max_iterations = Int(x, key);
       else Fail(x, key, "unknown setting");
     }
   }

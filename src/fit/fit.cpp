@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -308,7 +309,62 @@ void Uncertainty(LawProblem& lp, const std::vector<double>& x, LawFit* fit) {
   }
 }
 
+// Profile-likelihood intervals of the parameters the config names, at the best start: each
+// holds one free parameter on a path out from the estimate and refits the others
+// (include/rubid/fit/profile.h). The first step is the Wald standard error where there is one.
+void Profiles(LawProblem& lp, ContactLaw law, const std::vector<FitSweep>& fitted,
+              const std::vector<double>& xb, const ProgressFn& progress, LawFit* fit) {
+  const FitConfig& c = *lp.config;
+  std::vector<double> estimate;
+  for (size_t i = 0; i < lp.free.size(); ++i) estimate.push_back(lp.free[i].FromInternal(xb[i]));
+  for (const std::string& name : c.uncertainty.profile) {
+    int index = -1;
+    for (size_t i = 0; i < lp.free.size(); ++i) {
+      if (lp.free[i].name == name) index = static_cast<int>(i);
+    }
+    if (index < 0) continue;  // this law does not free it
+    const FreeParameter& f = lp.free[index];
+    ProfileOptions o;
+    o.threshold = c.uncertainty.profile_threshold;
+    o.max_steps = c.uncertainty.profile_max_steps;
+    o.max_iterations = c.uncertainty.profile_max_iterations;
+    o.scale = fit->covariance_scale;
+    o.threads = c.threads;
+    o.first_step = 0.05 * (lp.upper_u[index] - lp.lower_u[index]);
+    for (const ParameterEstimate& e : fit->parameters) {
+      if (e.name == name && e.std_error > 0) {
+        o.first_step = f.log ? e.std_error / (e.value + f.offset) : e.std_error;
+      }
+    }
+    ParameterProfile prof;
+    std::string why;
+    if (!ProfileParameter(c, law, fitted, estimate, name, o, &prof, &why)) {
+      prof = ParameterProfile{};
+      prof.name = name;
+      prof.message = why;
+    }
+    if (progress) {
+      progress("fit " + std::string(LawName(law)) + ": profile of " + name + ": " +
+               (prof.ok ? std::to_string(prof.points.size()) + " points, 95 % [" +
+                              (prof.lower_found ? Fmt(prof.lower) : std::string("-")) + ", " +
+                              (prof.upper_found ? Fmt(prof.upper) : std::string("-")) + "] " +
+                              std::string(ParameterUnit(name)) +
+                              (prof.message.empty() ? "" : "; " + prof.message)
+                        : "failed: " + prof.message) +
+               " (" + Fmt(prof.wall_s, 3) + " s)");
+    }
+    fit->profiles.push_back(std::move(prof));
+  }
+}
+
 }  // namespace
+
+const ParameterProfile* LawFit::FindProfile(const std::string& name) const {
+  for (const ParameterProfile& p : profiles) {
+    if (p.name == name) return &p;
+  }
+  return nullptr;
+}
 
 bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
             const std::vector<FitSweep>& heldout, const ProgressFn& progress, LawFit* fit,
@@ -411,11 +467,42 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   work();
   for (std::thread& t : pool) t.join();
 
-  for (int i = 0; i < n; ++i) {
-    const StartOutcome& o = fit->starts[i];
-    if (!o.failed && (fit->best_start < 0 || o.cost < fit->starts[fit->best_start].cost)) {
-      fit->best_start = i;
+  // The best start is the cheapest one whose result replays: Ceres can end a start where only
+  // its first evaluation (with derivatives) succeeded and every plain replay failed (the two
+  // paths differ, e.g. with closed_form), and then reports a usable solution. Such a start has
+  // no rms (its residuals cannot be computed); it is failed, and the next one is tried.
+  auto replays = [&](const std::vector<double>& x, std::string* w) {
+    for (const SweepTarget& t : lp.targets) {
+      std::vector<double> r;
+      if (!EvaluateSweep(t, lp.free, x.data(), config.forward, &r, nullptr, w)) return false;
     }
+    return true;
+  };
+  auto internal = [&](const std::vector<double>& si) {
+    std::vector<double> u(p);
+    for (int i = 0; i < p; ++i) u[i] = lp.free[i].ToInternal(si[i]);
+    return u;
+  };
+  std::vector<int> order;
+  for (int i = 0; i < n; ++i) {
+    if (!fit->starts[i].failed) order.push_back(i);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return fit->starts[a].cost < fit->starts[b].cost;
+  });
+  std::vector<double> xb(p);
+  for (int i : order) {
+    StartOutcome& o = fit->starts[i];
+    std::string w;
+    xb = internal(o.final);
+    if (replays(xb, &w)) {
+      fit->best_start = i;
+      break;
+    }
+    o.failed = true;
+    o.converged = false;
+    o.message = "the replay at its result failed: " + w;
+    if (progress) progress("fit " + lname + ": start " + std::to_string(i + 1) + " failed: " + o.message);
   }
   if (fit->best_start < 0) {
     fit->ok = false;
@@ -428,20 +515,24 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
     const StartOutcome& b = fit->starts[fit->best_start];
     fit->cost = b.cost;
     fit->converged = b.converged;
-    std::vector<double> xb(p);
-    for (int i = 0; i < p; ++i) xb[i] = lp.free[i].ToInternal(b.final[i]);
     if (config.noise_bias) {
       update_bias(xb);
       fit->polish = RunStart(lp, -1, xb, config.threads);
       fit->polished = true;
+      std::string w;
+      if (!fit->polish.failed && !replays(internal(fit->polish.final), &w)) {
+        fit->polish.failed = true;
+        fit->polish.message = "the replay at its result failed: " + w;
+      }
       if (!fit->polish.failed) {
         fit->cost = fit->polish.cost;
         fit->converged = fit->polish.converged;
-        for (int i = 0; i < p; ++i) xb[i] = lp.free[i].ToInternal(fit->polish.final[i]);
+        xb = internal(fit->polish.final);
       }
       if (progress) {
-        progress("fit " + lname + ": polished the best start with the noise bias at it: cost " +
-                 Fmt(fit->cost, 6));
+        progress("fit " + lname + ": polished the best start with the noise bias at it: " +
+                 (fit->polish.failed ? "failed (" + fit->polish.message + "), keeping the start"
+                                     : "cost " + Fmt(fit->cost, 6)));
       }
     }
 
@@ -482,9 +573,18 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
       score(t, true);
       fit->heldout_n_residuals += t.num_residuals();
     }
-    fit->rms = std::sqrt(ss / std::max(1, fit->n_residuals));
-    if (!held.empty()) fit->heldout_rms = std::sqrt(hss / std::max(1, fit->heldout_n_residuals));
+    // A sweep that could not be replayed has no residuals: an rms over the others (or 0 over
+    // none) would claim a fit that was never measured. NaN is written as null.
+    bool fitted_ok = true, held_ok = true;
+    for (const SweepFit& sf : fit->sweeps) (sf.heldout ? held_ok : fitted_ok) &= sf.ok;
+    fit->rms = fitted_ok ? std::sqrt(ss / std::max(1, fit->n_residuals))
+                         : std::numeric_limits<double>::quiet_NaN();
+    if (!held.empty()) {
+      fit->heldout_rms = held_ok ? std::sqrt(hss / std::max(1, fit->heldout_n_residuals))
+                                 : std::numeric_limits<double>::quiet_NaN();
+    }
     Uncertainty(lp, xb, fit);
+    Profiles(lp, law, fitted, xb, progress, fit);
   }
   // Fixed parameters the law has, from the first sweep's model (m, c, k, d from the files).
   Model base = lp.targets.front().base;

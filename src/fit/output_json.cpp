@@ -120,7 +120,11 @@ json SettingsObject(const FitConfig& c) {
                       {"max_relative_stderr", u.max_relative_stderr},
                       {"null_space_tolerance", u.null_space_tolerance},
                       {"null_space_share", u.null_space_share},
-                      {"bound_tolerance", u.bound_tolerance}};
+                      {"bound_tolerance", u.bound_tolerance},
+                      {"profile", u.profile},
+                      {"profile_threshold", u.profile_threshold},
+                      {"profile_max_steps", u.profile_max_steps},
+                      {"profile_max_iterations", u.profile_max_iterations}};
   return s;
 }
 
@@ -154,6 +158,28 @@ const FitSweep* FindSweep(const FitRun& run, const std::string& name) {
   return nullptr;
 }
 
+// A profile-likelihood interval (docs/result-schema.md): an end that was not found is null.
+json ProfileJson(const ParameterProfile& p) {
+  json j;
+  j["ok"] = p.ok;
+  j["ci95"] = json::array({p.ok && p.lower_found ? json(p.lower) : json(nullptr),
+                           p.ok && p.upper_found ? json(p.upper) : json(nullptr)});
+  j["threshold"] = p.threshold;
+  j["scale"] = p.scale;
+  j["estimate"] = p.estimate;
+  j["lower_cost_found"] = p.lower_cost_found;
+  j["best_value"] = p.ok ? json(p.best_value) : json(nullptr);
+  j["message"] = p.message;
+  json pts = json::array();
+  for (const ProfilePoint& q : p.points) {
+    pts.push_back({{"value", q.value}, {"cost", q.cost}, {"delta_chi2", Number(q.delta_chi2)},
+                   {"converged", q.converged}, {"iterations", q.iterations}});
+  }
+  j["points"] = pts;
+  j["wall_s"] = p.wall_s;
+  return j;
+}
+
 json ModelJson(const FitRun& run, const LawFit& f) {
   json m;
   m["law"] = std::string(LawName(f.law));
@@ -173,12 +199,13 @@ json ModelJson(const FitRun& run, const LawFit& f) {
       q["bounds"] = json::array({p.lower, p.upper});
       q["scale"] = p.log_scale ? "log" : "linear";
     }
+    if (const ParameterProfile* pr = f.FindProfile(p.name)) q["profile"] = ProfileJson(*pr);
     params[p.name] = q;
   }
   m["parameters"] = params;
   m["cost"] = f.ok ? json(f.cost) : json(nullptr);
-  m["rms"] = f.ok ? json(f.rms) : json(nullptr);
-  m["heldout_rms"] = f.ok && f.heldout_rms >= 0 ? json(f.heldout_rms) : json(nullptr);
+  m["rms"] = f.ok ? Number(f.rms) : json(nullptr);
+  m["heldout_rms"] = f.ok && !(f.heldout_rms < 0) ? Number(f.heldout_rms) : json(nullptr);
   m["n_residuals"] = f.n_residuals;
   m["heldout_n_residuals"] = f.heldout_n_residuals;
   m["n_parameters"] = f.n_parameters;

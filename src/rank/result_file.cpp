@@ -46,7 +46,10 @@ bool ReadModels(const json& doc, const std::string& source, std::vector<RankInpu
     f.law = m["law"].get<std::string>();
     where += " (" + f.law + ")";
     if (HasNoFit(m)) {
-      if (excluded) excluded->push_back({f.law, "no successful start (cost is null)"});
+      std::string why = "no successful start (cost is null)";
+      if (m.contains("message") && m["message"].is_string() && !m["message"].get<std::string>().empty())
+        why += ": " + m["message"].get<std::string>();
+      if (excluded) excluded->push_back({f.law, why});
       continue;
     }
     if (const std::string bad = FailedSweep(m); !bad.empty()) {

@@ -173,6 +173,25 @@ ReportedParameter ReadParameter(const std::string& name, const json& p, const st
   e.free = Bool(p, "free", where, !Bool(p, "fixed", where, false));
   e.identifiable = Bool(p, "identifiable", where, true);
   e.reason = String(p, "reason", where, "");
+  if (const json* pr = Get(p, "profile")) {
+    if (!pr->is_object()) Fail(where + ".profile", "expected an object");
+    const std::string w = where + ".profile";
+    ReportedParameter::Profile q;
+    q.ok = Bool(*pr, "ok", w, false);
+    if (const json* ci = Get(*pr, "ci95")) {
+      if (!ci->is_array() || ci->size() != 2) Fail(w + ".ci95", "expected [lo, hi] (null: open)");
+      for (int i = 0; i < 2; ++i) {
+        const json& v = (*ci)[i];
+        if (v.is_null()) continue;
+        if (!v.is_number()) Fail(w + ".ci95", "expected numbers or null");
+        (i == 0 ? q.lower : q.upper) = v.get<double>();
+      }
+    }
+    q.threshold = OptNumber(*pr, "threshold", w).value_or(3.84);
+    if (const json* pts = Array(*pr, "points", w)) q.points = static_cast<int>(pts->size());
+    q.message = String(*pr, "message", w, "");
+    e.profile = q;
+  }
   return e;
 }
 
@@ -201,6 +220,7 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
   law.law = String(m, "law", where0, "", true);
   const std::string where = where0 + " (" + law.law + ")";
   law.fitted = Bool(m, "fitted", where, !(m.contains("cost") && m["cost"].is_null()));
+  law.message = String(m, "message", where, "");
   if (law.fitted) {
     law.cost = Number(m, "cost", where);
     law.n_residuals = Integer(m, "n_residuals", where, 0);

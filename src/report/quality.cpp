@@ -165,7 +165,15 @@ bool CheckQuality(const FitSummary& result, const QualityThresholds& t, QualityO
     return true;
   }
   const LawSummary* law = result.Find(law_name);
-  if (needs_law && (!law || !law->fitted)) {
+  if (needs_law && law && !law->fitted) {
+    // In the result but every start failed: the fit failed, which is a failed gate (not an
+    // unusable result): say so, with the fit's reason, instead of checking numbers it has not.
+    add("law", false, "not fitted", "fitted",
+        law_name + " was not fitted" + (law->message.empty() ? "" : ": " + law->message));
+    *outcome = std::move(out);
+    return true;
+  }
+  if (needs_law && !law) {
     if (error) {
       *error = src + "models: no fitted law '" + law_name + "', which " + t.source +
                " checks (rms / parameters)";
@@ -215,12 +223,27 @@ bool CheckQuality(const FitSummary& result, const QualityThresholds& t, QualityO
     const std::string lim = "[" + FormatUser(u, lo) + ", " + FormatUser(u, hi) + "]" + unit;
     const bool inside = p->value >= lo && p->value <= hi;
     std::string line = r.name + " of " + law_name + " = " + v;
-    bool ok = inside && p->free && p->identifiable;
+    // With a profile-likelihood interval, it decides identifiability: bounded on both sides
+    // means the data determine the parameter, whatever the Jacobian's curvature said; an open
+    // end means they do not (however narrow the Wald interval).
+    const ReportedParameter::Profile* prof = p->profile ? &*p->profile : nullptr;
+    const bool identified = prof ? prof->Bounded() : p->identifiable;
+    bool ok = inside && p->free && identified;
     if (!p->free) line += ", fixed in the fit (not identified); range " + lim;
-    else if (!p->identifiable) {
+    else if (prof && !prof->Bounded()) {
+      line += ", NOT identifiable (profile-likelihood interval " +
+              (prof->ok ? std::string("[") + (prof->lower ? FormatUser(u, *prof->lower) : "open") +
+                              ", " + (prof->upper ? FormatUser(u, *prof->upper) : "open") + "]" + unit
+                        : std::string("failed")) +
+              (prof->message.empty() ? "" : ": " + prof->message) + "); range " + lim;
+    } else if (!identified) {
       line += ", NOT identifiable" + (p->reason.empty() ? "" : " (" + p->reason + ")") + "; range " + lim;
     } else {
       line += inside ? " inside " + lim : " outside " + lim;
+      if (prof) {
+        line += "; profile 95 % [" + FormatUser(u, *prof->lower) + ", " + FormatUser(u, *prof->upper) +
+                "]" + unit;
+      }
     }
     add("parameters." + r.name, ok, v, lim, line);
   }

@@ -175,7 +175,11 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
   Section s{"Parameters", {}};
   s.blocks.push_back(Paragraph(
       "Values in user units: lengths in µm, β in degrees, K_c as a multiple of the shaft "
-      "stiffness k. ± is one standard error; the 95 % interval is the fit's. A parameter the data "
+      "stiffness k. ± is one standard error; the 95 % interval is the fit's (±1.96 standard errors "
+      "from the Jacobian); the profile 95 % interval, where the fit computed one, is where twice "
+      "the cost, the other parameters refitted, has risen by the threshold (3.84, χ²₁ at 95 %, by "
+      "default) times the residual scale "
+      "(it follows the cost where it is not quadratic). A parameter the data "
       "cannot determine is shown as not determined, with the reason, instead of a number."));
   for (const LawSummary* l : LawsInRankOrder(r, ranking)) {
     int rank = 0;
@@ -189,6 +193,13 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
     t.header = {"parameter", "value", "± std. error", "95 % interval", "unit", "status",
                 "identifiable", "note"};
     t.numeric = {false, true, true, true, false, false, false, false};
+    // A profile-likelihood column only where the fit profiled something (uncertainty.profile).
+    bool any_profile = false;
+    for (const ReportedParameter& p : l->parameters) any_profile = any_profile || p.profile.has_value();
+    if (any_profile) {
+      t.header.insert(t.header.begin() + 4, "profile 95 %");
+      t.numeric.insert(t.numeric.begin() + 4, true);
+    }
     // Fitted parameters first (file order), then the fixed ones.
     std::vector<const ReportedParameter*> params;
     for (const ReportedParameter& p : l->parameters)
@@ -222,6 +233,23 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
       }
       t.rows.push_back({p.name, value, se, ci, u.label, p.free ? "fitted" : "fixed",
                         p.free ? (p.identifiable ? "yes" : "NO") : "—", note});
+      if (any_profile) {
+        std::string pci = "—";
+        if (p.profile && !p.profile->ok) {
+          pci = "failed";
+        } else if (p.profile) {
+          const std::optional<double> e = p.std_error;
+          auto end = [&](const std::optional<double>& v) {
+            return v ? (e ? FormatUserAt(u, *v, *e) : FormatUser(u, *v)) : std::string("open");
+          };
+          pci = "[" + end(p.profile->lower) + ", " + end(p.profile->upper) + "]";
+        }
+        if (p.profile && !p.profile->message.empty()) {
+          std::string& n = t.rows.back().back();
+          n += (n.empty() ? "" : "; ") + std::string("profile: ") + p.profile->message;
+        }
+        t.rows.back().insert(t.rows.back().begin() + 4, pci);
+      }
       t.flagged_rows.push_back(undetermined);
     }
     if (t.rows.empty()) s.blocks.push_back(Paragraph("result.json lists no parameters for this law."));

@@ -59,6 +59,14 @@ struct UncertaintySettings {
   double null_space_tolerance = 1e-5;  // flag directions with singular value / largest below this
   double null_space_share = 0.3;       // ... for parameters whose weight in them exceeds this
   double bound_tolerance = 1e-3;       // fraction of the (internal) range: "on a bound"
+  // Profile-likelihood intervals (pyPESTO/AMICI style) for these free parameters, at the best
+  // start of each law that frees them: the parameter held at values stepping out from its
+  // estimate, the other free ones refitted at each, until 2 x the cost has risen by
+  // profile_threshold x the covariance scale (chi2 / dof, as for the Wald interval).
+  std::vector<std::string> profile;
+  double profile_threshold = 3.84;     // delta chi2 of the interval: chi2(1) at 95 %
+  int profile_max_steps = 5;           // refits per side before an end counts as not found
+  int profile_max_iterations = 20;     // Levenberg-Marquardt iterations per refit (warm start)
 };
 
 struct FitConfig {

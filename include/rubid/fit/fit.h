@@ -10,6 +10,7 @@
 #include "rubid/fit/config.h"
 #include "rubid/fit/fit_data.h"
 #include "rubid/fit/problem.h"
+#include "rubid/fit/profile.h"
 
 namespace rubid {
 
@@ -64,6 +65,7 @@ struct FitTiming {
 };
 
 struct LawFit {
+  const ParameterProfile* FindProfile(const std::string& name) const;
   ContactLaw law = ContactLaw::kPiecewiseLinear;
   bool ok = false;                 // at least one start gave a result
   std::string message;             // when !ok: why
@@ -84,6 +86,9 @@ struct LawFit {
   double covariance_scale = 1.0;   // chi2 / dof multiplier applied (>= 1), or 1
   std::vector<std::vector<double>> correlation;  // free x free (internal coordinates)
   std::vector<double> singular_values;           // of the weighted Jacobian, descending
+  // Profile-likelihood intervals of the parameters uncertainty.profile names (those this law
+  // frees), at the best start.
+  std::vector<ParameterProfile> profiles;
   std::vector<SweepFit> sweeps;    // fitted sweeps, then held-out ones
   double heldout_rms = -1.0;       // -1: no held-out sweep
   int heldout_n_residuals = 0;

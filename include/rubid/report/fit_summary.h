@@ -21,6 +21,16 @@ struct ReportedParameter {
   bool free = true;                                  // fitted (false: held at its value)
   bool identifiable = true;
   std::string reason;                                // why not identifiable (or a note)
+  // The profile-likelihood interval, when the fit computed one (result.json parameters.X.profile).
+  struct Profile {
+    bool ok = false;                     // the profile ran
+    std::optional<double> lower, upper;  // SI; absent: that end was not found (open)
+    double threshold = 3.84;             // delta chi2
+    int points = 0;                      // refits
+    std::string message;                 // why an end is open, or why it failed
+    bool Bounded() const { return ok && lower && upper; }
+  };
+  std::optional<Profile> profile;
 };
 
 // pk-pk against speed along one sweep, measured or fitted.
@@ -75,6 +85,7 @@ struct LawSummary {
   int n_residuals = 0, n_parameters = 0;
   bool converged = true;
   bool fitted = true;  // false when every start failed (cost null)
+  std::string message; // the fit's, when not fitted: why
   StartsSummary starts;
   std::vector<SweepMisfit> sweep_misfits;  // per sweep (empty when the file has none)
   std::vector<SpeedCurve> curves;     // one per sweep

@@ -1,0 +1,68 @@
+// Profile-likelihood intervals (as pyPESTO and AMICI compute them for named parameters): one
+// free parameter held at values stepping out from its estimate, every other free parameter
+// refitted at each, until the cost has risen by the threshold. Unlike the Wald interval from
+// the Jacobian at the optimum, it follows the cost where it is not quadratic (a flat or lopsided
+// valley, as K_c's is where few bins rub), so an interval that the curvature makes too narrow
+// shows.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rubid/fit/config.h"
+#include "rubid/fit/fit_data.h"
+#include "rubid/fit/problem.h"
+
+namespace rubid {
+
+// One point of a profile: the parameter held at value, the others refitted.
+struct ProfilePoint {
+  double value = 0.0;       // SI
+  double cost = 0.0;        // Ceres cost 0.5 sum rho(r^2) after the refit
+  double delta_chi2 = 0.0;  // 2 (cost - lowest cost of the profile) / scale
+  bool converged = false;
+  int iterations = 0;
+  std::vector<double> others;  // SI, the refitted free parameters (LawFit::free_names order, the
+                               // profiled one included at value)
+};
+
+struct ParameterProfile {
+  std::string name;
+  bool ok = false;           // the centre refit ran (the profile has a reference cost)
+  std::string message;       // why not, or why a side stopped early
+  double threshold = 3.84;   // delta chi2 that bounds the interval
+  double scale = 1.0;        // chi2 / dof factor the cost rise is divided by (>= 1)
+  double estimate = 0.0;     // SI: the fit's value, the profile's centre
+  // The 95 % interval (SI): where delta_chi2 crosses the threshold, interpolated linearly in the
+  // fitting coordinate between the last two points. Not found: the side reached the parameter's
+  // bound or profile_max_steps first; lower/upper then hold the last value reached.
+  double lower = 0.0, upper = 0.0;
+  bool lower_found = false, upper_found = false;
+  // A point with a lower cost than the centre: the fit had not found the minimum along this
+  // parameter (its value then is not the profile's optimum, and the interval is about the
+  // profile's lowest point).
+  bool lower_cost_found = false;
+  double best_value = 0.0;   // SI: the parameter at the profile's lowest cost
+  std::vector<ProfilePoint> points;  // ascending value, the centre included
+  double wall_s = 0.0;
+};
+
+// Settings of one profile (from UncertaintySettings).
+struct ProfileOptions {
+  double threshold = 3.84;      // delta chi2: chi2(1) at 95 %
+  int max_steps = 5;            // refits per side
+  int max_iterations = 20;      // per refit
+  double scale = 1.0;           // divides 2 x the cost rise (the fit's covariance scale)
+  double first_step = 0.1;      // first step in the fitting coordinate (the Wald SE when known)
+  int threads = 2;              // the two sides run in parallel
+};
+
+// Profiles free parameter `name` of the law's problem at the fitted values `estimate` (SI, in
+// the order of FreeParameters), the noise bias computed at them and held along the profile.
+// false with *error for settings that do not allow it (name not free); a refit that fails ends
+// its side (said in message).
+bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
+                      const std::vector<double>& estimate, const std::string& name,
+                      const ProfileOptions& options, ParameterProfile* profile, std::string* error);
+
+}  // namespace rubid

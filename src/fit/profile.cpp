@@ -1,0 +1,262 @@
+#include "rubid/fit/profile.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <thread>
+
+#include "rubid/fit/cost.h"
+
+namespace rubid {
+namespace {
+
+// The fit's loss (fit.cpp builds the same one): the profile compares costs of the same problem.
+ceres::LossFunction* NewProfileLoss(const FitConfig& c) {
+  switch (c.loss) {
+    case LossKind::kHuber: return new ceres::HuberLoss(c.loss_scale);
+    case LossKind::kCauchy: return new ceres::CauchyLoss(c.loss_scale);
+    default: return nullptr;
+  }
+}
+
+struct ProfileProblem {
+  const FitConfig* config = nullptr;
+  std::vector<FreeParameter> free;
+  std::vector<SweepTarget> targets;
+  std::vector<double> lower_u, upper_u;
+  int index = -1;  // the profiled parameter
+  EvaluationCounters counters;
+};
+
+// Refits every free parameter but the profiled one (held at x[index]) from x. On success x holds
+// the refit and point its cost.
+bool Refit(ProfileProblem& pp, int max_iterations, std::vector<double>* x, ProfilePoint* point,
+           std::string* why) {
+  const int p = static_cast<int>(pp.free.size());
+  StartLog log;
+  ceres::Problem problem;
+  for (const SweepTarget& t : pp.targets) {
+    problem.AddResidualBlock(NewSweepCost(&t, &pp.free, pp.config->forward,
+                                          pp.config->derivatives, &pp.counters, &log),
+                             NewProfileLoss(*pp.config), x->data());
+  }
+  if (p > 1) {
+    problem.SetManifold(x->data(), new ceres::SubsetManifold(p, {pp.index}));
+    for (int i = 0; i < p; ++i) {
+      if (i == pp.index || pp.free[i].periodic) continue;
+      problem.SetParameterLowerBound(x->data(), i, pp.lower_u[i]);
+      problem.SetParameterUpperBound(x->data(), i, pp.upper_u[i]);
+    }
+  } else {
+    problem.SetParameterBlockConstant(x->data());
+  }
+  const SolverSettings& s = pp.config->solver;
+  ceres::Solver::Options opt;
+  opt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  opt.linear_solver_type = ceres::DENSE_QR;
+  opt.max_num_iterations = max_iterations;
+  opt.function_tolerance = s.function_tolerance;
+  opt.gradient_tolerance = s.gradient_tolerance;
+  opt.parameter_tolerance = s.parameter_tolerance;
+  opt.initial_trust_region_radius = s.initial_trust_region_radius;
+  opt.num_threads = 1;
+  if (!s.bounds_line_search) opt.max_num_line_search_step_size_iterations = 0;
+  opt.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(opt, &problem, &summary);
+  if (!summary.IsSolutionUsable() || !(summary.final_cost >= 0)) {
+    *why = log.last_failure.empty() ? summary.message : log.last_failure;
+    return false;
+  }
+  point->value = pp.free[pp.index].FromInternal((*x)[pp.index]);
+  point->cost = summary.final_cost;
+  point->converged = summary.termination_type == ceres::CONVERGENCE;
+  point->iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  point->others.clear();
+  for (int i = 0; i < p; ++i) point->others.push_back(pp.free[i].FromInternal((*x)[i]));
+  return true;
+}
+
+struct Side {
+  std::vector<std::pair<double, ProfilePoint>> points;  // (internal coordinate, point)
+  std::string message;
+};
+
+// Steps from the centre in direction dir (+1, -1) until the cost rise passes the threshold, a
+// bound is reached, max_steps are done or a refit fails. Each refit starts from the previous
+// point's parameters (a continuation), so it needs few iterations.
+void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>& centre,
+          double centre_cost, int dir, Side* side) {
+  const FreeParameter& f = pp.free[pp.index];
+  const double u0 = centre[pp.index];
+  std::vector<double> x = centre;
+  double h = o.first_step;
+  for (int step = 0; step < o.max_steps; ++step) {
+    double u = x[pp.index] + dir * h;
+    bool at_bound = false;
+    if (!f.periodic) {
+      if (u <= pp.lower_u[pp.index]) u = pp.lower_u[pp.index], at_bound = true;
+      if (u >= pp.upper_u[pp.index]) u = pp.upper_u[pp.index], at_bound = true;
+    }
+    if (at_bound && std::abs(u - x[pp.index]) < 1e-12) {
+      side->message = "reached its " + std::string(dir < 0 ? "lower" : "upper") + " bound";
+      return;
+    }
+    std::vector<double> trial = x;
+    trial[pp.index] = u;
+    ProfilePoint pt;
+    std::string why;
+    if (!Refit(pp, o.max_iterations, &trial, &pt, &why)) {
+      side->message = "the refit at " + f.name + " = " + std::to_string(f.FromInternal(u)) +
+                      " failed: " + why;
+      return;
+    }
+    x = trial;
+    const double delta = 2.0 * (pt.cost - centre_cost) / o.scale;
+    side->points.push_back({u, pt});
+    if (delta >= o.threshold) return;
+    if (at_bound) {
+      side->message = "reached its " + std::string(dir < 0 ? "lower" : "upper") + " bound";
+      return;
+    }
+    // Next step: where a quadratic through the centre and this point reaches the threshold
+    // (with 20 % to spare), at least half and at most twice the distance covered so far.
+    const double dist = std::abs(u - u0);
+    const double a = std::max(delta, 1e-3 * o.threshold) / (dist * dist);
+    const double target = std::sqrt(1.2 * o.threshold / a);
+    h = std::clamp(target - dist, 0.5 * dist, 2.0 * dist);
+  }
+  side->message = "not reached within " + std::to_string(o.max_steps) + " steps";
+}
+
+}  // namespace
+
+bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
+                      const std::vector<double>& estimate, const std::string& name,
+                      const ProfileOptions& options, ParameterProfile* profile,
+                      std::string* error) {
+  const auto t0 = std::chrono::steady_clock::now();
+  *profile = ParameterProfile{};
+  profile->name = name;
+  profile->threshold = options.threshold;
+  profile->scale = std::max(1.0, options.scale);
+  ProfileOptions o = options;
+  o.scale = profile->scale;
+  ProfileProblem pp;
+  pp.config = &config;
+  std::string why;
+  if (!FreeParameters(config, law, fitted, &pp.free, &why)) {
+    *error = why;
+    return false;
+  }
+  const int p = static_cast<int>(pp.free.size());
+  for (int i = 0; i < p; ++i) {
+    if (pp.free[i].name == name) pp.index = i;
+    pp.lower_u.push_back(pp.free[i].ToInternal(pp.free[i].lower));
+    pp.upper_u.push_back(pp.free[i].ToInternal(pp.free[i].upper));
+  }
+  if (pp.index < 0) {
+    *error = "profile: '" + name + "' is not a free parameter of " + std::string(LawName(law));
+    return false;
+  }
+  if (static_cast<int>(estimate.size()) != p) {
+    *error = "profile: " + std::to_string(estimate.size()) + " values for " + std::to_string(p) +
+             " free parameters";
+    return false;
+  }
+  std::vector<double> x(p);
+  for (int i = 0; i < p; ++i) x[i] = pp.free[i].ToInternal(estimate[i]);
+  pp.targets.resize(fitted.size());
+  for (size_t s = 0; s < fitted.size(); ++s) {
+    if (!MakeSweepTarget(config, law, fitted[s], &pp.targets[s], &why)) {
+      *error = "profile: sweep '" + fitted[s].name + "': " + why;
+      return false;
+    }
+    // The probe-noise bias at the estimate, held along the profile (as the fit's polish holds it
+    // at the best start): the profile then moves the model only.
+    if (config.noise_bias) {
+      SweepTarget trial = pp.targets[s];
+      if (ComputeNoiseBias(&trial, pp.free, x.data(), config.forward, config.noise_bias_draws, &why)) {
+        pp.targets[s].bias = trial.bias;
+      }
+    }
+  }
+  profile->estimate = estimate[pp.index];
+  o.first_step = options.first_step > 0 ? options.first_step : 0.1;
+
+  // The centre: the others refitted with the parameter at its estimate (the reference cost).
+  ProfilePoint centre;
+  std::vector<double> xc = x;
+  if (!Refit(pp, o.max_iterations, &xc, &centre, &why)) {
+    profile->message = "the refit at the estimate failed: " + why;
+    profile->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return true;
+  }
+  profile->ok = true;
+  Side down, up;
+  if (o.threads >= 2) {
+    std::thread t([&] { Walk(pp, o, xc, centre.cost, -1, &down); });
+    Walk(pp, o, xc, centre.cost, +1, &up);
+    t.join();
+  } else {
+    Walk(pp, o, xc, centre.cost, -1, &down);
+    Walk(pp, o, xc, centre.cost, +1, &up);
+  }
+
+  // All points in ascending order of the fitting coordinate; delta chi2 from the lowest cost.
+  std::vector<std::pair<double, ProfilePoint>> all(down.points.rbegin(), down.points.rend());
+  all.push_back({xc[pp.index], centre});
+  all.insert(all.end(), up.points.begin(), up.points.end());
+  size_t best = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (all[i].second.cost < all[best].second.cost) best = i;
+  }
+  const double cmin = all[best].second.cost;
+  // A lower cost than the centre's by more than 1 % of the threshold: the fit stopped short.
+  profile->lower_cost_found = 2.0 * (centre.cost - cmin) / o.scale > 0.01 * o.threshold;
+  profile->best_value = all[best].second.value;
+  for (auto& [u, pt] : all) pt.delta_chi2 = 2.0 * (pt.cost - cmin) / o.scale;
+  const FreeParameter& f = pp.free[pp.index];
+  // Walk out from the lowest point to the first crossing on each side.
+  auto crossing = [&](int dir, double* end, bool* found) {
+    size_t i = best;
+    while (true) {
+      const size_t j = dir < 0 ? i - 1 : i + 1;
+      if ((dir < 0 && i == 0) || (dir > 0 && j >= all.size())) {
+        *end = all[i].second.value;
+        *found = false;
+        return;
+      }
+      const double da = all[i].second.delta_chi2, db = all[j].second.delta_chi2;
+      if (db >= o.threshold) {
+        const double w = db > da ? (o.threshold - da) / (db - da) : 1.0;
+        *end = f.FromInternal(all[i].first + w * (all[j].first - all[i].first));
+        *found = true;
+        return;
+      }
+      i = j;
+    }
+  };
+  crossing(-1, &profile->lower, &profile->lower_found);
+  crossing(+1, &profile->upper, &profile->upper_found);
+  std::string msg;
+  if (!profile->lower_found) msg += "lower end " + (down.message.empty() ? "not reached" : down.message);
+  if (!profile->upper_found) {
+    msg += std::string(msg.empty() ? "" : "; ") + "upper end " +
+           (up.message.empty() ? "not reached" : up.message);
+  }
+  if (profile->lower_cost_found) {
+    msg += std::string(msg.empty() ? "" : "; ") + "a lower cost than the fit's at " + name + " = " +
+           std::to_string(profile->best_value) + " (the fit had not reached the minimum along " +
+           name + ")";
+  }
+  profile->message = msg;
+  for (auto& [u, pt] : all) profile->points.push_back(pt);
+  profile->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
+}  // namespace rubid

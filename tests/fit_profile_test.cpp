@@ -1,0 +1,119 @@
+// Profile-likelihood intervals: the parameter held on a path out from its estimate, the others
+// refitted, until 2 x the cost has risen by 3.84 (x the residual scale).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "fit_test_support.h"
+#include "rubid/fit/fit.h"
+#include "rubid/fit/profile.h"
+
+namespace rubid {
+namespace {
+
+const ParameterEstimate& Find(const LawFit& fit, const std::string& name) {
+  for (const ParameterEstimate& p : fit.parameters) {
+    if (p.name == name) return p;
+  }
+  throw std::runtime_error("no parameter " + name);
+}
+
+// The run-down of the round-trip test (1900 -> 1550 rpm at 0.1 mm, rubbing from ~1750 rpm
+// down), e, beta, Kc and mu free: the Kc profile brackets the estimate and the truth, both ends
+// found, and its points rise to the threshold on each side.
+TEST(FitProfile, KcIntervalBracketsTheTruth) {
+  Model truth;
+  truth.beta = 0.4;
+  test::SynthSpec spec;
+  spec.rpm0 = 1900;
+  spec.rpm1 = 1550;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  // The round-trip test's fit (FitRoundTrip.PiecewiseRunDownRecoversEBetaKcMu): its starts.
+  FitConfig config = test::TestConfig({"e", "beta", "Kc", "mu"},
+                                      {"pp_x", "pp_y", "phase_1x_x", "phase_1x_y"});
+  config.parameters["e"].value = 29e-6;
+  config.parameters["beta"].value = 0.15;
+  config.parameters["Kc"].value = 3.5e7;
+  config.parameters["mu"].value = 0.2;
+  config.starts = 2;
+  config.uncertainty.profile = {"Kc"};
+  LawFit fit;
+  std::string why;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &fit, &why)) << why;
+  ASSERT_TRUE(fit.ok) << fit.message;
+  const ParameterProfile* p = fit.FindProfile("Kc");
+  ASSERT_NE(p, nullptr);
+  ASSERT_TRUE(p->ok) << p->message;
+  std::string pts = "estimate " + std::to_string(p->estimate) + ", rms " + std::to_string(fit.rms) + ":";
+  for (const ProfilePoint& q : p->points) {
+    pts += " (" + std::to_string(q.value) + ", " + std::to_string(q.delta_chi2) + ")";
+  }
+  SCOPED_TRACE(pts);
+  EXPECT_TRUE(p->lower_found) << p->message;
+  EXPECT_TRUE(p->upper_found) << p->message;
+  const ParameterEstimate& kc = Find(fit, "Kc");
+  EXPECT_DOUBLE_EQ(p->estimate, kc.value);
+  EXPECT_LT(p->lower, kc.value);
+  EXPECT_GT(p->upper, kc.value);
+  EXPECT_LE(p->lower, truth.Kc) << "[" << p->lower << ", " << p->upper << "]";
+  EXPECT_GE(p->upper, truth.Kc) << "[" << p->lower << ", " << p->upper << "]";
+  ASSERT_GE(p->points.size(), 3u);
+  for (size_t i = 1; i < p->points.size(); ++i) EXPECT_LT(p->points[i - 1].value, p->points[i].value);
+  // The outermost points on each side are past the threshold (that is how the ends were found),
+  // the lowest point is the reference (delta 0).
+  EXPECT_GE(p->points.front().delta_chi2, p->threshold);
+  EXPECT_GE(p->points.back().delta_chi2, p->threshold);
+  double lowest = 1e300;
+  for (const ProfilePoint& q : p->points) lowest = std::min(lowest, q.delta_chi2);
+  EXPECT_NEAR(lowest, 0.0, 1e-12);
+  // The refits moved the others (e.g. e trades against Kc a little), not only Kc.
+  EXPECT_NE(p->points.front().others[0], p->points.back().others[0]);
+}
+
+// A parameter the features do not see: at 0.5 mm and 1300 -> 1500 rpm the rotor never reaches
+// the stop, so Kc does not change the cost. The profile cannot close: both ends open, saying
+// why, and the default fit's 5 steps stop it well before the bounds.
+TEST(FitProfile, ParameterWithoutEffectHasOpenEnds) {
+  Model truth;
+  truth.d = 0.5e-3;
+  test::SynthSpec spec;
+  spec.rpm0 = 1300;
+  spec.rpm1 = 1500;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "Kc"});
+  config.starts = 1;
+  config.uncertainty.profile = {"Kc"};
+  config.uncertainty.profile_max_steps = 3;
+  LawFit fit;
+  std::string why;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &fit, &why)) << why;
+  ASSERT_TRUE(fit.ok) << fit.message;
+  const ParameterProfile* p = fit.FindProfile("Kc");
+  ASSERT_NE(p, nullptr);
+  ASSERT_TRUE(p->ok) << p->message;
+  EXPECT_FALSE(p->lower_found);
+  EXPECT_FALSE(p->upper_found);
+  EXPECT_NE(p->message.find("lower end"), std::string::npos) << p->message;
+  EXPECT_NE(p->message.find("upper end"), std::string::npos) << p->message;
+  for (const ProfilePoint& q : p->points) EXPECT_LT(q.delta_chi2, p->threshold);
+}
+
+// A law that does not free the profiled parameter has no profile (rebound has no Kc).
+TEST(FitProfile, LawWithoutTheParameterHasNone) {
+  Model truth;
+  test::SynthSpec spec;
+  spec.rpm0 = 1300;
+  spec.rpm1 = 1400;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "Kc"});
+  config.starts = 1;
+  config.uncertainty.profile = {"Kc"};
+  LawFit fit;
+  std::string why;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kRebound, {sweep}, {}, nullptr, &fit, &why)) << why;
+  EXPECT_EQ(fit.FindProfile("Kc"), nullptr);
+  EXPECT_TRUE(fit.profiles.empty());
+}
+
+}  // namespace
+}  // namespace rubid
