@@ -178,6 +178,50 @@ TEST_F(Check, MissingResultFieldsExitTwo) {
   EXPECT_NE(err_.find("result.json"), std::string::npos) << err_;
 }
 
+// A law in the result that was not fitted is a failed gate with the fit's reason (exit 1), not
+// an unusable result.
+TEST_F(Check, LawThatWasNotFittedFailsWithTheReason) {
+  for (auto& m : doc_["models"]) {
+    if (m["law"] != "piecewise") continue;
+    m["fitted"] = false;
+    m["cost"] = nullptr;
+    m["rms"] = nullptr;
+    m["message"] = "every start failed; the first: the replay at its result failed: sweep 'x'";
+  }
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomic(result_, doc_.dump(), &error));
+  EXPECT_EQ(Run("law = \"piecewise\"\nmax_rms = 2.0\n"), 1) << out_ << err_;
+  EXPECT_NE(out_.find("FAIL  law: piecewise was not fitted: every start failed; the first: the "
+                      "replay at its result failed"),
+            std::string::npos)
+      << out_;
+}
+
+// With a profile-likelihood interval the profile decides identifiability: bounded passes (and
+// is printed), an open end fails whatever the Wald interval says.
+TEST_F(Check, ProfileIntervalDecidesIdentifiability) {
+  auto set_profile = [&](const nlohmann::json& ci) {
+    for (auto& m : doc_["models"]) {
+      if (m["law"] != "piecewise") continue;
+      const double kc = m["parameters"]["Kc"]["value"];
+      m["parameters"]["Kc"]["profile"] = {{"ok", true}, {"ci95", ci}, {"threshold", 3.84},
+                                          {"message", ci[1].is_null() ? "upper end reached its upper bound" : ""},
+                                          {"points", nlohmann::json::array({{{"value", kc}}})}};
+    }
+    std::string error;
+    ASSERT_TRUE(WriteFileAtomic(result_, doc_.dump(), &error));
+  };
+  const double k = 35000.0;
+  set_profile(nlohmann::json::array({0.9 * kc_over_k_ * k, 1.1 * kc_over_k_ * k}));
+  EXPECT_EQ(Run("law = \"piecewise\"\n[parameters]\nKc = ['100k', '40000k']\n"), 0) << out_ << err_;
+  EXPECT_NE(out_.find("; profile 95 % ["), std::string::npos) << out_;
+  set_profile(nlohmann::json::array({0.9 * kc_over_k_ * k, nullptr}));
+  EXPECT_EQ(Run("law = \"piecewise\"\n[parameters]\nKc = ['100k', '40000k']\n"), 1) << out_ << err_;
+  EXPECT_NE(out_.find("NOT identifiable (profile-likelihood interval ["), std::string::npos) << out_;
+  EXPECT_NE(out_.find("open]"), std::string::npos) << out_;
+  EXPECT_NE(out_.find("upper end reached its upper bound"), std::string::npos) << out_;
+}
+
 TEST_F(Check, MissingThresholdFileExitsTwo) {
   const std::string cmd = std::string(RUBID_CLI) + " check '" + result_ + "' --thresholds '" +
                           (dir_ / "absent.toml").string() + "' 2> '" + (dir_ / "err").string() + "'";

@@ -87,7 +87,9 @@ void PrintSummary(const FitRun& run, const std::string& dir) {
         std::cout << (pr->lower_found ? UserValue(p.name, pr->lower, k) : "open") << ", "
                   << (pr->upper_found ? UserValue(p.name, pr->upper, k) : "open") << "] ("
                   << pr->points.size() << " refits, delta chi2 " << pr->threshold << ")"
-                  << (pr->message.empty() ? "" : "; " + pr->message) << "\n";
+                  << (pr->message.empty() ? "" : "; " + pr->message)
+                  << (pr->lower_cost_found ? ", lowest at " + UserValue(p.name, pr->best_value, k) : "")
+                  << "\n";
       }
     }
   }

@@ -114,10 +114,32 @@ void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>
                       " failed: " + why;
       return;
     }
-    x = trial;
     const double delta = 2.0 * (pt.cost - centre_cost) / o.scale;
     side->points.push_back({u, pt});
-    if (delta >= o.threshold) return;
+    if (delta >= o.threshold) {
+      // Far past the threshold in one step: the cost is not quadratic here (where a bin starts
+      // or stops rubbing it steps by tens), and a straight line from the last point would put
+      // the end anywhere in between. Bisect towards the crossing, each refit warm from the last
+      // point below it.
+      double below = x[pp.index], above = u, d_above = delta;
+      for (int r = 0; r < o.refine && d_above > 1.5 * o.threshold; ++r) {
+        std::vector<double> mid = x;
+        mid[pp.index] = 0.5 * (below + above);
+        ProfilePoint q;
+        if (!Refit(pp, o.max_iterations, &mid, &q, &why)) break;
+        const double dq = 2.0 * (q.cost - centre_cost) / o.scale;
+        side->points.push_back({mid[pp.index], q});
+        if (dq >= o.threshold) {
+          above = mid[pp.index];
+          d_above = dq;
+        } else {
+          below = mid[pp.index];
+          x = mid;
+        }
+      }
+      return;
+    }
+    x = trial;
     if (at_bound) {
       side->message = "reached its " + std::string(dir < 0 ? "lower" : "upper") + " bound";
       return;
@@ -207,9 +229,11 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   }
 
   // All points in ascending order of the fitting coordinate; delta chi2 from the lowest cost.
-  std::vector<std::pair<double, ProfilePoint>> all(down.points.rbegin(), down.points.rend());
+  std::vector<std::pair<double, ProfilePoint>> all = down.points;
   all.push_back({xc[pp.index], centre});
   all.insert(all.end(), up.points.begin(), up.points.end());
+  std::sort(all.begin(), all.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   size_t best = 0;
   for (size_t i = 0; i < all.size(); ++i) {
     if (all[i].second.cost < all[best].second.cost) best = i;
@@ -249,9 +273,9 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
            (up.message.empty() ? "not reached" : up.message);
   }
   if (profile->lower_cost_found) {
-    msg += std::string(msg.empty() ? "" : "; ") + "a lower cost than the fit's at " + name + " = " +
-           std::to_string(profile->best_value) + " (the fit had not reached the minimum along " +
-           name + ")";
+    // best_value says where (the caller formats it in its units).
+    msg += std::string(msg.empty() ? "" : "; ") + "the profile found a lower cost than the fit's " +
+           "(the fit had not reached the minimum along " + name + ")";
   }
   profile->message = msg;
   for (auto& [u, pt] : all) profile->points.push_back(pt);

@@ -190,6 +190,7 @@ ReportedParameter ReadParameter(const std::string& name, const json& p, const st
     q.threshold = OptNumber(*pr, "threshold", w).value_or(3.84);
     if (const json* pts = Array(*pr, "points", w)) q.points = static_cast<int>(pts->size());
     q.message = String(*pr, "message", w, "");
+    if (Bool(*pr, "lower_cost_found", w, false)) q.best_value = OptNumber(*pr, "best_value", w);
     e.profile = q;
   }
   return e;

@@ -247,6 +247,8 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
         if (p.profile && !p.profile->message.empty()) {
           std::string& n = t.rows.back().back();
           n += (n.empty() ? "" : "; ") + std::string("profile: ") + p.profile->message;
+          if (p.profile->best_value) n += ", lowest at " + FormatUser(u, *p.profile->best_value) +
+                                            (u.suffix.empty() && u.label != "-" ? " " + u.label : "");
         }
         t.rows.back().insert(t.rows.back().begin() + 4, pci);
       }

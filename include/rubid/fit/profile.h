@@ -52,6 +52,9 @@ struct ProfileOptions {
   double threshold = 3.84;      // delta chi2: chi2(1) at 95 %
   int max_steps = 5;            // refits per side
   int max_iterations = 20;      // per refit
+  // Bisections towards the crossing when a step lands past 1.5 x the threshold (a step in the
+  // cost rather than a valley wall): each halves the uncertainty of that end.
+  int refine = 2;
   double scale = 1.0;           // divides 2 x the cost rise (the fit's covariance scale)
   double first_step = 0.1;      // first step in the fitting coordinate (the Wald SE when known)
   int threads = 2;              // the two sides run in parallel

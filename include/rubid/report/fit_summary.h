@@ -28,6 +28,8 @@ struct ReportedParameter {
     double threshold = 3.84;             // delta chi2
     int points = 0;                      // refits
     std::string message;                 // why an end is open, or why it failed
+    std::optional<double> best_value;    // SI: where the profile's cost is lowest, when that is
+                                         // not the fit's estimate (lower_cost_found)
     bool Bounded() const { return ok && lower && upper; }
   };
   std::optional<Profile> profile;
