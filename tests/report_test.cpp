@@ -172,6 +172,25 @@ TEST_F(Report, ParameterTableShowsUserUnits) {
   }
 }
 
+// A profile-likelihood interval gets its own column (only then), in user units, with an open
+// end shown as such and the profile's note; a result without profiles has no such column.
+TEST_F(Report, ProfileIntervalHasItsColumn) {
+  std::string error;
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
+  EXPECT_EQ(Slurp(dir_ / "report.md").find("| profile 95 % |"), std::string::npos);
+  auto& p = fixture_["models"][0]["parameters"];
+  const double k = p["k"]["value"];
+  p["Kc"]["profile"] = {{"ok", true}, {"ci95", {1900 * k, nullptr}}, {"threshold", 3.84},
+                        {"lower_cost_found", true}, {"best_value", 2185 * k},
+                        {"message", "upper end reached its upper bound"}};
+  ASSERT_TRUE(WriteFileAtomic(result_, fixture_.dump(), &error));
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
+  const std::string md = Slurp(dir_ / "report.md");
+  EXPECT_NE(md.find("| profile 95 % |"), std::string::npos) << md;
+  EXPECT_NE(md.find("[1900k, open]"), std::string::npos) << md;
+  EXPECT_NE(md.find("profile: upper end reached its upper bound, lowest at 2185k"), std::string::npos) << md;
+}
+
 TEST_F(Report, RebuildIsIdempotentAndRemovesStaleFigures) {
   std::string error;
   ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
