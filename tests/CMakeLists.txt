@@ -15,9 +15,11 @@ foreach(src ${RUBID_TESTS})
     RUBID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RUBID_CLI="$<TARGET_FILE:rubid_cli>")
   add_dependencies(${name} rubid_cli)
-  # The end-to-end default fit takes minutes on 2 shared cores; every other test seconds.
+  # The end-to-end default fit takes 1-8 min on 2 shared cores, every other test seconds. Label
+  # "slow": under the sanitizers it took over 40 min (timed out at 2400 s), so the sanitizer pass
+  # of the README's test command leaves it out (-LE slow); Pipeline.* runs a small fit there.
   if(name STREQUAL "default_fit_test")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 2400)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 2400 LABELS slow)
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
