@@ -20,6 +20,12 @@ foreach(name ${RUBID_FUZZ_TARGETS})
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fuzz_${name} PROPERTIES LABELS fuzz TIMEOUT 300)
 endforeach()
+# HDF5 1.10 itself leaks, and asks for absurd allocations (2^52 bytes in H5C_protect), on some
+# damaged files, found within seconds at random (docs/reliability.md). Those are the library's,
+# not rubid's: the bounded run does not count its leaks, and malloc returns null to it (HDF5 then
+# fails the read) instead of aborting. Every other target keeps ASan's defaults.
+set_tests_properties(fuzz_store PROPERTIES
+                     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1")
 
 # The store target checks that no HDF5 object stays open: it needs the HDF5 C API itself.
 target_include_directories(fuzz_store PRIVATE ${HDF5_INCLUDE_DIRS})
