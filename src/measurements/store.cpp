@@ -1,14 +1,7 @@
 #include "rubid/measurements/store.h"
 
-#include <fcntl.h>
-#include <signal.h>
-#include <unistd.h>
-
-#include <atomic>
 #include <cerrno>
 #include <filesystem>
-#include <fstream>
-#include <random>
 
 #include "hdf5_io.h"
 #include "rubid/util/atomic_write.h"

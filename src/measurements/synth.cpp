@@ -1,7 +1,5 @@
 #include "rubid/measurements/synth.h"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
