@@ -28,7 +28,7 @@ KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) {
 
 // Unbalance, damping and shaft force: everything but the contact.
 template <typename T>
-void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, const StateT<T>& s,
+RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, const StateT<T>& s,
                T* fx, T* fy) {
   using std::cos;
   using std::sin;
@@ -65,7 +65,7 @@ T StopLoad(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, cons
 
 // Time derivative of the state (x', y', x'', y'') in the given mode.
 template <typename T>
-StateT<T> Derivative(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin,
+RUBID_FLATTEN StateT<T> Derivative(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin,
                      const StateT<T>& s) {
   T fx, fy;
   FreeForce(p, mode, kin, s, &fx, &fy);

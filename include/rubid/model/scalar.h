@@ -3,6 +3,15 @@
 
 #include <type_traits>
 
+// On the hot kernels of the integrator (a Dormand-Prince step, the right-hand side, the Hermite
+// samples): GCC otherwise leaves the Jet's 5-element Eigen loops as calls, a third of a
+// Jacobian replay's time (perf, Fit/eval/jacobian). Inlining everything they call removes them.
+#if defined(__GNUC__)
+#define RUBID_FLATTEN __attribute__((flatten))
+#else
+#define RUBID_FLATTEN
+#endif
+
 namespace rubid {
 
 // The value part of a scalar: itself for arithmetic types, .a for ceres::Jet.

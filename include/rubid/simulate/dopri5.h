@@ -10,7 +10,7 @@
 namespace rubid {
 
 template <typename T>
-StateT<T> Axpy(const StateT<T>& s, double a, const StateT<T>& d) {
+RUBID_FLATTEN StateT<T> Axpy(const StateT<T>& s, double a, const StateT<T>& d) {
   return {s.x + a * d.x, s.y + a * d.y, s.vx + a * d.vx, s.vy + a * d.vy};
 }
 
@@ -24,7 +24,7 @@ struct StepResult {
 
 // The step from (t, s) with derivative f0, length h (s). Time may carry derivatives (Jet).
 template <typename T>
-StepResult<T> DormandPrinceStep(const ModelT<T>& p, const Mode& mode, const SpeedProfile& profile,
+RUBID_FLATTEN StepResult<T> DormandPrinceStep(const ModelT<T>& p, const Mode& mode, const SpeedProfile& profile,
                                 const T& t, const StateT<T>& s, const StateT<T>& f0, double h,
                                 double rtol, double atol_pos, double atol_vel) {
   auto f = [&](double c, const StateT<T>& y) {
@@ -74,7 +74,7 @@ StepResult<T> DormandPrinceStep(const ModelT<T>& p, const Mode& mode, const Spee
 // Quintic Hermite interpolation of a position from its value, rate and acceleration at both ends
 // of a step of length h, at fraction u in [0, 1]; also returns the rate there.
 template <typename T, typename U>
-void QuinticHermite(const T& p0, const T& v0, const T& a0, const T& p1, const T& v1, const T& a1,
+RUBID_FLATTEN void QuinticHermite(const T& p0, const T& v0, const T& a0, const T& p1, const T& v1, const T& a1,
                     const U& h, const U& u, T* p, T* v) {
   const U u2 = u * u, u3 = u2 * u, u4 = u3 * u, u5 = u4 * u;
   const U h00 = 1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5;

@@ -12,12 +12,17 @@ SimulationStatus SampleRevolutions(const ModelT<T>& model, const SpeedProfile& p
                                    const IntegratorOptions& options, PhaseT<T>* phase, int first,
                                    int count, int spr, SynchronousRecordT<T>* record,
                                    SimulationStats* stats) {
-  std::vector<double> times;
+  // Scratch kept per thread: a fit samples every bin of every replay, and fresh buffers of this
+  // size (~0.5 MB of Jet samples a bin) came back from the kernel as page faults (9 % of a
+  // Jacobian replay, perf).
+  thread_local std::vector<double> times;
+  thread_local std::vector<SampleT<T>> samples;
+  times.clear();
+  samples.clear();
   times.reserve(static_cast<size_t>(count) * spr);
   for (int n = first; n < first + count; ++n) {
     for (int j = 0; j < spr; ++j) times.push_back(profile.TimeAtAngle(2 * kPi * (n + double(j) / spr)));
   }
-  std::vector<SampleT<T>> samples;
   samples.reserve(times.size());
   const double t_end = profile.TimeAtAngle(2 * kPi * (first + count));
   SimulationStatus st = Advance(model, profile, options, phase, t_end, times, &samples, stats);
