@@ -27,21 +27,20 @@ int Shell(const std::string& cmd) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// The issue's case. What made the replays fail there: the plain replay took the closed-form
-// path (then on by default) and ran out of events in the dead band, while the first evaluation,
-// with derivatives, takes the numerical path and succeeded; Ceres then ended the start on its
-// parameter tolerance at the start values and called it converged. closed_form = true here
-// recreates it (one start, one thread: ~15 s).
+// The issue's trigger (the plain replay failing in the dead band where the Jet evaluation
+// succeeded) is fixed, so this one makes every simulation fail instead: an event budget of 2 a
+// revolution, which any rubbing revolution exceeds (a dead-band and a contact crossing each
+// way). Every start then fails at its first evaluation; what is checked is what the issue
+// asked: no rms 0, not ranked, and the gate failing with the reason (one start: under 1 s).
 TEST(FitFailedReplay, IsAFailedLawNotRmsZero) {
   const fs::path dir = fs::temp_directory_path() / ("rubid-failed-replay-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string src = RUBID_SOURCE_DIR;
-  // fits/rk4.toml with the closed form on (the data path made absolute for the copy).
   std::string config = Slurp(src + "/fits/rk4.toml");
   const std::string key = "[simulation]\n";
   ASSERT_NE(config.find(key), std::string::npos);
-  config.replace(config.find(key), key.size(), key + "closed_form = true\n");
+  config.replace(config.find(key), key.size(), key + "max_events_per_rev = 2\n");
   { std::ofstream(dir / "fit.toml") << config; }
   const std::string fit = "cd '" + src + "' && " + RUBID_CLI + " fit '" + (dir / "fit.toml").string() +
                           "' --data measurements/rk4_synthetic_d0.1mm.h5 --laws piecewise --free e " +
@@ -50,20 +49,9 @@ TEST(FitFailedReplay, IsAFailedLawNotRmsZero) {
   const int rc = Shell(fit);
   const auto doc = nlohmann::json::parse(Slurp(dir / "out" / "result.json"));
   const auto& m = doc["models"][0];
-  bool replay_failed = false;
-  for (const auto& s : m["starts"]) {
-    replay_failed = replay_failed ||
-                    s["message"].get<std::string>().find("the replay at its result failed") !=
-                        std::string::npos;
-  }
-  if (m["fitted"] == true && !replay_failed) {
-    // Whatever made the plain replay fail here is gone (the closed form no longer fails in the
-    // dead band): then at least the fit must be a real one.
-    ASSERT_TRUE(m["rms"].is_number());
-    EXPECT_GT(m["rms"].get<double>(), 0.0);
-    for (const auto& s : m["sweeps"]) EXPECT_TRUE(s["ok"].get<bool>()) << s["message"];
-    GTEST_SKIP() << "the replays no longer fail in this case; the regression needs another one";
-  }
+  EXPECT_NE(m["starts"][0]["message"].get<std::string>().find("event budget exceeded"),
+            std::string::npos)
+      << m["starts"][0]["message"];
   EXPECT_EQ(rc, 2) << "written, but the law could not be fitted: " << Slurp(dir / "fit.out");
   EXPECT_EQ(m["fitted"], false);
   EXPECT_TRUE(m["cost"].is_null());
@@ -75,7 +63,9 @@ TEST(FitFailedReplay, IsAFailedLawNotRmsZero) {
   EXPECT_TRUE(doc["ranking"].empty());
   EXPECT_TRUE(doc["best"].is_null());
   ASSERT_EQ(doc["ranking_excluded"].size(), 1u);
-  EXPECT_NE(doc["ranking_excluded"][0]["reason"].get<std::string>().find("replay"), std::string::npos);
+  EXPECT_NE(doc["ranking_excluded"][0]["reason"].get<std::string>().find("event budget exceeded"),
+            std::string::npos)
+      << doc["ranking_excluded"][0]["reason"];
   // The gate fails (exit 1, not 2: the result is usable, the fit failed), saying why.
   { std::ofstream(dir / "q.toml") << "law = \"piecewise\"\nmax_rms = 2.0\n"; }
   const std::string check = std::string(RUBID_CLI) + " check '" + (dir / "out" / "result.json").string() +
