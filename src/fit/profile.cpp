@@ -32,9 +32,10 @@ struct ProfileProblem {
 };
 
 // Refits every free parameter but the profiled one (held at x[index]) from x. On success x holds
-// the refit and point its cost.
+// the refit and point its cost. threads: Ceres threads over the sweeps (the centre runs alone; the
+// two walks run side by side with one each).
 bool Refit(ProfileProblem& pp, int max_iterations, std::vector<double>* x, ProfilePoint* point,
-           std::string* why) {
+           std::string* why, int threads = 1) {
   const int p = static_cast<int>(pp.free.size());
   StartLog log;
   ceres::Problem problem;
@@ -62,7 +63,7 @@ bool Refit(ProfileProblem& pp, int max_iterations, std::vector<double>* x, Profi
   opt.gradient_tolerance = s.gradient_tolerance;
   opt.parameter_tolerance = s.parameter_tolerance;
   opt.initial_trust_region_radius = s.initial_trust_region_radius;
-  opt.num_threads = 1;
+  opt.num_threads = threads;
   if (!s.bounds_line_search) opt.max_num_line_search_step_size_iterations = 0;
   opt.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
@@ -212,7 +213,7 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   // The centre: the others refitted with the parameter at its estimate (the reference cost).
   ProfilePoint centre;
   std::vector<double> xc = x;
-  if (!Refit(pp, o.max_iterations, &xc, &centre, &why)) {
+  if (!Refit(pp, o.max_iterations, &xc, &centre, &why, std::max(1, o.threads))) {
     profile->message = "the refit at the estimate failed: " + why;
     profile->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return true;
