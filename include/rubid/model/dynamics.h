@@ -26,15 +26,16 @@ KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) {
   return k;
 }
 
-// Unbalance, damping and shaft force: everything but the contact.
-template <typename T>
-RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, const StateT<T>& s,
-               T* fx, T* fy) {
+// Unbalance, damping and shaft force: everything but the contact. The kinematics' scalar K is T,
+// or double where the time carries no derivatives (a Jet step: fewer Jet products per call).
+template <typename T, typename K>
+RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin,
+                             const StateT<T>& s, T* fx, T* fy) {
   using std::cos;
   using std::sin;
   using std::sqrt;
   const T phi = kin.theta + p.beta;
-  const T w2 = kin.omega * kin.omega;
+  const K w2 = kin.omega * kin.omega;
   const T me = p.m * p.e;
   // Unbalance m e (θ'² cos(θ+β) + θ'' sin(θ+β), θ'² sin(θ+β) - θ'' cos(θ+β)); Eq. (1)-(2) at θ'' = 0.
   *fx = me * (w2 * cos(phi) + kin.alpha * sin(phi)) - p.c * s.vx;
@@ -53,8 +54,8 @@ RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const Kinemat
 
 // Free-flight force in y with the shaft held on the stop (y = d, y' = 0): the load a stuck shaft
 // puts on the protrusion; the stick ends where it turns negative.
-template <typename T>
-T StopLoad(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, const StateT<T>& s) {
+template <typename T, typename K>
+T StopLoad(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin, const StateT<T>& s) {
   StateT<T> on = s;
   on.y = p.d;
   on.vy = T(0.0);
@@ -64,9 +65,9 @@ T StopLoad(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin, cons
 }
 
 // Time derivative of the state (x', y', x'', y'') in the given mode.
-template <typename T>
-RUBID_FLATTEN StateT<T> Derivative(const ModelT<T>& p, const Mode& mode, const KinematicsT<T>& kin,
-                     const StateT<T>& s) {
+template <typename T, typename K>
+RUBID_FLATTEN StateT<T> Derivative(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin,
+                                   const StateT<T>& s) {
   T fx, fy;
   FreeForce(p, mode, kin, s, &fx, &fy);
   switch (p.law) {

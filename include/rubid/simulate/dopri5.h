@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "rubid/model/dynamics.h"
 #include "rubid/model/scalar.h"
@@ -27,7 +28,13 @@ template <typename T>
 RUBID_FLATTEN StepResult<T> DormandPrinceStep(const ModelT<T>& p, const Mode& mode, const SpeedProfile& profile,
                                 const T& t, const StateT<T>& s, const StateT<T>& f0, double h,
                                 double rtol, double atol_pos, double atol_vel) {
+  // Advance's step times carry no derivatives (reset after each event): then the kinematics are
+  // plain numbers, the same values with fewer Jet products.
+  bool plain_time = true;
+  if constexpr (!std::is_arithmetic_v<T>) plain_time = t.v.isZero(0.0);
+  const double tv = ValueOf(t);
   auto f = [&](double c, const StateT<T>& y) {
+    if (plain_time) return Derivative(p, mode, Kinematics(profile, tv + c * h), y);
     return Derivative(p, mode, Kinematics(profile, T(t + c * h)), y);
   };
   auto comb = [&](std::initializer_list<std::pair<double, const StateT<T>*>> terms) {
