@@ -4,6 +4,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace {
@@ -32,6 +34,18 @@ TEST(DefaultFit, RecoversTheBundledTruthAndPassesTheGate) {
   std::string check;
   EXPECT_EQ(RunRubid("check " + (dir / "result.json").string() + " --thresholds fits/quality.toml",
                 &check), 0) << check;
+  // No 95 % interval reaches past a bound (the rebound fit's nu, 0.997 +- 0.05 with nu <= 1,
+  // used to end at 1.098).
+  std::ifstream is(dir / "result.json");
+  const auto doc = nlohmann::json::parse(is);
+  for (const auto& m : doc["models"]) {
+    for (const auto& [name, p] : m["parameters"].items()) {
+      if (!p.is_object() || !p.contains("bounds") || !p["ci95"].is_array()) continue;
+      if (name == "beta") continue;  // periodic: no bounds to respect
+      EXPECT_GE(p["ci95"][0].get<double>(), p["bounds"][0].get<double>()) << m["law"] << " " << name;
+      EXPECT_LE(p["ci95"][1].get<double>(), p["bounds"][1].get<double>()) << m["law"] << " " << name;
+    }
+  }
 }
 
 }  // namespace

@@ -74,7 +74,7 @@ void PrintSummary(const FitRun& run, const std::string& dir) {
       if (p.identifiable) {
         std::cout << "  +- " << UserError(p.name, p.std_error, p.value, k) << "  95 % ["
                   << UserValue(p.name, p.ci_lower, k) << ", " << UserValue(p.name, p.ci_upper, k)
-                  << "]\n";
+                  << "]" << (p.ci_clipped ? " (cut at a bound)" : "") << "\n";
       } else {
         std::cout << "  NOT DETERMINED: " << p.reason << "\n";
       }

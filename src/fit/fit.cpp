@@ -350,6 +350,13 @@ void Uncertainty(LawProblem& lp, const std::vector<double>& x, LawFit* fit) {
         e.ci_lower = e.value - 1.96 * s_u[i];
         e.ci_upper = e.value + 1.96 * s_u[i];
       }
+      // The bounds are physical (nu <= 1, db >= 0): no value past them is plausible, so the
+      // interval stops there, and says so.
+      if (!f.periodic && (e.ci_lower < f.lower || e.ci_upper > f.upper)) {
+        e.ci_lower = std::max(e.ci_lower, f.lower);
+        e.ci_upper = std::min(e.ci_upper, f.upper);
+        e.ci_clipped = true;
+      }
     }
     e.identifiable = r.empty() && s_u[i] >= 0;
     if (!e.identifiable) {

@@ -193,6 +193,7 @@ json ModelJson(const FitRun& run, const LawFit& f) {
     q["value"] = p.value;
     q["stderr"] = p.std_error >= 0 ? json(p.std_error) : json(nullptr);
     q["ci95"] = p.std_error >= 0 ? json::array({p.ci_lower, p.ci_upper}) : json(nullptr);
+    q["ci95_clipped"] = p.std_error >= 0 && p.ci_clipped;
     q["unit"] = p.unit;
     q["free"] = p.free;
     q["identifiable"] = p.identifiable;

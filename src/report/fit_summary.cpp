@@ -169,6 +169,7 @@ ReportedParameter ReadParameter(const std::string& name, const json& p, const st
     }
     e.ci95 = std::make_pair((*ci)[0].get<double>(), (*ci)[1].get<double>());
   }
+  e.ci95_clipped = Bool(p, "ci95_clipped", where, false);
   e.unit = String(p, "unit", where, "");
   e.free = Bool(p, "free", where, !Bool(p, "fixed", where, false));
   e.identifiable = Bool(p, "identifiable", where, true);

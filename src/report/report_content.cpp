@@ -220,6 +220,7 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
       } else if (p.ci95) {
         ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
       }
+      if (p.ci95 && p.ci95_clipped) ci += " (cut at a bound)";
       const bool undetermined = p.free && !p.identifiable;
       if (undetermined) {
         note = (p.reason.empty() ? "the data do not determine it" : p.reason) +

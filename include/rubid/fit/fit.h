@@ -39,6 +39,7 @@ struct ParameterEstimate {
   double value = 0.0;
   double std_error = -1.0;        // -1: none (fixed, or not identifiable)
   double ci_lower = 0.0, ci_upper = 0.0;  // 95 % interval (log scale: exp of the log interval)
+  bool ci_clipped = false;        // the interval reached past a bound and was cut there
   bool identifiable = false;      // free, with a usable standard error
   std::string reason;             // why not (or "fixed")
   double lower = 0.0, upper = 0.0;  // bounds of a free parameter

@@ -17,6 +17,7 @@ struct ReportedParameter {
   double value = 0.0;                                // SI
   std::optional<double> std_error;                   // SI; absent when fixed or not estimable
   std::optional<std::pair<double, double>> ci95;     // SI
+  bool ci95_clipped = false;                          // cut at a bound
   std::string unit;                                  // SI unit as the file says ("N/m")
   bool free = true;                                  // fitted (false: held at its value)
   bool identifiable = true;
