@@ -36,9 +36,6 @@ std::unique_ptr<Setup> MakeSetup(ContactLaw law, const std::vector<std::string>&
   tight.integrator.rtol = 1e-11;
   tight.integrator.atol_position = 1e-16;
   tight.integrator.atol_velocity = 1e-14;
-  // Rebound with a dead band trips the closed-form path's event budget at some speeds
-  // (reported); the numerical path is the reference here anyway.
-  if (law == ContactLaw::kRebound) tight.integrator.closed_form = false;
   s->sweep = test::Synthesize(truth, spec, tight);
   s->config = test::TestConfig(names, features);
   s->config.laws = {law};
