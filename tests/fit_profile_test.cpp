@@ -2,10 +2,15 @@
 // refitted, until 2 x the cost has risen by 3.84 (x the residual scale).
 #include <gtest/gtest.h>
 
+#include <hdf5.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 
 #include "fit_test_support.h"
 #include "rubid/fit/fit.h"
+#include "rubid/fit/output.h"
 #include "rubid/fit/profile.h"
 
 namespace rubid {
@@ -68,6 +73,46 @@ TEST(FitProfile, KcIntervalBracketsTheTruth) {
   EXPECT_NEAR(lowest, 0.0, 1e-12);
   // The refits moved the others (e.g. e trades against Kc a little), not only Kc.
   EXPECT_NE(p->points.front().others[0], p->points.back().others[0]);
+
+  // fit.h5 holds the same path and interval (read back with the HDF5 C API).
+  FitRun run;
+  run.config = config;
+  run.fitted = {sweep};
+  run.laws = {fit};
+  const std::string h5 = (std::filesystem::temp_directory_path() /
+                          ("rubid-profile-" + std::to_string(::getpid()) + ".h5")).string();
+  ASSERT_TRUE(WriteFitH5(h5, run, &why)) << why;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  auto read = [&](const char* name) {
+    const std::string path = std::string("/models/piecewise/profile/Kc/") + name;
+    std::vector<double> v(p->points.size(), NAN);
+    const hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+    EXPECT_GE(d, 0) << path;
+    if (d >= 0) {
+      const hid_t s = H5Dget_space(d);
+      EXPECT_EQ(H5Sget_simple_extent_npoints(s), static_cast<long>(v.size())) << path;
+      H5Sclose(s);
+      EXPECT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
+      H5Dclose(d);
+    }
+    return v;
+  };
+  const std::vector<double> value = read("value"), delta = read("delta_chi2");
+  for (size_t i = 0; i < p->points.size(); ++i) {
+    EXPECT_EQ(value[i], p->points[i].value) << i;
+    EXPECT_EQ(delta[i], p->points[i].delta_chi2) << i;
+  }
+  double lower = NAN;
+  const hid_t a = H5Aopen_by_name(f, "/models/piecewise/profile/Kc", "ci95_lower", H5P_DEFAULT,
+                                  H5P_DEFAULT);
+  ASSERT_GE(a, 0);
+  EXPECT_GE(H5Aread(a, H5T_NATIVE_DOUBLE, &lower), 0);
+  H5Aclose(a);
+  EXPECT_EQ(lower, p->lower);
+  H5Fclose(f);
+  std::filesystem::remove(h5);
 }
 
 // A parameter the features do not see: at 0.5 mm and 1300 -> 1500 rpm the rotor never reaches

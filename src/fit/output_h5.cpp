@@ -165,6 +165,34 @@ bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) 
         for (const auto& row : law.correlation) corr.insert(corr.end(), row.begin(), row.end());
         if (!corr.empty()) Dataset(g.id, "correlation", corr, law.correlation.size());
         Dataset(g.id, "singular_values", law.singular_values);
+        // The profile-likelihood paths ([uncertainty] profile): what result.json holds, so that
+        // a plot of cost against the parameter can be made from the HDF5 file alone.
+        if (!law.profiles.empty()) {
+          Closer pg{Group(g.id, "profile")};
+          for (const ParameterProfile& pr : law.profiles) {
+            Closer q{Group(pg.id, pr.name)};
+            Attr(q.id, "ok", pr.ok ? 1.0 : 0.0);
+            Attr(q.id, "message", pr.message);
+            Attr(q.id, "threshold", pr.threshold);
+            Attr(q.id, "scale", pr.scale);
+            Attr(q.id, "estimate", pr.estimate);
+            Attr(q.id, "ci95_lower", pr.ok && pr.lower_found ? pr.lower : NAN);
+            Attr(q.id, "ci95_upper", pr.ok && pr.upper_found ? pr.upper : NAN);
+            Attr(q.id, "lower_cost_found", pr.lower_cost_found ? 1.0 : 0.0);
+            Attr(q.id, "best_value", pr.best_value);
+            std::vector<double> value, cost, delta, converged;
+            for (const ProfilePoint& pt : pr.points) {
+              value.push_back(pt.value);
+              cost.push_back(pt.cost);
+              delta.push_back(pt.delta_chi2);
+              converged.push_back(pt.converged ? 1.0 : 0.0);
+            }
+            Dataset(q.id, "value", value);
+            Dataset(q.id, "cost", cost);
+            Dataset(q.id, "delta_chi2", delta);
+            Dataset(q.id, "converged", converged);
+          }
+        }
       }
       if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) throw H5Error("flush " + tmp.string());
     }
