@@ -72,6 +72,8 @@ max_iterations = 7
 start_iterations = 3
 [uncertainty]
 max_relative_stderr = 0.25
+profile = ["Kc"]
+profile_refine = 0
 )", "full.toml", &c, &why)) << why;
   EXPECT_TRUE(c.IsValid(&why)) << why;
   EXPECT_EQ(c.data.size(), 2u);
@@ -102,6 +104,9 @@ max_relative_stderr = 0.25
   EXPECT_DOUBLE_EQ(c.forward.sensitivity_limit, 0.0);
   EXPECT_EQ(c.solver.max_iterations, 7);
   EXPECT_DOUBLE_EQ(c.uncertainty.max_relative_stderr, 0.25);
+  ASSERT_EQ(c.uncertainty.profile.size(), 1u);
+  EXPECT_EQ(c.uncertainty.profile[0], "Kc");
+  EXPECT_EQ(c.uncertainty.profile_refine, 0);
 }
 
 TEST(FitConfig, DefaultsAreValidOnceDataIsGiven) {
@@ -159,6 +164,7 @@ TEST(FitConfig, RefusesOtherContradictionsEachWithItsMessage) {
   ExpectRefused(d + "[solver]\nstart_iterations = -2\n", "solver.start_iterations must be >= 0");
   ExpectRefused(d + "[features.pp_x]\nweight = -1\n", "features.pp_x: weight must be > 0");
   ExpectRefused(d + "[features.pp_x]\nsigma = \"0um\"\n", "features.pp_x: sigma must be > 0");
+  ExpectRefused(d + "[uncertainty]\nprofile_refine = -1\n", "profile_refine >= 0");
 }
 
 TEST(FitConfig, ParseErrorsNameTheFileLineAndKey) {

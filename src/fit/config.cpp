@@ -214,8 +214,10 @@ bool FitConfig::IsValid(std::string* why) const {
     return bad("uncertainty: max_relative_stderr > 0, null_space_tolerance and null_space_share "
                "in (0, 1), bound_tolerance in [0, 0.5)");
   }
-  if (!(u.profile_threshold > 0) || u.profile_max_steps < 1 || u.profile_max_iterations < 1) {
-    return bad("uncertainty: profile_threshold > 0, profile_max_steps and profile_max_iterations >= 1");
+  if (!(u.profile_threshold > 0) || u.profile_max_steps < 1 || u.profile_max_iterations < 1 ||
+      u.profile_refine < 0) {
+    return bad("uncertainty: profile_threshold > 0, profile_max_steps and profile_max_iterations >= 1, "
+               "profile_refine >= 0");
   }
   for (const std::string& n : u.profile) {
     // A profiled parameter that is not free (e.g. --free e on a config profiling Kc) is skipped.

@@ -256,6 +256,7 @@ class Reader {
       else if (field == "profile_threshold") u.profile_threshold = Number(x, key);
       else if (field == "profile_max_steps") u.profile_max_steps = Int(x, key);
       else if (field == "profile_max_iterations") u.profile_max_iterations = Int(x, key);
+      else if (field == "profile_refine") u.profile_refine = Int(x, key);
       else Fail(x, key, "unknown setting");
     }
   }

@@ -386,6 +386,7 @@ void Profiles(LawProblem& lp, ContactLaw law, const std::vector<FitSweep>& fitte
     o.threshold = c.uncertainty.profile_threshold;
     o.max_steps = c.uncertainty.profile_max_steps;
     o.max_iterations = c.uncertainty.profile_max_iterations;
+    o.refine = c.uncertainty.profile_refine;
     o.scale = fit->covariance_scale;
     o.threads = c.threads;
     o.first_step = 0.05 * (lp.upper_u[index] - lp.lower_u[index]);

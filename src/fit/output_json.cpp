@@ -125,7 +125,8 @@ json SettingsObject(const FitConfig& c) {
                       {"profile", u.profile},
                       {"profile_threshold", u.profile_threshold},
                       {"profile_max_steps", u.profile_max_steps},
-                      {"profile_max_iterations", u.profile_max_iterations}};
+                      {"profile_max_iterations", u.profile_max_iterations},
+                      {"profile_refine", u.profile_refine}};
   return s;
 }
 

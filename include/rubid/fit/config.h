@@ -70,6 +70,7 @@ struct UncertaintySettings {
   double profile_threshold = 3.84;     // delta chi2 of the interval: chi2(1) at 95 %
   int profile_max_steps = 5;           // refits per side before an end counts as not found
   int profile_max_iterations = 20;     // Levenberg-Marquardt iterations per refit (warm start)
+  int profile_refine = 2;              // bisections toward an end a step overshot (0: none)
 };
 
 struct FitConfig {
