@@ -16,6 +16,26 @@ void EvaluationCounters::Fail(const std::string& message) {
   last_failure = message;
 }
 
+ceres::Solver::Options LevenbergMarquardtOptions(const SolverSettings& s, int max_iterations,
+                                                 int threads) {
+  ceres::Solver::Options opt;
+  opt.minimizer_type = ceres::TRUST_REGION;
+  opt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  opt.linear_solver_type = ceres::DENSE_QR;
+  opt.max_num_iterations = max_iterations;
+  opt.function_tolerance = s.function_tolerance;
+  opt.gradient_tolerance = s.gradient_tolerance;
+  opt.parameter_tolerance = s.parameter_tolerance;
+  opt.initial_trust_region_radius = s.initial_trust_region_radius;
+  opt.num_threads = threads;
+  // Ceres handles bounds by projecting the step; its extra line search would cost two
+  // Jacobians (full simulations with derivatives) per iteration.
+  if (!s.bounds_line_search) opt.max_num_line_search_step_size_iterations = 0;
+  opt.logging_type = ceres::SILENT;
+  opt.minimizer_progress_to_stdout = false;
+  return opt;
+}
+
 int JetSizeFor(int n) {
   // The defaults' own sizes exactly (rebound 4, piecewise 5 free parameters); SSE2 packs two
   // derivatives, so the odd size buys little (Fit/eval/jacobian/jet:5 against jet:6, bench_fit).

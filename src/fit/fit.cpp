@@ -129,22 +129,8 @@ StartOutcome RunStart(LawProblem& lp, int index, std::vector<double> x, int cere
   StartLog log;
   ceres::Problem problem;
   BuildProblem(lp, x, &log, &problem);
-  const SolverSettings& s = lp.config->solver;
-  ceres::Solver::Options opt;
-  opt.minimizer_type = ceres::TRUST_REGION;
-  opt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  opt.linear_solver_type = ceres::DENSE_QR;
-  opt.max_num_iterations = max_iterations;
-  opt.function_tolerance = s.function_tolerance;
-  opt.gradient_tolerance = s.gradient_tolerance;
-  opt.parameter_tolerance = s.parameter_tolerance;
-  opt.initial_trust_region_radius = s.initial_trust_region_radius;
-  opt.num_threads = ceres_threads;
-  // Ceres handles bounds by projecting the step; its extra line search would cost two
-  // Jacobians (full simulations with derivatives) per iteration.
-  if (!s.bounds_line_search) opt.max_num_line_search_step_size_iterations = 0;
-  opt.logging_type = ceres::SILENT;
-  opt.minimizer_progress_to_stdout = false;
+  const ceres::Solver::Options opt =
+      LevenbergMarquardtOptions(lp.config->solver, max_iterations, ceres_threads);
   ceres::Solver::Summary summary;
   ceres::Solve(opt, &problem, &summary);
   out.initial_cost = summary.initial_cost;

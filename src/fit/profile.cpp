@@ -54,18 +54,8 @@ bool Refit(ProfileProblem& pp, int max_iterations, std::vector<double>* x, Profi
   } else {
     problem.SetParameterBlockConstant(x->data());
   }
-  const SolverSettings& s = pp.config->solver;
-  ceres::Solver::Options opt;
-  opt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  opt.linear_solver_type = ceres::DENSE_QR;
-  opt.max_num_iterations = max_iterations;
-  opt.function_tolerance = s.function_tolerance;
-  opt.gradient_tolerance = s.gradient_tolerance;
-  opt.parameter_tolerance = s.parameter_tolerance;
-  opt.initial_trust_region_radius = s.initial_trust_region_radius;
-  opt.num_threads = threads;
-  if (!s.bounds_line_search) opt.max_num_line_search_step_size_iterations = 0;
-  opt.logging_type = ceres::SILENT;
+  const ceres::Solver::Options opt =
+      LevenbergMarquardtOptions(pp.config->solver, max_iterations, threads);
   ceres::Solver::Summary summary;
   ceres::Solve(opt, &problem, &summary);
   if (!summary.IsSolutionUsable() || !(summary.final_cost >= 0)) {

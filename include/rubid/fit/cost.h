@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <ceres/cost_function.h>
+#include <ceres/solver.h>
 
 #include "rubid/fit/config.h"
 #include "rubid/fit/forward.h"
@@ -46,6 +47,10 @@ int JetSizeFor(int n_free);
 ceres::CostFunction* NewSweepCost(const SweepTarget* target, const std::vector<FreeParameter>* free,
                                   const ForwardOptions& forward, Derivatives derivatives,
                                   EvaluationCounters* counters, StartLog* log);
+
+// The Levenberg-Marquardt settings of every solve in a fit (starts, polish, profile refits).
+ceres::Solver::Options LevenbergMarquardtOptions(const SolverSettings& settings,
+                                                 int max_iterations, int threads);
 
 // The model of the target's sweep at internal parameters x.
 template <typename T>
