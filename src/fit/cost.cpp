@@ -48,26 +48,8 @@ int JetSizeFor(int n) {
 bool EvaluateSweep(const SweepTarget& target, const std::vector<FreeParameter>& free,
                    const double* x, const ForwardOptions& forward, std::vector<double>* residuals,
                    ForwardResult* result, std::string* why) {
-  const Model model = ModelAt(target, free, x);
   ForwardResult fr;
-  SimulationStatus st;
-  try {
-    st = SimulateSweep(model, *target.sweep, forward, &fr);
-  } catch (const std::exception& e) {
-    st = {false, std::string("sweep '") + target.sweep->name + "': " + e.what()};
-  }
-  if (!st.ok) {
-    *why = st.message;
-    return false;
-  }
-  residuals->resize(target.num_residuals());
-  SweepResiduals(target, fr.features, residuals->data());
-  for (size_t k = 0; k < residuals->size(); ++k) {
-    if (!std::isfinite((*residuals)[k])) {
-      *why = "sweep '" + target.sweep->name + "': non-finite residual " + std::to_string(k);
-      return false;
-    }
-  }
+  if (!ReplayResiduals(target, ModelAt(target, free, x), forward, &fr, residuals, why)) return false;
   if (result) *result = std::move(fr);
   return true;
 }

@@ -5,7 +5,6 @@
 #include <ceres/jet.h>
 
 #include <algorithm>
-#include <exception>
 
 #include "rubid/fit/cost.h"
 #include "rubid/fit/forward_impl.h"
@@ -24,30 +23,17 @@ bool EvaluateSweepJets(const SweepTarget& target, const std::vector<FreeParamete
   }
   std::vector<Jet> xj(p);
   for (int i = 0; i < p; ++i) xj[i] = Jet(x[i], i);
-  const ModelT<Jet> model = ModelAt(target, free, xj.data());
   ForwardResultT<Jet> fr;
-  SimulationStatus st;
-  try {
-    st = SimulateSweep(model, *target.sweep, forward, &fr);
-  } catch (const std::exception& e) {
-    st = {false, std::string("sweep '") + target.sweep->name + "': " + e.what()};
-  }
-  if (!st.ok) {
-    *why = st.message;
+  std::vector<Jet> r;
+  if (!ReplayResiduals(target, ModelAt(target, free, xj.data()), forward, &fr, &r, why)) {
     return false;
   }
-  const int m = target.num_residuals();
-  std::vector<Jet> r(m);
-  SweepResiduals(target, fr.features, r.data());
   if (dropped_bins) {
     *dropped_bins = static_cast<int>(
         std::count(fr.derivatives_dropped.begin(), fr.derivatives_dropped.end(), true));
   }
+  const int m = target.num_residuals();
   for (int k = 0; k < m; ++k) {
-    if (!std::isfinite(r[k].a)) {
-      *why = "sweep '" + target.sweep->name + "': non-finite residual " + std::to_string(k);
-      return false;
-    }
     residuals[k] = r[k].a;
     const bool use = !target.irregular[k / target.features.size()];
     for (int i = 0; i < p; ++i) jacobian[k * p + i] = use ? r[k].v[i] : 0.0;

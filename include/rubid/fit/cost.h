@@ -7,6 +7,8 @@
 #pragma once
 
 #include <atomic>
+#include <cmath>
+#include <exception>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -58,6 +60,33 @@ ModelT<T> ModelAt(const SweepTarget& target, const std::vector<FreeParameter>& f
   ModelT<T> model = CastModel<T>(target.base, [](double v) { return T(v); });
   for (size_t i = 0; i < free.size(); ++i) *FindParameter(model, free[i].name) = free[i].FromInternalT(x[i]);
   return model;
+}
+
+// The target's sweep replayed with the model and its residuals, for either scalar: a failed or
+// throwing simulation, or a non-finite residual, is a failure naming the sweep (never a throw).
+template <typename T>
+bool ReplayResiduals(const SweepTarget& target, const ModelT<T>& model,
+                     const ForwardOptions& forward, ForwardResultT<T>* fr, std::vector<T>* r,
+                     std::string* why) {
+  SimulationStatus st;
+  try {
+    st = SimulateSweep(model, *target.sweep, forward, fr);
+  } catch (const std::exception& e) {
+    st = {false, std::string("sweep '") + target.sweep->name + "': " + e.what()};
+  }
+  if (!st.ok) {
+    *why = st.message;
+    return false;
+  }
+  r->assign(target.num_residuals(), T(0.0));
+  SweepResiduals(target, fr->features, r->data());
+  for (size_t k = 0; k < r->size(); ++k) {
+    if (!std::isfinite(ValueOf((*r)[k]))) {
+      *why = "sweep '" + target.sweep->name + "': non-finite residual " + std::to_string(k);
+      return false;
+    }
+  }
+  return true;
 }
 
 // Residuals (and optionally the whole forward result: features, orbits) at internal x, in double.
