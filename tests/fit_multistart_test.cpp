@@ -37,11 +37,7 @@ struct FailingSetup {
   FitSweep sweep;
   FitConfig config;
   FailingSetup() {
-    Model truth;
-    test::SynthSpec spec;
-    spec.rpm0 = 1900;
-    spec.rpm1 = 1550;
-    sweep = test::Synthesize(truth, spec);
+    sweep = test::SynthesizeBetween(Model{}, 1900, 1550);
     config = test::TestConfig({"e", "mu"});
     config.parameters["e"].lower = 30e-6;
     config.parameters["e"].upper = 40e-6;
@@ -90,10 +86,7 @@ TEST(FitMultistart, FailingStartIsRecordedAndTheFitGoesOn) {
 // residual-only cost is lowest, cheapest first; the configured start always runs first.
 TEST(FitMultistart, ScreeningStartsFromTheCheapestSobolPoints) {
   Model truth;
-  test::SynthSpec spec;
-  spec.rpm0 = 1400;
-  spec.rpm1 = 1800;
-  const FitSweep sweep = test::Synthesize(truth, spec);
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1400, 1800);
   FitConfig config = test::TestConfig({"e", "Kc"});
   config.solver.max_iterations = 0;  // the starts' costs are all this test needs
   config.noise_bias = false;
@@ -138,10 +131,7 @@ TEST(FitMultistart, ScreeningStartsFromTheCheapestSobolPoints) {
 // even without the noise bias) and the fit's result is the continuation's.
 TEST(FitMultistart, StartBudgetContinuesOnlyTheBestStart) {
   Model truth;
-  test::SynthSpec spec;
-  spec.rpm0 = 1400;
-  spec.rpm1 = 1800;
-  const FitSweep sweep = test::Synthesize(truth, spec);
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1400, 1800);
   FitConfig config = test::TestConfig({"e", "Kc"});
   config.noise_bias = false;
   config.starts = 3;

@@ -29,18 +29,8 @@ const ParameterEstimate& Find(const LawFit& fit, const std::string& name) {
 TEST(FitProfile, KcIntervalBracketsTheTruth) {
   Model truth;
   truth.beta = 0.4;
-  test::SynthSpec spec;
-  spec.rpm0 = 1900;
-  spec.rpm1 = 1550;
-  const FitSweep sweep = test::Synthesize(truth, spec);
-  // The round-trip test's fit (FitRoundTrip.PiecewiseRunDownRecoversEBetaKcMu): its starts.
-  FitConfig config = test::TestConfig({"e", "beta", "Kc", "mu"},
-                                      {"pp_x", "pp_y", "phase_1x_x", "phase_1x_y"});
-  config.parameters["e"].value = 29e-6;
-  config.parameters["beta"].value = 0.15;
-  config.parameters["Kc"].value = 3.5e7;
-  config.parameters["mu"].value = 0.2;
-  config.starts = 2;
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1900, 1550);
+  FitConfig config = test::RunDownConfig();  // the round-trip test's fit and starts
   config.uncertainty.profile = {"Kc"};
   LawFit fit;
   std::string why;
@@ -121,10 +111,7 @@ TEST(FitProfile, KcIntervalBracketsTheTruth) {
 TEST(FitProfile, ParameterWithoutEffectHasOpenEnds) {
   Model truth;
   truth.d = 0.5e-3;
-  test::SynthSpec spec;
-  spec.rpm0 = 1300;
-  spec.rpm1 = 1500;
-  const FitSweep sweep = test::Synthesize(truth, spec);
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1300, 1500);
   FitConfig config = test::TestConfig({"e", "Kc"});
   config.starts = 1;
   config.uncertainty.profile = {"Kc"};
@@ -146,10 +133,7 @@ TEST(FitProfile, ParameterWithoutEffectHasOpenEnds) {
 // A law that does not free the profiled parameter has no profile (rebound has no Kc).
 TEST(FitProfile, LawWithoutTheParameterHasNone) {
   Model truth;
-  test::SynthSpec spec;
-  spec.rpm0 = 1300;
-  spec.rpm1 = 1400;
-  const FitSweep sweep = test::Synthesize(truth, spec);
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1300, 1400);
   FitConfig config = test::TestConfig({"e", "Kc"});
   config.starts = 1;
   config.uncertainty.profile = {"Kc"};

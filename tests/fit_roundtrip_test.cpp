@@ -42,18 +42,8 @@ double HalfWidth(const LawFit& fit, const std::string& name) {
 TEST(FitRoundTrip, PiecewiseRunDownRecoversEBetaKcMu) {
   Model truth;
   truth.beta = 0.4;
-  test::SynthSpec spec;
-  spec.rpm0 = 1900;
-  spec.rpm1 = 1550;
-  const FitSweep sweep = test::Synthesize(truth, spec);
-  FitConfig config = test::TestConfig({"e", "beta", "Kc", "mu"},
-                                      {"pp_x", "pp_y", "phase_1x_x", "phase_1x_y"});
-  // Other start values: e 20 % low, beta 0.25 rad off, Kc a factor 2 low, mu doubled.
-  config.parameters["e"].value = 29e-6;
-  config.parameters["beta"].value = 0.15;
-  config.parameters["Kc"].value = 3.5e7;
-  config.parameters["mu"].value = 0.2;
-  config.starts = 2;
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1900, 1550);
+  const FitConfig config = test::RunDownConfig();
   LawFit fit;
   std::string why;
   ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &fit, &why)) << why;

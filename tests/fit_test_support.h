@@ -97,4 +97,25 @@ inline FitConfig TestConfig(const std::vector<std::string>& free,
   return c;
 }
 
+// A sweep synthesized from rpm0 to rpm1 (the rest of SynthSpec as it is).
+inline FitSweep SynthesizeBetween(const Model& truth, double rpm0, double rpm1) {
+  SynthSpec spec;
+  spec.rpm0 = rpm0;
+  spec.rpm1 = rpm1;
+  return Synthesize(truth, spec);
+}
+
+// The round-trip test's run-down fit (FitRoundTrip.PiecewiseRunDownRecoversEBetaKcMu): e, beta,
+// Kc, mu free from starts off the truth (e 20 % low, beta 0.25 rad off, Kc a factor 2 low, mu
+// doubled), pk-pk and 1X phases, 2 starts.
+inline FitConfig RunDownConfig() {
+  FitConfig config = TestConfig({"e", "beta", "Kc", "mu"}, {"pp_x", "pp_y", "phase_1x_x", "phase_1x_y"});
+  config.parameters["e"].value = 29e-6;
+  config.parameters["beta"].value = 0.15;
+  config.parameters["Kc"].value = 3.5e7;
+  config.parameters["mu"].value = 0.2;
+  config.starts = 2;
+  return config;
+}
+
 }  // namespace rubid::test
