@@ -46,7 +46,8 @@ void CheckRecord(int samples_per_rev, std::size_t nx, std::size_t ny, std::size_
   throw std::invalid_argument(msg.str());
 }
 
-void DftKernel(int n, std::vector<double>* cos_table, std::vector<double>* sin_table) {
+void DftKernel(int n, const std::vector<double>** cos_table,
+               const std::vector<double>** sin_table) {
   // A sweep's records all have the same length: the table is made once per length and thread
   // (it was 7 % of a closed-form sweep's instructions, 2 n trig calls per record).
   thread_local int cached_n = -1;
@@ -61,8 +62,8 @@ void DftKernel(int n, std::vector<double>* cos_table, std::vector<double>* sin_t
     }
     cached_n = n;
   }
-  *cos_table = c;
-  *sin_table = s;
+  *cos_table = &c;
+  *sin_table = &s;
 }
 
 int ClassifyPeriod(const std::vector<double>& zx, const std::vector<double>& zy, double tolerance,

@@ -35,8 +35,9 @@ inline int DftRevs(int revs) { return revs >= 6 ? revs / 6 * 6 : revs; }
 int ClassifyPeriod(const std::vector<double>& zx, const std::vector<double>& zy, double tolerance,
                    int max_period);
 
-// cos and sin of 2 pi m / n, m = 0..n-1: the DFT kernel, exact to rounding for every bin.
-void DftKernel(int n, std::vector<double>* cos_table, std::vector<double>* sin_table);
+// cos and sin of 2 pi m / n, m = 0..n-1: the DFT kernel, exact to rounding for every bin. The
+// tables are the calling thread's, valid until its next call with another n.
+void DftKernel(int n, const std::vector<double>** cos_table, const std::vector<double>** sin_table);
 
 // Extreme (max if is_max, else min) at sample i of the continuous record. With refine, the vertex
 // of the parabola through samples i-1, i, i+1, accepted only if it curves the right way and lies
@@ -97,30 +98,42 @@ class DftWindow {
     for (int j = 0; j < n; ++j) ac_.push_back(x[first + j] - mean);
   }
 
-  // X_k = sum_j x_j exp(-2 pi i k j / n).
-  void Bin(long k, T* re, T* im) const {
-    *re = T(0.0);
-    *im = T(0.0);
+  // X_k = sum_j x_j exp(-2 pi i k j / n) for K bins 0 < k < n in one pass (k <= 0: left 0).
+  // Each bin's sum runs in the same order as alone; computing them together overlaps their
+  // chains of additions (one bin at a time was bound by the add latency: 13 % of a sweep).
+  template <int K>
+  void Bins(const long (&k)[K], T (&re)[K], T (&im)[K]) const {
+    long m[K];
+    for (int b = 0; b < K; ++b) {
+      re[b] = T(0.0);
+      im[b] = T(0.0);
+      m[b] = 0;
+    }
     for (int j = 0; j < n_; ++j) {
-      const long m = (k * j) % n_;
-      *re += ac_[j] * c_[m];
-      *im -= ac_[j] * s_[m];
+      const T& a = ac_[j];
+      for (int b = 0; b < K; ++b) {
+        if (k[b] <= 0) continue;
+        re[b] += a * c_[m[b]];
+        im[b] -= a * s_[m[b]];
+        m[b] += k[b];  // k j mod n, without a division per term
+        if (m[b] >= n_) m[b] -= n_;
+      }
     }
   }
 
-  // pk-pk of order num/den: 2 * 2|X_k|/n at k = num*M/den; 0 when the order is off the bins or
-  // at or above the Nyquist bin.
-  T AmplitudePp(int num, int den, int window_revs, T* re_out = nullptr, T* im_out = nullptr) const {
-    if (window_revs % den != 0) return T(0.0);
+  // The bin of order num/den in a window of window_revs revolutions: k = num*M/den; 0 when the
+  // order is off the bins or at or above the Nyquist bin.
+  long OrderBin(int num, int den, int window_revs) const {
+    if (window_revs % den != 0) return 0;
     const long k = static_cast<long>(num) * (window_revs / den);
-    if (k <= 0 || 2 * k >= n_) return T(0.0);
-    T re, im;
-    Bin(k, &re, &im);
-    if (re_out) *re_out = re;
-    if (im_out) *im_out = im;
+    return k <= 0 || 2 * k >= n_ ? 0 : k;
+  }
+
+  // pk-pk of a bin X: 2 * 2|X|/n.
+  T AmplitudePp(const T& re, const T& im) const {
     using std::sqrt;
     const T mag2 = re * re + im * im;
-    if (!(ValueOf(mag2) > 0.0)) return T(0.0);  // sqrt has no derivative at 0
+    if (!(ValueOf(mag2) > 0.0)) return T(0.0);  // sqrt has no derivative at 0 (nor a bin off the list)
     return (4.0 / n_) * sqrt(mag2);
   }
 
@@ -164,23 +177,27 @@ FeaturesT<T> ExtractFeatures(const SynchronousRecordT<T>& record, const FeatureO
   for (int n = first_rev; n < revs; ++n) rpm_sum += record.rpm[n];
   f.speed_rpm = rpm_sum / M;
 
-  std::vector<double> c, s;
+  const std::vector<double>* c = nullptr;
+  const std::vector<double>* s = nullptr;
   fi::DftKernel(N, &c, &s);
   const std::size_t first = static_cast<std::size_t>(first_rev) * S;
-  const fi::DftWindow<T> wx(record.x, first, N, c, s), wy(record.y, first, N, c, s);
-  T re_x(0.0), im_x(0.0), re_y(0.0), im_y(0.0);
-  f.amp_1x_x = wx.AmplitudePp(1, 1, M, &re_x, &im_x);
-  f.amp_1x_y = wy.AmplitudePp(1, 1, M, &re_y, &im_y);
-  f.phase_1x_x = fi::PhaseLagDeg(re_x, im_x);
-  f.phase_1x_y = fi::PhaseLagDeg(re_y, im_y);
-  f.amp_2x_x = wx.AmplitudePp(2, 1, M);
-  f.amp_2x_y = wy.AmplitudePp(2, 1, M);
-  f.amp_3x_x = wx.AmplitudePp(3, 1, M);
-  f.amp_3x_y = wy.AmplitudePp(3, 1, M);
-  f.amp_half_x = wx.AmplitudePp(1, 2, M);
-  f.amp_half_y = wy.AmplitudePp(1, 2, M);
-  f.amp_third_x = wx.AmplitudePp(1, 3, M);
-  f.amp_third_y = wy.AmplitudePp(1, 3, M);
+  const fi::DftWindow<T> wx(record.x, first, N, *c, *s), wy(record.y, first, N, *c, *s);
+  // 1X, 2X, 3X, 1/2X, 1/3X.
+  constexpr int kOrders = 5;
+  const int num[kOrders] = {1, 2, 3, 1, 1}, den[kOrders] = {1, 1, 1, 2, 3};
+  long k[kOrders];
+  for (int o = 0; o < kOrders; ++o) k[o] = wx.OrderBin(num[o], den[o], M);
+  T re_x[kOrders], im_x[kOrders], re_y[kOrders], im_y[kOrders];
+  wx.Bins(k, re_x, im_x);
+  wy.Bins(k, re_y, im_y);
+  T* amp_x[kOrders] = {&f.amp_1x_x, &f.amp_2x_x, &f.amp_3x_x, &f.amp_half_x, &f.amp_third_x};
+  T* amp_y[kOrders] = {&f.amp_1x_y, &f.amp_2x_y, &f.amp_3x_y, &f.amp_half_y, &f.amp_third_y};
+  for (int o = 0; o < kOrders; ++o) {
+    *amp_x[o] = wx.AmplitudePp(re_x[o], im_x[o]);
+    *amp_y[o] = wy.AmplitudePp(re_y[o], im_y[o]);
+  }
+  f.phase_1x_x = fi::PhaseLagDeg(re_x[0], im_x[0]);
+  f.phase_1x_y = fi::PhaseLagDeg(re_y[0], im_y[0]);
 
   std::vector<double> zx, zy;
   for (int n = first_rev; n < revs; ++n) {
