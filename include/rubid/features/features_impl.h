@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -98,19 +99,29 @@ class DftWindow {
     for (int j = 0; j < n; ++j) ac_.push_back(x[first + j] - mean);
   }
 
-  // X_k = sum_j x_j exp(-2 pi i k j / n) for K bins 0 < k < n in one pass (k <= 0: left 0).
-  // Each bin's sum runs in the same order as alone; computing them together overlaps their
-  // chains of additions (one bin at a time was bound by the add latency: 13 % of a sweep).
+  // X_k = sum_j x_j exp(-2 pi i k j / n) for K bins 0 < k < n (k <= 0: left 0). The kernel of
+  // bin k repeats every n / gcd(k, n) samples, so the window folds onto the least common
+  // multiple L of those periods first (G_r = sum_m x_{r + m L}): the 1X ... 1/3X bins of a
+  // 128-sample, 48-revolution window then sum over 768 samples, not 6144 (the bins were 13 % of
+  // a closed-form sweep). The bins' chains of additions run side by side.
   template <int K>
   void Bins(const long (&k)[K], T (&re)[K], T (&im)[K]) const {
+    long L = 1;
+    for (int b = 0; b < K; ++b) {
+      if (k[b] > 0) L = std::lcm(L, n_ / std::gcd(k[b], static_cast<long>(n_)));
+    }
+    std::vector<T> folded(ac_.begin(), ac_.begin() + L);  // L divides n
+    for (long base = L; base < n_; base += L) {
+      for (long r = 0; r < L; ++r) folded[r] += ac_[base + r];
+    }
     long m[K];
     for (int b = 0; b < K; ++b) {
       re[b] = T(0.0);
       im[b] = T(0.0);
       m[b] = 0;
     }
-    for (int j = 0; j < n_; ++j) {
-      const T& a = ac_[j];
+    for (long j = 0; j < L; ++j) {
+      const T& a = folded[j];
       for (int b = 0; b < K; ++b) {
         if (k[b] <= 0) continue;
         re[b] += a * c_[m[b]];
