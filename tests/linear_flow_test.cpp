@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "rubid/simulate/dopri5.h"
+#include "rubid/simulate/events.h"
 #include "rubid/simulate/sweep.h"
 #include "test_support.h"
 
@@ -139,6 +140,154 @@ TEST(LinearFlow, SamplesAreTheExactFlowAcrossSegments) {
       s = ref.At(offset + 16 * dt);
       theta += w * (offset + 16 * dt);
     }
+  }
+}
+
+// ProvenBelow certifies that y - d (free flight) or d - y and the slip (contact) stay below
+// -margin: checked densely over every certified interval, from states near and far from the
+// stop. It must certify something where the stop is far (else it is useless), and never past a
+// crossing.
+TEST(LinearFlow, ProvenBelowHoldsOverItsWholeInterval) {
+  Model m;
+  const double rpm = 1450, w = RpmToRadPerSec(rpm), rev = 2 * kPi / w;
+  Mode touching;
+  touching.contact = true;
+  long certified = 0;
+  for (const Mode& mode : {Mode{}, touching}) {
+    LinearFlow flow;
+    ASSERT_TRUE(flow.Build(m, mode));
+    flow.SetSpeed(w);
+    const double chunk = std::min(flow.max_step(), rev / 8);
+    for (int n = 0; n < 40; ++n) {
+      // A spread of states: radius 20-180 um at eight angles, velocities from the free orbit.
+      const double r = (20 + 4 * n) * 1e-6, phi = 0.7 * n;
+      State s{r * std::cos(phi), r * std::sin(phi), -w * r * std::sin(phi + 0.3),
+              w * r * std::cos(phi + 0.3)};
+      if (mode.contact) s.y = m.d + 1e-6 * (1 + n % 5);  // in contact: inside the stop
+      const double theta0 = 0.1 * n;
+      flow.Start(s, theta0);
+      struct Fn {
+        Eigen::Vector4d a;
+        double a0;
+        EventKind kind;
+      };
+      std::vector<Fn> fns;
+      for (EventKind kind : {EventKind::kContact, EventKind::kSlip}) {
+        if (!EventActive(kind, m, mode)) continue;
+        Fn f{Eigen::Vector4d::Zero(), 0.0, kind};
+        ASSERT_TRUE(EventAffine(kind, m, mode, w, &f.a, &f.a0));
+        fns.push_back(f);
+      }
+      for (const Fn& f : fns) {
+        const double margin = 1e-13;
+        const double safe = flow.ProvenBelow(f.a, f.a0, margin, chunk, 20 * rev);
+        if (!(safe > 0)) continue;
+        ++certified;
+        const KinematicsT<double> kin{0.0, w, 0.0};
+        for (int j = 0; j <= 4000; ++j) {
+          const double tau = safe * j / 4000.0;
+          const double g = EventFunction(f.kind, m, mode, kin, flow.At(tau));
+          ASSERT_LT(g, -margin) << "n " << n << " tau " << tau << " of " << safe;
+        }
+      }
+    }
+  }
+  EXPECT_GT(certified, 20);
+}
+
+// A crossing and return inside one chunk, with both ends below the stop (a test of the ends
+// alone, or of their values and rates, could miss it): ProvenBelow must not certify that chunk.
+// The orbit is a free one with a transient; the stop is put just below one of its peaks.
+TEST(LinearFlow, ProvenBelowStopsAtACrossingAndReturnInsideAChunk) {
+  Model m;
+  const double w = RpmToRadPerSec(1450), rev = 2 * kPi / w;
+  LinearFlow flow;
+  ASSERT_TRUE(flow.Build(m, Mode{}));
+  flow.SetSpeed(w);
+  const double chunk = std::min(flow.max_step(), rev / 8);
+  const State s0{2e-5, -6e-5, 0.03, 0.01};
+  const double theta0 = 0.4;
+  flow.Start(s0, theta0);
+  // The highest peak of y in the first two revolutions, refined by golden section.
+  double best = 0;
+  for (int j = 1; j < 4000; ++j) {
+    if (flow.At(j * 2 * rev / 4000).y > flow.At(best).y) best = j * 2 * rev / 4000;
+  }
+  double lo = best - 2 * rev / 4000, hi = best + 2 * rev / 4000;
+  for (int it = 0; it < 200; ++it) {
+    const double a = lo + 0.382 * (hi - lo), b = lo + 0.618 * (hi - lo);
+    if (flow.At(a).y > flow.At(b).y) {
+      hi = b;
+    } else {
+      lo = a;
+    }
+  }
+  const double tau_p = 0.5 * (lo + hi), y_peak = flow.At(tau_p).y;
+  const Eigen::Vector4d a(0, 1, 0, 0);
+  for (double above : {1e-7, 1e-9, 1e-12}) {  // how far the peak reaches past the stop, m
+    const double d = y_peak - above;
+    for (double where : {0.5, 0.1, 0.9}) {  // the peak's place in the chunk
+      const double start = tau_p - where * chunk;
+      flow.Start(s0, theta0);
+      LinearFlow f2 = flow;
+      f2.Start(flow.At(start), theta0 + w * start);
+      ASSERT_LT(f2.At(0).y, d);
+      ASSERT_LT(f2.At(chunk).y, d);
+      ASSERT_GT(f2.At(where * chunk).y, d);
+      EXPECT_EQ(f2.ProvenBelow(a, -d, 1e-13, chunk, 10 * rev), 0.0) << above << " " << where;
+      // Started three chunks earlier, it stops before the peak's chunk.
+      f2.Start(flow.At(start - 3 * chunk), theta0 + w * (start - 3 * chunk));
+      EXPECT_LE(f2.ProvenBelow(a, -d, 1e-13, chunk, 10 * rev), 3 * chunk) << above;
+    }
+  }
+}
+
+// Continue(tau) moves the segment's start onto At(tau) bit for bit, samples carry on across it
+// (still the exact flow), and AtWithRate's rate is the model's derivative.
+TEST(LinearFlow, ContinueAndRateAreTheSameFlow) {
+  Model m;
+  Mode touching;
+  touching.contact = true;
+  const double rpm = 1700, w = RpmToRadPerSec(rpm);
+  const SpeedProfile profile = SpeedProfile::Constant(rpm);
+  for (const Mode& mode : {Mode{}, touching}) {
+    LinearFlow flow, ref;
+    ASSERT_TRUE(flow.Build(m, mode));
+    ASSERT_TRUE(ref.Build(m, mode));
+    flow.SetSpeed(w);
+    ref.SetSpeed(w);
+    const State s{8e-5, 1.0001e-4, 0.02, -0.01};
+    const double theta0 = 0.3, t0 = theta0 / w, h = 0.8 * flow.max_step();
+    const double dt = 2 * kPi / w / 128;
+    flow.Start(s, theta0);
+    ref.Start(s, theta0);
+    double t = 0;  // segment start, relative to t0
+    int j = 0;
+    const int steps = static_cast<int>(std::ceil(16 * dt / h));  // about 16 samples
+    for (int step = 0; step < steps; ++step) {
+      State rate;
+      const State end = flow.AtWithRate(h, &rate);
+      const State f = Derivative(m, mode, Kinematics(profile, t0 + t + h), end);
+      const double vs = std::hypot(f.vx, f.vy);
+      EXPECT_NEAR(rate.x, f.x, 1e-13 * std::hypot(f.x, f.y));
+      EXPECT_NEAR(rate.vx, f.vx, 1e-10 * vs);
+      EXPECT_NEAR(rate.vy, f.vy, 1e-10 * vs);
+      for (; (j + 0.5) * dt <= t + h; ++j) {  // samples of this segment, on the global grid
+        const State a = flow.Sample((j + 0.5) * dt - t), b = ref.At((j + 0.5) * dt);
+        const double scale = std::hypot(b.x, b.y), vscale = std::hypot(b.vx, b.vy);
+        EXPECT_NEAR(a.x, b.x, 1e-12 * scale) << step << " " << j;
+        EXPECT_NEAR(a.y, b.y, 1e-12 * scale) << step << " " << j;
+        EXPECT_NEAR(a.vy, b.vy, 1e-12 * vscale) << step << " " << j;
+      }
+      flow.Continue(h);
+      t += h;
+      const State z0 = flow.At(0.0);
+      EXPECT_EQ(z0.x, end.x);
+      EXPECT_EQ(z0.y, end.y);
+      EXPECT_EQ(z0.vx, end.vx);
+      EXPECT_EQ(z0.vy, end.vy);
+    }
+    EXPECT_GT(j, 10);
   }
 }
 

@@ -2,6 +2,7 @@
 // h(t, s) <= 0 in the current mode; it fires where h becomes positive.
 #pragma once
 
+#include <Eigen/Dense>
 #include <array>
 #include <cmath>
 
@@ -91,6 +92,30 @@ inline double EventRateAnalytic(EventKind kind, const Model& p, const Mode& mode
       break;
   }
   return std::nan("");
+}
+
+// The event function as a.z + a0 (z = x, y, x', y') where it is affine in the state at a given
+// speed: contact (not stuck) and slip. False for the others (the dead band's is quadratic).
+inline bool EventAffine(EventKind kind, const Model& p, const Mode& mode, double omega,
+                        Eigen::Vector4d* a, double* a0) {
+  a->setZero();
+  switch (kind) {
+    case EventKind::kContact: {
+      if (p.law == ContactLaw::kRebound && mode.stuck) return false;
+      const double sign = (p.law != ContactLaw::kRebound && mode.contact) ? -1.0 : 1.0;
+      (*a)(1) = sign;
+      *a0 = -sign * p.d;
+      return true;
+    }
+    case EventKind::kSlip: {
+      const double sign = mode.slip_sign > 0 ? -1.0 : 1.0;
+      (*a)(2) = sign;
+      *a0 = -sign * omega * p.Rs;
+      return true;
+    }
+    default:
+      return false;
+  }
 }
 
 // Handles an event at a state on the surface: switches the mode and projects the state exactly

@@ -27,9 +27,26 @@ class LinearFlow {
   // Starts a segment at state s0 and shaft angle theta0; At(tau) is the exact state tau later.
   void Start(const State& s0, double theta0);
   State At(double tau) const;
+  // At(tau) and the state's time derivative there, A z + b0 + Re(F w^2 e^{i(theta+beta)}),
+  // from the same rotation (no sincos: what Derivative() costs at every step end).
+  State AtWithRate(double tau, State* rate) const;
+  // Moves the segment's start tau later, onto At(tau) exactly (the modal amplitudes times
+  // e^{lambda tau}, the rotation by omega tau): the next step continues without Start()'s V^-1 z
+  // and sincos, and its At(0) is the last step's At(tau) bit for bit.
+  void Continue(double tau);
   // The same for increasing sample times at a steady spacing: advances the last sample by the
   // cached e^{lambda d} instead of calling exp again (rounding drift ~1e-16 per sample).
   State Sample(double tau) const;
+
+  // How long the affine function g(tau) = a.z(tau) + a0 of the current segment provably stays
+  // below -margin: the longest multiple of `chunk` (or tau_max) such that on every chunk an upper
+  // bound of g is. The bound is the sum of each modal term's maximum over the chunk (a damped
+  // sinusoid: its extreme phase if the chunk reaches it, else an end, times the decay's extreme),
+  // so a crossing and return inside a chunk cannot hide; past the point where the constant, the
+  // forcing's amplitude and the decaying terms' amplitudes sum below -margin, g stays there for
+  // good. 0 if the first chunk is not proven.
+  double ProvenBelow(const Eigen::Vector4d& a, double a0, double margin, double chunk,
+                     double tau_max) const;
 
   // Whether the flow's matrix A (m, c, k and, in contact, Kc, mu) is constant in the model's
   // scalar: only then can a state carrying derivatives (ceres::Jet) propagate in closed form.
@@ -43,14 +60,29 @@ class LinearFlow {
 
  private:
   void ExpLambda(double tau, Eigen::Vector4cd* e) const;  // e^{lambda_i tau}
-  Eigen::Vector4d Homogeneous(const Eigen::Vector4cd& e) const;  // Re(V e), pairs counted once
+  // e^{lambda_i tau} and e^{i omega tau} for one tau, and the state they give from c_, rot0_.
+  struct Factors {
+    double tau = -1;
+    Eigen::Vector4cd e;
+    std::complex<double> rot;
+  };
+  const Factors& StepFactors(double tau) const;  // from a two-entry cache (step lengths)
+  State Evaluate(const Factors& f, State* rate) const;
+  // zc + Re(Z rot) + Re(V e), from the modal terms p_k = e_{terms_[k]} (pairs counted once).
+  State Combine(const std::complex<double>* p, std::complex<double> rot) const;
   bool conj_with_prev_[4] = {false, false, false, false};
   Eigen::Matrix4d A_;
   Eigen::Vector4d zc_;        // constant particular solution -A^-1 b0
-  Eigen::Vector4cd F_;        // complex forcing amplitude, per unit e^{i(theta+beta)}
+  Eigen::Vector4cd F_;        // complex forcing amplitude, per unit e^{i(theta+beta)} and w^2
+  Eigen::Vector4cd Fw_;       // F_ w^2
+  Eigen::Vector4d b0_;        // constant load (contact)
   Eigen::Vector4cd Z_;        // harmonic particular solution (i omega - A)^-1 F
   Eigen::Matrix4cd V_, Vinv_;
-  Eigen::Matrix4d Vre_, Vim_;  // V's real and imaginary parts
+  // The non-conjugate columns of V (terms_), each pair's counted twice, and zc, Z: Re(V e) and
+  // the particular part from these alone, as plain arrays.
+  int terms_[4] = {0, 1, 2, 3}, n_terms_ = 0;
+  double wre_[4][4] = {}, wim_[4][4] = {};
+  double zc_a_[4] = {}, zre_a_[4] = {}, zim_a_[4] = {};
   Eigen::Vector4cd lambda_;
   Eigen::Vector4cd c_;        // V^-1 z_h(0) of the current segment
   template <typename T>
@@ -61,15 +93,26 @@ class LinearFlow {
   Eigen::Matrix4d Ainv_neg_;  // -A^-1 (zero when A is singular: then b0 = 0)
   double beta_ = 0, omega_ = 0, theta0_ = 0, max_step_ = 0;
   std::complex<double> rot0_;  // e^{i(theta0 + beta)} of the current segment
-  // At()'s last tau and its e^{lambda tau}, e^{i omega tau}: a closed-form step of the usual
-  // length (1/8 revolution) then costs no exp or sincos.
-  mutable double at_tau_ = -1;
-  mutable Eigen::Vector4cd at_e_;
-  mutable std::complex<double> at_rot_;
+  // At()'s last factors (the event search's), and those of the last two step lengths
+  // (AtWithRate, Continue): a closed-form step of the usual length costs no exp or sincos.
+  mutable Factors at_, step_f_[2];
+  mutable int step_next_ = 0;
   // Sample()'s state: the last sample time, spacing, e^{lambda tau} c and rotation.
+  mutable bool have_sample_ = false;
+  mutable int since_anchor_ = 0;
   mutable double last_tau_ = -1, last_delta_ = 0;
-  mutable Eigen::Vector4cd last_e_, step_e_;
+  mutable std::complex<double> last_e_[4], step_e_[4];  // per term (terms_)
   mutable std::complex<double> last_rot_, step_rot_;
+  // ProvenBelow()'s modal terms (eigenvalues merged, from Build), the projections of its last
+  // functional and the factors over its last chunk: a closed-form step asks again with the same.
+  int pb_n_ = 0;
+  std::complex<double> pb_lam_[4];
+  int pb_index_[4][4];  // the eigenvalues merged into each term (-1 ends)
+  mutable Eigen::Vector4d pb_a_ = Eigen::Vector4d::Constant(NAN);
+  mutable std::complex<double> pb_P_, pb_u_[4];  // a.Z; a.V_i (pairs twice)
+  mutable double pb_chunk_ = -1, pb_decay_[4];
+  mutable std::complex<double> pb_eP_, pb_e_[4];
+  mutable bool pb_short_ = false, pb_decaying_ = true;
 };
 
 template <typename T>
