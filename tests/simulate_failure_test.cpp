@@ -79,9 +79,11 @@ TEST(SimulateFailure, DivergenceStops) {
 TEST(SimulateFailure, StepBudgetStops) {
   IntegratorOptions opt;
   opt.max_steps_per_rev = 10;  // fewer than a rubbing revolution takes, numerically or closed form
+  Model deep;
+  deep.d = 1e-5;  // deep in the stop every revolution (closed-form free flight is a step or two)
   for (bool closed_form : {true, false}) {
     opt.closed_form = closed_form;
-    const SimulationStatus st = RunAt(Model(), 1600, 20, opt);
+    const SimulationStatus st = RunAt(deep, 1600, 20, opt);
     ExpectNamesSpeedAndParameters(st, "1600");
     EXPECT_NE(st.message.find("step budget exceeded"), std::string::npos) << st.message;
   }

@@ -104,6 +104,93 @@ TEST(Simulate, ContactEntryAndExitMatchClosedForm) {
   EXPECT_GT(t_out - t_in, 1e-5);  // a real contact, not a graze
 }
 
+// The closed form's free flight goes in one step where the stop is provably out of reach
+// (LinearFlow::ProvenBelow). Two cases that such a step must not skip, each against the
+// numerical path at rtol 1e-13 (and absolute tolerances below the default 1e-15 m, which alone
+// leave pk-pk 4e-9 off): the same events (to 1e-9 of their time) and the same pk-pk to 1e-9.
+struct EventRun {
+  test::Run run;
+  std::vector<SimulationStats::Event> log;
+};
+EventRun RunWithEvents(const Model& m, double rpm, const State& s0, int settle, int measure,
+                       bool closed_form) {
+  IntegratorOptions opt;
+  opt.record_events = true;
+  opt.closed_form = closed_form;
+  opt.rtol = closed_form ? 1e-9 : 1e-13;
+  if (!closed_form) {
+    opt.atol_position = 1e-18;
+    opt.atol_velocity = 1e-16;
+  }
+  EventRun r;
+  r.run = RunConstant(m, rpm, s0, settle, measure, 128, opt);
+  r.log = r.run.stats.log;
+  return r;
+}
+void ExpectSameEvents(const EventRun& a, const EventRun& b) {
+  ASSERT_EQ(a.log.size(), b.log.size());
+  for (size_t i = 0; i < a.log.size(); ++i) {
+    EXPECT_EQ(a.log[i].kind, b.log[i].kind) << i;
+    EXPECT_NEAR(a.log[i].t, b.log[i].t, 1e-9 * b.log[i].t) << i;
+  }
+  EXPECT_NEAR(PkPk(a.run.x) / PkPk(b.run.x), 1.0, 1e-9);
+  EXPECT_NEAR(PkPk(a.run.y) / PkPk(b.run.y), 1.0, 1e-9);
+}
+// The speed (below the critical one) at which the Jeffcott orbit's radius is `radius`.
+double RpmForRadius(const Model& m, double radius) {
+  double lo = 800, hi = 1590;
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (LinearSteadyPkPk(m, RpmToRadPerSec(mid)) / 2 < radius ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// From rest at the damped natural frequency, where the steady orbit's radius is 1.05 d (a small
+// eccentricity): the orbit grows without beating (forcing and free motion share the frequency)
+// and first reaches the stop after ~24 revolutions of free flight, barely. That free flight
+// must go in long steps, and the graze must still be found.
+TEST(Simulate, GrazeAfterLongFreeFlightMatchesNumericalPath) {
+  Model m;
+  const double wn = std::sqrt(m.k / m.m), zeta = m.c / (2 * std::sqrt(m.k * m.m));
+  const double w = wn * std::sqrt(1 - zeta * zeta), rpm = RadPerSecToRpm(w);
+  m.e *= 1.05 * m.d / (LinearSteadyPkPk(m, w) / 2);
+  const EventRun cf = RunWithEvents(m, rpm, State{}, 80, 10, true);
+  const EventRun num = RunWithEvents(m, rpm, State{}, 80, 10, false);
+  ASSERT_TRUE(cf.run.status.ok && num.run.status.ok);
+  ASSERT_FALSE(num.log.empty());
+  const double first_rev = num.log[0].t * rpm / 60;
+  EXPECT_GT(first_rev, 10) << "the first contact should come after a long free flight";
+  ExpectSameEvents(cf, num);
+  // Up to the first contact: fewer steps than the 1/8-revolution ones of a fixed grid.
+  Phase phase;
+  phase.mode = ConsistentMode(m, SpeedProfile::Constant(rpm), 0.0, phase.s);
+  SimulationStats stats;
+  const std::vector<double> none;
+  std::vector<SampleT<double>>* no_samples = nullptr;
+  ASSERT_TRUE(Advance(m, SpeedProfile::Constant(rpm), IntegratorOptions{}, &phase,
+                      0.999 * num.log[0].t, none, no_samples, &stats).ok);
+  EXPECT_EQ(stats.events, 0);
+  EXPECT_LT(stats.steps, 4 * first_rev);
+}
+
+// From the steady orbit whose radius is d (1 + 1e-4) the rotor touches the stop for about 0.3 ms
+// a revolution, for ten revolutions (the touches take the energy that kept it there): in and
+// out inside one of the closed form's 1/8-revolution chunks, both ends of it clear of the stop.
+// Each touch must be found, as the numerical path finds it.
+TEST(Simulate, TouchInsideOneChunkMatchesNumericalPath) {
+  Model m;
+  for (double above : {1e-4, 1e-2}) {
+    const double rpm = RpmForRadius(m, (1 + above) * m.d);
+    const State s0 = LinearSteadyState(m, RpmToRadPerSec(rpm), 0.0);
+    const EventRun cf = RunWithEvents(m, rpm, s0, 20, 10, true);
+    const EventRun num = RunWithEvents(m, rpm, s0, 20, 10, false);
+    ASSERT_TRUE(cf.run.status.ok && num.run.status.ok);
+    EXPECT_GE(num.log.size(), 2u * 10) << above;  // in and out, ten revolutions
+    ExpectSameEvents(cf, num);
+  }
+}
+
 // Elastic impacts (nu = 1) of an undamped, unforced rotor keep 0.5 m v^2 + 0.5 k r^2.
 TEST(Simulate, ElasticReboundKeepsEnergy) {
   Model p;
@@ -290,10 +377,10 @@ TEST(Simulate, InvalidParametersNameTheParameter) {
 // A budget that cannot be met ends in a clear error naming the speed, not in a hang.
 TEST(Simulate, StepBudgetEndsInError) {
   Model p;
-  p.d = 1e-4;
+  p.d = 1e-5;  // deep in the stop every revolution (closed-form free flight is a step or two)
   for (bool closed_form : {true, false}) {
     IntegratorOptions opt;
-    opt.max_steps_per_rev = 10;  // the closed form alone takes 16 a revolution
+    opt.max_steps_per_rev = 10;
     opt.closed_form = closed_form;
     const auto run = RunConstant(p, 1700, State{}, 50, 0, 1, opt);
     EXPECT_FALSE(run.status.ok);

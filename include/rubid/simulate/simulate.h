@@ -23,7 +23,9 @@ struct IntegratorOptions {
   // Derivatives (Jet) take it too where the mode's matrix carries none (m, c, k and, in contact,
   // Kc, mu not free); otherwise that mode integrates numerically.
   bool closed_form = true;
-  double closed_form_step_revs = 1.0 / 8;  // closed-form steps only detect events: at most this long
+  // Closed-form steps only detect events: at most this long, except where the mode's event
+  // functions are provably out of reach (LinearFlow::ProvenBelow): then as long as that lasts.
+  double closed_form_step_revs = 1.0 / 8;
   bool IsValid(std::string* why) const;
 };
 

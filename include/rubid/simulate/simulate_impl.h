@@ -189,12 +189,18 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
   };
   std::vector<CachedFlow> flows;
   flows.reserve(8);
+  // The flow whose last accepted step (of length continued_tau) ended at the current state.
+  LinearFlow* continued = nullptr;
+  double continued_tau = 0;
   auto same_mode = [](const Mode& a, const Mode& b) {
     return a.contact == b.contact && a.hc_separated == b.hc_separated && a.stuck == b.stuck &&
            a.outside_deadband == b.outside_deadband && a.slip_sign == b.slip_sign;
   };
 
   while (ValueOf(t) < t_end) {
+    LinearFlow* const cont = continued;  // valid for this iteration only
+    bool cont_ok = cont != nullptr;
+    continued = nullptr;
     const double tv = ValueOf(t);
     const double omega = profile.Omega(tv);
     const double revs = (profile.Theta(tv) - theta_start) / (2 * kPi) + 1.0;
@@ -210,7 +216,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
           std::isfinite(sv.vy))) {
       return fail("non-finite state", tv);
     }
-    if (std::hypot(sv.x, sv.y) > 0.05) return fail("diverged: |r| > 50 mm", tv);
+    if (sv.x * sv.x + sv.y * sv.y > 0.05 * 0.05) return fail("diverged: |r| > 50 mm", tv);
 
     // An event due right now (simultaneous with the one just handled, or an inconsistent start).
     {
@@ -253,6 +259,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         }
         if (c->ok) {
           if (c->omega != omega) {
+            if (cont == &c->flow) cont_ok = false;  // a new forcing: start afresh
             c->flow.SetSpeed(omega);
             c->omega = omega;
           }
@@ -286,10 +293,48 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       }
     };
     StepResult<T> r;
+    // Free of events for longer than a step, provably (LinearFlow::ProvenBelow): one step to
+    // where that ends, without the event tests. Only where every active event function is
+    // affine in the state, and not while a grazing rejection caps the step.
+    bool proven = false;
     if (flow) {
-      flow->Start(sv, profile.Theta(tv));
-      r.s1 = exact_at(h);
-      r.f1 = Derivative(model, mode, Kinematics(profile, T(tv + h)), r.s1);
+      if (cont_ok && flow == cont) {
+        flow->Continue(continued_tau);  // s is its last At() exactly (double only)
+      } else {
+        flow->Start(sv, profile.Theta(tv));
+      }
+      if (!lands && cf_cap == HUGE_VAL) {
+        double safe = t_stop - tv;
+        for (EventKind kind : kAllEvents) {
+          if (!EventActive(kind, pv, mode)) continue;
+          Eigen::Vector4d a;
+          double a0 = 0;
+          if (!EventAffine(kind, pv, mode, omega, &a, &a0)) {
+            safe = 0;
+            break;
+          }
+          const double margin = detail::kOnSurface * detail::EventScale(kind, pv, omega);
+          safe = std::min(safe, flow->ProvenBelow(a, a0, margin, h, safe));
+          if (safe < h) break;
+        }
+        if (safe >= h) {
+          proven = true;
+          if (tv + safe >= t_stop - 1e-12 * std::max(1.0, std::abs(t_stop))) {
+            h = t_stop - tv;
+            lands = true;
+          } else {
+            h = safe;
+          }
+        }
+      }
+    }
+    if (flow) {
+      if constexpr (std::is_same_v<T, double>) {
+        r.s1 = flow->AtWithRate(h, &r.f1);
+      } else {
+        r.s1 = exact_at(h);
+        r.f1 = Derivative(model, mode, Kinematics(profile, T(tv + h)), r.s1);
+      }
       r.error = 0.0;
       r.rhs = 1;
     } else {
@@ -329,7 +374,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
       return EventFunction(kind, pv, mode, kin, z);
     };
     for (EventKind kind : kAllEvents) {
-      if (!EventActive(kind, pv, mode)) continue;
+      if (proven || !EventActive(kind, pv, mode)) continue;
       double h0 = EventFunction(kind, pv, mode, Kinematics(profile, tv), sv);
       const double h1 = EventFunction(kind, pv, mode, Kinematics(profile, tv + h), s1v);
       // Just after an event the state lies on the surface up to rounding, of either sign; so
@@ -492,6 +537,12 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     cf_cap = HUGE_VAL;
     if (flow) {
       ++stats.closed_form_steps;
+      if (std::is_same_v<T, double> && !lands) {
+        // The next step starts where this one's closed form ended (h after its start; t1 is
+        // t + h rounded, a difference of an ulp of t).
+        continued = flow;
+        continued_tau = h;
+      }
       h = h_ctrl;
     } else {
       h *= std::min(5.0, std::max(0.2, 0.9 * std::pow(std::max(r.error, 1e-10), -0.2)));
