@@ -101,18 +101,6 @@ int SpeedProfile::Segment(double t) const {
   return i;
 }
 
-double SpeedProfile::Omega(double t) const {
-  double th, w, a;
-  Evaluate(t, &th, &w, &a);
-  return w;
-}
-
-double SpeedProfile::Theta(double t) const {
-  double th, w, a;
-  Evaluate(t, &th, &w, &a);
-  return th;
-}
-
 double SpeedProfile::TimeAtAngle(double theta) const {
   if (t_.size() == 1) return t_[0] + (theta - theta_[0]) / w_[0];  // constant speed: a hold's samples
   // Segment whose angle range holds theta, then the root of the quadratic in dt.

@@ -27,17 +27,26 @@ class SpeedProfile {
   // Templated so that a time carrying event-time derivatives (ceres::Jet) works.
   template <typename T>
   void Evaluate(const T& t, T* theta, T* omega, T* alpha) const {
-    const int i = Segment(Value(t));
+    const int i = t_.size() == 1 ? 0 : Segment(Value(t));  // constant speed: no search
     const T dt = t - T(t_[i]);
     const double a = slope_[i];
     *alpha = T(a);
     *omega = T(w_[i]) + a * dt;
     *theta = T(theta_[i]) + T(w_[i]) * dt + 0.5 * a * dt * dt;
   }
-  double Omega(double t) const;
+  // Inline: the integrator asks at every step and sample. The same arithmetic as Evaluate().
+  double Omega(double t) const {
+    double th, w, a;
+    Evaluate(t, &th, &w, &a);
+    return w;
+  }
   // Angular acceleration (rad/s^2) of the segment holding t: 0 on constant-speed stretches.
   double Acceleration(double t) const { return slope_[Segment(t)]; }
-  double Theta(double t) const;
+  double Theta(double t) const {
+    double th, w, a;
+    Evaluate(t, &th, &w, &a);
+    return th;
+  }
   // First time >= times()[0] at which theta reaches the given angle (rad). Speed must be > 0.
   double TimeAtAngle(double theta) const;
   // Knot times (s): the integrator ends a step on each, since alpha jumps there.
