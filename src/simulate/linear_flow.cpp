@@ -28,7 +28,7 @@ bool LinearFlow::Build(const Model& p, const Mode& mode) {
   F_ << 0.0, 0.0, std::complex<double>(p.e, 0.0), std::complex<double>(0.0, -p.e);
   beta_ = p.beta;
   mode_ = mode;
-  pb_a_.setConstant(NAN);
+  for (Projection& pr : pb_proj_) pr.a.setConstant(NAN);
   pb_chunk_ = -1;
   Eigen::FullPivLU<Eigen::Matrix4d> lu(A_);
   Ainv_neg_.setZero();
@@ -95,7 +95,7 @@ void LinearFlow::SetSpeed(double omega) {
   for (Factors& f : step_f_) f.tau = -1;
   have_sample_ = false;
   last_delta_ = 0;
-  pb_a_.setConstant(NAN);
+  for (Projection& pr : pb_proj_) pr.a.setConstant(NAN);
   pb_chunk_ = -1;
   Fw_ = F_ * (omega * omega);
   const Eigen::Matrix4cd M =
@@ -247,16 +247,17 @@ State LinearFlow::Sample(double tau) const {
 namespace {
 
 // Upper bound of Re(p e^{(sigma + i nu) s}) over s in [0, L], given p, its value q = p e^{lambda L}
-// at the chunk's end, rp = |p|, rq = |q| and the decay e^{sigma L}. The arc of angles, shorter
+// at the chunk's end, rp = |p| and the decay e^{sigma L} (and its inverse). The arc of angles, shorter
 // than pi (the caller's chunk), holds angle 0 iff it crosses the positive real axis in its
 // direction of turning; otherwise cos is largest at an end.
-double TermMax(std::complex<double> p, std::complex<double> q, double rp, double rq, double nu,
-               double decay) {
+double TermMax(std::complex<double> p, std::complex<double> q, double rp, double nu, double decay,
+               double inv_decay) {
   if (!(rp > 0)) return 0.0;
   const bool peak = nu > 0 ? (p.imag() < 0 && q.imag() >= 0) : (nu < 0 && p.imag() > 0 && q.imag() <= 0);
-  const double cmax = peak ? 1.0 : std::max(p.real() / rp, rq > 0 ? q.real() / rq : -1.0);
+  // rp cos at the end = Re q rp / |q| = Re q / decay (|q| = rp decay, to rounding).
+  const double m = peak ? rp : std::max(p.real(), q.real() * inv_decay);
   // r e^{sigma s} cos(..) <= r cmax times the decay's largest (cmax >= 0) or smallest factor.
-  return rp * cmax * (cmax >= 0 ? std::max(1.0, decay) : std::min(1.0, decay));
+  return m * (m >= 0 ? std::max(1.0, decay) : std::min(1.0, decay));
 }
 
 }  // namespace
@@ -266,14 +267,21 @@ double LinearFlow::ProvenBelow(const Eigen::Vector4d& a, double a0, double margi
   if (!(chunk > 0) || !(tau_max > 0)) return 0.0;
   // g = gc + Re(P e^{i omega tau}) + sum_k Re(u_k e^{lambda_k tau}), the terms as Build() merged
   // them. The projections on a and the chunk's factors depend on the mode and speed only: kept.
-  if (a != pb_a_) {
-    pb_a_ = a;
-    pb_P_ = 0.0;
-    for (int r = 0; r < 4; ++r) pb_P_ += a(r) * Z_(r);
+  // Two functionals kept (in contact: the exit and the slip, asked in turn).
+  Projection* proj = nullptr;
+  for (Projection& pr : pb_proj_) {
+    if (pr.a == a) proj = &pr;
+  }
+  if (!proj) {
+    proj = &pb_proj_[pb_next_];
+    pb_next_ ^= 1;
+    proj->a = a;
+    proj->P = 0.0;
+    for (int r = 0; r < 4; ++r) proj->P += a(r) * Z_(r);
     for (int i = 0; i < 4; ++i) {
       std::complex<double> av = 0.0;
       for (int r = 0; r < 4; ++r) av += a(r) * V_(r, i);
-      pb_u_[i] = av * (i < 3 && conj_with_prev_[i + 1] ? 2.0 : 1.0);
+      proj->u[i] = av * (i < 3 && conj_with_prev_[i + 1] ? 2.0 : 1.0);
     }
   }
   const int n = pb_n_;
@@ -288,17 +296,18 @@ double LinearFlow::ProvenBelow(const Eigen::Vector4d& a, double a0, double margi
     for (int k = 0; k < n; ++k) {
       pb_e_[k] = std::exp(pb_lam_[k] * chunk);
       pb_decay_[k] = std::exp(pb_lam_[k].real() * chunk);
+      pb_inv_decay_[k] = 1.0 / pb_decay_[k];
       pb_decaying_ = pb_decaying_ && pb_lam_[k].real() <= 0;
     }
   }
   const double gc = a.dot(zc_) + a0;
-  std::complex<double> P = pb_P_ * rot0_, u[4];
+  std::complex<double> P = proj->P * rot0_, u[4];
   double r[4];
   for (int k = 0; k < n; ++k) {
     u[k] = 0.0;
     for (int m = 0; m < 4 && pb_index_[k][m] >= 0; ++m) {
       const int i = pb_index_[k][m];
-      u[k] += pb_u_[i] * c_(i);
+      u[k] += proj->u[i] * c_(i);
     }
     r[k] = std::sqrt(std::norm(u[k]));
   }
@@ -312,13 +321,14 @@ double LinearFlow::ProvenBelow(const Eigen::Vector4d& a, double a0, double margi
     const double slack = 1e-12 * (std::abs(gc) + amp);  // the bound's own rounding, generously
     if (pb_decaying_ && gc + amp + slack < -margin) return tau_max;
     const std::complex<double> Pq = P * pb_eP_;
-    double sum = gc + (pb_short_ ? TermMax(P, Pq, rP, rP, omega_, 1.0) : rP);
+    double sum = gc + (pb_short_ ? TermMax(P, Pq, rP, omega_, 1.0, 1.0) : rP);
     std::complex<double> q[4];
     double rq[4];
     for (int k = 0; k < n; ++k) {
       q[k] = u[k] * pb_e_[k];
       rq[k] = std::sqrt(std::norm(q[k]));
-      sum += pb_short_ ? TermMax(u[k], q[k], r[k], rq[k], pb_lam_[k].imag(), pb_decay_[k])
+      sum += pb_short_ ? TermMax(u[k], q[k], r[k], pb_lam_[k].imag(), pb_decay_[k],
+                                 pb_inv_decay_[k])
                        : r[k] * std::max(1.0, pb_decay_[k]);
     }
     if (!(sum + slack < -margin)) break;

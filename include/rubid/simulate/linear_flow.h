@@ -108,9 +108,13 @@ class LinearFlow {
   int pb_n_ = 0;
   std::complex<double> pb_lam_[4];
   int pb_index_[4][4];  // the eigenvalues merged into each term (-1 ends)
-  mutable Eigen::Vector4d pb_a_ = Eigen::Vector4d::Constant(NAN);
-  mutable std::complex<double> pb_P_, pb_u_[4];  // a.Z; a.V_i (pairs twice)
-  mutable double pb_chunk_ = -1, pb_decay_[4];
+  struct Projection {
+    Eigen::Vector4d a = Eigen::Vector4d::Constant(NAN);
+    std::complex<double> P, u[4];  // a.Z; a.V_i (pairs twice)
+  };
+  mutable Projection pb_proj_[2];
+  mutable int pb_next_ = 0;
+  mutable double pb_chunk_ = -1, pb_decay_[4], pb_inv_decay_[4];
   mutable std::complex<double> pb_eP_, pb_e_[4];
   mutable bool pb_short_ = false, pb_decaying_ = true;
 };
