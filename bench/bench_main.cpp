@@ -1,9 +1,11 @@
 // rubid_bench: Google Benchmark programs of issue 7 and, at the end, the table of ratios
 // (time of each baseline / time of rubid in the same run, CPU time) with each one's pk-pk error.
 //
-//   rubid_bench [--rubid_full] [--rubid_fit] [--rubid_calibrate] [Google Benchmark flags]
+//   rubid_bench [--rubid_full] [--rubid_fit] [--rubid_calibrate | --rubid_profile] [Google Benchmark flags]
 //     --rubid_full       also the full 10-rpm sweeps (once each; a few minutes in all)
 //     --rubid_fit        also the fit benchmarks (bench_fit.cpp: full fits, minutes each)
+//     --rubid_profile    instead of benchmarking: rubid's quick db = 0 sweep once and nothing
+//                        else (no reference), for a profiler: valgrind --tool=callgrind ...
 //     --rubid_calibrate  instead of benchmarking: pk-pk error and time of every integrator at
 //                        several tolerances on the quick sweeps (how the baselines' tolerances were chosen)
 #include <benchmark/benchmark.h>
@@ -197,7 +199,7 @@ void Calibrate(bool full) {
 int main(int argc, char** argv) {
   using namespace rubid::bench;
   gsl_set_error_handler_off();  // failures come back as status codes, reported by the baseline
-  bool full = false, calibrate = false, fit = false;
+  bool full = false, calibrate = false, fit = false, profile = false;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rubid_full") == 0) {
@@ -206,6 +208,8 @@ int main(int argc, char** argv) {
       fit = true;
     } else if (std::strcmp(argv[i], "--rubid_calibrate") == 0) {
       calibrate = true;
+    } else if (std::strcmp(argv[i], "--rubid_profile") == 0) {
+      profile = true;
     } else {
       rest.push_back(argv[i]);
     }
@@ -213,6 +217,11 @@ int main(int argc, char** argv) {
   if (calibrate) {
     Calibrate(full);
     return 0;
+  }
+  if (profile) {
+    std::vector<rubid::Features> got;
+    const rubid::SimulationStatus st = RubidSweep(SweepScenario(0.0, false), kRubidRtol, &got);
+    return st.ok ? 0 : 1;
   }
   int n = static_cast<int>(rest.size());
   benchmark::Initialize(&n, rest.data());
