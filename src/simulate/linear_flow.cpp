@@ -145,7 +145,7 @@ void LinearFlow::ExpLambda(double tau, Eigen::Vector4cd* e) const {
   }
 }
 
-State LinearFlow::Combine(const std::complex<double>* p, std::complex<double> rot) const {
+inline State LinearFlow::Combine(const std::complex<double>* p, std::complex<double> rot) const {
   // zc + Re(Z rot) + sum_k Re(W_k p_k), W_k the k-th non-conjugate column of V (a pair's
   // counted twice), in plain real arithmetic: the sample loop's hot spot.
   double z[4];
@@ -213,13 +213,22 @@ void LinearFlow::Continue(double tau) {
 }
 
 State LinearFlow::Sample(double tau) const {
-  const double delta = tau - last_tau_;
   // Sample times carry rounding of ~1e-15 s (absolute times of seconds): spacings within 1e-14 s
   // of the last one count as equal; the phase error that admits is below 1e-10 even in contact.
   // The recurrence starts afresh every kSampleAnchor samples, so that its rounding cannot drift.
   constexpr int kSampleAnchor = 128;
+  const double delta = tau - last_tau_;
   const bool same_spacing = have_sample_ && delta > 1e-9 && std::abs(delta - last_delta_) <= 1e-14;
-  if (!(same_spacing && since_anchor_ < kSampleAnchor)) {
+  if (same_spacing && since_anchor_ < kSampleAnchor) {  // the usual case: one product a term
+    if (n_terms_ == 2) {
+      last_e_[0] = Mul(last_e_[0], step_e_[0]);
+      last_e_[1] = Mul(last_e_[1], step_e_[1]);
+    } else {
+      for (int k = 0; k < n_terms_; ++k) last_e_[k] = Mul(last_e_[k], step_e_[k]);
+    }
+    last_rot_ = Mul(last_rot_, step_rot_);
+    ++since_anchor_;
+  } else {
     // Remember this spacing for the next sample; it outlives Start() (the next segment's
     // samples have the same spacing), only SetSpeed() forgets it.
     if (have_sample_ && delta > 1e-9 && !same_spacing) {
@@ -234,10 +243,6 @@ State LinearFlow::Sample(double tau) const {
     for (int k = 0; k < n_terms_; ++k) last_e_[k] = Mul(e(terms_[k]), c_(terms_[k]));
     last_rot_ = Mul(rot0_, std::polar(1.0, omega_ * tau));
     since_anchor_ = 0;
-  } else {
-    for (int k = 0; k < n_terms_; ++k) last_e_[k] = Mul(last_e_[k], step_e_[k]);
-    last_rot_ = Mul(last_rot_, step_rot_);
-    ++since_anchor_;
   }
   last_tau_ = tau;
   have_sample_ = true;
