@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "rubid/simulate/simulate_impl.h"
+#include "simulate_test_support.h"
 
 namespace rubid {
 namespace {
@@ -15,27 +16,10 @@ namespace {
 constexpr int kN = 4;
 using Jet = ceres::Jet<double, kN>;
 
-IntegratorOptions Options(bool closed_form) {
-  IntegratorOptions o;
-  o.rtol = 1e-13;
-  o.atol_position = 1e-22;
-  o.atol_velocity = 1e-20;
-  o.closed_form = closed_form;
-  return o;
-}
-
 template <typename T>
 StateT<T> EndState(const ModelT<T>& model, const State& s0, double rpm, double revs,
                    bool closed_form, SimulationStats* stats) {
-  const SpeedProfile profile = SpeedProfile::Constant(rpm);
-  PhaseT<T> ph;
-  ph.s = {T(s0.x), T(s0.y), T(s0.vx), T(s0.vy)};
-  ph.mode = ConsistentMode(model, profile, 0.0, ph.s);
-  std::vector<SampleT<T>>* none = nullptr;
-  const auto st =
-      Advance(model, profile, Options(closed_form), &ph, revs * 60.0 / rpm, {}, none, stats);
-  EXPECT_TRUE(st.ok) << st.message;
-  return ph.s;
+  return test::EndState(model, s0, rpm, revs, test::TightOptions(closed_form), stats);
 }
 
 // d(end state)/d(names) by the closed-form Jet path, against central differences (rel 1e-5,

@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "rubid/simulate/simulate_impl.h"
+#include "simulate_test_support.h"
 
 namespace rubid {
 namespace {
@@ -22,10 +23,7 @@ struct Case {
 };
 
 IntegratorOptions Tight() {
-  IntegratorOptions opt;
-  opt.rtol = 1e-13;
-  opt.atol_position = 1e-22;
-  opt.atol_velocity = 1e-20;
+  IntegratorOptions opt = test::TightOptions();
   opt.record_events = true;
   return opt;
 }
@@ -34,15 +32,8 @@ IntegratorOptions Tight() {
 template <typename T>
 StateT<T> EndState(const ModelT<T>& model, const Model& start_model, double rpm, double revs,
                    SimulationStats* stats) {
-  const SpeedProfile profile = SpeedProfile::Constant(rpm);
-  const State s0 = LinearSteadyState(start_model, profile.Omega(0), 0.0);
-  PhaseT<T> ph;
-  ph.s = {T(s0.x), T(s0.y), T(s0.vx), T(s0.vy)};
-  ph.mode = ConsistentMode(model, profile, 0.0, ph.s);
-  std::vector<SampleT<T>>* none = nullptr;
-  const auto st = Advance(model, profile, Tight(), &ph, revs * 60.0 / rpm, {}, none, stats);
-  EXPECT_TRUE(st.ok) << st.message;
-  return ph.s;
+  const State s0 = LinearSteadyState(start_model, SpeedProfile::Constant(rpm).Omega(0), 0.0);
+  return test::EndState(model, s0, rpm, revs, Tight(), stats);
 }
 
 void CheckAgainstFiniteDifferences(const Case& c, double rel_tol = 1e-5) {
