@@ -6,12 +6,17 @@
 //     --rubid_fit        also the fit benchmarks (bench_fit.cpp: full fits, minutes each)
 //     --rubid_profile    instead of benchmarking: rubid's quick db = 0 sweep once and nothing
 //                        else (no reference), for a profiler: valgrind --tool=callgrind ...
+//                        (with --rubid_full: the full 10-rpm db = 0 sweep; with
+//                        --rubid_repeat=N: N runs and the least CPU time of them)
 //     --rubid_calibrate  instead of benchmarking: pk-pk error and time of every integrator at
 //                        several tolerances on the quick sweeps (how the baselines' tolerances were chosen)
 #include <benchmark/benchmark.h>
 #include <gsl/gsl_errno.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <map>
@@ -200,6 +205,7 @@ int main(int argc, char** argv) {
   using namespace rubid::bench;
   gsl_set_error_handler_off();  // failures come back as status codes, reported by the baseline
   bool full = false, calibrate = false, fit = false, profile = false;
+  int repeat = 1;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rubid_full") == 0) {
@@ -210,6 +216,8 @@ int main(int argc, char** argv) {
       calibrate = true;
     } else if (std::strcmp(argv[i], "--rubid_profile") == 0) {
       profile = true;
+    } else if (std::strncmp(argv[i], "--rubid_repeat=", 15) == 0) {
+      repeat = std::max(1, std::atoi(argv[i] + 15));
     } else {
       rest.push_back(argv[i]);
     }
@@ -219,9 +227,21 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (profile) {
+    // Once for a profiler; with --rubid_repeat=N the least CPU time of N runs (a quick A/B of
+    // the sweep on a loaded machine, where the minimum is the least disturbed run).
     std::vector<rubid::Features> got;
-    const rubid::SimulationStatus st = RubidSweep(SweepScenario(0.0, false), kRubidRtol, &got);
-    return st.ok ? 0 : 1;
+    double best = HUGE_VAL;
+    bool ok = true;
+    for (int k = 0; k < repeat; ++k) {
+      const double t0 = CpuSeconds();
+      ok = ok && RubidSweep(SweepScenario(0.0, full), kRubidRtol, &got).ok;
+      best = std::min(best, CpuSeconds() - t0);
+    }
+    if (repeat > 1) {
+      std::printf("rubid sweep db=0/%s: least CPU time of %d runs %.4f s\n", full ? "full" : "quick",
+                  repeat, best);
+    }
+    return ok ? 0 : 1;
   }
   int n = static_cast<int>(rest.size());
   benchmark::Initialize(&n, rest.data());

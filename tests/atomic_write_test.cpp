@@ -134,8 +134,10 @@ TEST(AtomicWrite, KilledSweepBeforeWritingLeavesNothing) {
   TempDir dir;
   const std::string out = dir.File("sweep.csv");
   WriteText(out, "previous\n");
+  // Up and down by 1 rpm with 1000 settling revolutions: about 4 s (the closed form did the
+  // up-sweep with 100 in 0.47 s, too close to the kill).
   const Killed k = StartAndKill({"sweep", "--from", "1000", "--to", "2200", "--step", "1",
-                                 "--settle-revs", "100", "-o", out},
+                                 "--direction", "both", "--settle-revs", "1000", "-o", out},
                                 dir.path(), ".~sweep.csv.PID", -1, 0.5);
   ASSERT_FALSE(k.exited_first);
   EXPECT_EQ(Slurp(out), "previous\n");

@@ -103,6 +103,44 @@ TEST(LinearFlow, SweepAgreesWithNumericalPath) {
   }
 }
 
+// SampleRun() is Sample() with the recurrence in registers: the same numbers bit for bit, over
+// more samples than an anchor holds (128) and across a change of spacing; with two rows the same
+// x and y. Two flows, one sampled per call and one in runs, from the same start.
+TEST(LinearFlow, SampleRunIsSampleBitForBit) {
+  Model pw;
+  Mode touching;
+  touching.contact = true;
+  for (const Mode& mode : {Mode{}, touching}) {
+    LinearFlow single, run4, run2;
+    for (LinearFlow* f : {&single, &run4, &run2}) {
+      ASSERT_TRUE(f->Build(pw, mode));
+      f->SetSpeed(RpmToRadPerSec(1600));
+      f->Start(State{8e-5, 1.0001e-4, 0.02, -0.01}, 0.3);
+    }
+    const double dt = 2 * kPi / RpmToRadPerSec(1600) / 128;
+    std::vector<double> t;
+    for (int j = 0; j < 300; ++j) t.push_back(1.0 + j * dt);        // past two anchors
+    for (int j = 0; j < 40; ++j) t.push_back(t.back() + 0.5 * dt);  // a new spacing
+    std::vector<State> a(t.size()), b(t.size()), c(t.size());
+    for (size_t j = 0; j < t.size(); ++j) a[j] = single.Sample(t[j] - 1.0);
+    const int half = 170;  // two calls, the second continuing the first's recurrence
+    auto put4 = [&](int j, const double* z) { b[j] = State{z[0], z[1], z[2], z[3]}; };
+    run4.SampleRun<4>(t.data(), half, 1.0, put4);
+    run4.SampleRun<4>(t.data() + half, static_cast<int>(t.size()) - half, 1.0,
+                      [&](int j, const double* z) { put4(j + half, z); });
+    run2.SampleRun<2>(t.data(), static_cast<int>(t.size()), 1.0,
+                      [&](int j, const double* z) { c[j] = State{z[0], z[1], 0, 0}; });
+    for (size_t j = 0; j < t.size(); ++j) {
+      EXPECT_EQ(a[j].x, b[j].x) << j;
+      EXPECT_EQ(a[j].y, b[j].y) << j;
+      EXPECT_EQ(a[j].vx, b[j].vx) << j;
+      EXPECT_EQ(a[j].vy, b[j].vy) << j;
+      EXPECT_EQ(a[j].x, c[j].x) << j;
+      EXPECT_EQ(a[j].y, c[j].y) << j;
+    }
+  }
+}
+
 // Sample() steps the last sample by cached exponentials, and keeps the spacing's across Start()
 // (the next segment) but not SetSpeed(): every sample must still be the exact flow At(tau),
 // and At(0) the start.

@@ -140,7 +140,10 @@ void LinearFlow::ExpLambda(double tau, Eigen::Vector4cd* e) const {
     if (i > 0 && conj_with_prev_[i]) {
       (*e)(i) = std::conj((*e)(i - 1));
     } else {
-      (*e)(i) = std::exp(lambda_(i) * tau);
+      // exp(sigma tau) (cos, sin)(nu tau): glibc's cexp costs about twice (rounding-mode
+      // save and restore, special cases a finite lambda tau never reaches).
+      const std::complex<double> z = lambda_(i) * tau;
+      (*e)(i) = std::polar(std::exp(z.real()), z.imag());
     }
   }
 }
@@ -215,8 +218,6 @@ void LinearFlow::Continue(double tau) {
 State LinearFlow::Sample(double tau) const {
   // Sample times carry rounding of ~1e-15 s (absolute times of seconds): spacings within 1e-14 s
   // of the last one count as equal; the phase error that admits is below 1e-10 even in contact.
-  // The recurrence starts afresh every kSampleAnchor samples, so that its rounding cannot drift.
-  constexpr int kSampleAnchor = 128;
   const double delta = tau - last_tau_;
   const bool same_spacing = have_sample_ && delta > 1e-9 && std::abs(delta - last_delta_) <= 1e-14;
   if (same_spacing && since_anchor_ < kSampleAnchor) {  // the usual case: one product a term

@@ -101,8 +101,7 @@ int SpeedProfile::Segment(double t) const {
   return i;
 }
 
-double SpeedProfile::TimeAtAngle(double theta) const {
-  if (t_.size() == 1) return t_[0] + (theta - theta_[0]) / w_[0];  // constant speed: a hold's samples
+double SpeedProfile::TimeAtAngleOnSegments(double theta) const {
   // Segment whose angle range holds theta, then the root of the quadratic in dt.
   const auto it = std::upper_bound(theta_.begin(), theta_.end(), theta);
   const int i = it == theta_.begin() ? 0 : static_cast<int>(it - theta_.begin()) - 1;

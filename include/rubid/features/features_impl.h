@@ -58,21 +58,27 @@ T RefinedExtreme(const std::vector<T>& x, std::size_t i, bool is_max, bool refin
   return x[i] - b * b / (4.0 * a);
 }
 
-// Largest (is_max) or smallest sample-or-vertex over the record. Every local extreme sample is a
-// candidate, not only the extreme sample: in a periodic record the top of each revolution is
+// Largest and smallest sample-or-vertex over the record, in one pass. Every local extreme sample
+// is a candidate, not only the extreme sample: in a periodic record the top of each revolution is
 // equal to rounding, and the first one found may sit at a record end where there is no parabola.
 template <typename T>
-T RecordExtreme(const std::vector<T>& x, bool is_max, bool refine) {
-  const double sign = is_max ? 1.0 : -1.0;
-  T best = x[0];
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double v = sign * ValueOf(x[i]);
-    if (i > 0 && v < sign * ValueOf(x[i - 1])) continue;
-    if (i + 1 < x.size() && v < sign * ValueOf(x[i + 1])) continue;
-    const T candidate = RefinedExtreme(x, i, is_max, refine);
-    if (sign * ValueOf(candidate) > sign * ValueOf(best)) best = candidate;
+void RecordExtremes(const std::vector<T>& x, bool refine, T* max, T* min) {
+  T hi = x[0], lo = x[0];
+  const std::size_t n = x.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double v = ValueOf(x[i]);
+    const double prev = i > 0 ? ValueOf(x[i - 1]) : v, next = i + 1 < n ? ValueOf(x[i + 1]) : v;
+    if (!(v < prev) && !(v < next)) {  // (a NaN neighbour does not rule a sample out)
+      const T candidate = RefinedExtreme(x, i, true, refine);
+      if (ValueOf(candidate) > ValueOf(hi)) hi = candidate;
+    }
+    if (!(v > prev) && !(v > next)) {
+      const T candidate = RefinedExtreme(x, i, false, refine);
+      if (ValueOf(candidate) < ValueOf(lo)) lo = candidate;
+    }
   }
-  return best;
+  *max = hi;
+  *min = lo;
 }
 
 // Direct pk-pk and mean over all samples.
@@ -80,7 +86,9 @@ template <typename T>
 void DirectFeatures(const std::vector<T>& x, bool refine, T* pp, T* mean) {
   T sum(0.0);
   for (const T& v : x) sum += v;
-  *pp = RecordExtreme(x, true, refine) - RecordExtreme(x, false, refine);
+  T hi, lo;
+  RecordExtremes(x, refine, &hi, &lo);
+  *pp = hi - lo;
   *mean = sum / static_cast<double>(x.size());
 }
 
@@ -91,12 +99,10 @@ class DftWindow {
  public:
   DftWindow(const std::vector<T>& x, std::size_t first, int n, const std::vector<double>& c,
             const std::vector<double>& s)
-      : n_(n), c_(c), s_(s) {
-    T mean(0.0);
-    for (int j = 0; j < n; ++j) mean += x[first + j];
-    mean = mean / static_cast<double>(n);
-    ac_.reserve(n);
-    for (int j = 0; j < n; ++j) ac_.push_back(x[first + j] - mean);
+      : n_(n), c_(c), s_(s), x_(x.data() + first) {
+    mean_ = T(0.0);
+    for (int j = 0; j < n; ++j) mean_ += x_[j];
+    mean_ = mean_ / static_cast<double>(n);
   }
 
   // X_k = sum_j x_j exp(-2 pi i k j / n) for K bins 0 < k < n (k <= 0: left 0). The kernel of
@@ -110,9 +116,12 @@ class DftWindow {
     for (int b = 0; b < K; ++b) {
       if (k[b] > 0) L = std::lcm(L, n_ / std::gcd(k[b], static_cast<long>(n_)));
     }
-    std::vector<T> folded(ac_.begin(), ac_.begin() + L);  // L divides n
+    // The calling thread's buffer (a fresh one per window came back as page faults in sweeps).
+    thread_local std::vector<T> folded;
+    folded.resize(L);  // L divides n
+    for (long r = 0; r < L; ++r) folded[r] = x_[r] - mean_;
     for (long base = L; base < n_; base += L) {
-      for (long r = 0; r < L; ++r) folded[r] += ac_[base + r];
+      for (long r = 0; r < L; ++r) folded[r] += x_[base + r] - mean_;
     }
     long m[K];
     for (int b = 0; b < K; ++b) {
@@ -152,7 +161,8 @@ class DftWindow {
   int n_;
   const std::vector<double>& c_;
   const std::vector<double>& s_;
-  std::vector<T> ac_;
+  const T* x_;  // the window's first sample; the record outlives the window
+  T mean_;
 };
 
 // Bently phase lag (deg in [0, 360)) of x = A cos(theta - phi) given its 1X bin X = (n A/2) e^{-i phi}.

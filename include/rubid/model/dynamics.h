@@ -20,7 +20,7 @@ struct KinematicsT {
 };
 
 template <typename T>
-KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) {
+RUBID_INLINE KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) {
   KinematicsT<T> k;
   profile.Evaluate(t, &k.theta, &k.omega, &k.alpha);
   return k;

@@ -12,6 +12,14 @@
 #define RUBID_FLATTEN
 #endif
 
+// On small functions asked at every step, event test and sample (the speed profile): GCC kept
+// SpeedProfile::Evaluate out of line, 9 % of a 10-rpm sweep's instructions (callgrind).
+#if defined(__GNUC__)
+#define RUBID_INLINE inline __attribute__((always_inline))
+#else
+#define RUBID_INLINE inline
+#endif
+
 namespace rubid {
 
 // The value part of a scalar: itself for arithmetic types, .a for ceres::Jet.

@@ -24,7 +24,7 @@ constexpr std::array<EventKind, 5> kAllEvents = {EventKind::kContact, EventKind:
 const char* EventName(EventKind kind);
 
 template <typename T>
-bool EventActive(EventKind kind, const ModelT<T>& p, const Mode& mode) {
+RUBID_INLINE bool EventActive(EventKind kind, const ModelT<T>& p, const Mode& mode) {
   switch (kind) {
     case EventKind::kContact:
       return !(p.law == ContactLaw::kRebound && mode.stuck);

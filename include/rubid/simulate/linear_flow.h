@@ -37,6 +37,11 @@ class LinearFlow {
   // The same for increasing sample times at a steady spacing: advances the last sample by the
   // cached e^{lambda d} instead of calling exp again (rounding drift ~1e-16 per sample).
   State Sample(double tau) const;
+  // Sample(t[j] - t0) for j < n, bit for bit, handed to out(j, z) with z = (x, y, vx, vy); with
+  // kRows = 2 only x and y are computed (a record needs no more). The recurrence stays in
+  // registers between anchors: a step's samples in one call (per-sample calls cost 3x).
+  template <int kRows, typename Out>
+  void SampleRun(const double* t, int n, double t0, Out&& out) const;
 
   // How long the affine function g(tau) = a.z(tau) + a0 of the current segment provably stays
   // below -margin: the longest multiple of `chunk` (or tau_max) such that on every chunk an upper
@@ -97,6 +102,8 @@ class LinearFlow {
   // (AtWithRate, Continue): a closed-form step of the usual length costs no exp or sincos.
   mutable Factors at_, step_f_[2];
   mutable int step_next_ = 0;
+  // Sample() starts its recurrence afresh every kSampleAnchor samples, so its rounding cannot drift.
+  static constexpr int kSampleAnchor = 128;
   // Sample()'s state: the last sample time, spacing, e^{lambda tau} c and rotation.
   mutable bool have_sample_ = false;
   mutable int since_anchor_ = 0;
@@ -118,6 +125,64 @@ class LinearFlow {
   mutable std::complex<double> pb_eP_, pb_e_[4];
   mutable bool pb_short_ = false, pb_decaying_ = true;
 };
+
+template <int kRows, typename Out>
+void LinearFlow::SampleRun(const double* t, int n, double t0, Out&& out) const {
+  static_assert(kRows == 2 || kRows == 4, "x, y or the whole state");
+  auto mul = [](std::complex<double> a, std::complex<double> b) {  // Mul() in linear_flow.cpp
+    return std::complex<double>(a.real() * b.real() - a.imag() * b.imag(),
+                                a.real() * b.imag() + a.imag() * b.real());
+  };
+  int j = 0;
+  while (j < n) {
+    {
+      const State z0 = Sample(t[j] - t0);  // anchors, or a new spacing
+      const double z[4] = {z0.x, z0.y, z0.vx, z0.vy};
+      out(j, z);
+      ++j;
+    }
+    if (n_terms_ != 2) continue;
+    // Sample()'s usual case and Combine() for two conjugate pairs, the same operations in the
+    // same order, on locals (members and out would otherwise be reloaded per sample: aliasing).
+    std::complex<double> e0 = last_e_[0], e1 = last_e_[1], rot = last_rot_;
+    const std::complex<double> s0 = step_e_[0], s1 = step_e_[1], sr = step_rot_;
+    const double spacing = last_delta_;
+    double last = last_tau_;
+    int since = since_anchor_;
+    double zc[4], zre[4], zim[4], w0r[4], w0i[4], w1r[4], w1i[4];
+    for (int r = 0; r < 4; ++r) {
+      zc[r] = zc_a_[r];
+      zre[r] = zre_a_[r];
+      zim[r] = zim_a_[r];
+      w0r[r] = wre_[0][r];
+      w0i[r] = wim_[0][r];
+      w1r[r] = wre_[1][r];
+      w1i[r] = wim_[1][r];
+    }
+    for (; j < n && since < kSampleAnchor; ++j) {
+      const double tau = t[j] - t0;
+      const double delta = tau - last;
+      if (!(delta > 1e-9 && std::abs(delta - spacing) <= 1e-14)) break;
+      e0 = mul(e0, s0);
+      e1 = mul(e1, s1);
+      rot = mul(rot, sr);
+      ++since;
+      last = tau;
+      double z[4] = {0, 0, 0, 0};
+      for (int r = 0; r < kRows; ++r) {
+        z[r] = zc[r] + (zre[r] * rot.real() - zim[r] * rot.imag());
+        z[r] += e0.real() * w0r[r] - e0.imag() * w0i[r];
+        z[r] += e1.real() * w1r[r] - e1.imag() * w1i[r];
+      }
+      out(j, z);
+    }
+    last_e_[0] = e0;
+    last_e_[1] = e1;
+    last_rot_ = rot;
+    last_tau_ = last;
+    since_anchor_ = since;
+  }
+}
 
 template <typename T>
 bool LinearFlow::MatrixIsConstant(const ModelT<T>& p, const Mode& mode) {

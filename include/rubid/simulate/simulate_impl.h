@@ -76,6 +76,50 @@ inline bool CubicExtremum(double h0, double d0, double h1, double d1, bool want_
   return found;
 }
 
+// Where AdvanceTo() puts its samples. Advance(): SampleT records, with the shaft angle.
+template <typename T>
+struct SampleList {
+  std::vector<SampleT<T>>* out;
+  const SpeedProfile* profile;
+  void Put(double t, const T& x, const T& y, const T& vx, const T& vy) {
+    out->push_back({t, T(profile->Theta(t)), x, y, vx, vy});
+  }
+  // The closed form's samples at t[0..n) of a segment that started at t0 (double only).
+  void PutExact(const LinearFlow& flow, const double* t, int n, double t0) {
+    flow.SampleRun<4>(t, n, t0, [&](int j, const double* z) {
+      out->push_back({t[j], profile->Theta(t[j]), z[0], z[1], z[2], z[3]});
+    });
+  }
+};
+// SampleRevolutions(): the positions only, straight into a record's x and y, sized beforehand
+// (building SampleT records and copying them out was a fifth of a 10-rpm sweep's instructions,
+// callgrind). n counts the samples put, also any past the capacity (then not stored).
+template <typename T>
+struct PositionList {
+  T* x;
+  T* y;
+  std::size_t capacity;
+  std::size_t n = 0;
+  void Put(double, const T& xs, const T& ys, const T&, const T&) {
+    if (n < capacity) {
+      x[n] = xs;
+      y[n] = ys;
+    }
+    ++n;
+  }
+  void PutExact(const LinearFlow& flow, const double* t, int count, double t0) {
+    if (n + count <= capacity) {
+      T* xo = x + n;
+      T* yo = y + n;
+      flow.SampleRun<2>(t, count, t0, [&](int j, const double* z) {
+        xo[j] = z[0];
+        yo[j] = z[1];
+      });
+    }
+    n += count;
+  }
+};
+
 }  // namespace detail
 
 template <typename T>
@@ -91,11 +135,14 @@ Mode ConsistentMode(const ModelT<T>& model, const SpeedProfile& profile, double 
   return mode;
 }
 
-template <typename T>
-SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
-                         const IntegratorOptions& opt, PhaseT<T>* phase, double t_end,
-                         const std::vector<double>& sample_times, std::vector<SampleT<T>>* samples,
-                         SimulationStats* stats_out) {
+namespace detail {
+
+// Advance() with the samples going to a sink (SampleList, PositionList; none if null).
+template <typename T, typename Sink>
+SimulationStatus AdvanceTo(const ModelT<T>& model, const SpeedProfile& profile,
+                           const IntegratorOptions& opt, PhaseT<T>* phase, double t_end,
+                           const std::vector<double>& sample_times, Sink* samples,
+                           SimulationStats* stats_out) {
   const Model pv = CastModel<double>(model, [](const T& v) { return ValueOf(v); });
   SimulationStatus status;
   SimulationStats stats;
@@ -145,40 +192,44 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
   };
   auto emit = [&](double ts, const T& ta, const StateT<T>& sa, const StateT<T>& fa, const T& tb,
                   const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact) {
-    SampleT<T> out;
-    out.t = ts;
     if (exact) {  // the closed form is exact between the step's ends
       if constexpr (std::is_same_v<T, double>) {
         const State z = exact->Sample(ts - ta);
-        out.x = z.x;
-        out.y = z.y;
-        out.vx = z.vx;
-        out.vy = z.vy;
+        samples->Put(ts, z.x, z.y, z.vx, z.vy);
       } else {
         const StateT<T> z = exact->AtT(model, sa, profile.Theta(ValueOf(ta)), ts - ValueOf(ta));
-        out.x = z.x;
-        out.y = z.y;
-        out.vx = z.vx;
-        out.vy = z.vy;
+        samples->Put(ts, z.x, z.y, z.vx, z.vy);
       }
-      out.theta = T(profile.Theta(ts));
-      samples->push_back(out);
       return;
     }
     // Step times carry no derivatives (they are reset to plain values after each event), so the
     // interpolation weights are plain numbers.
     const double hspan = ValueOf(tb) - ValueOf(ta);
     const double u = hspan > 0 ? (ts - ValueOf(ta)) / hspan : 0.0;
-    QuinticHermite(sa.x, sa.vx, fa.vx, sb.x, sb.vx, fb.vx, hspan, u, &out.x, &out.vx);
-    QuinticHermite(sa.y, sa.vy, fa.vy, sb.y, sb.vy, fb.vy, hspan, u, &out.y, &out.vy);
-    out.theta = T(profile.Theta(ts));
-    samples->push_back(out);
+    T x, vx, y, vy;
+    QuinticHermite(sa.x, sa.vx, fa.vx, sb.x, sb.vx, fb.vx, hspan, u, &x, &vx);
+    QuinticHermite(sa.y, sa.vy, fa.vy, sb.y, sb.vy, fb.vy, hspan, u, &y, &vy);
+    samples->Put(ts, x, y, vx, vy);
+  };
+
+  // The samples up to t_lim on the closed form from ta, in one run (double path).
+  auto emit_exact_until = [&](double t_lim, double ta, const LinearFlow& exact) {
+    if constexpr (std::is_same_v<T, double>) {
+      auto last = sample_it;
+      while (last != sample_times.end() && *last <= t_lim) ++last;
+      if (last == sample_it) return;
+      samples->PutExact(exact, &*sample_it, static_cast<int>(last - sample_it), ta);
+      sample_it = last;
+    }
   };
 
   StateT<T> f = Derivative(model, mode, Kinematics(profile, t), s);
   ++stats.rhs;
   double h = phase->h;
   double cf_cap = HUGE_VAL;  // closed-form step cap after a grazing rejection
+  // A proof (ProvenBelow) that ended short: its next chunk failed. The step that continues from
+  // there starts on that chunk, so asking again would fail again (a third of the calls).
+  bool proof_ended_short = false;
   long zero_time_events = 0;
   // Closed-form flows, one per mode seen (the mode fixes A; the speed only the forcing).
   struct CachedFlow {
@@ -297,13 +348,16 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     // where that ends, without the event tests. Only where every active event function is
     // affine in the state, and not while a grazing rejection caps the step.
     bool proven = false;
+    const bool retry_is_futile = proof_ended_short;
+    proof_ended_short = false;
     if (flow) {
-      if (cont_ok && flow == cont) {
+      const bool continues = cont_ok && flow == cont;
+      if (continues) {
         flow->Continue(continued_tau);  // s is its last At() exactly (double only)
       } else {
         flow->Start(sv, profile.Theta(tv));
       }
-      if (!lands && cf_cap == HUGE_VAL) {
+      if (!lands && cf_cap == HUGE_VAL && !(retry_is_futile && continues)) {
         double safe = t_stop - tv;
         for (EventKind kind : kAllEvents) {
           if (!EventActive(kind, pv, mode)) continue;
@@ -324,6 +378,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
             lands = true;
           } else {
             h = safe;
+            proof_ended_short = true;
           }
         }
       }
@@ -495,6 +550,9 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
         const T lag = te - T(tev);
         const StateT<T> sf{se.x - fe.x * lag, se.y - fe.y * lag, se.vx - fe.vx * lag,
                            se.vy - fe.vy * lag};
+        if (std::is_same_v<T, double> && flow) {
+          emit_exact_until(tev, ValueOf(t), *flow);
+        }
         for (; sample_it != sample_times.end() && *sample_it <= tev; ++sample_it) {
           emit(*sample_it, t, s, f, T(tev), sf, fe, flow);
         }
@@ -526,6 +584,7 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
     T t1 = t + h;
     if (lands) SetValue(&t1, t_stop);  // land exactly on the knot or the end
     const double t1v = ValueOf(t1);
+    if (std::is_same_v<T, double> && flow && samples) emit_exact_until(t1v, ValueOf(t), *flow);
     for (; sample_it != sample_times.end() && *sample_it <= t1v; ++sample_it) {
       if (samples) emit(*sample_it, t, s, f, t1, r.s1, r.f1, flow);
     }
@@ -555,6 +614,18 @@ SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
   phase->h = h;
   merge();
   return status;
+}
+
+}  // namespace detail
+
+template <typename T>
+SimulationStatus Advance(const ModelT<T>& model, const SpeedProfile& profile,
+                         const IntegratorOptions& opt, PhaseT<T>* phase, double t_end,
+                         const std::vector<double>& sample_times, std::vector<SampleT<T>>* samples,
+                         SimulationStats* stats) {
+  detail::SampleList<T> list{samples, &profile};
+  return detail::AdvanceTo(model, profile, opt, phase, t_end, sample_times,
+                           samples ? &list : nullptr, stats);
 }
 
 }  // namespace rubid

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "rubid/model/scalar.h"
+
 namespace rubid {
 
 class SpeedProfile {
@@ -26,7 +28,7 @@ class SpeedProfile {
   // Shaft angle theta (rad), speed omega (rad/s) and acceleration (rad/s^2) at time t.
   // Templated so that a time carrying event-time derivatives (ceres::Jet) works.
   template <typename T>
-  void Evaluate(const T& t, T* theta, T* omega, T* alpha) const {
+  RUBID_INLINE void Evaluate(const T& t, T* theta, T* omega, T* alpha) const {
     const int i = t_.size() == 1 ? 0 : Segment(Value(t));  // constant speed: no search
     const T dt = t - T(t_[i]);
     const double a = slope_[i];
@@ -48,7 +50,10 @@ class SpeedProfile {
     return th;
   }
   // First time >= times()[0] at which theta reaches the given angle (rad). Speed must be > 0.
-  double TimeAtAngle(double theta) const;
+  double TimeAtAngle(double theta) const {
+    if (t_.size() == 1) return t_[0] + (theta - theta_[0]) / w_[0];  // constant speed: a hold's samples
+    return TimeAtAngleOnSegments(theta);
+  }
   // Knot times (s): the integrator ends a step on each, since alpha jumps there.
   const std::vector<double>& knots() const { return t_; }
   double start_time() const { return t_.front(); }
@@ -60,6 +65,7 @@ class SpeedProfile {
     if constexpr (std::is_arithmetic_v<T>) return static_cast<double>(t); else return t.a;
   }
   int Segment(double t) const;  // last knot index with t_[i] <= t (0 before the start)
+  double TimeAtAngleOnSegments(double theta) const;
   void Build(std::vector<double> t, std::vector<double> w);
   // omega at the start of segment i, its slope, and theta at knot i; a piecewise-constant
   // profile has slope 0 everywhere and a jump of omega at each knot.

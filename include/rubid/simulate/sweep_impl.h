@@ -12,33 +12,28 @@ SimulationStatus SampleRevolutions(const ModelT<T>& model, const SpeedProfile& p
                                    const IntegratorOptions& options, PhaseT<T>* phase, int first,
                                    int count, int spr, SynchronousRecordT<T>* record,
                                    SimulationStats* stats) {
-  // Scratch kept per thread: a fit samples every bin of every replay, and fresh buffers of this
-  // size (~0.5 MB of Jet samples a bin) came back from the kernel as page faults (9 % of a
-  // Jacobian replay, perf).
+  // Scratch kept per thread: a fit samples every bin of every replay, and fresh buffers came
+  // back from the kernel as page faults (9 % of a Jacobian replay, perf). The positions go
+  // straight into the record, whose buffers the caller may reuse too.
   thread_local std::vector<double> times;
-  thread_local std::vector<SampleT<T>> samples;
   times.clear();
-  samples.clear();
   times.reserve(static_cast<size_t>(count) * spr);
   for (int n = first; n < first + count; ++n) {
     for (int j = 0; j < spr; ++j) times.push_back(profile.TimeAtAngle(2 * kPi * (n + double(j) / spr)));
   }
-  samples.reserve(times.size());
+  record->samples_per_rev = spr;
+  record->x.resize(times.size());
+  record->y.resize(times.size());
+  detail::PositionList<T> positions{record->x.data(), record->y.data(), times.size()};
   const double t_end = profile.TimeAtAngle(2 * kPi * (first + count));
-  SimulationStatus st = Advance(model, profile, options, phase, t_end, times, &samples, stats);
+  SimulationStatus st =
+      detail::AdvanceTo(model, profile, options, phase, t_end, times, &positions, stats);
   if (!st.ok) return st;
-  if (samples.size() != times.size()) {
+  if (positions.n != times.size()) {
     st.ok = false;
-    st.message = "sampling: got " + std::to_string(samples.size()) + " of " +
+    st.message = "sampling: got " + std::to_string(positions.n) + " of " +
                  std::to_string(times.size()) + " samples (the phase started past them)";
     return st;
-  }
-  record->samples_per_rev = spr;
-  record->x.resize(samples.size());
-  record->y.resize(samples.size());
-  for (size_t i = 0; i < samples.size(); ++i) {
-    record->x[i] = samples[i].x;
-    record->y[i] = samples[i].y;
   }
   record->rpm.resize(count);
   for (int n = 0; n < count; ++n) {
@@ -76,6 +71,9 @@ SimulationStatus SteppedSweep(const ModelT<T>& model, const std::vector<double>&
   std::string why;
   if (!options.IsValid(&why)) return {false, why};
   int done = 0;
+  // One record for all holds: a fresh one per hold came back from the kernel as page faults
+  // (after a big sweep had shrunk the heap: 4,100 faults, a third of a 10-rpm sweep's time).
+  SynchronousRecordT<T> record;
   for (double rpm : speeds_rpm) {
     const SpeedProfile profile = SpeedProfile::Constant(rpm);
     phase->t = T(0.0);  // each hold starts at a keyphasor mark; the state carries over
@@ -84,12 +82,12 @@ SimulationStatus SteppedSweep(const ModelT<T>& model, const std::vector<double>&
     st = Advance(model, profile, options.integrator, phase, options.settle_revs * 60.0 / rpm,
                  none, no_samples, stats);
     if (!st.ok) return st;
-    SweepPointT<T> point;
     st = SampleRevolutions(model, profile, options.integrator, phase, options.settle_revs,
-                           options.measure_revs, options.samples_per_rev, &point.record, stats);
+                           options.measure_revs, options.samples_per_rev, &record, stats);
     if (!st.ok) return st;
-    point.features = ExtractFeatures(point.record, options.features);
-    if (!options.keep_records) point.record = SynchronousRecordT<T>{};
+    SweepPointT<T> point;
+    point.features = ExtractFeatures(record, options.features);
+    if (options.keep_records) point.record = record;
     points->push_back(std::move(point));
     if (options.progress) options.progress(++done, static_cast<int>(speeds_rpm.size()));
   }
@@ -109,6 +107,7 @@ SimulationStatus RunBins(const ModelT<T>& model, const SpeedProfile& profile,
                                options.integrator, &phase, stats);
   if (!st.ok) return st;
   int done = 0;
+  SynchronousRecordT<T> record;  // reused, as in SteppedSweep
   for (size_t b = 0; b < bins.first.size(); ++b) {
     if (bins.first[b] > done) {  // revolutions between bins: run through, unsampled
       const std::vector<double> none;
@@ -117,13 +116,13 @@ SimulationStatus RunBins(const ModelT<T>& model, const SpeedProfile& profile,
                    profile.TimeAtAngle(2 * kPi * bins.first[b]), none, no_samples, stats);
       if (!st.ok) return st;
     }
-    SweepPointT<T> point;
     st = SampleRevolutions(model, profile, options.integrator, &phase, bins.first[b],
-                           bins.count[b], options.samples_per_rev, &point.record, stats);
+                           bins.count[b], options.samples_per_rev, &record, stats);
     if (!st.ok) return st;
     done = bins.first[b] + bins.count[b];
-    point.features = ExtractFeatures(point.record, options.features);
-    if (!options.keep_records) point.record = SynchronousRecordT<T>{};
+    SweepPointT<T> point;
+    point.features = ExtractFeatures(record, options.features);
+    if (options.keep_records) point.record = record;
     points->push_back(std::move(point));
     if (options.progress) options.progress(static_cast<int>(b) + 1, static_cast<int>(bins.first.size()));
   }
