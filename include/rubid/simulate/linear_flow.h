@@ -159,6 +159,19 @@ void LinearFlow::SampleRun(const double* t, int n, double t0, Out&& out) const {
       w1r[r] = wre_[1][r];
       w1i[r] = wim_[1][r];
     }
+#if defined(__GNUC__)
+    typedef double V2 __attribute__((vector_size(16)));
+    V2 pzc[2], pzre[2], pzim[2], pw0r[2], pw0i[2], pw1r[2], pw1i[2];
+    for (int h = 0; h < 2; ++h) {
+      pzc[h] = V2{zc[2 * h], zc[2 * h + 1]};
+      pzre[h] = V2{zre[2 * h], zre[2 * h + 1]};
+      pzim[h] = V2{zim[2 * h], zim[2 * h + 1]};
+      pw0r[h] = V2{w0r[2 * h], w0r[2 * h + 1]};
+      pw0i[h] = V2{w0i[2 * h], w0i[2 * h + 1]};
+      pw1r[h] = V2{w1r[2 * h], w1r[2 * h + 1]};
+      pw1i[h] = V2{w1i[2 * h], w1i[2 * h + 1]};
+    }
+#endif
     for (; j < n && since < kSampleAnchor; ++j) {
       const double tau = t[j] - t0;
       const double delta = tau - last;
@@ -169,11 +182,23 @@ void LinearFlow::SampleRun(const double* t, int n, double t0, Out&& out) const {
       ++since;
       last = tau;
       double z[4] = {0, 0, 0, 0};
+#if defined(__GNUC__)
+      // Two rows a packed operation (x with y, vx with vy): each lane the scalar operations
+      // below, in their order, so the same numbers; half the instructions of the scalar code.
+      for (int h = 0; h < kRows / 2; ++h) {
+        V2 v = pzc[h] + (pzre[h] * rot.real() - pzim[h] * rot.imag());
+        v += e0.real() * pw0r[h] - e0.imag() * pw0i[h];
+        v += e1.real() * pw1r[h] - e1.imag() * pw1i[h];
+        z[2 * h] = v[0];
+        z[2 * h + 1] = v[1];
+      }
+#else
       for (int r = 0; r < kRows; ++r) {
         z[r] = zc[r] + (zre[r] * rot.real() - zim[r] * rot.imag());
         z[r] += e0.real() * w0r[r] - e0.imag() * w0i[r];
         z[r] += e1.real() * w1r[r] - e1.imag() * w1i[r];
       }
+#endif
       out(j, z);
     }
     last_e_[0] = e0;
