@@ -5,15 +5,14 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
+#include "parallel_for.h"
 #include "rubid/fit/cost.h"
 #include "rubid/util/units.h"
 
@@ -63,20 +62,6 @@ ceres::LossFunction* NewLoss(const FitConfig& c) {
     case LossKind::kCauchy: return new ceres::CauchyLoss(c.loss_scale);
     default: return nullptr;
   }
-}
-
-// Runs fn(i) for i in [0, n) in up to `threads` threads, handing out one index at a time (the
-// items, sweeps or points, differ in cost). Each fn(i) must touch only its own outputs.
-template <typename Fn>
-void ParallelFor(int n, int threads, const Fn& fn) {
-  std::atomic<int> next{0};
-  auto work = [&]() {
-    for (int i; (i = next++) < n;) fn(i);
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < std::min(threads, n); ++w) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
 }
 
 // Ceres' cost 0.5 sum over residual blocks of rho(|r_block|^2) at x, from residuals alone (no
@@ -529,33 +514,26 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
                          ? std::min(config.solver.start_iterations, config.solver.max_iterations)
                          : config.solver.max_iterations;
   fit->starts.resize(n);
-  std::atomic<int> next{0};
-  std::mutex mutex;
+  std::mutex mutex;  // guards done, best and the progress line
   int done = 0;
   double best = -1.0;
-  auto work = [&]() {
-    for (int i; (i = next++) < n;) {
-      StartOutcome o = RunStart(lp, i, starts[i], ceres_threads, budget);
-      o.screen_rank = screen_rank[i];
-      std::lock_guard<std::mutex> lock(mutex);
-      ++done;
-      if (!o.failed && (best < 0 || o.cost < best)) best = o.cost;
-      if (progress) {
-        std::string line = "fit " + lname + ": start " + std::to_string(done) + "/" +
-                           std::to_string(n) + " done (" +
-                           (o.failed ? "failed" : "cost " + Fmt(o.cost, 6) + ", " +
-                                                      std::to_string(o.iterations) + " iterations" +
-                                                      (o.converged ? "" : ", not converged")) +
-                           "), best cost " + (best < 0 ? std::string("-") : Fmt(best, 6));
-        progress(line);
-      }
-      fit->starts[i] = std::move(o);
+  ParallelFor(n, workers, [&](int i) {
+    StartOutcome o = RunStart(lp, i, starts[i], ceres_threads, budget);
+    o.screen_rank = screen_rank[i];
+    std::lock_guard<std::mutex> lock(mutex);
+    ++done;
+    if (!o.failed && (best < 0 || o.cost < best)) best = o.cost;
+    if (progress) {
+      std::string line = "fit " + lname + ": start " + std::to_string(done) + "/" +
+                         std::to_string(n) + " done (" +
+                         (o.failed ? "failed" : "cost " + Fmt(o.cost, 6) + ", " +
+                                                    std::to_string(o.iterations) + " iterations" +
+                                                    (o.converged ? "" : ", not converged")) +
+                         "), best cost " + (best < 0 ? std::string("-") : Fmt(best, 6));
+      progress(line);
     }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+    fit->starts[i] = std::move(o);
+  });
 
   // The best start is the cheapest one whose result replays: Ceres can end a start where only
   // its first evaluation (with derivatives) succeeded and every plain replay failed (the two

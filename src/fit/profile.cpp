@@ -6,9 +6,9 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <thread>
 
 #include "rubid/fit/cost.h"
+#include "parallel_for.h"
 
 namespace rubid {
 namespace {
@@ -210,14 +210,9 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   }
   profile->ok = true;
   Side down, up;
-  if (o.threads >= 2) {
-    std::thread t([&] { Walk(pp, o, xc, centre.cost, -1, &down); });
-    Walk(pp, o, xc, centre.cost, +1, &up);
-    t.join();
-  } else {
-    Walk(pp, o, xc, centre.cost, -1, &down);
-    Walk(pp, o, xc, centre.cost, +1, &up);
-  }
+  ParallelFor(2, o.threads, [&](int i) {  // the two walks, down and up
+    Walk(pp, o, xc, centre.cost, i == 0 ? -1 : +1, i == 0 ? &down : &up);
+  });
 
   // All points in ascending order of the fitting coordinate; delta chi2 from the lowest cost.
   std::vector<std::pair<double, ProfilePoint>> all = down.points;
