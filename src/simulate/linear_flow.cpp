@@ -117,15 +117,6 @@ Eigen::Matrix4d LinearFlow::Phi(double tau) const {
   return (V_ * e.asDiagonal() * Vinv_).real();
 }
 
-namespace {
-
-// Complex product without the NaN recovery of operator* (the same rounding otherwise).
-inline std::complex<double> Mul(std::complex<double> a, std::complex<double> b) {
-  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
-}
-
-}  // namespace
-
 void LinearFlow::Start(const State& s0, double theta0) {
   theta0_ = theta0;
   have_sample_ = false;

@@ -64,6 +64,10 @@ class LinearFlow {
   StateT<T> AtT(const ModelT<T>& p, const StateT<T>& s0, double theta0, double tau) const;
 
  private:
+  // Complex product without the NaN recovery of operator* (the same rounding otherwise).
+  static std::complex<double> Mul(std::complex<double> a, std::complex<double> b) {
+    return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+  }
   void ExpLambda(double tau, Eigen::Vector4cd* e) const;  // e^{lambda_i tau}
   // e^{lambda_i tau} and e^{i omega tau} for one tau, and the state they give from c_, rot0_.
   struct Factors {
@@ -129,10 +133,6 @@ class LinearFlow {
 template <int kRows, typename Out>
 void LinearFlow::SampleRun(const double* t, int n, double t0, Out&& out) const {
   static_assert(kRows == 2 || kRows == 4, "x, y or the whole state");
-  auto mul = [](std::complex<double> a, std::complex<double> b) {  // Mul() in linear_flow.cpp
-    return std::complex<double>(a.real() * b.real() - a.imag() * b.imag(),
-                                a.real() * b.imag() + a.imag() * b.real());
-  };
   int j = 0;
   while (j < n) {
     {
@@ -176,9 +176,9 @@ void LinearFlow::SampleRun(const double* t, int n, double t0, Out&& out) const {
       const double tau = t[j] - t0;
       const double delta = tau - last;
       if (!(delta > 1e-9 && std::abs(delta - spacing) <= 1e-14)) break;
-      e0 = mul(e0, s0);
-      e1 = mul(e1, s1);
-      rot = mul(rot, sr);
+      e0 = Mul(e0, s0);
+      e1 = Mul(e1, s1);
+      rot = Mul(rot, sr);
       ++since;
       last = tau;
       double z[4] = {0, 0, 0, 0};

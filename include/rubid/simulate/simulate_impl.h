@@ -190,36 +190,36 @@ SimulationStatus AdvanceTo(const ModelT<T>& model, const SpeedProfile& profile,
   auto value_state = [](const StateT<T>& a) {
     return State{ValueOf(a.x), ValueOf(a.y), ValueOf(a.vx), ValueOf(a.vy)};
   };
-  auto emit = [&](double ts, const T& ta, const StateT<T>& sa, const StateT<T>& fa, const T& tb,
-                  const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact) {
+  // The samples up to t_lim of the step from (ta, sa, fa) to (tb, sb, fb).
+  auto emit_until = [&](double t_lim, const T& ta, const StateT<T>& sa, const StateT<T>& fa,
+                        const T& tb, const StateT<T>& sb, const StateT<T>& fb,
+                        const LinearFlow* exact) {
+    auto last = sample_it;
+    while (last != sample_times.end() && *last <= t_lim) ++last;
+    if (last == sample_it) return;
     if (exact) {  // the closed form is exact between the step's ends
       if constexpr (std::is_same_v<T, double>) {
-        const State z = exact->Sample(ts - ta);
-        samples->Put(ts, z.x, z.y, z.vx, z.vy);
+        samples->PutExact(*exact, &*sample_it, static_cast<int>(last - sample_it), ta);
       } else {
-        const StateT<T> z = exact->AtT(model, sa, profile.Theta(ValueOf(ta)), ts - ValueOf(ta));
-        samples->Put(ts, z.x, z.y, z.vx, z.vy);
+        for (; sample_it != last; ++sample_it) {
+          const double ts = *sample_it;
+          const StateT<T> z = exact->AtT(model, sa, profile.Theta(ValueOf(ta)), ts - ValueOf(ta));
+          samples->Put(ts, z.x, z.y, z.vx, z.vy);
+        }
       }
+      sample_it = last;
       return;
     }
     // Step times carry no derivatives (they are reset to plain values after each event), so the
     // interpolation weights are plain numbers.
     const double hspan = ValueOf(tb) - ValueOf(ta);
-    const double u = hspan > 0 ? (ts - ValueOf(ta)) / hspan : 0.0;
-    T x, vx, y, vy;
-    QuinticHermite(sa.x, sa.vx, fa.vx, sb.x, sb.vx, fb.vx, hspan, u, &x, &vx);
-    QuinticHermite(sa.y, sa.vy, fa.vy, sb.y, sb.vy, fb.vy, hspan, u, &y, &vy);
-    samples->Put(ts, x, y, vx, vy);
-  };
-
-  // The samples up to t_lim on the closed form from ta, in one run (double path).
-  auto emit_exact_until = [&](double t_lim, double ta, const LinearFlow& exact) {
-    if constexpr (std::is_same_v<T, double>) {
-      auto last = sample_it;
-      while (last != sample_times.end() && *last <= t_lim) ++last;
-      if (last == sample_it) return;
-      samples->PutExact(exact, &*sample_it, static_cast<int>(last - sample_it), ta);
-      sample_it = last;
+    for (; sample_it != last; ++sample_it) {
+      const double ts = *sample_it;
+      const double u = hspan > 0 ? (ts - ValueOf(ta)) / hspan : 0.0;
+      T x, vx, y, vy;
+      QuinticHermite(sa.x, sa.vx, fa.vx, sb.x, sb.vx, fb.vx, hspan, u, &x, &vx);
+      QuinticHermite(sa.y, sa.vy, fa.vy, sb.y, sb.vy, fb.vy, hspan, u, &y, &vy);
+      samples->Put(ts, x, y, vx, vy);
     }
   };
 
@@ -550,12 +550,7 @@ SimulationStatus AdvanceTo(const ModelT<T>& model, const SpeedProfile& profile,
         const T lag = te - T(tev);
         const StateT<T> sf{se.x - fe.x * lag, se.y - fe.y * lag, se.vx - fe.vx * lag,
                            se.vy - fe.vy * lag};
-        if (std::is_same_v<T, double> && flow) {
-          emit_exact_until(tev, ValueOf(t), *flow);
-        }
-        for (; sample_it != sample_times.end() && *sample_it <= tev; ++sample_it) {
-          emit(*sample_it, t, s, f, T(tev), sf, fe, flow);
-        }
+        emit_until(tev, t, s, f, T(tev), sf, fe, flow);
       }
       t = te;
       s = se;
@@ -584,10 +579,7 @@ SimulationStatus AdvanceTo(const ModelT<T>& model, const SpeedProfile& profile,
     T t1 = t + h;
     if (lands) SetValue(&t1, t_stop);  // land exactly on the knot or the end
     const double t1v = ValueOf(t1);
-    if (std::is_same_v<T, double> && flow && samples) emit_exact_until(t1v, ValueOf(t), *flow);
-    for (; sample_it != sample_times.end() && *sample_it <= t1v; ++sample_it) {
-      if (samples) emit(*sample_it, t, s, f, t1, r.s1, r.f1, flow);
-    }
+    if (samples) emit_until(t1v, t, s, f, t1, r.s1, r.f1, flow);
     t = t1;
     s = r.s1;
     f = r.f1;
