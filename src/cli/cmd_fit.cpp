@@ -23,8 +23,8 @@ constexpr const char* kDefaultConfig = "fits/rk4.toml";
 
 struct FitArgs {
   std::string config;
-  std::vector<std::string> data, sets;
-  std::string laws, free, out = "out/fit";
+  std::vector<std::string> data, sets, speed_ranges, excludes;
+  std::string laws, free, out = "out/fit", non_stationary;
   int starts = 0, threads = 0;
   bool quiet = false;
   bool no_report = false;
@@ -120,6 +120,9 @@ int RunFitCommand(const FitArgs& a) {
   o.free = a.free;
   o.sets = a.sets;
   o.starts = a.starts;
+  o.speed_ranges = a.speed_ranges;
+  o.excludes = a.excludes;
+  o.non_stationary = a.non_stationary;
   if (!ApplyOverrides(o, &config, &why)) return fail(why);
   if (a.threads > 0) config.threads = a.threads;
   if (!config.IsValid(&why)) return fail(why);
@@ -183,6 +186,15 @@ void RegisterFit(CLI::App& app) {
                                     "NAME.lower=VALUE, NAME.upper=VALUE; units allowed (36um, 2000k)");
   cmd->add_option("--starts", a->starts, "number of starts (the given one, then Sobol points)");
   cmd->add_option("--threads", a->threads, "starts run in parallel");
+  cmd->add_option("--speed-range", a->speed_ranges,
+                  "[SWEEP=]LO:HI: fit only the bins in this speed range, rpm (all sweeps, or "
+                  "the named one; replaces the config's)");
+  cmd->add_option("--exclude", a->excludes,
+                  "[SWEEP=]RPM or [SWEEP=]LO:HI: leave out the bins at this speed (within half a "
+                  "bin) or in this range, rpm; repeatable");
+  cmd->add_option("--non-stationary", a->non_stationary,
+                  "keep | downweight | exclude: what to do with bins flagged as not stationary "
+                  "(start transient, amplitude trend, dwell or reversal, probe spike)");
   cmd->add_option("-o,--out", a->out, "output folder")->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "no progress on stderr");
   cmd->add_flag("--no-report", a->no_report,

@@ -193,6 +193,7 @@ bool FitConfig::IsValid(std::string* why) const {
     if (!(f.floor >= 0 && std::isfinite(f.floor))) return bad("features." + f.name + ": floor must be >= 0");
   }
   if (!(loss_scale > 0 && std::isfinite(loss_scale))) return bad("loss_scale must be > 0");
+  if (std::string w; !bins.IsValid(&w)) return bad(w);
   if (starts < 1) return bad("starts must be >= 1");
   if (threads < 1) return bad("threads must be >= 1");
   if (screen_points < 0) return bad("screen_points must be >= 0 (0: off)");
@@ -249,6 +250,47 @@ std::vector<std::string> SplitList(const std::string& s) {
 
 }  // namespace
 
+namespace {
+
+// "[SWEEP=]SPEC": the sweep's own choice, or every sweep's.
+SweepBinChoice* ChoiceFor(const std::string& arg, BinSelectionSettings* b, std::string* spec) {
+  const auto eq = arg.rfind('=');
+  *spec = eq == std::string::npos ? arg : arg.substr(eq + 1);
+  return eq == std::string::npos ? &b->all : &b->per_sweep[arg.substr(0, eq)];
+}
+
+bool ApplyBinOverrides(const FitOverrides& o, BinSelectionSettings* b, std::string* error) {
+  std::string spec, why;
+  for (const std::string& arg : o.speed_ranges) {
+    SweepBinChoice* c = ChoiceFor(arg, b, &spec);
+    SpeedInterval r;
+    bool single;
+    if (!ParseSpeedInterval(spec, &r, &single, &why) || single) {
+      *error = "--speed-range '" + arg + "': " + (single ? "expected LO:HI (rpm)" : why);
+      return false;
+    }
+    c->range = r;
+  }
+  for (const std::string& arg : o.excludes) {
+    SweepBinChoice* c = ChoiceFor(arg, b, &spec);
+    SpeedInterval r;
+    bool single;
+    if (!ParseSpeedInterval(spec, &r, &single, &why)) {
+      *error = "--exclude '" + arg + "': " + why;
+      return false;
+    }
+    c->exclude.push_back(r);
+    c->exclude_single.push_back(single);
+  }
+  if (!o.non_stationary.empty() && !ParseNonStationary(o.non_stationary, &b->non_stationary)) {
+    *error = "--non-stationary '" + o.non_stationary + "': expected keep, downweight or exclude";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
   if (!o.data.empty()) c->data = o.data;
   if (!o.laws.empty()) {
@@ -279,6 +321,7 @@ bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
     for (auto& [name, p] : c->parameters) p.value_given = false;
   }
   if (o.starts > 0) c->starts = o.starts;
+  if (!ApplyBinOverrides(o, &c->bins, error)) return false;
   // k first, so that Kc=2000k refers to a k set on the same command line.
   std::vector<std::string> sets;
   for (const std::string& s : o.sets) {

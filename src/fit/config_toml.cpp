@@ -45,6 +45,7 @@ class Reader {
       else if (key == "features") Features(v);
       else if (key == "simulation") Simulation(v);
       else if (key == "binning") Binning(v);
+      else if (key == "bins") Bins(v);
       else if (key == "solver") Solver(v);
       else if (key == "uncertainty") Uncertainty(v);
       else Fail(v, key, "unknown setting (see docs/fit-config.md)");
@@ -227,6 +228,67 @@ class Reader {
       if (field == "speed_smoothing_revs") c_->speed_smoothing_revs = Int(x, key);
       else if (field == "min_revs_per_bin") c_->min_revs_per_bin = Int(x, key);
       else Fail(x, key, "unknown setting");
+    }
+  }
+  SpeedInterval Interval(const toml::value& v, const std::string& key, bool* single) {
+    SpeedInterval out;
+    std::string why;
+    if (v.is_array() && v.as_array().size() == 2) {  // [lo, hi]: numbers (rpm) or "1200rpm"
+      *single = false;
+      double w[2];
+      for (int i = 0; i < 2; ++i) {  // a bare number is rpm
+        const toml::value& e = v.as_array()[i];
+        w[i] = e.is_string() ? RadPerSecToRpm(Quantity(e, key, "speed")) : Number(e, key);
+      }
+      if (!(w[0] <= w[1])) Fail(v, key, "the lower speed exceeds the upper");
+      return {w[0], w[1]};
+    }
+    if (v.is_integer() || v.is_floating()) {
+      *single = true;
+      const double rpm = Number(v, key);
+      return {rpm, rpm};
+    }
+    if (!ParseSpeedInterval(String(v, key), &out, single, &why)) Fail(v, key, why);
+    return out;
+  }
+  void BinChoice(const toml::value& v, const std::string& field, const std::string& key,
+                 SweepBinChoice* c) {
+    bool single = false;
+    if (field == "speed_range") {
+      c->range = Interval(v, key, &single);
+      if (single) Fail(v, key, "expected a range LO:HI (rpm), e.g. \"1200:2000\" or [1200, 2000]");
+    } else if (field == "exclude") {
+      if (!v.is_array()) Fail(v, key, "expected an array of speeds or ranges (rpm)");
+      for (const toml::value& e : v.as_array()) {
+        c->exclude.push_back(Interval(e, key, &single));
+        c->exclude_single.push_back(single);
+      }
+    } else {
+      Fail(v, key, "unknown setting");
+    }
+  }
+  void Bins(const toml::value& v) {
+    BinSelectionSettings& b = c_->bins;
+    for (const auto& [field, x] : Table(v, "bins")) {
+      const std::string key = "bins." + field;
+      if (field == "speed_range" || field == "exclude") BinChoice(x, field, key, &b.all);
+      else if (field == "non_stationary") {
+        if (!ParseNonStationary(String(x, key), &b.non_stationary))
+          Fail(x, key, "expected \"keep\", \"downweight\" or \"exclude\"");
+      } else if (field == "downweight_sigma") b.downweight_sigma = Number(x, key);
+      else if (field == "transient_decay_times") b.transient_decay_times = Number(x, key);
+      else if (field == "trend_sigmas") b.trend_sigmas = Number(x, key);
+      else if (field == "trend_fraction") b.trend_fraction = Number(x, key);
+      else if (field == "spike_sigmas") b.spike_sigmas = Number(x, key);
+      else if (field == "dwell_rate_fraction") b.dwell_rate_fraction = Number(x, key);
+      else if (field == "dwell_revs") b.dwell_revs = Int(x, key);
+      else if (field == "sweeps") {
+        for (const auto& [name, sv] : Table(x, key)) {
+          for (const auto& [f2, y] : Table(sv, key + "." + name)) {
+            BinChoice(y, f2, key + "." + name + "." + f2, &b.per_sweep[name]);
+          }
+        }
+      } else Fail(x, key, "unknown setting");
     }
   }
   void Solver(const toml::value& v) {

@@ -101,7 +101,11 @@ class SweepCost final : public ceres::CostFunction {
       ++counters_->residual_evaluations;
       counters_->residual_ns += Ns(t0);
     }
-    if (!ok) {
+    if (ok) {
+      ApplyBinLoss(target_->loss, target_->loss_scale, residuals,
+                   jacobians ? jacobians[0] : nullptr, num_residuals(),
+                   target_->features.size(), parameter_block_sizes()[0]);
+    } else {
       counters_->Fail(why);
       if (log_) {
         log_->last_failure = why;
@@ -138,7 +142,11 @@ struct ResidualFunctor {
     std::vector<double> r;
     std::string why;
     const bool ok = EvaluateSweep(*target, *free, parameters[0], forward, &r, nullptr, &why);
-    if (ok) std::copy(r.begin(), r.end(), residuals);
+    if (ok) {
+      std::copy(r.begin(), r.end(), residuals);
+      ApplyBinLoss(target->loss, target->loss_scale, residuals, nullptr, r.size(),
+                   target->features.size(), 0);
+    }
     ++counters->residual_evaluations;
     counters->residual_ns += Ns(t0);
     if (!ok) {

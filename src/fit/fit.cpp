@@ -56,19 +56,10 @@ struct LawProblem {
   EvaluationCounters counters;
 };
 
-ceres::LossFunction* NewLoss(const FitConfig& c) {
-  switch (c.loss) {
-    case LossKind::kHuber: return new ceres::HuberLoss(c.loss_scale);
-    case LossKind::kCauchy: return new ceres::CauchyLoss(c.loss_scale);
-    default: return nullptr;
-  }
-}
-
-// Ceres' cost 0.5 sum over residual blocks of rho(|r_block|^2) at x, from residuals alone (no
+// Ceres' cost 0.5 sum over bins of rho(|r_bin|^2) at x, from residuals alone (no
 // derivatives: a sixth of a Jacobian's price); +inf where a simulation fails, so that such a
 // point ranks last. Its simulations count among the residual evaluations.
 double ScreenCost(LawProblem& lp, const std::vector<double>& x) {
-  std::unique_ptr<ceres::LossFunction> loss(NewLoss(*lp.config));
   double cost = 0.0;
   for (const SweepTarget& t : lp.targets) {
     const Clock::time_point t0 = Clock::now();
@@ -82,11 +73,7 @@ double ScreenCost(LawProblem& lp, const std::vector<double>& x) {
       lp.counters.Fail(why);
       return std::numeric_limits<double>::infinity();
     }
-    double s2 = 0.0;
-    for (double v : r) s2 += v * v;
-    double rho[3] = {s2, 1.0, 0.0};
-    if (loss) loss->Evaluate(s2, rho);
-    cost += 0.5 * rho[0];
+    cost += BinLossCost(t.loss, t.loss_scale, r.data(), r.size(), t.features.size());
   }
   return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
 }
@@ -96,7 +83,7 @@ void BuildProblem(LawProblem& lp, std::vector<double>& x, StartLog* log, ceres::
   for (const SweepTarget& t : lp.targets) {
     problem->AddResidualBlock(NewSweepCost(&t, &lp.free, lp.config->forward,
                                            lp.config->derivatives, &lp.counters, log),
-                              NewLoss(*lp.config), x.data());
+                              nullptr, x.data());  // the loss acts per bin, inside
   }
   for (size_t i = 0; i < lp.free.size(); ++i) {
     if (lp.free[i].periodic) continue;
@@ -247,7 +234,7 @@ void Uncertainty(LawProblem& lp, const std::vector<double>& x, LawFit* fit) {
     for (const SweepTarget& t : lp.targets) {
       problem.AddResidualBlock(NewSweepCost(&t, &lp.free, c.forward, c.derivatives, &lp.counters,
                                             &log),
-                               NewLoss(c), xc.data());
+                               nullptr, xc.data());
     }
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::DENSE_SVD;

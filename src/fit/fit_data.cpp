@@ -79,6 +79,49 @@ std::vector<std::vector<int>> BinLikeReduction(const std::vector<double>& marks,
   return out;
 }
 
+namespace {
+
+// Least-squares straight line through v against revolution index: its change over the bin.
+double Trend(const std::vector<double>& v) {
+  const double n = static_cast<double>(v.size()), mid = 0.5 * (n - 1.0);
+  double sxy = 0.0, sxx = 0.0;
+  for (size_t r = 0; r < v.size(); ++r) {
+    sxy += (r - mid) * v[r];
+    sxx += (r - mid) * (r - mid);
+  }
+  return sxx > 0 ? sxy / sxx * (n - 1.0) : 0.0;
+}
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Trend, and the revolution farthest from the trend line (x or y, whichever is farther) with
+// the robust spread of the others about it.
+void Stationarity(const std::vector<double>& ppx, const std::vector<double>& ppy, BinScatter* out) {
+  out->pp_trend_x = Trend(ppx);
+  out->pp_trend_y = Trend(ppy);
+  for (const std::vector<double>* v : {&ppx, &ppy}) {
+    const double n = static_cast<double>(v->size()), slope = Trend(*v) / std::max(1.0, n - 1.0);
+    std::vector<double> res(v->size());
+    for (size_t r = 0; r < v->size(); ++r) res[r] = (*v)[r] - slope * (r - 0.5 * (n - 1.0));
+    const double med = Median(res);
+    std::vector<double> dev(v->size());
+    for (size_t r = 0; r < v->size(); ++r) dev[r] = std::fabs(res[r] - med);
+    const double spread = 1.4826 * Median(dev);
+    for (size_t r = 0; r < v->size(); ++r) {
+      if (dev[r] > out->pp_outlier) {
+        out->pp_outlier = dev[r];
+        out->pp_spread = spread;
+        out->outlier_rev = static_cast<int>(r);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 BinScatter RevolutionScatter(const SynchronousRecord& bin) {
   BinScatter out;
   const int S = bin.samples_per_rev, n = bin.revs();
@@ -107,6 +150,7 @@ BinScatter RevolutionScatter(const SynchronousRecord& bin) {
     for (int r = 1; r + 1 < n; ++r) s2 += std::norm(value(r + 1) - 2.0 * value(r) + value(r - 1));
     return std::sqrt(s2 / (n - 2) / 6.0);
   };
+  Stationarity(ppx, ppy, &out);
   out.pp_x = scatter([&](int r) { return std::complex<double>(ppx[r]); });
   out.pp_y = scatter([&](int r) { return std::complex<double>(ppy[r]); });
   out.v1x_x = scatter([&](int r) { return vx[r]; });

@@ -198,6 +198,7 @@ bool LoadFitData(const FitConfig& config, std::vector<FitSweep>* fitted,
       if (!wanted) continue;
       FitSweep f;
       if (!FitSweepFromStore(s, path, config, &f, error)) return false;
+      if (!SelectBins(config.bins, &f, error)) return false;
       all.push_back(std::move(f));
     }
   }
@@ -210,6 +211,13 @@ bool LoadFitData(const FitConfig& config, std::vector<FitSweep>* fitted,
                  ") is in none of the data files (sweeps there: " + known + ")";
         return false;
       }
+    }
+  }
+  for (const auto& [n, choice] : config.bins.per_sweep) {
+    if (!names.count(n)) {
+      *error = "bins.sweeps." + n + " (or --speed-range/--exclude " + n +
+               "=...): no sweep of that name in the data files";
+      return false;
     }
   }
   for (FitSweep& f : all) {

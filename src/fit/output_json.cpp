@@ -84,6 +84,9 @@ json SettingsObject(const FitConfig& c) {
   }
   s["features"] = features;
   s["loss"] = std::string(LossName(c.loss));
+  s["loss_per"] = "bin";
+  s["non_stationary"] = std::string(NonStationaryName(c.bins.non_stationary));
+  s["downweight_sigma"] = c.bins.downweight_sigma;
   s["loss_scale"] = c.loss_scale;
   s["starts"] = c.starts;
   s["threads"] = c.threads;
@@ -280,6 +283,27 @@ json ModelJson(const FitRun& run, const LawFit& f) {
   return m;
 }
 
+// Which bins the fit down-weighted (not stationary) and which it left out, with the reasons.
+json BinSelectionJson(const FitSweep& s) {
+  json flagged = json::array(), left = json::array();
+  for (size_t b = 0; b < s.bin_flags.size() && b < s.measured.size(); ++b) {
+    if (s.bin_flags[b].empty()) continue;
+    const double factor = b < s.bin_sigma_factor.size() ? s.bin_sigma_factor[b] : 1.0;
+    flagged.push_back({{"bin", b},
+                       {"speed_rpm", s.measured[b].speed_rpm},
+                       {"reason", s.bin_flags[b]},
+                       {"sigma_factor", factor},
+                       {"action", factor > 1.0 ? "downweighted" : "kept"}});
+  }
+  for (const FitSweep::LeftOutBin& l : s.left_out) {
+    left.push_back({{"speed_rpm", l.speed_rpm},
+                    {"first_rev", l.first_rev},
+                    {"revs", l.revs},
+                    {"reason", l.reason}});
+  }
+  return {{"flagged", flagged}, {"left_out", left}};
+}
+
 json SweepJson(const FitSweep& s, bool heldout) {
   json j;
   j["name"] = s.name;
@@ -305,6 +329,7 @@ json SweepJson(const FitSweep& s, bool heldout) {
     if (s.measured_orbits[i].revs() > 0) orbits.push_back(OrbitJson(s.name, s.orbit_bins[i], s.measured_orbits[i]));
   }
   j["orbits"] = orbits;
+  j["bin_selection"] = BinSelectionJson(s);
   return j;
 }
 

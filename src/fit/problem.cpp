@@ -147,6 +147,8 @@ bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sw
   *t = SweepTarget{};
   t->sweep = &sweep;
   t->base = BaseModel(config, law, sweep);
+  t->loss = config.loss;
+  t->loss_scale = config.loss_scale;
   // The fixed values must make a valid model; free ones are the solver's business.
   Model check = t->base, defaults;
   for (const std::string& name : config.free) {
@@ -234,6 +236,8 @@ bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sw
         }
       }
       sigma = std::max(sigma, f.floor);
+      // A flagged (non-stationary) bin: its model error counts too (bin_selection.h).
+      if (b < sweep.bin_sigma_factor.size()) sigma *= sweep.bin_sigma_factor[b];
       if (!(sigma > 0)) {
         *why = "features." + f.name + ": sigma is 0 for sweep '" + sweep.name +
                "' (give sigma or a floor > 0)";

@@ -13,15 +13,6 @@
 namespace rubid {
 namespace {
 
-// The fit's loss (fit.cpp builds the same one): the profile compares costs of the same problem.
-ceres::LossFunction* NewProfileLoss(const FitConfig& c) {
-  switch (c.loss) {
-    case LossKind::kHuber: return new ceres::HuberLoss(c.loss_scale);
-    case LossKind::kCauchy: return new ceres::CauchyLoss(c.loss_scale);
-    default: return nullptr;
-  }
-}
-
 struct ProfileProblem {
   const FitConfig* config = nullptr;
   std::vector<FreeParameter> free;
@@ -42,7 +33,7 @@ bool Refit(ProfileProblem& pp, int max_iterations, std::vector<double>* x, Profi
   for (const SweepTarget& t : pp.targets) {
     problem.AddResidualBlock(NewSweepCost(&t, &pp.free, pp.config->forward,
                                           pp.config->derivatives, &pp.counters, &log),
-                             NewProfileLoss(*pp.config), x->data());
+                             nullptr, x->data());  // the loss acts per bin, inside
   }
   if (p > 1) {
     problem.SetManifold(x->data(), new ceres::SubsetManifold(p, {pp.index}));

@@ -8,13 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "rubid/fit/bin_loss.h"
+#include "rubid/fit/bin_selection.h"
 #include "rubid/fit/fit_data.h"
 #include "rubid/fit/forward.h"
 #include "rubid/model/model.h"
 
 namespace rubid {
 
-enum class LossKind { kTrivial, kHuber, kCauchy };
 std::string_view LossName(LossKind loss);  // "trivial", "huber", "cauchy"
 enum class Derivatives { kAutomatic, kNumeric };
 std::string_view DerivativesName(Derivatives d);  // "automatic", "numeric"
@@ -96,6 +97,7 @@ struct FitConfig {
   SolverSettings solver;
   UncertaintySettings uncertainty;
   ForwardOptions forward;               // start state, settle revs, integrator
+  BinSelectionSettings bins;            // speed ranges, excluded speeds, non-stationary bins
   int speed_smoothing_revs = 5;         // binning of the reduction (see BinningOptions)
   int min_revs_per_bin = 3;
   int orbit_revs = 2;                   // fitted orbits kept per bin in fit.h5
@@ -126,6 +128,9 @@ struct FitOverrides {
   std::string free;                     // "e,beta,db,Kc,mu,nu"
   std::vector<std::string> sets;        // NAME=VALUE, NAME.lower=VALUE, NAME.upper=VALUE
   int starts = 0;                       // 0 = keep
+  std::vector<std::string> speed_ranges;  // [SWEEP=]LO:HI (rpm): replaces the config's range
+  std::vector<std::string> excludes;      // [SWEEP=]RPM or [SWEEP=]LO:HI: added to its list
+  std::string non_stationary;             // keep | downweight | exclude
 };
 bool ApplyOverrides(const FitOverrides& overrides, FitConfig* config, std::string* error);
 

@@ -18,6 +18,12 @@ struct BinScatter {
   double pp_x = 0.0, pp_y = 0.0;    // per-revolution pk-pk, m
   double v1x_x = 0.0, v1x_y = 0.0;  // per-revolution 1X vector (zero-pk), m
   int revs = 0;                     // revolutions it was computed from (>= 3 for a value)
+  // Whether the bin is stationary: the change of per-revolution pk-pk across the bin (a
+  // straight-line fit, last minus first revolution), m; and the revolution farthest from the
+  // bin's median pk-pk (a probe spike), its distance in m and its robust spread (1.4826 MAD).
+  double pp_trend_x = 0.0, pp_trend_y = 0.0;
+  double pp_outlier = 0.0, pp_spread = 0.0;
+  int outlier_rev = -1;             // index within the bin of that revolution
 };
 BinScatter RevolutionScatter(const SynchronousRecord& bin);
 
@@ -40,6 +46,19 @@ struct FitSweep {
   // the raw channels; empty when the store has none. Rubbing that never settles (chaos) makes
   // a bin's pk-pk a noisy statistic: sigma "auto" takes this into account.
   std::vector<BinScatter> scatter;
+  // Per bin (empty: none flagged): why the bin is not stationary ("" when it is: a start
+  // transient, an amplitude trend, a speed that dwells or reverses, a probe spike) and the
+  // factor its sigmas are multiplied by (1: none). Set by SelectBins (bin_selection.h).
+  std::vector<std::string> bin_flags;
+  std::vector<double> bin_sigma_factor;
+  // Bins taken out of the fit (speed_range, exclude, or non-stationary with "exclude"): the
+  // replay still runs through their revolutions; the report lists them.
+  struct LeftOutBin {
+    double speed_rpm = 0.0;
+    int first_rev = 0, revs = 0;
+    std::string reason;
+  };
+  std::vector<LeftOutBin> left_out;
   std::vector<int> orbit_bins;             // bins whose orbits the output shows
   std::vector<SynchronousRecord> measured_orbits;  // their measured revolutions (empty: no raw)
 

@@ -90,6 +90,9 @@ struct SweepTarget {
   // Per bin: the measured motion is irregular (its revolution scatter of pk-pk exceeds
   // irregular_scatter x the noise's): the bin's residuals count, its derivatives do not.
   std::vector<bool> irregular;
+  // The robust loss, applied per bin (bin_loss.h): a bin's features are one group.
+  LossKind loss = LossKind::kTrivial;
+  double loss_scale = 3.0;
   int irregular_bins() const;
   int num_residuals() const { return static_cast<int>(scale.size()); }
 };
