@@ -17,7 +17,7 @@ struct ImportArgs {
   std::string csv, out, clearance, direction, name, probe_angles = "0,90", slow_roll = "off";
   double bin_rpm = 10.0, slow_roll_rpm = 0.0;
   int samples_per_rev = 128;
-  bool append = false, no_raw = false;
+  bool append = false, no_raw = false, no_despike = false;
   std::vector<std::string> sets;
 };
 
@@ -41,6 +41,7 @@ int RunImport(const ImportArgs& a) {
   o.reduce.samples_per_rev = a.samples_per_rev;
   o.name = a.name;
   o.keep_raw = !a.no_raw;
+  o.despike.enabled = !a.no_despike;
   if (!o.IsValid(&why)) return fail(why);
   if (a.slow_roll_rpm != 0.0 && o.reduce.slow_roll == SlowRoll::kOff)
     return fail("--slow-roll-rpm " + Fixed(a.slow_roll_rpm, 0) +
@@ -100,6 +101,8 @@ void RegisterImport(CLI::App& app) {
   cmd->add_option("--set", args->sets, "rig parameter NAME=VALUE stored with the sweep: m, c, k");
   cmd->add_flag("--append", args->append, "add the sweep to an existing store");
   cmd->add_flag("--no-raw", args->no_raw, "do not store the raw channels");
+  cmd->add_flag("--no-despike", args->no_despike,
+                "do not remove probe spikes (Hampel filter, 9-sample running median, 6 sigma)");
   cmd->callback([args] { ExitCode() = RunImport(*args); });
 }
 

@@ -27,7 +27,11 @@ struct SynthArgs {
   double bin_rpm = 10.0, rtol = 1e-9;
   int samples_per_rev = 128, settle_revs = 200;
   std::uint64_t seed = 1;
-  bool append = false;
+  bool append = false, no_despike = false;
+  // DAQ-like records (defaults: the clean record).
+  std::string keyphasor = "notch", start = "settled", dwell = "0s", record_start = "0s";
+  std::string spike = "0um", runout = "0um", truth;
+  double ttl_high = 5.0, ttl_width_deg = 5.0, spike_rate = 0.0, drop_pulses = 0.0;
 };
 
 // The command as it could be typed again (for the file's record of how it was made).
@@ -42,6 +46,16 @@ std::string CommandLine(const SynthArgs& a) {
   s << " --sample-rate " << a.sample_rate << " --noise " << a.noise << " --keyphasor-noise "
     << a.kp_noise << " --seed " << a.seed << " --settle-revs " << a.settle_revs << " --rtol "
     << a.rtol << " --probe-angles " << a.probe_angles;
+  // The DAQ-like options only when used, so that a clean record's command reads as before.
+  if (a.keyphasor != "notch")
+    s << " --keyphasor " << a.keyphasor << " --ttl-high " << a.ttl_high << " --ttl-width " << a.ttl_width_deg;
+  if (a.start != "settled") s << " --start " << a.start;
+  if (a.dwell != "0s") s << " --dwell " << a.dwell;
+  if (a.record_start != "0s") s << " --record-start " << a.record_start;
+  if (a.spike_rate != 0.0) s << " --spike-rate " << a.spike_rate << " --spike " << a.spike;
+  if (a.drop_pulses != 0.0) s << " --drop-pulses " << a.drop_pulses;
+  if (a.runout != "0um") s << " --runout " << a.runout;
+  if (a.no_despike) s << " --no-despike";
   return s.str();
 }
 
@@ -53,6 +67,24 @@ struct RemoveOnExit {
     if (!path.empty()) std::filesystem::remove(path, ec);
   }
 };
+
+// The options that make the record look like a DAQ's (keyphasor, start, artefacts).
+bool ApplyDaqOptions(const SynthArgs& a, SynthOptions* o, std::string* why) {
+  auto fail = [&](const std::string& m) { *why = m; return false; };
+  std::string w;
+  if (!ParseSynthKeyphasor(a.keyphasor, &o->keyphasor))
+    return fail("--keyphasor '" + a.keyphasor + "': use notch or ttl");
+  if (!ParseSynthStart(a.start, &o->start)) return fail("--start '" + a.start + "': use settled, rest or rub");
+  if (!ParseQuantity(a.dwell, "time", &o->dwell_s, &w)) return fail("--dwell: " + w);
+  if (!ParseQuantity(a.record_start, "time", &o->record_start_s, &w)) return fail("--record-start: " + w);
+  if (!ParseQuantity(a.spike, "length", &o->spike_m, &w)) return fail("--spike: " + w);
+  if (!ParseQuantity(a.runout, "length", &o->runout_m, &w)) return fail("--runout: " + w);
+  o->ttl_high_V = a.ttl_high;
+  o->ttl_width_deg = a.ttl_width_deg;
+  o->spike_rate_per_s = a.spike_rate;
+  o->drop_pulses = a.drop_pulses;
+  return true;
+}
 
 int RunSynth(const SynthArgs& a) {
   auto fail = [](const std::string& msg) {
@@ -87,6 +119,7 @@ int RunSynth(const SynthArgs& a) {
   o.integrator.rtol = a.rtol;
   if (!ParseProbeAngles(a.probe_angles, &o.probe_angle_x_deg, &o.probe_angle_y_deg, &why))
     return fail("--probe-angles: " + why);
+  if (!ApplyDaqOptions(a, &o, &why)) return fail(why);
   if (!o.IsValid(&why)) return fail(why);
 
   ImportOptions io;
@@ -100,9 +133,11 @@ int RunSynth(const SynthArgs& a) {
   io.reduce.samples_per_rev = a.samples_per_rev;
   io.reduce.probe_angle_x_deg = o.probe_angle_x_deg;
   io.reduce.probe_angle_y_deg = o.probe_angle_y_deg;
+  io.despike.enabled = !a.no_despike;
   if (!io.IsValid(&why)) return fail(why);
   // Before the simulation: a record that fits in memory, outputs that can be written.
-  const double samples_wanted = o.sample_rate_hz * std::abs(a.to - a.from) / o.rate_rpm_per_s;
+  const double samples_wanted =
+      o.sample_rate_hz * (o.dwell_s + std::abs(a.to - a.from) / o.rate_rpm_per_s - o.record_start_s);
   if (samples_wanted > 5e7)
     return fail("--rate " + Fixed(a.rate, 6) + " rpm/s over " + Fixed(std::abs(a.to - a.from), 0) +
                 " rpm at " + Fixed(a.sample_rate, 0) + " Hz: " + Fixed(samples_wanted, 0) +
@@ -118,11 +153,25 @@ int RunSynth(const SynthArgs& a) {
       return fail(e.what());
     }
   }
+  if (!a.truth.empty()) {
+    namespace fs = std::filesystem;
+    const auto same = [&](const std::string& other) {
+      return !other.empty() &&
+             fs::absolute(a.truth).lexically_normal() == fs::absolute(other).lexically_normal();
+    };
+    if (same(a.out) || same(a.csv)) return fail("--truth names the same file as -o or --csv, " + a.truth);
+    try {
+      PrepareOutput(a.truth, "--truth");
+    } catch (const std::invalid_argument& e) {
+      return fail(e.what());
+    }
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   RawRecord record;
   SimulationStats stats;
-  if (!SynthesizeRecord(o, &record, &stats, &why)) return fail("simulation: " + why);
+  SynthTruth truth;
+  if (!SynthesizeRecord(o, &record, &stats, &why, &truth)) return fail("simulation: " + why);
   const auto t1 = std::chrono::steady_clock::now();
 
   // The CSV goes to a temporary (next to --csv, else next to the output) and is renamed to
@@ -152,10 +201,12 @@ int RunSynth(const SynthArgs& a) {
     std::filesystem::rename(csv, a.csv, ec);
     if (ec) return fail(a.csv + ": cannot write: " + ec.message());
   }
+  if (!a.truth.empty() && !WriteTruthCsv(truth, a.truth, &why)) return fail(why);
   const auto t2 = std::chrono::steady_clock::now();
 
   sweeps[0].raw_samples = samples;
-  std::cout << "simulated " << Fixed(std::abs(a.to - a.from) / o.rate_rpm_per_s, 1) << " s ("
+  std::cout << "simulated " << Fixed(o.dwell_s + std::abs(a.to - a.from) / o.rate_rpm_per_s, 1)
+            << " s, recorded " << Fixed((samples - 1) / o.sample_rate_hz, 1) << " s ("
             << samples << " samples, " << stats.steps << " steps, " << stats.events
             << " contact events) in " << Fixed(std::chrono::duration<double>(t1 - t0).count(), 2)
             << " s; CSV + import + store in "
@@ -164,6 +215,7 @@ int RunSynth(const SynthArgs& a) {
   std::cout << (a.append ? "appended to " : "wrote ") << a.out << " ("
             << Fixed(std::filesystem::file_size(a.out) / 1e6, 2) << " MB)";
   if (!a.csv.empty()) std::cout << " and " << a.csv;
+  if (!a.truth.empty()) std::cout << " and " << a.truth;
   std::cout << "\n";
   return 0;
 }
@@ -192,6 +244,30 @@ void RegisterSynth(CLI::App& app) {
   cmd->add_option("--rtol", a->rtol, "integrator relative tolerance")->capture_default_str();
   cmd->add_option("--probe-angles", a->probe_angles, "probe axes X_DEG,Y_DEG the record is seen along")
       ->capture_default_str();
+  cmd->add_option("--keyphasor", a->keyphasor,
+                  "keyphasor: notch (ramp edges, mark at half depth) or ttl (sampled square pulse, "
+                  "mark at the rising edge)")->capture_default_str();
+  cmd->add_option("--ttl-high", a->ttl_high, "TTL pulse level, V")->capture_default_str();
+  cmd->add_option("--ttl-width", a->ttl_width_deg, "TTL pulse width, shaft deg")->capture_default_str();
+  cmd->add_option("--start", a->start,
+                  "start state: settled (linear steady state, settled), rest (x = y = 0 at the first "
+                  "speed), rub (on the stop, settled)")->capture_default_str();
+  cmd->add_option("--dwell", a->dwell, "hold at the first speed before the ramp, e.g. 4s")
+      ->capture_default_str();
+  cmd->add_option("--record-start", a->record_start,
+                  "recording starts this long after the simulation (t = 0 of the record)")
+      ->capture_default_str();
+  cmd->add_option("--spike-rate", a->spike_rate, "probe spikes per second (Poisson)")->capture_default_str();
+  cmd->add_option("--spike", a->spike, "probe spike height, e.g. 30um (1-3 samples, random sign)")
+      ->capture_default_str();
+  cmd->add_option("--drop-pulses", a->drop_pulses,
+                  "fraction of revolutions without a keyphasor pulse, in [0, 0.3]")->capture_default_str();
+  cmd->add_option("--runout", a->runout, "shaft runout, pk-pk (1X, 2X, a little 3X, 4X), e.g. 5um")
+      ->capture_default_str();
+  cmd->add_option("--truth", a->truth,
+                  "write the exact mark times and states (CSV: mark, time_s, speed_rpm, x_um, y_um, "
+                  "vx_mm_per_s, vy_mm_per_s, pulse)");
+  cmd->add_flag("--no-despike", a->no_despike, "do not despike the probe channels at import");
   cmd->add_option("--bin-rpm", a->bin_rpm, "speed bin width of the import, rpm")->capture_default_str();
   cmd->add_option("--samples-per-rev", a->samples_per_rev, "order-tracked samples per revolution")
       ->capture_default_str();

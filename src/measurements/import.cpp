@@ -17,7 +17,7 @@ bool ImportOptions::IsValid(std::string* why) const {
     return false;
   }
   if (!name.empty() && !IsValidSweepName(name, why)) return false;
-  return csv.IsValid(why) && keyphasor.IsValid(why) && reduce.IsValid(why);
+  return csv.IsValid(why) && despike.IsValid(why) && keyphasor.IsValid(why) && reduce.IsValid(why);
 }
 
 bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep* sweep,
@@ -30,6 +30,16 @@ bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep*
   RawRecord raw;
   std::vector<std::string> notes;
   if (!ReadRawCsv(csv_path, options.csv, &raw, &notes, error)) return false;
+  // Spikes out before anything reads the probes; put back afterwards, so raw/ is as read.
+  DespikeResult spikes_x, spikes_y;
+  if (options.despike.enabled) {
+    DespikeChannel(options.despike, &raw.x_m, &spikes_x);
+    DespikeChannel(options.despike, &raw.y_m, &spikes_y);
+    for (const auto& [name, r] : {std::pair{"x", &spikes_x}, std::pair{"y", &spikes_y}}) {
+      std::string note = DespikeFinding(name, options.despike, *r, raw.time_s);
+      if (!note.empty()) notes.push_back(std::move(note));
+    }
+  }
 
   const bool kp = raw.reference == SpeedReference::kKeyphasor;
   Revolutions revs;
@@ -80,7 +90,11 @@ bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep*
   AddRevolutionSpans(reduced.first_rev, reduced.rev_count, &sweep->reduced);
   sweep->revolution_start_s = revs.start_s;
   sweep->revolution_used = std::move(used);
-  if (options.keep_raw) sweep->raw = std::move(raw);
+  if (options.keep_raw) {
+    RestoreChannel(spikes_x, &raw.x_m);
+    RestoreChannel(spikes_y, &raw.y_m);
+    sweep->raw = std::move(raw);
+  }
   return true;
 }
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "rubid/measurements/csv_reader.h"
+#include "rubid/measurements/despike.h"
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/reduce.h"
 #include "rubid/measurements/sweep.h"
@@ -20,6 +21,7 @@ struct ImportOptions {
   double rig_k_N_per_m = 35000.0;
   bool keep_raw = true;        // store the raw channels with the sweep
   CsvReadOptions csv;
+  DespikeOptions despike;      // probe spikes removed before the reduction (raw/ keeps them)
   KeyphasorOptions keyphasor;
   ReduceOptions reduce;        // also holds the probe angles
   bool IsValid(std::string* why) const;
