@@ -102,7 +102,7 @@ void RegisterImport(CLI::App& app) {
   cmd->add_flag("--append", args->append, "add the sweep to an existing store");
   cmd->add_flag("--no-raw", args->no_raw, "do not store the raw channels");
   cmd->add_flag("--no-despike", args->no_despike,
-                "do not remove probe spikes (Hampel filter, 9-sample running median, 6 sigma)");
+                "do not remove probe spikes (Hampel filter, local quadratic of 13 samples, 6 sigma)");
   cmd->callback([args] { ExitCode() = RunImport(*args); });
 }
 

@@ -7,73 +7,96 @@
 namespace rubid {
 namespace {
 
-// Median of v[lo, hi] (inclusive), through a small scratch buffer.
-double WindowMedian(const std::vector<float>& v, std::size_t lo, std::size_t hi,
-                    std::vector<double>* scratch) {
-  scratch->assign(v.begin() + lo, v.begin() + hi + 1);
-  const auto mid = scratch->begin() + scratch->size() / 2;
-  std::nth_element(scratch->begin(), mid, scratch->end());
-  return *mid;
+// The reference of sample i: the least-squares quadratic a + b q^2 (+ odd terms, which a
+// symmetric fit decouples) through v[i -+ q], q = g+1 .. g+F, at q = 0. Its weights solve the
+// 2x2 normal equations once.
+class Reference {
+ public:
+  Reference(int gap, int fit) : gap_(gap) {
+    double n = 2.0 * fit, s2 = 0, s4 = 0;
+    for (int k = 1; k <= fit; ++k) {
+      const double q2 = double(gap + k) * (gap + k);
+      s2 += 2 * q2, s4 += 2 * q2 * q2;
+    }
+    for (int k = 1; k <= fit; ++k) {
+      const double q2 = double(gap + k) * (gap + k);
+      w_.push_back((s4 - q2 * s2) / (n * s4 - s2 * s2));
+    }
+  }
+  std::size_t reach() const { return gap_ + w_.size(); }
+  double At(const std::vector<float>& v, std::size_t i) const {
+    double r = 0.0;
+    for (std::size_t k = 0; k < w_.size(); ++k) {
+      const std::size_t q = gap_ + 1 + k;
+      r += w_[k] * (double(v[i - q]) + v[i + q]);
+    }
+    return r;
+  }
+
+ private:
+  std::size_t gap_;
+  std::vector<double> w_;
+};
+
+// 1.4826 MAD of sample - reference, over at most ~1e6 evenly spaced samples.
+double ResidualSigma(const std::vector<float>& v, const Reference& ref) {
+  const std::size_t lo = ref.reach(), hi = v.size() - ref.reach();
+  const std::size_t stride = std::max<std::size_t>(1, (hi - lo) / 1000000);
+  std::vector<double> r;
+  r.reserve((hi - lo) / stride + 1);
+  for (std::size_t i = lo; i < hi; i += stride) r.push_back(std::fabs(v[i] - ref.At(v, i)));
+  const auto mid = r.begin() + r.size() / 2;
+  std::nth_element(r.begin(), mid, r.end());
+  return 1.4826 * *mid;
 }
 
-double RunningMedian(const std::vector<float>& v, std::size_t i, int h, std::vector<double>* w) {
-  const std::size_t lo = i >= static_cast<std::size_t>(h) ? i - h : 0;
-  const std::size_t hi = std::min(v.size() - 1, i + h);
-  return WindowMedian(v, lo, hi, w);
-}
-
-// Probe noise, robust: 1.4826 MAD of the third difference over sqrt(20) (its variance for white
-// noise), over at most ~1e6 evenly spaced samples. Not the residual from the running median:
-// where the signal is steep against the noise the window is monotone and that residual is 0.
-// The third difference of the motion is small (A (2 pi / N)^3: 0.05 um for 85 um at N = 73).
-double NoiseSigma(const std::vector<float>& v) {
-  const std::size_t n = v.size() - 3, stride = std::max<std::size_t>(1, n / 1000000);
+// Median second difference over [lo, hi] outside the run [a, b] widened by one: the local
+// curvature without the spike's own (or an impact's kink's) second differences.
+double Curvature(const std::vector<float>& v, std::size_t lo, std::size_t hi, std::size_t a,
+                 std::size_t b) {
   std::vector<double> d;
-  d.reserve(n / stride + 1);
-  for (std::size_t i = 0; i < n; i += stride)
-    d.push_back(std::fabs(double(v[i + 3]) - 3.0 * v[i + 2] + 3.0 * v[i + 1] - v[i]));
+  for (std::size_t j = std::max<std::size_t>(lo, 1); j <= std::min(hi, v.size() - 2); ++j)
+    if (j + 1 < a || j > b + 1) d.push_back(double(v[j - 1]) - 2.0 * v[j] + v[j + 1]);
+  if (d.empty()) return 0.0;
   const auto mid = d.begin() + d.size() / 2;
   std::nth_element(d.begin(), mid, d.end());
-  return 1.4826 * *mid / std::sqrt(20.0);
-}
-
-// Median second difference around i (over +-2h): the local curvature, robust to a spike's own
-// second differences (at most 5 of them).
-double Curvature(const std::vector<float>& v, std::size_t i, int h, std::vector<double>* w) {
-  const std::size_t lo = std::max<std::size_t>(1, i >= 2u * h ? i - 2 * h : 0);
-  const std::size_t hi = std::min(v.size() - 2, i + 2 * h);
-  w->clear();
-  for (std::size_t j = lo; j <= hi; ++j) w->push_back(double(v[j - 1]) - 2.0 * v[j] + v[j + 1]);
-  const auto mid = w->begin() + w->size() / 2;
-  std::nth_element(w->begin(), mid, w->end());
   return *mid;
 }
 
-// Least-squares line through v[lo, lo + n), evaluated at sample j.
-double LineAt(const std::vector<float>& v, std::size_t lo, int n, std::size_t j) {
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (int q = 0; q < n; ++q) {
-    const double y = v[lo + q];
-    sx += q, sy += y, sxx += double(q) * q, sxy += q * y;
-  }
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-  const double x = static_cast<double>(j) - static_cast<double>(lo);
-  return (sy - slope * sx) / n + slope * x;
+// Extrapolates to sample j the line through v[from], v[from + step], v[from + 2 step] after
+// removing the curvature c about `from` (step +1: the right side, -1: the left).
+double SideLine(const std::vector<float>& v, std::size_t from, int step, double c, std::size_t j) {
+  double u[3];
+  for (int q = 0; q < 3; ++q) u[q] = v[from + q * step] - 0.5 * c * q * q;
+  const double slope = (u[2] - u[0]) / 2.0, mean = (u[0] + u[1] + u[2]) / 3.0;
+  const double x = (double(j) - double(from)) * step;  // q of j (negative: beyond `from`)
+  return mean + slope * (x - 1.0) + 0.5 * c * x * x;
 }
 
-// A run [a, b] of departures r (same sign) is a spike if it departs, with that sign and by at
-// least half of r, from the lines fitted on each side there is room for.
+// Whether the departures r of the run [a, b] are a spike (see the header's two guards).
 bool IsSpike(const std::vector<float>& v, std::size_t a, std::size_t b, const std::vector<double>& r,
-             int fit) {
-  const bool left = a >= static_cast<std::size_t>(fit);
-  const bool right = b + fit < v.size();
-  if (!left && !right) return false;
+             const std::vector<double>& replacement, const Reference& ref, double sigma) {
   const double sign = r[0] > 0 ? 1.0 : -1.0;
-  for (std::size_t j = a; j <= b; ++j) {
-    const double rj = r[j - a];
+  double peak = 0.0;
+  for (double rj : r) {
     if (sign * rj <= 0) return false;
-    if (left && sign * (v[j] - LineAt(v, a - fit, fit, j)) < 0.5 * std::fabs(rj)) return false;
-    if (right && sign * (v[j] - LineAt(v, b + 1, fit, j)) < 0.5 * std::fabs(rj)) return false;
+    peak = std::max(peak, std::fabs(rj));
+  }
+  const std::size_t reach = ref.reach();
+  if (a < 2 * reach || b + 2 * reach >= v.size()) return false;
+  // The echo guard: with the run replaced, its neighbours must depart by less than half its
+  // peak. A spike's echo then vanishes; the echo of a spike next door (or an impact) does not.
+  const std::size_t lo = a - 2 * reach;
+  std::vector<float> w(v.begin() + lo, v.begin() + b + 2 * reach + 1);
+  for (std::size_t j = a; j <= b; ++j) w[j - lo] = static_cast<float>(replacement[j - a]);
+  for (std::size_t j = a - reach; j <= b + reach; ++j)
+    if ((j < a || j > b) && std::fabs(w[j - lo] - ref.At(w, j - lo)) >= 0.5 * peak) return false;
+  const double c = Curvature(v, a - 2 * reach, b + 2 * reach, a, b);
+  for (std::size_t j = a; j <= b; ++j) {  // the nearer-side guard
+    const std::size_t dl = j - a + 1, dr = b + 1 - j;
+    const double need = std::max(0.5 * std::fabs(r[j - a]), 3.0 * sigma);
+    if (dl <= dr && sign * (v[j] - SideLine(v, a - 1, -1, c, j)) < need) return false;
+    if (dr <= dl && sign * (v[j] - SideLine(v, b + 1, +1, c, j)) < need) return false;
   }
   return true;
 }
@@ -89,48 +112,53 @@ std::string Fmt(double v, int precision) {
 
 bool DespikeOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) { *why = m; return false; };
-  if (half_window < 2 || half_window > 64) return fail("despike half_window must be in [2, 64] samples");
   if (!(threshold_sigmas >= 3.0)) return fail("despike threshold must be at least 3 sigma");
-  if (max_spike_samples < 1 || max_spike_samples > half_window)
-    return fail("despike max_spike_samples must be in [1, half_window]");
-  if (fit_samples < 2) return fail("despike fit_samples must be at least 2");
+  if (max_spike_samples < 1 || max_spike_samples > 8) return fail("despike max_spike_samples must be in [1, 8]");
+  if (fit_samples < 2 || fit_samples > 16) return fail("despike fit_samples must be in [2, 16]");
   return true;
 }
 
 void DespikeChannel(const DespikeOptions& o, std::vector<float>* values, DespikeResult* out) {
   *out = DespikeResult();
   std::vector<float>& v = *values;
-  const int h = o.half_window;
-  if (v.size() < static_cast<std::size_t>(2 * (h + o.fit_samples) + 1)) return;
-  std::vector<double> w;
-  // A noise-free record has sigma 0: a floor of 1 nm (probes resolve ~0.1 um) stops rounding
+  const Reference ref(o.max_spike_samples - 1, o.fit_samples);
+  const std::size_t reach = ref.reach();
+  if (v.size() < 4 * (reach + 1)) return;
+  // A noise-free record has sigma ~0: a floor of 1 nm (probes resolve ~0.1 um) stops rounding
   // from counting as spikes.
-  out->sigma = std::max(NoiseSigma(v), 1e-9);
-  const double base = o.threshold_sigmas * out->sigma, bias = 0.25 * h * h;
-  std::vector<double> median, resid;  // of the current run of departures
+  out->sigma = std::max(ResidualSigma(v, ref), 1e-9);
+  const double threshold = o.threshold_sigmas * out->sigma;
+  std::vector<double> reference, resid;  // of the current run of departures
   std::vector<std::pair<std::size_t, double>> replace;
   std::size_t run_start = 0;
-  auto close_run = [&]() {  // the run is [run_start, run_start + len)
-    const std::size_t len = median.size();
-    if (len > 0 && len <= static_cast<std::size_t>(o.max_spike_samples) &&
-        IsSpike(v, run_start, run_start + len - 1, resid, o.fit_samples)) {
+  auto close_run = [&]() {
+    // A spike is flat-topped: edge samples departing by less than half the peak are not in it.
+    double peak = 0.0;
+    for (double r : resid) peak = std::max(peak, std::fabs(r));
+    while (std::fabs(resid.back()) < 0.5 * peak) resid.pop_back(), reference.pop_back();
+    std::size_t trim = 0;
+    while (std::fabs(resid[trim]) < 0.5 * peak) ++trim;
+    resid.erase(resid.begin(), resid.begin() + trim);
+    reference.erase(reference.begin(), reference.begin() + trim);
+    run_start += trim;
+    const std::size_t len = resid.size();
+    if (len <= static_cast<std::size_t>(o.max_spike_samples) &&
+        IsSpike(v, run_start, run_start + len - 1, resid, reference, ref, out->sigma)) {
       out->spike_first.push_back(run_start);
       out->spike_samples.push_back(static_cast<int>(len));
-      for (std::size_t j = 0; j < len; ++j) replace.emplace_back(run_start + j, median[j]);
+      for (std::size_t j = 0; j < len; ++j) replace.emplace_back(run_start + j, reference[j]);
     }
-    median.clear(), resid.clear();
+    reference.clear(), resid.clear();
   };
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    const double m = RunningMedian(v, i, h, &w), r = v[i] - m;
-    const bool departs = std::fabs(r) > base && std::fabs(r) > base + bias * std::fabs(Curvature(v, i, h, &w));
-    if (!departs) {
-      if (!median.empty()) close_run();
-      continue;
-    }
-    if (median.empty()) run_start = i;
-    median.push_back(m), resid.push_back(r);
+  for (std::size_t i = reach; i + reach < v.size(); ++i) {
+    const double m = ref.At(v, i), r = v[i] - m;
+    // A run is consecutive departures of one sign (a spike's opposite echo may adjoin it).
+    if (!resid.empty() && (std::fabs(r) <= threshold || (r > 0) != (resid[0] > 0))) close_run();
+    if (std::fabs(r) <= threshold) continue;
+    if (resid.empty()) run_start = i;
+    reference.push_back(m), resid.push_back(r);
   }
-  close_run();
+  if (!resid.empty()) close_run();
   for (const auto& [i, m] : replace) {
     out->index.push_back(i);
     out->original.push_back(v[i]);
@@ -145,11 +173,13 @@ void RestoreChannel(const DespikeResult& r, std::vector<float>* values) {
 std::string DespikeFinding(std::string_view channel, const DespikeOptions& o, const DespikeResult& r,
                            const std::vector<double>& time_s) {
   if (r.spikes() == 0) return "";
+  const int window = 2 * (o.max_spike_samples + o.fit_samples - 1) + 1;
   std::ostringstream s;
   s << "despiked " << channel << ": " << r.spikes() << " spike" << (r.spikes() == 1 ? "" : "s") << " ("
     << r.index.size() << " sample" << (r.index.size() == 1 ? "" : "s") << ") departing more than "
     << Fmt(o.threshold_sigmas, 3) << " sigma (" << Fmt(o.threshold_sigmas * r.sigma * 1e6, 3)
-    << " um) from the " << 2 * o.half_window + 1 << "-sample running median, replaced by it; at t =";
+    << " um) from the local quadratic of the " << window
+    << "-sample neighbourhood, replaced by it; at t =";
   const std::size_t shown = std::min<std::size_t>(r.spikes(), 8);
   for (std::size_t k = 0; k < shown; ++k)
     s << (k ? ", " : " ") << Fmt(time_s[r.spike_first[k]], 7);

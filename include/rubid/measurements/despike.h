@@ -1,12 +1,20 @@
 // Probe spikes (a glitch of the probe driver, a scratch on the target) removed before the order
-// tracking: a Hampel filter, i.e. a sample that departs from the running median of its
-// neighbours by more than k robust sigmas is replaced by that median.
+// tracking: a Hampel-type identifier. A sample that departs from a robust local reference by
+// more than k robust sigmas is replaced by the reference.
 //
-// Two guards keep it off the rotor's own motion. The departure allowed grows with the local
-// curvature (the median of a smooth peak lies below the peak by about 2 second differences), and
-// a flagged run of samples counts as a spike only if it departs from straight lines fitted on
-// both sides of it: the sharp turn of an impact on the stop (slope +s, then -s) is predicted by
-// either side's line and is left alone.
+// The reference is not the plain running median: where the probe moves by tens of um a sample
+// (x through the critical speed: up to 50 um at 4096 Hz), a window's median is just its middle
+// sample and a 30 um spike only reorders the window. It is the least-squares quadratic through
+// the neighbours on both sides beyond the spike's width (samples i +- (g+1 .. g+F), g =
+// max_spike_samples - 1), evaluated at i: exact for the signal's slope and curvature, blind to
+// a spike of up to max_spike_samples around i. Sigma is 1.4826 MAD of sample - reference.
+//
+// Two guards keep it off the rotor's own motion and off the spike's echo (a spike departs the
+// neighbours' references too, by up to 0.76 of itself, with the opposite sign). A run of
+// departures of one sign is a spike only if, once it is replaced, no neighbour departs by half
+// its peak: its own echo then vanishes, that of a spike next door (or an impact) does not. And the
+// run must depart from lines fitted on its nearer side (curvature removed): the sharp turn of an
+// impact on the stop (slope +s, then -s) is predicted by either side's line and is left alone.
 #pragma once
 
 #include <cstddef>
@@ -18,18 +26,18 @@ namespace rubid {
 
 struct DespikeOptions {
   bool enabled = true;            // at import: on unless --no-despike
-  int half_window = 4;            // h: running median over 2 h + 1 samples (short against a
-                                  // revolution: at 16 samples per revolution, half a revolution)
-  double threshold_sigmas = 6.0;  // k: departure from the median, in robust sigmas of the probe
-                                  // noise (from third differences); 6: ~1 false hit per 1e9
-  int max_spike_samples = 3;      // a longer run of departures is signal (or a step): left alone
-  int fit_samples = 4;            // samples each side of a run fitted with a line for the check
+  double threshold_sigmas = 6.0;  // k: departure from the reference, in robust sigmas (~1 false
+                                  // hit per 1e9 samples of white noise)
+  int max_spike_samples = 3;      // L: longest spike removed; a longer run of departures is
+                                  // signal (or a step) and is left alone
+  int fit_samples = 4;            // F: neighbours each side in the reference fit (the window is
+                                  // +-(L + F - 1) samples: 13 by default, short against a revolution)
   bool IsValid(std::string* why) const;
 };
 
 // What despiking did to one channel. index/original let the caller put the record back as read.
 struct DespikeResult {
-  double sigma = 0.0;                      // probe noise estimate, channel units (floor 1e-9)
+  double sigma = 0.0;                      // robust sigma of sample - reference, channel units
   std::vector<std::size_t> spike_first;    // first sample of each spike replaced
   std::vector<int> spike_samples;          // its length, samples
   std::vector<std::size_t> index;          // every replaced sample
@@ -37,7 +45,8 @@ struct DespikeResult {
   std::size_t spikes() const { return spike_first.size(); }
 };
 
-// Despikes a channel in place. Channels shorter than 2 (h + fit_samples) + 1 are left as they are.
+// Despikes a channel in place. The first and last L + F - 1 samples have no reference and are
+// left as they are (as is a channel shorter than 4 (L + F)).
 void DespikeChannel(const DespikeOptions& options, std::vector<float>* values, DespikeResult* result);
 
 // Puts the replaced samples back.
