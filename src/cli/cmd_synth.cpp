@@ -86,13 +86,10 @@ bool ApplyDaqOptions(const SynthArgs& a, SynthOptions* o, std::string* why) {
   return true;
 }
 
-int RunSynth(const SynthArgs& a) {
-  auto fail = [](const std::string& msg) {
-    std::cerr << "rubid synth: error: " << msg << "\n";
-    return 1;
-  };
-  SynthOptions o;
-  std::string why;
+// The simulation's options from the command line (model, ramp, sampling, noise, DAQ options).
+bool SynthOptionsFromArgs(const SynthArgs& a, SynthOptions* out, std::string* why) {
+  auto fail = [&](const std::string& m) { *why = m; return false; };
+  SynthOptions& o = *out;
   for (const auto& s : a.sets)
     if (s.rfind("d=", 0) == 0) return fail("--set '" + s + "': give the clearance with --clearance");
   try {
@@ -100,7 +97,8 @@ int RunSynth(const SynthArgs& a) {
   } catch (const std::exception& e) {
     return fail(e.what());
   }
-  if (!ParseClearance(a.clearance, &o.model.d, &why)) return fail("--clearance: " + why);
+  std::string w;
+  if (!ParseClearance(a.clearance, &o.model.d, &w)) return fail("--clearance: " + w);
   o.direction = a.rate < 0 ? SweepDirection::kDown : SweepDirection::kUp;
   if (!a.direction.empty()) {
     SweepDirection d;
@@ -112,16 +110,36 @@ int RunSynth(const SynthArgs& a) {
   o.to_rpm = a.to;
   o.rate_rpm_per_s = std::abs(a.rate);
   o.sample_rate_hz = a.sample_rate;
-  if (!ParseQuantity(a.noise, "length", &o.noise_m, &why)) return fail("--noise: " + why);
+  if (!ParseQuantity(a.noise, "length", &o.noise_m, &w)) return fail("--noise: " + w);
   o.keyphasor_noise_V = a.kp_noise;
   o.seed = a.seed;
   o.settle_revs = a.settle_revs;
   o.integrator.rtol = a.rtol;
-  if (!ParseProbeAngles(a.probe_angles, &o.probe_angle_x_deg, &o.probe_angle_y_deg, &why))
-    return fail("--probe-angles: " + why);
-  if (!ApplyDaqOptions(a, &o, &why)) return fail(why);
-  if (!o.IsValid(&why)) return fail(why);
+  if (!ParseProbeAngles(a.probe_angles, &o.probe_angle_x_deg, &o.probe_angle_y_deg, &w))
+    return fail("--probe-angles: " + w);
+  return ApplyDaqOptions(a, &o, why) && o.IsValid(why);
+}
 
+// --csv and --truth: distinct from the store and from each other, in folders that can be written.
+bool CheckSideOutputs(const SynthArgs& a, std::string* why) {
+  namespace fs = std::filesystem;
+  const auto same = [](const std::string& p, const std::string& q) {
+    return !p.empty() && !q.empty() && fs::absolute(p).lexically_normal() == fs::absolute(q).lexically_normal();
+  };
+  if (same(a.csv, a.out)) return *why = "--csv and -o name the same file, " + a.out, false;
+  if (same(a.truth, a.out) || same(a.truth, a.csv))
+    return *why = "--truth names the same file as -o or --csv, " + a.truth, false;
+  try {
+    if (!a.csv.empty()) PrepareOutput(a.csv, "--csv");
+    if (!a.truth.empty()) PrepareOutput(a.truth, "--truth");
+  } catch (const std::invalid_argument& e) {
+    return *why = e.what(), false;
+  }
+  return true;
+}
+
+// The import of the synthetic record: the model's clearance, direction, rig and probe angles.
+ImportOptions ImportOptionsFor(const SynthArgs& a, const SynthOptions& o) {
   ImportOptions io;
   io.name = a.name.empty() ? std::filesystem::path(a.out).stem().string() : a.name;
   io.clearance_m = o.model.d;
@@ -134,6 +152,19 @@ int RunSynth(const SynthArgs& a) {
   io.reduce.probe_angle_x_deg = o.probe_angle_x_deg;
   io.reduce.probe_angle_y_deg = o.probe_angle_y_deg;
   io.despike.enabled = !a.no_despike;
+  return io;
+}
+
+int RunSynth(const SynthArgs& a) {
+  auto fail = [](const std::string& msg) {
+    std::cerr << "rubid synth: error: " << msg << "\n";
+    return 1;
+  };
+  SynthOptions o;
+  std::string why;
+  if (!SynthOptionsFromArgs(a, &o, &why)) return fail(why);
+
+  const ImportOptions io = ImportOptionsFor(a, o);
   if (!io.IsValid(&why)) return fail(why);
   // Before the simulation: a record that fits in memory, outputs that can be written.
   const double samples_wanted =
@@ -143,29 +174,7 @@ int RunSynth(const SynthArgs& a) {
                 " rpm at " + Fixed(a.sample_rate, 0) + " Hz: " + Fixed(samples_wanted, 0) +
                 " samples, more than 50000000 (a faster --rate or a lower --sample-rate)");
   if (!CheckStoreOutput(a.out, a.append, io.name, "", &why)) return fail(why);
-  if (!a.csv.empty()) {
-    namespace fs = std::filesystem;
-    if (fs::absolute(a.csv).lexically_normal() == fs::absolute(a.out).lexically_normal())
-      return fail("--csv and -o name the same file, " + a.out);
-    try {
-      PrepareOutput(a.csv, "--csv");
-    } catch (const std::invalid_argument& e) {
-      return fail(e.what());
-    }
-  }
-  if (!a.truth.empty()) {
-    namespace fs = std::filesystem;
-    const auto same = [&](const std::string& other) {
-      return !other.empty() &&
-             fs::absolute(a.truth).lexically_normal() == fs::absolute(other).lexically_normal();
-    };
-    if (same(a.out) || same(a.csv)) return fail("--truth names the same file as -o or --csv, " + a.truth);
-    try {
-      PrepareOutput(a.truth, "--truth");
-    } catch (const std::invalid_argument& e) {
-      return fail(e.what());
-    }
-  }
+  if (!CheckSideOutputs(a, &why)) return fail(why);
 
   const auto t0 = std::chrono::steady_clock::now();
   RawRecord record;
