@@ -198,6 +198,7 @@ TEST(Synth, BadArgumentsFailWithoutOutput) {
       {"--clearance 0.1mm --drop-pulses 0.5", "--drop-pulses"},
       {"--clearance 0.1mm --spike-rate 2", "--spike > 0"},
       {"--clearance 0.1mm --runout 5", "--runout"},
+      {"--clearance 0.1mm --csv " + dir.File("a.csv") + " --truth " + dir.File("a.csv"), "--truth names the same file"},
   };
   for (const auto& [args, expect] : cases) {
     std::string err;

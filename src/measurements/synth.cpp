@@ -24,6 +24,12 @@ double NotchLevel(double f, double width, double w) {
   return (width + 0.5 * w - f) / w;
 }
 
+std::string Num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 std::string UnitSuffix(std::string_view unit) {
   if (unit == "-") return "";
   std::string s = "_";
@@ -332,8 +338,8 @@ bool SynthOptions::IsValid(std::string* why) const {
   if (!(ttl_high_V > 0.0 && ttl_high_V <= 100.0)) return fail("--ttl-high must be in (0, 100] V");
   if (!(ttl_width_deg > 0.0 && ttl_width_deg <= 90.0)) return fail("--ttl-width must be in (0, 90] deg");
   if (keyphasor == SynthKeyphasor::kTtl && ttl_width_deg / 360.0 * 60.0 / max_rpm * sample_rate_hz < 1.0)
-    return fail("--ttl-width " + std::to_string(ttl_width_deg) + " deg is shorter than one sample at " +
-                std::to_string(max_rpm) + " rpm and " + std::to_string(sample_rate_hz) +
+    return fail("--ttl-width " + Num(ttl_width_deg) + " deg is shorter than one sample at " +
+                Num(max_rpm) + " rpm and " + Num(sample_rate_hz) +
                 " Hz: pulses would be missed (a wider pulse or a higher --sample-rate)");
   const double s = std::sin((probe_angle_y_deg - probe_angle_x_deg) * kPi / 180.0);
   if (std::fabs(s) < 0.1) return fail("probe angles are (nearly) parallel");
@@ -341,8 +347,7 @@ bool SynthOptions::IsValid(std::string* why) const {
   if (!(dwell_s >= 0.0 && dwell_s <= 3600.0)) return fail("--dwell must be in [0, 3600] s");
   const double total = dwell_s + std::fabs(to_rpm - from_rpm) / rate_rpm_per_s;
   if (!(record_start_s >= 0.0 && record_start_s < total))
-    return fail("--record-start must be in [0, " + std::to_string(total) +
-                ") s (the dwell plus the ramp)");
+    return fail("--record-start must be in [0, " + Num(total) + ") s (the dwell plus the ramp)");
   if (!(spike_rate_per_s >= 0.0 && spike_rate_per_s <= 0.01 * sample_rate_hz))
     return fail("--spike-rate must be in [0, 1% of the sample rate] per s");
   if (!(spike_m >= 0.0 && spike_m < 1e-2)) return fail("--spike must be in [0, 10 mm)");
