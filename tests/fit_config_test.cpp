@@ -121,6 +121,16 @@ TEST(FitConfig, DefaultsAreValidOnceDataIsGiven) {
   EXPECT_EQ(c.features[1].name, "pp_y");
 }
 
+TEST(FitConfig, StartStateMeasuredParses) {
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(ParseFitConfig(std::string(kData) + "[simulation]\nstart_state = \"measured\"\n",
+                             "test.toml", &c, &why)) << why;
+  EXPECT_EQ(c.forward.start, StartState::kMeasured);
+  ExpectRefused(std::string(kData) + "[simulation]\nstart_state = \"record\"\n",
+                "expected \"measured\", \"linear\" or \"rest\"");
+}
+
 TEST(FitConfig, RefusesAStartOutsideItsBounds) {
   ExpectRefused(std::string(kData) + "[parameters.e]\nvalue = \"1um\"\nlower = \"5um\"\n",
                 "parameters.e: start value 1e-06 m lies outside its bounds [5e-06, 0.0005]");

@@ -206,7 +206,8 @@ class Reader {
         const std::string s = String(x, key);
         if (s == "linear") f.start = StartState::kLinear;
         else if (s == "rest") f.start = StartState::kRest;
-        else Fail(x, key, "expected \"linear\" or \"rest\"");
+        else if (s == "measured") f.start = StartState::kMeasured;
+        else Fail(x, key, "expected \"measured\", \"linear\" or \"rest\"");
       } else if (field == "settle_revs") f.settle_revs = Int(x, key);
       else if (field == "samples_per_rev") f.samples_per_rev = Int(x, key);
       else if (field == "rtol") f.integrator.rtol = Number(x, key);

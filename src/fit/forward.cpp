@@ -37,6 +37,10 @@ std::vector<double> SmoothMarks(const std::vector<double>& marks, int window) {
   return out;
 }
 
+bool StartsMeasured(const ForwardOptions& options, const FitSweep& sweep) {
+  return options.start == StartState::kMeasured && sweep.initial_state.has_value();
+}
+
 bool ForwardOptions::IsValid(std::string* why) const {
   auto bad = [&](const std::string& m) {
     if (why) *why = m;

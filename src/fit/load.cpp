@@ -7,9 +7,12 @@
 #include <filesystem>
 #include <set>
 
+#include "rubid/fit/forward.h"
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/reduce.h"
+#include "rubid/measurements/state_estimate.h"
 #include "rubid/measurements/store.h"
+#include "rubid/util/units.h"
 
 namespace rubid {
 
@@ -56,8 +59,49 @@ std::vector<int> DefaultOrbitBins(const FitSweep& s) {
   return out;
 }
 
-// From the raw channels, order-tracked as the reduction does: each bin's revolution scatter and
-// the measured orbits of the chosen bins.
+// The slow-roll runout at the first mark (theta = 0) and its rate there, as the reduction
+// subtracts it (reduce.cpp, SubtractSlowRoll): the slowest bin's mean revolution (waveform) or
+// its 1X (vector). The rate from the 1X-3X harmonics only: higher ones would amplify the noise.
+InitialState RunoutAtFirstMark(const TrackedRecord& tracked, const std::vector<int>& where,
+                               const FitSweep& s, SlowRoll mode) {
+  int slow = 0;
+  for (size_t b = 0; b < s.measured.size(); ++b) {
+    if (s.measured[b].speed_rpm < s.measured[slow].speed_rpm) slow = static_cast<int>(b);
+  }
+  const int S = tracked.record.samples_per_rev;
+  std::vector<double> mx(S, 0.0), my(S, 0.0);
+  int n = 0;
+  for (int r : s.bins[slow]) {
+    if (where[r] < 0) continue;
+    for (int j = 0; j < S; ++j) {
+      mx[j] += tracked.record.x[where[r] * S + j];
+      my[j] += tracked.record.y[where[r] * S + j];
+    }
+    ++n;
+  }
+  const double omega = 2.0 * kPi / (s.rev_start_s[1] - s.rev_start_s[0]);
+  auto at_zero = [&](std::vector<double>& m, double* value, double* rate) {
+    for (double& v : m) v /= std::max(n, 1);
+    *value = mode == SlowRoll::kWaveform ? m[0] : 0.0;
+    *rate = 0.0;
+    for (int k = 1; k <= (mode == SlowRoll::kWaveform ? 3 : 1); ++k) {
+      double re = 0.0, im = 0.0;  // c_k = (2/S) sum m_j e^{-i k 2 pi j / S}
+      for (int j = 0; j < S; ++j) {
+        re += m[j] * std::cos(2.0 * kPi * k * j / S) * 2.0 / S;
+        im -= m[j] * std::sin(2.0 * kPi * k * j / S) * 2.0 / S;
+      }
+      if (mode == SlowRoll::kVector) *value = re;
+      *rate -= k * im * omega;  // d/dt Re(c_k e^{i k theta}) at theta = 0
+    }
+  };
+  InitialState out;
+  at_zero(mx, &out.x_m, &out.vx_m_per_s);
+  at_zero(my, &out.y_m, &out.vy_m_per_s);
+  return out;
+}
+
+// From the raw channels, order-tracked as the reduction does: each bin's revolution scatter, the
+// measured orbits of the chosen bins, and the state at the first mark (a measured start).
 bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& config,
                     FitSweep* out, std::string* error) {
   RawRecord raw;
@@ -87,6 +131,16 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
     }
     out->scatter.push_back(RevolutionScatter(rec));
   }
+  SlowRoll slow_roll = SlowRoll::kOff;
+  ParseSlowRoll(sweep.info.slow_roll, &slow_roll);
+  const InitialState runout = slow_roll == SlowRoll::kOff
+                                  ? InitialState{}
+                                  : RunoutAtFirstMark(tracked, where, *out, slow_roll);
+  std::string why;
+  if (!EstimateInitialState(raw, ro.probe_angle_x_deg, ro.probe_angle_y_deg,
+                            config.forward.smooth_marks_revs, &runout, out, &why)) {
+    out->initial_state_note = "no measured start (" + why + ")";
+  }
   if (config.orbit_revs == 0) return true;
   for (int b : out->orbit_bins) {
     const std::vector<int>& list = out->bins[b];
@@ -107,6 +161,35 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
 }
 
 }  // namespace
+
+bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double probe_angle_y_deg,
+                          int smooth_marks_revs, const InitialState* runout, FitSweep* sweep,
+                          std::string* error) {
+  sweep->initial_state.reset();
+  if (sweep->rev_start_s.size() < 2) {
+    *error = "no keyphasor revolution";
+    return false;
+  }
+  // The replay's t = 0 is the first mark after smoothing (SimulateSweep).
+  const double t0 = SmoothMarks(sweep->rev_start_s, smooth_marks_revs).front();
+  const double period = sweep->rev_start_s[1] - sweep->rev_start_s[0];
+  StateEstimate e;
+  if (!EstimateState(raw, t0, period, probe_angle_x_deg, probe_angle_y_deg, sweep->noise_m,
+                     StateEstimateOptions{}, &e, error)) {
+    return false;
+  }
+  InitialState s;
+  s.t_s = t0;
+  s.x_m = e.x_m - (runout ? runout->x_m : 0.0);
+  s.y_m = e.y_m - (runout ? runout->y_m : 0.0);
+  s.vx_m_per_s = e.vx_m_per_s - (runout ? runout->vx_m_per_s : 0.0);
+  s.vy_m_per_s = e.vy_m_per_s - (runout ? runout->vy_m_per_s : 0.0);
+  s.sigma_position_m = e.sigma_position_m;
+  s.sigma_velocity_m_per_s = e.sigma_velocity_m_per_s;
+  sweep->initial_state = s;
+  sweep->initial_state_note.clear();
+  return true;
+}
 
 bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitConfig& config,
                        FitSweep* out, std::string* error) {
@@ -172,6 +255,8 @@ bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitCon
   out->orbit_bins = DefaultOrbitBins(*out);
   if (sweep.raw_samples > 0) {
     if (!FromRaw(sweep, file, config, out, &why)) return fail("raw channels: " + why);
+  } else {
+    out->initial_state_note = "no measured start (the store has no raw channels)";
   }
   return true;
 }

@@ -94,7 +94,9 @@ json SettingsObject(const FitConfig& c) {
   s["irregular_scatter"] = c.irregular_scatter;
   s["orbit_revs"] = c.orbit_revs;
   const IntegratorOptions& io = c.forward.integrator;
-  s["simulation"] = {{"start_state", c.forward.start == StartState::kLinear ? "linear" : "rest"},
+  s["simulation"] = {{"start_state", c.forward.start == StartState::kLinear     ? "linear"
+                                     : c.forward.start == StartState::kMeasured ? "measured"
+                                                                                : "rest"},
                      {"settle_revs", c.forward.settle_revs},
                      {"samples_per_rev", c.forward.samples_per_rev},
                      {"rtol", io.rtol},
@@ -289,6 +291,18 @@ json SweepJson(const FitSweep& s, bool heldout) {
   j["heldout"] = heldout;
   j["clearance_m"] = s.clearance_m;
   j["noise_m"] = s.noise_m > 0 ? json(s.noise_m) : json(nullptr);
+  if (s.initial_state) {
+    const InitialState& st = *s.initial_state;
+    j["initial_state"] = {{"t_s", st.t_s},
+                          {"x_um", st.x_m * 1e6},
+                          {"y_um", st.y_m * 1e6},
+                          {"vx_mm_per_s", st.vx_m_per_s * 1e3},
+                          {"vy_mm_per_s", st.vy_m_per_s * 1e3},
+                          {"sigma_position_um", st.sigma_position_m * 1e6},
+                          {"sigma_velocity_mm_per_s", st.sigma_velocity_m_per_s * 1e3}};
+  } else {
+    j["initial_state"] = nullptr;
+  }
   j["n_bins"] = s.bins.size();
   double lo = 1e300, hi = -1e300;
   for (const Features& f : s.measured) {

@@ -18,6 +18,17 @@ bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, st
              std::to_string(run->heldout.size()) + " held out, " +
              std::to_string(config.laws.size()) + " law(s), " + std::to_string(config.starts) +
              " start(s) each");
+    if (config.forward.start == StartState::kMeasured) {
+      for (const auto* list : {&run->fitted, &run->heldout}) {
+        for (const FitSweep& s : *list) {
+          if (!s.initial_state) {
+            progress("sweep '" + s.name + "': " + s.initial_state_note +
+                     ": its replay starts from the linear steady state, settled " +
+                     std::to_string(config.forward.settle_revs) + " revolutions");
+          }
+        }
+      }
+    }
   }
   // Every law's settings against the data first, so that a problem with the last law does not
   // surface after the first law's fit.

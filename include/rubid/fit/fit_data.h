@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -20,6 +21,19 @@ struct BinScatter {
   int revs = 0;                     // revolutions it was computed from (>= 3 for a value)
 };
 BinScatter RevolutionScatter(const SynchronousRecord& bin);
+
+// The rotor's state at the replay's t = 0 (the record's first keyphasor mark, smoothed as the
+// replay smooths the marks), estimated from the raw channels (MeasuredStart in load.h). SI, in the
+// contact frame, positions as the reduction left them (from the probes' zero, minus the slow-roll
+// runout where the store compensated it): see docs/fit-config.md, "Measured start". It is data:
+// the replay's start carries no parameter derivatives.
+struct InitialState {
+  double t_s = 0.0;                           // record time of the estimate, s
+  double x_m = 0.0, y_m = 0.0;                // position, m
+  double vx_m_per_s = 0.0, vy_m_per_s = 0.0;  // velocity, m/s
+  double sigma_position_m = 0.0;              // standard errors from the probe noise, m
+  double sigma_velocity_m_per_s = 0.0;        // and m/s
+};
 
 struct FitSweep {
   std::string file;            // measurement store it was read from ("" when built in memory)
@@ -42,6 +56,10 @@ struct FitSweep {
   std::vector<BinScatter> scatter;
   std::vector<int> orbit_bins;             // bins whose orbits the output shows
   std::vector<SynchronousRecord> measured_orbits;  // their measured revolutions (empty: no raw)
+  // The record's own start, for start_state = "measured" (none without raw channels: the
+  // replay then falls back to the linear steady state and settle_revs).
+  std::optional<InitialState> initial_state;
+  std::string initial_state_note;  // why there is none (no raw channels, too short a record)
 
   int revolutions() const { return static_cast<int>(rev_start_s.size()) - 1; }
   // Marks increasing, bins non-empty and inside the record, one measured entry per bin.

@@ -21,7 +21,9 @@ namespace rubid {
 IntegratorOptions FitIntegratorOptions();
 
 struct ForwardOptions {
-  StartState start = StartState::kLinear;  // rest, or the linear steady state at the first speed
+  // rest, or the linear steady state at the first speed (then settle_revs there); kMeasured:
+  // the sweep's initial_state at t = 0, no settling (a sweep without one: as kLinear).
+  StartState start = StartState::kLinear;
   int settle_revs = 40;         // revolutions at the first speed before the record starts
   int samples_per_rev = 0;      // model samples per revolution; 0 = the sweep's own
   int orbit_revs = 0;           // keep the last revolutions of each bin's samples (for output)
@@ -61,6 +63,10 @@ using ForwardResult = ForwardResultT<double>;
 // The marks the model runs on: a local quadratic least-squares fit of t_n against n over
 // `window` revolutions (the ends use the nearest full window).
 std::vector<double> SmoothMarks(const std::vector<double>& marks, int window);
+
+// Whether the replay of this sweep starts from its measured state (kMeasured and the sweep has
+// one); otherwise it starts from options.start (kMeasured: kLinear) and settles.
+bool StartsMeasured(const ForwardOptions& options, const FitSweep& sweep);
 
 // Replays the sweep with the model (the model's d is used as it is: set it to the clearance).
 // Fails (never throws) with a message naming the sweep.

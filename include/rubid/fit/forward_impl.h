@@ -65,6 +65,24 @@ void DropDerivatives(FeaturesT<T>* f) {
   }
 }
 
+// The measured state moved to the replay's t = 0 (record time t0: the smoothed first mark; the
+// estimate sits there unless the smoothing changed since loading). A rebound stop cannot be
+// penetrated: a state past it (noise, or a fitted d below the set clearance) starts on it.
+template <typename T>
+StateT<T> MeasuredStart(const ModelT<T>& model, const InitialState& m, double t0) {
+  const double dt = t0 - m.t_s;
+  StateT<T> s;
+  s.x = T(m.x_m + m.vx_m_per_s * dt);
+  s.y = T(m.y_m + m.vy_m_per_s * dt);
+  s.vx = T(m.vx_m_per_s);
+  s.vy = T(m.vy_m_per_s);
+  if (model.law == ContactLaw::kRebound && ValueOf(s.y) >= ValueOf(model.d)) {
+    s.y = model.d;
+    if (s.vy > 0.0) s.vy = T(0.0);
+  }
+  return s;
+}
+
 }  // namespace forward_internal
 
 template <typename T>
@@ -93,11 +111,15 @@ SimulationStatus SimulateSweep(const ModelT<T>& model, const FitSweep& sweep,
   const SpeedProfile profile = SpeedProfile::FromRevolutions(marks);
   const double rpm0 = 60.0 / marks[1];
 
-  // Settle at the first speed from the start state; the linear start carries its derivatives.
+  // The record's own state at t = 0, or settle at the first speed from the start state (the
+  // linear start carries its derivatives).
   PhaseT<T> phase;
-  {
+  if (StartsMeasured(options, sweep)) {
+    phase.s = forward_internal::MeasuredStart(model, *sweep.initial_state, t0);
+    phase.mode = ConsistentMode(model, profile, 0.0, phase.s);
+  } else {
     const SpeedProfile hold = SpeedProfile::Constant(rpm0);
-    if (options.start == StartState::kLinear) {
+    if (options.start != StartState::kRest) {
       phase.s = LinearSteadyStateT(model, hold.Omega(0.0), 0.0);
     }
     phase.mode = ConsistentMode(model, hold, 0.0, phase.s);

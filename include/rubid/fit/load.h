@@ -8,6 +8,7 @@
 
 #include "rubid/fit/config.h"
 #include "rubid/fit/fit_data.h"
+#include "rubid/measurements/raw_record.h"
 #include "rubid/measurements/sweep.h"
 
 namespace rubid {
@@ -15,6 +16,14 @@ namespace rubid {
 // The data paths of the config with glob patterns expanded ("measurements/*.h5"), in order.
 // Fails naming the pattern when it matches nothing or a file does not exist.
 bool ExpandDataPaths(const FitConfig& config, std::vector<std::string>* paths, std::string* error);
+
+// The sweep's initial_state from its raw record: EstimateState (measurements/state_estimate.h)
+// at the replay's t = 0 — the first keyphasor mark smoothed over smooth_marks_revs as the replay
+// smooths it — with the probe angles given, minus `runout` (the slow-roll runout and its rate
+// there, when the store compensated it; null: none). The sweep's marks and noise_m must be set.
+bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double probe_angle_y_deg,
+                          int smooth_marks_revs, const InitialState* runout, FitSweep* sweep,
+                          std::string* error);
 
 // One stored sweep as the fit sees it. Errors name the file and the sweep.
 bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitConfig& config,

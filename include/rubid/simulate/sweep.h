@@ -39,8 +39,10 @@ struct SweepPointT {
 using SweepPoint = SweepPointT<double>;
 
 // How a sweep starts: from rest, or from the linear (Jeffcott) steady state at its first speed;
-// then settle_revs at that speed before the sweep proper.
-enum class StartState { kRest, kLinear };
+// then settle_revs at that speed before the sweep proper. kMeasured: a replay starts from the
+// record's own state at its first mark, without settling (the fit's replay, forward.h); where no
+// such state is known the fit falls back to kLinear. Settle() refuses it (it has no record).
+enum class StartState { kRest, kLinear, kMeasured };
 
 // Samples revolutions [first, first + count) of a profile whose keyphasor marks sit at
 // theta = 2 pi n, S samples each at theta = 2 pi (n + j / S). Advances the phase to the end of

@@ -48,6 +48,10 @@ template <typename T>
 SimulationStatus Settle(const ModelT<T>& model, double rpm, StartState start, int revs,
                         const IntegratorOptions& options, PhaseT<T>* phase,
                         SimulationStats* stats) {
+  if (start == StartState::kMeasured) {
+    return {false, "start state 'measured' needs a record's own state (a fit's replay); a "
+                   "simulated sweep starts from rest or from the linear steady state"};
+  }
   const SpeedProfile profile = SpeedProfile::Constant(rpm);
   const Model mv = CastModel<double>(model, [](const T& v) { return ValueOf(v); });
   const State s0 = start == StartState::kLinear ? LinearSteadyState(mv, profile.Omega(0), 0.0)

@@ -1,0 +1,48 @@
+// The rotor's state (shaft-centre position and velocity) at one instant of a raw record, for a
+// replay that starts where the record starts (the fit's start_state = "measured").
+//
+// Each probe channel is fitted by a local polynomial in time (least squares) over a short window
+// around the instant, evaluated there with its first derivative, and the pair is rotated from the
+// probe axes into the contact frame as the reduction does (reduce.h). A window of a quarter
+// revolution and a cubic keep both the truncation error (a 1X orbit of amplitude A:
+// ~A (w h)^4 / 280 in position, h the half window) and the noise (~1.5 sigma / sqrt(N) in
+// position) well below a micrometre at RK-4 speeds and sampling rates; the error measured on
+// simulated records is in docs/fit-config.md and tests/state_estimate_test.cpp.
+#pragma once
+
+#include <string>
+
+#include "rubid/measurements/raw_record.h"
+
+namespace rubid {
+
+struct StateEstimateOptions {
+  double window_revs = 0.25;  // window length, revolutions (centred on the instant when the
+                              // record covers both sides; otherwise the window after it)
+  int degree = 3;             // polynomial degree (>= 2: velocity needs curvature modelled)
+  int min_samples = 12;       // fewer raw samples in the window: an error
+  bool IsValid(std::string* why) const;
+};
+
+// The estimate, SI, in the contact frame (x horizontal, y toward the protrusion).
+struct StateEstimate {
+  double t_s = 0.0;                    // record time of the estimate, s
+  double x_m = 0.0, y_m = 0.0;         // position, m
+  double vx_m_per_s = 0.0, vy_m_per_s = 0.0;  // velocity, m/s
+  // Standard errors propagated from the noise (the larger of the given probe noise and the fit's
+  // residual rms), in the contact frame: the larger of the two axes.
+  double sigma_position_m = 0.0;
+  double sigma_velocity_m_per_s = 0.0;
+  double residual_rms_m = 0.0;         // rms misfit of the polynomial, both probes
+  int samples = 0;                     // raw samples per probe in the window
+  bool centred = false;                // window centred on t_s (else it starts there)
+};
+
+// Estimates the state at record time t_s. period_s: the revolution's duration there (sets the
+// window); probe angles as ReduceOptions; noise_m: probe noise rms (0: unknown, the residual rms
+// is used). Fails, naming the time, when the raw samples do not cover the window.
+bool EstimateState(const RawRecord& raw, double t_s, double period_s, double probe_angle_x_deg,
+                   double probe_angle_y_deg, double noise_m, const StateEstimateOptions& options,
+                   StateEstimate* out, std::string* error);
+
+}  // namespace rubid

@@ -1,0 +1,126 @@
+// The state estimator against the simulator's own state: a rotor started from rest at 2100 rpm
+// (d = 0.1 mm: it rubs), probes sampled at 4096 Hz with 0.5 um noise.
+#include "rubid/measurements/state_estimate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "raw_record_support.h"
+
+namespace rubid {
+namespace {
+
+test::RecordSpec RubbingStart() {
+  test::RecordSpec spec;
+  spec.model.d = 1e-4;
+  spec.duration_s = 1.5;  // about 50 revolutions: the start-up transient, then rubbing
+  spec.lead_revs = 1.0;
+  return spec;
+}
+
+struct Errors {
+  double position_rms_m = 0, velocity_rms_m = 0;  // velocity error over omega (m)
+  double sigma_position_m = 0, sigma_velocity_m = 0;  // mean predicted
+  int n = 0;
+};
+
+// Estimate at every mark of the record but the first (a centred window needs samples before it).
+Errors Measure(const test::TrueRecord& rec, const test::RecordSpec& spec,
+               const StateEstimateOptions& o) {
+  Errors e;
+  const std::vector<double>& marks = rec.sweep.rev_start_s;
+  for (size_t n = 1; n + 1 < marks.size(); ++n) {
+    StateEstimate s;
+    std::string why;
+    const double period = marks[n + 1] - marks[n];
+    EXPECT_TRUE(EstimateState(rec.raw, marks[n], period, spec.probe_angle_x_deg,
+                              spec.probe_angle_y_deg, spec.noise_m, o, &s, &why))
+        << why;
+    const State& t = rec.at_mark[n];
+    const double w = 2 * kPi / period;
+    e.position_rms_m += std::pow(s.x_m - t.x, 2) + std::pow(s.y_m - t.y, 2);
+    e.velocity_rms_m += (std::pow(s.vx_m_per_s - t.vx, 2) + std::pow(s.vy_m_per_s - t.vy, 2)) / (w * w);
+    e.sigma_position_m += s.sigma_position_m;
+    e.sigma_velocity_m += s.sigma_velocity_m_per_s / w;
+    ++e.n;
+  }
+  e.position_rms_m = std::sqrt(e.position_rms_m / (2 * e.n));
+  e.velocity_rms_m = std::sqrt(e.velocity_rms_m / (2 * e.n));
+  e.sigma_position_m /= e.n;
+  e.sigma_velocity_m /= e.n;
+  return e;
+}
+
+// Both probe layouts: the contact frame's own (0, 90 deg) and the rig's usual -45/+45 deg.
+TEST(StateEstimate, RecoversTheSimulatedStateFromNoisySamples) {
+  for (double px : {0.0, -45.0}) {
+    test::RecordSpec spec = RubbingStart();
+    spec.probe_angle_x_deg = px;
+    spec.probe_angle_y_deg = px + 90;
+    const test::TrueRecord rec = test::SimulateRecord(spec);
+    ASSERT_GT(rec.max_y_m, spec.model.d);  // it rubs: contact kinks inside some windows
+    const Errors e = Measure(rec, spec, StateEstimateOptions{});
+    std::printf("probes %g/%g deg, %d marks: position error %.3f um rms (predicted %.3f), "
+                "velocity error / omega %.3f um rms (predicted %.3f)\n",
+                px, px + 90, e.n, e.position_rms_m * 1e6, e.sigma_position_m * 1e6,
+                e.velocity_rms_m * 1e6, e.sigma_velocity_m * 1e6);
+    EXPECT_GT(e.n, 40);
+    EXPECT_LT(e.position_rms_m, 0.3e-6);
+    EXPECT_LT(e.velocity_rms_m, 0.8e-6);
+    // The predicted errors are the noise's: within a factor 2 of the errors made.
+    EXPECT_LT(e.position_rms_m, 2 * e.sigma_position_m);
+    EXPECT_GT(e.position_rms_m, 0.5 * e.sigma_position_m);
+    EXPECT_LT(e.velocity_rms_m, 2 * e.sigma_velocity_m);
+    EXPECT_GT(e.velocity_rms_m, 0.5 * e.sigma_velocity_m);
+  }
+}
+
+// Without noise what is left is the cubic's truncation error: small against the noise's.
+TEST(StateEstimate, TruncationErrorIsSmallAgainstTheNoise) {
+  test::RecordSpec spec = RubbingStart();
+  spec.noise_m = 0.0;
+  const test::TrueRecord rec = test::SimulateRecord(spec);
+  const Errors e = Measure(rec, spec, StateEstimateOptions{});
+  std::printf("noise-free: position error %.4f um rms, velocity error / omega %.4f um rms\n",
+              e.position_rms_m * 1e6, e.velocity_rms_m * 1e6);
+  EXPECT_LT(e.position_rms_m, 0.1e-6);
+  EXPECT_LT(e.velocity_rms_m, 0.2e-6);
+}
+
+// At the record's very first sample the window lies after the instant: less precise, still good.
+TEST(StateEstimate, WindowAfterTheInstantAtTheRecordStart) {
+  test::RecordSpec spec = RubbingStart();
+  spec.lead_revs = 0.0;
+  const test::TrueRecord rec = test::SimulateRecord(spec);
+  const std::vector<double>& marks = rec.sweep.rev_start_s;
+  StateEstimate s;
+  std::string why;
+  ASSERT_TRUE(EstimateState(rec.raw, marks[0], marks[1] - marks[0], 0, 90, spec.noise_m,
+                            StateEstimateOptions{}, &s, &why)) << why;
+  EXPECT_FALSE(s.centred);
+  const double w = 2 * kPi / (marks[1] - marks[0]);
+  std::printf("one-sided at rest: position %.3f %.3f um (sigma %.3f), velocity / omega %.3f %.3f um"
+              " (sigma %.3f)\n", s.x_m * 1e6, s.y_m * 1e6, s.sigma_position_m * 1e6,
+              s.vx_m_per_s / w * 1e6, s.vy_m_per_s / w * 1e6, s.sigma_velocity_m_per_s / w * 1e6);
+  for (double v : {s.x_m, s.y_m}) EXPECT_LT(std::abs(v), 4 * s.sigma_position_m);
+  for (double v : {s.vx_m_per_s, s.vy_m_per_s}) EXPECT_LT(std::abs(v), 4 * s.sigma_velocity_m_per_s);
+  EXPECT_LT(s.sigma_position_m, 1e-6);
+  EXPECT_LT(s.sigma_velocity_m_per_s / w, 3e-6);
+}
+
+TEST(StateEstimate, RefusesAWindowTheRecordDoesNotCover) {
+  test::RecordSpec spec = RubbingStart();
+  spec.duration_s = 0.2;
+  const test::TrueRecord rec = test::SimulateRecord(spec);
+  StateEstimate s;
+  std::string why;
+  EXPECT_FALSE(EstimateState(rec.raw, rec.raw.time_s.back() - 1e-4, 0.0286, 0, 90, 0,
+                             StateEstimateOptions{}, &s, &why));
+  EXPECT_NE(why.find("do not cover"), std::string::npos) << why;
+  EXPECT_NE(why.find("state at t = "), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace rubid
