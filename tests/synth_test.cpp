@@ -385,6 +385,17 @@ TEST(Synth, DespikedImportMatchesTheSpikeFreeRecord) {
   int despike_notes = 0;
   for (const std::string& f : spiky_info.findings) despike_notes += f.rfind("despiked", 0) == 0;
   EXPECT_EQ(despike_notes, 2);  // x and y
+  // raw/ keeps the record as read, spikes included.
+  std::vector<Sweep> with_raw, clean_raw;
+  std::string error;
+  ASSERT_TRUE(ReadStore(dir.File("spiky.h5"), true, &with_raw, &error)) << error;
+  ASSERT_TRUE(ReadStore(dir.File("clean.h5"), true, &clean_raw, &error)) << error;
+  ASSERT_TRUE(with_raw[0].raw && clean_raw[0].raw);
+  int differ = 0;
+  for (std::size_t i = 0; i < with_raw[0].raw->size(); ++i)
+    differ += std::fabs(with_raw[0].raw->x_m[i] - clean_raw[0].raw->x_m[i]) > 20e-6 ||
+              std::fabs(with_raw[0].raw->y_m[i] - clean_raw[0].raw->y_m[i]) > 20e-6;
+  EXPECT_GE(differ, 40);  // ~40 spikes of 1-3 samples in 10 s
 }
 
 TEST(Synth, ProbesAt45DegreesReduceLikeProbesAt0And90) {
