@@ -184,6 +184,63 @@ TEST(Rank, VerdictForOneLawAndWithHeldOut) {
       << r.verdict;
 }
 
+// Issue 14: every law misfits by some 50x the noise; the order is relative only, no evidence
+// label, and the verdict says that no law explains the data.
+TEST(Rank, NoLawWithinTheNoiseIsRelativeOnly) {
+  Ranking r;
+  std::string why;
+  const RankInput pw = Fit("piecewise", 57.5, 68, 4), rb = Fit("rebound", 58.4, 68, 3);
+  ASSERT_TRUE(RankLaws({rb, pw}, {}, &r, &why)) << why;
+  EXPECT_EQ(r.best, "piecewise");
+  EXPECT_EQ(r.quality, FitQuality::kFarFromNoise);
+  EXPECT_TRUE(r.RelativeOnly());
+  // The AIC difference alone would read "decisive": 68 (58.4^2 - 57.5^2) - 2.
+  const double d_aic = (2 * rb.cost + 6) - (2 * pw.cost + 8);
+  ASSERT_GT(d_aic, 10.0);
+  EXPECT_EQ(r.verdict,
+            "no law explains the data to within the noise: the best, piecewise, misfits by 57.5 × "
+            "the noise (weighted rms 57.5 vs rebound 58.4), far from it; the ranking is relative "
+            "only (AIC difference " + FormatSignificant(d_aic) +
+                ", no evidence label: it assumes a law that fits)");
+  EXPECT_EQ(r.verdict.find("decisive"), std::string::npos);
+  EXPECT_EQ(r.verdict.find("explains the data best"), std::string::npos);
+
+  // Between the thresholds: not within the noise, but not "far from it".
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 3.2, 300, 5), Fit("rebound", 4.1, 300, 4)}, {}, &r, &why));
+  EXPECT_EQ(r.quality, FitQuality::kNotWithinNoise);
+  EXPECT_EQ(r.verdict.rfind("no law explains the data to within the noise", 0), 0u) << r.verdict;
+  EXPECT_EQ(r.verdict.find("far from it"), std::string::npos) << r.verdict;
+  // One law alone.
+  ASSERT_TRUE(RankLaws({pw}, {}, &r, &why));
+  EXPECT_NE(r.verdict.find("only piecewise was fitted, and it misfits by 57.5 × the noise"),
+            std::string::npos) << r.verdict;
+}
+
+TEST(Rank, WithinTheNoiseKeepsTheVerdictAndTheThresholdIsAnOption) {
+  Ranking r;
+  std::string why;
+  // rms 1.9 is within the default threshold 2: today's verdict, with its evidence label.
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.9, 300, 5), Fit("rebound", 3.4, 300, 4)}, {}, &r, &why));
+  EXPECT_EQ(r.quality, FitQuality::kWithinNoise);
+  EXPECT_FALSE(r.RelativeOnly());
+  EXPECT_EQ(r.verdict.rfind("piecewise explains the data best: rms 1.90 vs rebound 3.40", 0), 0u) << r.verdict;
+  EXPECT_NE(r.verdict.find("decisive"), std::string::npos) << r.verdict;
+  // A looser threshold makes 57.5 "within the noise": the old verdict comes back.
+  RankOptions o;
+  o.within_noise_rms = 100;
+  o.far_rms = 200;
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 57.5, 68, 4), Fit("rebound", 58.4, 68, 3)}, o, &r, &why));
+  EXPECT_NE(r.verdict.find("explains the data best"), std::string::npos) << r.verdict;
+  // A stricter one makes 1.9 a misfit.
+  o.within_noise_rms = 1.5;
+  o.far_rms = 5;
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.9, 300, 5), Fit("rebound", 3.4, 300, 4)}, o, &r, &why));
+  EXPECT_EQ(r.quality, FitQuality::kNotWithinNoise);
+  o.far_rms = 1.0;  // below within_noise_rms
+  EXPECT_FALSE(RankLaws({Fit("piecewise", 1.9, 300, 5)}, o, &r, &why));
+  EXPECT_NE(why.find("far_rms"), std::string::npos) << why;
+}
+
 TEST(Rank, EvidenceLabels) {
   EXPECT_EQ(EvidenceLabel(1.9), "inconclusive");
   EXPECT_EQ(EvidenceLabel(2.0), "positive");

@@ -17,6 +17,7 @@
 #include "rubid/report/report.h"
 #include "rubid/report/user_units.h"
 #include "rubid/util/atomic_write.h"
+#include "misfit_fixture.h"
 
 namespace rubid {
 namespace {
@@ -339,6 +340,44 @@ TEST_F(Report, BadResultNamesTheField) {
   EXPECT_NE(error.find("parameters.mu.value: not a number"), std::string::npos) << error;
 }
 
+// Issue 14: no law explains the data; the report says so, calls the ranking relative only and
+// shows where the misfit sits and why.
+TEST_F(Report, NoLawWithinTheNoiseSaysSoAndShowsWhereTheMisfitSits) {
+  test::MakeStartStateRecord(&fixture_);
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomic(result_, fixture_.dump(), &error));
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
+  const std::string html = Slurp(dir_ / "report.html");
+  const std::string md = Slurp(dir_ / "report.md");
+  for (const std::string* doc : {&html, &md}) {
+    EXPECT_EQ(doc->find("explains the data best"), std::string::npos);
+    EXPECT_NE(doc->find("no law explains the data to within the noise: the best, piecewise, misfits by 57.5 × the noise"),
+              std::string::npos);
+    EXPECT_NE(doc->find("Relative only"), std::string::npos);
+    EXPECT_NE(doc->find("Where the misfit sits"), std::string::npos);
+    EXPECT_NE(doc->find("Likely causes"), std::string::npos);
+    EXPECT_NE(doc->find("start state: the misfit sits in the first bins"), std::string::npos);
+    EXPECT_NE(doc->find("start_state = "), std::string::npos);
+  }
+  // The section's own heading in HTML, with the worst-bin table under it.
+  const auto at = html.find("<h2 id=\"s3\">Where the misfit sits</h2>");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_NE(html.find("<th>residual (σ)</th>", at), std::string::npos);
+  EXPECT_NE(html.find("<td>d100_down</td>", at), std::string::npos);
+}
+
+TEST_F(Report, AFitWithinTheNoiseKeepsItsVerdict) {
+  std::string error;
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
+  const std::string md = Slurp(dir_ / "report.md");
+  EXPECT_NE(md.find("piecewise explains the data best"), std::string::npos);
+  EXPECT_NE(md.find("## Where the misfit sits"), std::string::npos);
+  EXPECT_NE(md.find("piecewise fits to within the noise (weighted rms 1.29 ≤ 2.00): no cause is looked for."),
+            std::string::npos) << md;
+  EXPECT_EQ(md.find("Relative only"), std::string::npos);
+  EXPECT_EQ(md.find("Likely causes"), std::string::npos);
+}
+
 TEST(UserUnits, EstimatesQuotedToTheirUncertainty) {
   const UserUnit um = UserUnitFor("e", 35000.0), k = UserUnitFor("Kc", 35000.0);
   EXPECT_EQ(um.label, "µm");
@@ -374,6 +413,7 @@ TEST_F(Report, CliRanksAndRebuilds) {
   EXPECT_EQ(WEXITSTATUS(status), 0) << Slurp(dir_ / "err.txt");
   EXPECT_NE(Slurp(dir_ / "out.txt").find("report.html"), std::string::npos);
   EXPECT_NE(Slurp(dir_ / "err.txt").find("explains the data best"), std::string::npos);
+  EXPECT_NE(Slurp(dir_ / "err.txt").find("misfit of piecewise (weighted rms"), std::string::npos);
   const auto doc = nlohmann::json::parse(Slurp(result_));
   EXPECT_EQ(doc["best"], "piecewise");
   EXPECT_EQ(doc["ranking"].size(), 2u);

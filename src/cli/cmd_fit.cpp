@@ -155,6 +155,8 @@ int RunFitCommand(const FitArgs& a) {
     Ranking ranking;
     ReportFiles files;
     if (!RankResultFile(result, RankOptions{}, &ranking, &why)) return fail(why);
+    std::cout << "\nverdict: " << ranking.verdict << "\n";
+    if (!ranking.misfit.empty()) std::cout << MisfitSummary(ranking.misfit.front(), "  ");
     if (!WriteReportForResultFile(result, ReportOptions{}, &files, &why)) return fail(why);
     std::cout << "report: " << files.html << "\n";
   }

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "rubid/rank/result_file.h"
 #include "rubid/report/report.h"
+#include "rubid/util/atomic_write.h"
 
 namespace rubid::cli {
 
@@ -19,6 +20,7 @@ void RegisterReport(CLI::App& app) {
     std::string result;
     std::string gnuplot = "gnuplot";
     std::string rank_by = "rms";
+    double within_noise_rms = RankOptions{}.within_noise_rms, far_rms = RankOptions{}.far_rms;
     bool no_rank_update = false;
   };
   auto o = std::make_shared<Opts>();
@@ -28,13 +30,23 @@ void RegisterReport(CLI::App& app) {
   auto* rank_by = cmd->add_option("--rank-by", o->rank_by,
                                   "Ranking criterion: rms, heldout_rms, aic, aicc, bic")
                        ->capture_default_str();
+  auto* within = cmd->add_option("--within-noise-rms", o->within_noise_rms,
+                  "Best weighted rms up to which a law explains the data to within the noise; "
+                  "above it the ranking is relative only")
+      ->capture_default_str();
+  auto* far = cmd->add_option("--far-rms", o->far_rms, "Best weighted rms above which the fit is far from the noise")
+      ->capture_default_str();
   cmd->add_flag("--no-rank-update", o->no_rank_update,
                 "Leave result.json as it is (rank in memory only)");
-  cmd->callback([o, rank_by]() {
+  cmd->callback([o, rank_by, within, far]() {
     RankOptions rank;
     if (!ParseCriterion(o->rank_by, &rank.criterion)) {
       throw std::invalid_argument("--rank-by '" + o->rank_by + "': expected rms, heldout_rms, aic, aicc or bic");
     }
+    rank.within_noise_rms = o->within_noise_rms;
+    rank.far_rms = o->far_rms;
+    std::string why;
+    if (!rank.IsValid(&why)) throw std::invalid_argument(why);
     std::string error;
     Ranking ranking;
     if (!o->no_rank_update && !RankResultFile(o->result, rank, &ranking, &error)) {
@@ -45,11 +57,23 @@ void RegisterReport(CLI::App& app) {
     FitSummary summary;
     if (!ReadFitSummary(o->result, &summary, &error)) throw std::runtime_error(error);
     if (rank_by->count() > 0) summary.ranked_by = rank.criterion;  // also with --no-rank-update
+    if (within->count() + far->count() > 0) {  // the thresholds decide which bins are diagnosed
+      summary.within_noise_rms = rank.within_noise_rms;
+      summary.far_rms = rank.far_rms;
+      std::string text;
+      if (!ReadWholeFile(o->result, &text, &error) ||
+          !MisfitFromResultJson(text, o->result, rank.misfit, rank.within_noise_rms, &summary.misfit, &error)) {
+        throw std::runtime_error(error);
+      }
+    }
     std::filesystem::path dir = std::filesystem::path(o->result).parent_path();
     if (dir.empty()) dir = ".";
     ReportFiles files;
     if (!WriteReport(summary, dir.string(), options, &files, &error)) throw std::runtime_error(error);
-    if (!o->no_rank_update) std::cerr << "rubid report: " << ranking.verdict << "\n";
+    if (!o->no_rank_update) {
+      std::cerr << "rubid report: " << ranking.verdict << "\n";
+      if (!ranking.misfit.empty()) std::cerr << MisfitSummary(ranking.misfit.front(), "rubid report: ");
+    }
     std::cerr << "rubid report: " << files.plots.size() << " figures -> " << files.markdown << "\n";
     std::cout << files.html << "\n";
   });

@@ -260,6 +260,18 @@ json ModelJson(const FitRun& run, const LawFit& f) {
       frms[FeatureColumn(id)] = sf.feature_rms[i];
     }
     s["feature_rms"] = frms;
+    // The weighted residual (in sigma) of each bin and feature, for the rank stage's misfit
+    // analysis (docs/ranking.md, "Where the misfit sits").
+    json res = json::object();
+    const size_t nf = run.config.features.size();
+    for (size_t i = 0; sf.ok && nf > 0 && i < nf; ++i) {
+      FeatureId id;
+      FindFeature(run.config.features[i].name, &id);
+      json a = json::array();
+      for (size_t b = 0; (b + 1) * nf <= sf.residuals.size(); ++b) a.push_back(Number(sf.residuals[b * nf + i]));
+      res[FeatureColumn(id)] = a;
+    }
+    s["residuals"] = sf.ok ? res : json(nullptr);
     s["derivatives_dropped_bins"] = sf.derivatives_dropped_bins;
     s["irregular_bins"] = sf.irregular_bins;
     sweeps.push_back(s);

@@ -36,7 +36,24 @@ bool RankOptions::IsValid(std::string* why) const {
     if (why) *why = "RankOptions.tie_tolerance must be in [0, 1), got " + std::to_string(tie_tolerance);
     return false;
   }
-  return true;
+  if (!(within_noise_rms > 0.0 && std::isfinite(within_noise_rms))) {
+    if (why) *why = "RankOptions.within_noise_rms must be finite and > 0, got " + std::to_string(within_noise_rms);
+    return false;
+  }
+  if (!(far_rms >= within_noise_rms && std::isfinite(far_rms))) {
+    if (why) *why = "RankOptions.far_rms must be finite and >= within_noise_rms, got " + std::to_string(far_rms);
+    return false;
+  }
+  return misfit.IsValid(why);
+}
+
+std::string_view FitQualityName(FitQuality q) {
+  switch (q) {
+    case FitQuality::kWithinNoise: return "within the noise";
+    case FitQuality::kNotWithinNoise: return "not within the noise";
+    case FitQuality::kFarFromNoise: return "far from the noise";
+  }
+  return "?";
 }
 
 double Aic(double sum_squares, int k) { return sum_squares + 2.0 * k; }
@@ -176,14 +193,60 @@ bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ra
   for (std::size_t i = 0; i < entries.size(); ++i) entries[i].rank = static_cast<int>(i) + 1;
 
   ranking->criterion = options.criterion;
+  ranking->within_noise_rms = options.within_noise_rms;
+  ranking->far_rms = options.far_rms;
+  const double best_rms = entries.front().rms;
+  ranking->quality = best_rms <= options.within_noise_rms ? FitQuality::kWithinNoise
+                     : best_rms <= options.far_rms        ? FitQuality::kNotWithinNoise
+                                                          : FitQuality::kFarFromNoise;
   ranking->entries = std::move(entries);
   ranking->best = ranking->entries.front().law;
   ranking->verdict = Verdict(*ranking);
   return true;
 }
 
+namespace {
+
+// The verdict when no law explains the data to within the noise: the factor, and the order as
+// relative only (the evidence scale assumes that one of the laws is right).
+std::string MisfitVerdict(const Ranking& ranking) {
+  const RankEntry& best = ranking.entries[0];
+  const std::string factor = FormatSignificant(best.rms);
+  std::string line = "no law explains the data to within the noise: ";
+  if (ranking.entries.size() == 1) {
+    line += "only " + best.law + " was fitted, and it misfits by " + factor +
+            " × the noise (weighted rms " + factor;
+  } else {
+    const RankEntry& second = ranking.entries[1];
+    line += "the best, " + best.law + ", misfits by " + factor + " × the noise (weighted rms " +
+            factor + " vs " + second.law + " " + FormatSignificant(second.rms);
+    if (best.heldout_rms && second.heldout_rms) {
+      line += ", held-out rms " + FormatSignificant(*best.heldout_rms) + " vs " +
+              FormatSignificant(*second.heldout_rms);
+    }
+  }
+  if (ranking.entries.size() == 1 && best.heldout_rms) {
+    line += ", held-out rms " + FormatSignificant(*best.heldout_rms);
+  }
+  line += ")";
+  if (ranking.quality == FitQuality::kFarFromNoise) line += ", far from it";
+  if (ranking.entries.size() > 1) {
+    const RankEntry& second = ranking.entries[1];
+    const double d_aic = second.aic - best.aic;
+    line += "; the ranking is relative only (";
+    line += d_aic >= 0 ? "AIC difference " + FormatSignificant(d_aic)
+                       : "AIC prefers " + second.law + " by " + FormatSignificant(-d_aic);
+    line += ", no evidence label: it assumes a law that fits)";
+  }
+  if (!best.converged) line += " (" + best.law + "'s solver did not converge)";
+  return line;
+}
+
+}  // namespace
+
 std::string Verdict(const Ranking& ranking) {
   if (ranking.entries.empty()) return "no laws were fitted";
+  if (ranking.RelativeOnly()) return MisfitVerdict(ranking);
   const RankEntry& best = ranking.entries[0];
   const bool by_heldout = ranking.criterion == RankCriterion::kHeldoutRms;
   std::string line;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "misfit_json.h"
 #include "rubid/util/atomic_write.h"
 
 namespace rubid {
@@ -93,6 +94,39 @@ bool ReadModels(const json& doc, const std::string& source, std::vector<RankInpu
 
 json NumberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+// "fit_quality" (how well the best law explains the data) and "misfit" (where each ranked law's
+// misfit sits, in rank order; docs/ranking.md).
+bool AddMisfit(const RankOptions& options, Ranking* ranking, const std::string& source, json* doc,
+               std::string* error) {
+  Ranking& r = *ranking;
+  r.misfit.clear();
+  std::vector<MisfitInput> inputs;
+  if (!rank_internal::ReadMisfitInputs(*doc, source, &inputs, error)) return false;
+  json rows = json::array();
+  for (const RankEntry& e : r.entries) {
+    for (const MisfitInput& in : inputs) {
+      if (in.law != e.law) continue;
+      MisfitAnalysis a;
+      std::string why;
+      if (!AnalyseMisfit(in, options.misfit, options.within_noise_rms, &a, &why)) {
+        if (error) *error = source + ": " + why;
+        return false;
+      }
+      rows.push_back(rank_internal::MisfitJson(a));
+      r.misfit.push_back(std::move(a));
+    }
+  }
+  (*doc)["fit_quality"] = r.entries.empty()
+      ? json(nullptr)
+      : json{{"best_rms", NumberOrNull(r.entries[0].rms)},
+             {"level", std::string(FitQualityName(r.quality))},
+             {"relative_only", r.RelativeOnly()},
+             {"within_noise_rms", options.within_noise_rms},
+             {"far_rms", options.far_rms}};
+  (*doc)["misfit"] = rows;
+  return true;
+}
+
 }  // namespace
 
 bool RankInputsFromResultJson(const std::string& json_text, const std::string& source,
@@ -152,6 +186,7 @@ bool AddRankingToResultJson(const std::string& json_text, const std::string& sou
   json ex = json::array();
   for (const auto& [law, reason] : excluded) ex.push_back({{"law", law}, {"reason", reason}});
   doc["ranking_excluded"] = ex;
+  if (!AddMisfit(options, &r, source, &doc, error)) return false;
   *updated = doc.dump(2) + "\n";
   if (ranking) *ranking = std::move(r);
   return true;

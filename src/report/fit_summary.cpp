@@ -408,6 +408,16 @@ bool ParseFitSummary(const std::string& json_text, const std::string& source, Fi
     if (!ParseCriterion(by, &r.ranked_by)) {
       Fail("ranked_by", "'" + by + "' is not one of rms, heldout_rms, aic, aicc, bic");
     }
+    if (const json* q = Get(doc, "fit_quality")) {
+      if (!q->is_object()) Fail("fit_quality", "expected an object");
+      r.within_noise_rms = OptNumber(*q, "within_noise_rms", "fit_quality").value_or(r.within_noise_rms);
+      r.far_rms = OptNumber(*q, "far_rms", "fit_quality").value_or(r.far_rms);
+    }
+    std::string why;
+    if (!MisfitFromResultJson(json_text, source, MisfitOptions{}, r.within_noise_rms, &r.misfit, &why)) {
+      if (error) *error = why;
+      return false;
+    }
     *result = std::move(r);
   } catch (const FieldError& e) {
     if (error) *error = source + ": " + e.what();
@@ -436,6 +446,8 @@ bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* err
   }
   RankOptions options;
   options.criterion = result.ranked_by;
+  options.within_noise_rms = result.within_noise_rms;
+  options.far_rms = result.far_rms;
   if (fits.empty() && !excluded.empty()) {
     *ranking = Ranking{};
     ranking->criterion = options.criterion;
@@ -447,6 +459,9 @@ bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* err
     if (error) *error = result.source + ": cannot rank the laws: " + why;
     return false;
   }
+  for (const RankEntry& e : ranking->entries)
+    for (const MisfitAnalysis& a : result.misfit)
+      if (a.law == e.law) ranking->misfit.push_back(a);
   return true;
 }
 

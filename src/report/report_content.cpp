@@ -97,6 +97,14 @@ Section RankingSection(const FitSummary& r, const Ranking& ranking) {
     t.flagged_rows.push_back(!e.converged);
   }
   s.blocks.push_back(TableBlock(std::move(t)));
+  if (ranking.RelativeOnly()) {
+    s.blocks.push_back(Paragraph(
+        "Relative only: no law explains the data to within the noise (the best weighted rms, " +
+            Sig(ranking.entries[0].rms) + ", is above " + Sig(ranking.within_noise_rms) +
+            "). The order says which law misfits less, not which is right, and the evidence "
+            "scale below does not apply. Where the misfit sits: the next section.",
+        Block::kWarning));
+  }
   std::string not_ranked;
   for (const LawSummary& l : r.laws) {
     const std::string bad = l.FailedSweep();
@@ -155,6 +163,69 @@ Section RankingSection(const FitSummary& r, const Ranking& ranking) {
       "AIC = Σr² + 2k, AICc = AIC + 2k(k+1)/(n−k−1), BIC = Σr² + k ln n (least squares with "
       "known σ). A difference below 2 is inconclusive, 2–6 positive, 6–10 strong, above 10 "
       "decisive. The Akaike weight is exp(−ΔAIC/2) normalised over the laws."));
+  return s;
+}
+
+// A residual in sigma with its sign ("+412", "-3.10").
+std::string Signed(double v) { return (v > 0 ? "+" : "") + Sig(v); }
+
+// Where the best law's misfit sits: by sweep, by feature, the worst bins, the likely causes.
+Section MisfitSection(const Ranking& ranking) {
+  Section s{"Where the misfit sits", {}};
+  if (ranking.misfit.empty()) {
+    s.blocks.push_back(Paragraph("result.json carries no per-bin residuals of the best law."));
+    return s;
+  }
+  const MisfitAnalysis& a = ranking.misfit.front();
+  const std::string noise = Sig(ranking.within_noise_rms);
+  s.blocks.push_back(Paragraph(
+      a.within_noise
+          ? a.law + " fits to within the noise (weighted rms " + Sig(a.rms) + " ≤ " + noise +
+                "): no cause is looked for."
+          : "No law explains the data to within the noise: the best, " + a.law + ", misfits by " +
+                Sig(a.rms) + " × the noise (within the noise means a weighted rms ≤ " + noise +
+                (ranking.quality == FitQuality::kFarFromNoise
+                     ? "; above " + Sig(ranking.far_rms) + " is far from it)."
+                     : ")."),
+      a.within_noise ? Block::kParagraph : Block::kWarning));
+  Table t;
+  t.header = {"sweep", "role", "weighted rms", "residuals"};
+  t.numeric = {false, false, true, true};
+  for (const MisfitSweepStats& w : a.sweeps) {
+    t.rows.push_back({w.sweep, w.heldout ? "held out" : "fitted", Sig(w.rms), std::to_string(w.n_residuals)});
+    t.flagged_rows.push_back(w.rms > ranking.within_noise_rms);
+  }
+  s.blocks.push_back(TableBlock(std::move(t)));
+  std::string by_feature = "By feature (weighted rms over the fitted sweeps, in σ):";
+  for (const MisfitFeatureStats& f : a.features) by_feature += " " + ColumnLabel(f.feature) + " " + Sig(f.rms) + ";";
+  by_feature.back() = '.';
+  s.blocks.push_back(Paragraph(by_feature));
+  if (!a.worst.empty()) {
+    Table w;
+    w.header = {"sweep", "bin", "speed (rpm)", "feature", "residual (σ)", "measured", "model", "rubbing"};
+    w.numeric = {false, true, true, false, true, true, true, false};
+    for (const MisfitWorstBin& b : a.worst) {
+      w.rows.push_back({b.sweep, std::to_string(b.bin), Sig(b.speed_rpm, 4), ColumnLabel(b.feature),
+                        Signed(b.residual), Sig(b.measured, 4), Sig(b.model, 4), b.rubbing ? "yes" : "no"});
+    }
+    s.blocks.push_back(Paragraph("The worst bins: residual in σ as the fit computes it, (model + noise bias − measured) / σ; "
+                                 "measured and model (noise-free) values in the feature's unit.",
+                                 Block::kParagraph));
+    s.blocks.push_back(TableBlock(std::move(w)));
+  }
+  if (!a.within_noise) {
+    if (a.causes.empty()) {
+      s.blocks.push_back(Paragraph("Likely causes: none of the diagnosed patterns holds (docs/ranking.md); "
+                                   "the misfit is spread over sweeps, bins and features."));
+    } else {
+      Table c;
+      c.header = {"likely cause", "measured basis", "try"};
+      c.numeric = {false, false, false};
+      for (const MisfitDiagnosis& d : a.causes) c.rows.push_back({d.cause, d.basis, d.suggestion});
+      s.blocks.push_back(Paragraph("Likely causes", Block::kHeading));
+      s.blocks.push_back(TableBlock(std::move(c)));
+    }
+  }
   return s;
 }
 
@@ -366,6 +437,7 @@ Document BuildDocument(const FitSummary& r, const Ranking& ranking, const std::v
   doc.preamble.push_back(Paragraph(ranking.verdict, Block::kStrong));
   doc.sections.push_back(DataSection(r));
   doc.sections.push_back(RankingSection(r, ranking));
+  doc.sections.push_back(MisfitSection(ranking));
   doc.sections.push_back(ParameterSection(r, ranking));
   doc.sections.push_back(FigureSection("pk-pk against speed", PlotKind::kPkPk, plots,
                                        "result.json carries no measured or fitted curves."));

@@ -15,6 +15,8 @@
 #include <string_view>
 #include <vector>
 
+#include "rubid/rank/misfit.h"
+
 namespace rubid {
 
 // One law's fit, as the ranking needs it.
@@ -43,6 +45,14 @@ struct RankOptions {
   // Two criterion values closer than this, relative to the larger, are a tie; ties are broken
   // by AIC, then by fewer parameters, then by input order. -
   double tie_tolerance = 1e-9;
+  // The best law's weighted rms up to which it explains the data to within the noise (rms about
+  // 1 is a fit to the noise; a little more is model error the sigmas' floors allow). Above it the
+  // verdict says that no law explains the data and that the ranking is relative only. -
+  double within_noise_rms = 2.0;
+  // Above this the verdict says "far from" the noise. -
+  double far_rms = 5.0;
+  // Where the misfit sits and its likely causes (misfit.h), written beside the ranking.
+  MisfitOptions misfit;
 
   bool IsValid(std::string* why) const;
 };
@@ -60,11 +70,27 @@ struct RankEntry {
   bool converged = true;
 };
 
+// How well the best law explains the data, from its weighted rms (RankOptions).
+enum class FitQuality {
+  kWithinNoise,     // rms <= within_noise_rms: the ranking's evidence labels mean what they say
+  kNotWithinNoise,  // within_noise_rms < rms <= far_rms
+  kFarFromNoise,    // rms > far_rms
+};
+std::string_view FitQualityName(FitQuality q);  // "within the noise", "not within the noise", "far from the noise"
+
 struct Ranking {
   RankCriterion criterion = RankCriterion::kRms;
+  FitQuality quality = FitQuality::kWithinNoise;  // of entries[0]
+  double within_noise_rms = 2.0, far_rms = 5.0;   // the thresholds used (RankOptions)
+  // No law explains the data to within the noise: the order says which misfits less, not which
+  // law is right, and no evidence label is given.
+  bool RelativeOnly() const { return quality != FitQuality::kWithinNoise; }
   std::vector<RankEntry> entries;  // in rank order
   std::string best;                // law of entries[0]
   std::string verdict;             // one line, see Verdict()
+  // Where each ranked law's misfit sits, in rank order: filled where the residuals are at hand
+  // (AddRankingToResultJson, the report), empty from RankLaws alone.
+  std::vector<MisfitAnalysis> misfit;
 };
 
 // Information criteria from the sum of squared weighted residuals (n rms^2).
@@ -85,7 +111,9 @@ bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ra
 // One line saying which law explains the data best and how strongly, e.g.
 // "piecewise explains the data best: rms 1.02 vs rebound 3.40; AIC difference 310 — decisive".
 // Adds the held-out rms when there is one, says so when AIC or BIC prefer another law, and when
-// the best law's solver did not converge.
+// the best law's solver did not converge. When the best law's rms is above within_noise_rms:
+// "no law explains the data to within the noise: the best, piecewise, misfits by 57.5 x the
+// noise (weighted rms 57.5 vs rebound 58.4); the ranking is relative only (AIC difference 7100)".
 std::string Verdict(const Ranking& ranking);
 
 // A number with three significant digits, without exponent below 1e6 ("1.02", "3.40", "310").

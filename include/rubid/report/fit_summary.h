@@ -113,6 +113,10 @@ struct FitSummary {
   std::vector<SweepSummary> sweeps;
   std::vector<LawSummary> laws;
   RankCriterion ranked_by = RankCriterion::kRms;
+  // The thresholds of the fit-quality verdict (result.json "fit_quality", else the defaults).
+  double within_noise_rms = RankOptions{}.within_noise_rms, far_rms = RankOptions{}.far_rms;
+  // Where each fitted law's misfit sits (misfit.h), in file order; computed from the residuals.
+  std::vector<MisfitAnalysis> misfit;
 
   const LawSummary* Find(const std::string& law) const;
   bool AnySynthetic() const;
@@ -124,7 +128,8 @@ bool ParseFitSummary(const std::string& json_text, const std::string& source, Fi
                     std::string* error);
 bool ReadFitSummary(const std::string& path, FitSummary* result, std::string* error);
 
-// The ranking of the fitted laws (by the file's "ranked_by", default rms). Laws without a fit
+// The ranking of the fitted laws (by the file's "ranked_by", default rms), with the misfit
+// analyses in rank order. Laws without a fit
 // or with a failed replay are left out; when that leaves none, the ranking is empty and its
 // verdict says why (not an error).
 bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* error);
