@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -122,6 +123,25 @@ TEST_F(FitCli, RoundTripFromSynthRecoversTheParameters) {
   EXPECT_FALSE(m["orbits"].empty());
   EXPECT_EQ(m["correlation"]["names"].size(), 3u);
   EXPECT_EQ(m["singular_values"].size(), 3u);
+  // Per-bin weighted residuals, one per bin and feature: their rms is the sweep's own.
+  for (std::size_t j = 0; j < m["sweeps"].size(); ++j) {
+    const json& sw = m["sweeps"][j];
+    double ss = 0;
+    int n = 0;
+    ASSERT_EQ(sw["residuals"].size(), 4u) << "pp_x, pp_y and the two 1X phases";
+    for (const auto& col : sw["residuals"]) {
+      EXPECT_EQ(col.size(), res["sweeps"][j]["n_bins"].get<size_t>());
+      for (const auto& v : col) ss += v.get<double>() * v.get<double>(), ++n;
+    }
+    EXPECT_EQ(n, sw["n_residuals"].get<int>());
+    EXPECT_NEAR(std::sqrt(ss / n), sw["rms"].get<double>(), 1e-9 * sw["rms"].get<double>());
+  }
+  // The fit ranks: the verdict and where the misfit sits, in result.json and on stdout.
+  EXPECT_EQ(res["fit_quality"]["level"], "within the noise");
+  ASSERT_EQ(res["misfit"].size(), 1u);
+  EXPECT_EQ(res["misfit"][0]["law"], "piecewise");
+  EXPECT_NE(r.out.find("verdict: only piecewise was fitted"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("misfit of piecewise"), std::string::npos) << r.out;
 
   // fit.h5: the fitted curves per sweep and law, readable with the HDF5 C API.
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);

@@ -22,7 +22,8 @@ inline nlohmann::json StartStateResiduals(int n_bins, double first) {
 }
 
 // Rewrites the fixture: models[i] rms and cost set to the target, residuals added so that their
-// rms is that target (the trivial loss: cost = 0.5 n rms^2).
+// rms is that target (the trivial loss: cost = 0.5 n rms^2), and the fitted curves moved to
+// measured + residual x sigma (the fixture's sigma, 1.5 um), so that the figures agree.
 inline void MakeStartStateRecord(nlohmann::json* doc) {
   const double targets[] = {57.5, 58.4};
   for (int i = 0; i < 2; ++i) {
@@ -33,11 +34,22 @@ inline void MakeStartStateRecord(nlohmann::json* doc) {
     m["cost"] = 0.5 * n * rms * rms;
     // Sum r^2 = n rms^2 = (n - 6) * 1 + 6 first^2, from the down sweep's first 3 bins x 2 features.
     const double first = std::sqrt((n * rms * rms - (n - 6)) / 6.0);
-    for (auto& s : m["sweeps"]) {
+    for (std::size_t j = 0; j < m["sweeps"].size(); ++j) {
+      auto& s = m["sweeps"][j];
       const bool down = s["name"] == "d100_down";
       const int bins = 17;
       s["residuals"] = StartStateResiduals(bins, down ? first : 0.0);
       s["rms"] = down ? std::sqrt((6 * first * first + 28) / 34.0) : 1.0;
+      const double sigma = (*doc)["settings"]["features"]["pp_x"]["sigma"];
+      for (auto& c : m["curves"]) {
+        if (c["sweep"] != s["name"]) continue;
+        for (const char* col : {"pp_x_um", "pp_y_um"}) {
+          for (int b = 0; b < bins; ++b) {
+            c[col][b] = (*doc)["sweeps"][j]["measured"][col][b].get<double>() +
+                        sigma * s["residuals"][col][b].get<double>();
+          }
+        }
+      }
     }
   }
 }

@@ -31,6 +31,7 @@ double Noise(int pos, int f) { return ((pos * 7 + f * 3) % 2) ? 1.0 : -1.0; }
 MisfitSweepInput Sweep(const std::string& name, bool down, const Pattern& r) {
   MisfitSweepInput s;
   s.name = name;
+  s.clearance_m = 1e-4;
   s.features = kFeatures;
   for (int pos = 0; pos < 17; ++pos) {
     MisfitBin b;
@@ -132,6 +133,15 @@ TEST(Misfit, StartStateFiresOnTheFirstBinsOfASweep) {
   const Pattern noise = [](int pos, int f, double) { return Noise(pos, f); };
   const Pattern start = [](int pos, int f, double) { return pos < 3 ? 80.0 / (pos + 1) : Noise(pos, f); };
   EXPECT_EQ(Causes(Input(noise, start)), Ids({"start_state"}));
+  // A run-down that stays on the wrong branch until it jumps, six bins in.
+  const Pattern branch = [](int pos, int f, double) { return pos < 6 ? 60.0 : Noise(pos, f); };
+  MisfitAnalysis a;
+  std::string why;
+  ASSERT_TRUE(AnalyseMisfit(Input(noise, branch), {}, 2.0, &a, &why));
+  ASSERT_EQ(a.causes.size(), 1u);
+  EXPECT_EQ(a.causes[0].id, "start_state");
+  EXPECT_NE(a.causes[0].basis.find("d100_down: its first 6 bins (2100–1850 rpm) weighted rms 60.0, the other 11 1.00"),
+            std::string::npos) << a.causes[0].basis;
   // The same misfit in the middle of the sweep (1750-1650 rpm) is not a start state.
   const Pattern middle = [](int pos, int f, double) { return pos >= 7 && pos < 10 ? 80.0 / (pos - 6) : Noise(pos, f); };
   const Ids ids = Causes(Input(noise, middle));
@@ -182,6 +192,16 @@ TEST(Misfit, BelowCriticalFiresOnFreeBinsBelowTheCriticalSpeed) {
   EXPECT_EQ(std::count(none.begin(), none.end(), "below_critical"), 0);
 }
 
+TEST(Misfit, NearCriticalFiresOnAMisplacedResonance) {
+  // 1550, 1600 and 1650 rpm misfit in both directions: within 5 % of 1598 rpm.
+  const Pattern peak = [](int pos, int f, double rpm) { return std::abs(rpm - 1600) <= 50 ? 30.0 : Noise(pos, f); };
+  EXPECT_EQ(Causes(Input(peak, peak)), Ids({"near_critical"}));
+  // The same misfit well above the critical speed is not a resonance.
+  const Pattern high = [](int pos, int f, double rpm) { return std::abs(rpm - 1900) <= 50 ? 30.0 : Noise(pos, f); };
+  const Ids ids = Causes(Input(high, high));
+  EXPECT_EQ(std::count(ids.begin(), ids.end(), "near_critical"), 0);
+}
+
 TEST(Misfit, IsolatedBinsFireOnAFewSpikes) {
   // One spike at 1700 rpm on the run-up, one at 1900 rpm on the run-down.
   const Pattern up = [](int pos, int f, double) { return pos == 8 && f == 1 ? 60.0 : Noise(pos, f); };
@@ -208,11 +228,11 @@ TEST(Misfit, RubbingBinReachesTheStop) {
 
 TEST(Misfit, RejectsBadOptionsAndMismatchedResiduals) {
   MisfitOptions o;
-  o.first_bins = 0;
+  o.start_max_share = 0;
   MisfitAnalysis a;
   std::string why;
   EXPECT_FALSE(AnalyseMisfit(MisfitInput{}, o, 2.0, &a, &why));
-  EXPECT_NE(why.find("first_bins"), std::string::npos) << why;
+  EXPECT_NE(why.find("start_max_share"), std::string::npos) << why;
   MisfitInput in = Input([](int, int, double) { return 1.0; }, [](int, int, double) { return 1.0; });
   in.sweeps[1].bins[3].residual.pop_back();
   EXPECT_FALSE(AnalyseMisfit(in, {}, 2.0, &a, &why));

@@ -14,7 +14,7 @@ bool MisfitOptions::IsValid(std::string* why) const {
     return false;
   };
   if (worst_bins < 0) return fail("worst_bins must be >= 0");
-  if (first_bins < 1) return fail("first_bins must be >= 1");
+  if (!(start_max_share > 0.0 && start_max_share < 1.0)) return fail("start_max_share must be in (0, 1)");
   if (!(concentration_ratio > 1.0)) return fail("concentration_ratio must be > 1");
   if (!(broad_share >= 0.0 && broad_share <= 1.0)) return fail("broad_share must be in [0, 1]");
   if (!(phase_bin_share > 0.0 && phase_bin_share <= 1.0)) return fail("phase_bin_share must be in (0, 1]");
@@ -22,6 +22,7 @@ bool MisfitOptions::IsValid(std::string* why) const {
     return fail("isolated_max_share_of_bins must be in (0, 1)");
   if (!(isolated_neighbour_ratio > 1.0)) return fail("isolated_neighbour_ratio must be > 1");
   if (!(isolated_share > 0.0 && isolated_share <= 1.0)) return fail("isolated_share must be in (0, 1]");
+  if (!(near_critical_band > 0.0 && near_critical_band < 1.0)) return fail("near_critical_band must be in (0, 1)");
   if (!(min_share >= 0.0 && min_share <= 1.0)) return fail("min_share must be in [0, 1]");
   return true;
 }
@@ -78,63 +79,86 @@ std::string SplitBasis(const Split& s, const std::string& in, const std::string&
          " bins); " + Pct(s.ss_in / total_ss) + " of the fitted Σr²";
 }
 
-// The rms of the other sweeps' bins at the speeds [lo, hi]; nullopt when none covers them.
+// The rms of the other sweeps' bins (same clearance) at the speeds [lo, hi]; nullopt when
+// none covers them.
 std::optional<double> OthersAt(const std::vector<BinRef>& bins, const MisfitSweepInput* own, double lo,
                                double hi) {
   double ss = 0;
   int n = 0;
   for (const BinRef& b : bins) {
     if (b.sweep == own || b.n == 0 || b.bin->speed_rpm < lo || b.bin->speed_rpm > hi) continue;
+    if (std::abs(b.sweep->clearance_m - own->clearance_m) > 1e-3 * own->clearance_m) continue;
     ss += b.ss, n += b.n;
   }
   if (n == 0) return std::nullopt;
   return std::sqrt(ss / n);
 }
 
-// Start state: the first bins of a sweep misfit, the rest of it does not, and other sweeps fit
-// at the same speeds (else the misfit follows the speed, not the start).
-// Returns the sweeps where it holds (none when the diagnosis is not shown).
-std::vector<const MisfitSweepInput*> StartState(const std::vector<BinRef>& bins,
-                                                const std::vector<const MisfitSweepInput*>& fitted,
-                                                const MisfitOptions& o, double noise, double total,
-                                                MisfitAnalysis* a) {
-  std::vector<const MisfitSweepInput*> held;
+// The leading run of a sweep's bins that holds its misfit: the prefix (at most start_max_share
+// of the bins) whose rms is above the noise and the largest multiple, at least
+// concentration_ratio, of the rest's. 0 when there is none.
+int LeadingRun(const std::vector<BinRef>& own, const MisfitOptions& o, double noise, Split* best) {
+  double ss_all = 0;
+  int n_all = 0;
+  for (const BinRef& b : own) ss_all += b.ss, n_all += b.n;
+  double ss = 0, best_ratio = 0;
+  int n = 0, run = 0;
+  if (own.empty() || own[0].n == 0 || !(std::sqrt(own[0].ss / own[0].n) > noise)) return 0;  // it must start at the start
+  const int max_len = static_cast<int>(o.start_max_share * own.size());
+  for (int len = 1; len <= max_len; ++len) {
+    ss += own[len - 1].ss, n += own[len - 1].n;
+    if (n == 0 || n == n_all) continue;
+    Split s;
+    s.ss_in = ss, s.n_in = n, s.bins_in = len;
+    s.ss_out = ss_all - ss, s.n_out = n_all - n, s.bins_out = static_cast<int>(own.size()) - len;
+    const double ratio = s.RmsOut() > 0 ? s.RmsIn() / s.RmsOut() : 1e300;
+    if (s.RmsIn() > noise && ratio >= o.concentration_ratio && ratio > best_ratio) {
+      best_ratio = ratio, run = len, *best = s;
+    }
+  }
+  return run;
+}
+
+// Start state: a leading run of bins of a sweep misfits, the rest of it does not, and other
+// sweeps at the same clearance fit at those speeds (else the misfit follows the speed, not the
+// start). Returns, per fitted sweep, the length of the run it explains (0: none).
+std::vector<int> StartState(const std::vector<BinRef>& bins, const std::vector<const MisfitSweepInput*>& fitted,
+                            const MisfitOptions& o, double noise, double total, MisfitAnalysis* a) {
+  std::vector<int> runs(fitted.size(), 0);
   std::string basis;
   double ss = 0;
-  for (const MisfitSweepInput* sw : fitted) {
+  for (std::size_t k = 0; k < fitted.size(); ++k) {
+    const MisfitSweepInput* sw = fitted[k];
     std::vector<BinRef> own;
     for (const BinRef& b : bins)
       if (b.sweep == sw) own.push_back(b);
-    const auto first = [&](const BinRef& b) { return b.position < o.first_bins; };
-    const Split s = SplitBins(own, first);
-    if (s.n_in == 0 || s.n_out == 0 || !(s.RmsIn() > noise) ||
-        s.RmsIn() < o.concentration_ratio * s.RmsOut()) continue;
+    Split s;
+    const int run = LeadingRun(own, o, noise, &s);
+    if (run == 0) continue;
     double lo = 1e300, hi = -1e300;
-    for (const BinRef& b : own)
-      if (first(b)) lo = std::min(lo, b.bin->speed_rpm), hi = std::max(hi, b.bin->speed_rpm);
+    for (int i = 0; i < run; ++i) lo = std::min(lo, own[i].bin->speed_rpm), hi = std::max(hi, own[i].bin->speed_rpm);
     // Half a bin's spacing either side, from the sweep's own spacing.
-    const double w = own.size() > 1 ? 0.5 * std::abs(own.back().bin->speed_rpm - own.front().bin->speed_rpm) /
-                                          (own.size() - 1) : 0.0;
+    const double w = 0.5 * std::abs(own.back().bin->speed_rpm - own.front().bin->speed_rpm) / (own.size() - 1);
     const std::optional<double> others = OthersAt(bins, sw, lo - w, hi + w);
     if (others && s.RmsIn() < o.concentration_ratio * *others) continue;
     ss += s.ss_in;
-    held.push_back(sw);
-    basis += std::string(basis.empty() ? "" : "; ") + sw->name + ": first " +
-             std::to_string(s.bins_in) + " bins (" + Sig(lo, 4) + "–" + Sig(hi, 4) +
-             " rpm) weighted rms " + Sig(s.RmsIn()) + ", the other " + std::to_string(s.bins_out) +
-             " " + Sig(s.RmsOut()) +
+    runs[k] = run;
+    basis += std::string(basis.empty() ? "" : "; ") + sw->name + ": its first " +
+             std::to_string(run) + (run == 1 ? " bin (" : " bins (") + Sig(own[0].bin->speed_rpm, 4) +
+             (run > 1 ? "–" + Sig(own[run - 1].bin->speed_rpm, 4) : "") + " rpm) weighted rms " +
+             Sig(s.RmsIn()) + ", the other " + std::to_string(s.bins_out) + " " + Sig(s.RmsOut()) +
              (others ? ", the other sweeps at those speeds " + Sig(*others)
                      : ", no other sweep at those speeds");
   }
-  if (basis.empty() || ss / total < o.min_share) return {};
+  if (basis.empty() || ss / total < o.min_share) return std::vector<int>(fitted.size(), 0);
   a->causes.push_back({"start_state",
                        "start state: the misfit sits in the first bins of the sweep — the replay "
                        "did not start as the record did",
                        basis + " (" + Pct(ss / total) + " of the fitted Σr²)",
                        "start the replay from the record's own state ([simulation] start_state = "
-                       "\"measured\"), or leave the first bins out",
+                       "\"measured\"; check start_state and settle_revs), or leave those bins out",
                        ss / total});
-  return held;
+  return runs;
 }
 
 void PhaseReference(const std::vector<BinRef>& bins, const MisfitOptions& o, double noise, double total, MisfitAnalysis* a) {
@@ -251,12 +275,13 @@ void Diagnose(const MisfitInput& in, const std::vector<const MisfitSweepInput*>&
       bins.push_back(b);
     }
   }
-  const auto started = StartState(bins, fitted, o, noise, total, a);
-  // Once the start state explains the first bins, the other patterns are looked for without them.
+  const std::vector<int> runs = StartState(bins, fitted, o, noise, total, a);
+  // Once the start state explains a sweep's leading bins, the other patterns are looked for
+  // without them.
   bins.erase(std::remove_if(bins.begin(), bins.end(),
                             [&](const BinRef& b) {
-                              return b.position < o.first_bins &&
-                                     std::find(started.begin(), started.end(), b.sweep) != started.end();
+                              const auto k = std::find(fitted.begin(), fitted.end(), b.sweep) - fitted.begin();
+                              return b.position < runs[k];
                             }),
              bins.end());
   PhaseReference(bins, o, noise, total, a);
@@ -277,6 +302,16 @@ void Diagnose(const MisfitInput& in, const std::vector<const MisfitSweepInput*>&
                   "free db; check the rig's m, c, k in the store and the mean position (static "
                   "load, gravity, misalignment)",
                   [c](const BinRef& b) { return !b.bin->rubbing && b.bin->speed_rpm < c; }, o,
+                  noise, total, a);
+    const double band = o.near_critical_band * c;
+    Concentration(bins, "near_critical",
+                  "resonance: the misfit sits near the critical speed (" + Sig(c, 4) + " rpm ± " +
+                      Sig(100 * o.near_critical_band, 2) + " %) — the model's resonance (its speed, "
+                      "height or the jump out of it) is not the record's",
+                  "the bins within " + Sig(band, 3) + " rpm of " + Sig(c, 4) + " rpm", "the other bins",
+                  "check e, the bearing clearance db and the rig's m, c, k; a fit that stopped in a "
+                  "local minimum shows this too: more starts (--starts, screen_points)",
+                  [c, band](const BinRef& b) { return std::abs(b.bin->speed_rpm - c) <= band; }, o,
                   noise, total, a);
   }
   IsolatedBins(bins, o, noise, total, a);

@@ -161,6 +161,7 @@ bool ReadLaw(const json& doc, const json& m, const std::string& where, const std
     MisfitSweepInput s;
     s.name = n;
     s.heldout = ms.contains("heldout") && ms["heldout"] == true;
+    s.clearance_m = NumberOr(*sweep, "clearance_m", 0.0);
     const std::string w = where + " (" + in->law + ").sweeps[" + std::to_string(j) + "]";
     if (ReadSweep(ms, *sweep, FindByName(Get(m, "curves"), "sweep", n), sigmas, w, &s))
       in->sweeps.push_back(std::move(s));

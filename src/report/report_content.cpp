@@ -187,7 +187,7 @@ Section MisfitSection(const Ranking& ranking) {
                 (ranking.quality == FitQuality::kFarFromNoise
                      ? "; above " + Sig(ranking.far_rms) + " is far from it)."
                      : ")."),
-      a.within_noise ? Block::kParagraph : Block::kWarning));
+      a.within_noise ? Block::kParagraph : Block::kStrong));
   Table t;
   t.header = {"sweep", "role", "weighted rms", "residuals"};
   t.numeric = {false, false, true, true};

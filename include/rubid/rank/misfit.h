@@ -23,6 +23,7 @@ struct MisfitBin {
 
 struct MisfitSweepInput {
   std::string name;
+  double clearance_m = 0.0;           // sweeps are compared at equal speed only at equal clearance
   bool heldout = false;               // scored, not fitted: left out of the diagnostics
   std::vector<std::string> features;  // column names: "pp_x_um", "phase_1x_x_deg", ...
   std::vector<MisfitBin> bins;        // in sweep order
@@ -36,7 +37,10 @@ struct MisfitInput {
 
 struct MisfitOptions {
   int worst_bins = 5;               // (sweep, bin, feature) entries listed, largest |residual| first
-  int first_bins = 3;               // bins at the start of a sweep the start-state diagnosis looks at
+  // Start state: the leading run of bins of a sweep that holds its misfit (a wrong start
+  // decays, or keeps the replay on another branch until a jump) spans at most this share of
+  // the sweep's bins. -
+  double start_max_share = 0.5;
   // A set of bins "holds" the misfit when its rms is at least this times the rms of the other
   // bins of the same fitted sweeps (and above the within-noise threshold). -
   double concentration_ratio = 3.0;
@@ -52,6 +56,8 @@ struct MisfitOptions {
   double isolated_max_share_of_bins = 0.1;
   double isolated_neighbour_ratio = 10.0;
   double isolated_share = 0.5;
+  // Near the critical speed: the bins within this share of the linear critical speed. -
+  double near_critical_band = 0.05;
   // A diagnosis is shown only when its bins hold at least this share of the fitted sum r^2. -
   double min_share = 0.2;
 
@@ -84,7 +90,7 @@ struct MisfitWorstBin {
 
 struct MisfitDiagnosis {
   std::string id;          // "start_state", "phase_reference", "contact_law", "below_critical",
-                           // "isolated_bins"
+                           // "near_critical", "isolated_bins"
   std::string cause;       // what probably went wrong, one sentence
   std::string basis;       // the measured numbers the diagnosis rests on
   std::string suggestion;  // what to try
