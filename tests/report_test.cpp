@@ -418,6 +418,12 @@ TEST_F(Report, CliRanksAndRebuilds) {
   EXPECT_EQ(doc["best"], "piecewise");
   EXPECT_EQ(doc["ranking"].size(), 2u);
   EXPECT_TRUE(fs::exists(dir_ / "report.html"));
+  // Thresholds that contradict each other: refused, naming the flags.
+  const std::string far = std::string(RUBID_CLI) + " report '" + result_ + "' --far-rms 1 2> '" +
+                          (dir_ / "err3.txt").string() + "'";
+  const int st3 = std::system(far.c_str());
+  EXPECT_NE(WEXITSTATUS(st3), 0);
+  EXPECT_NE(Slurp(dir_ / "err3.txt").find("--far-rms"), std::string::npos);
   // A missing result: an error naming it, non-zero exit.
   const std::string bad = std::string(RUBID_CLI) + " report '" + (dir_ / "nope.json").string() +
                           "' 2> '" + (dir_ / "err2.txt").string() + "'";

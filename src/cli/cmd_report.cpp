@@ -45,8 +45,11 @@ void RegisterReport(CLI::App& app) {
     }
     rank.within_noise_rms = o->within_noise_rms;
     rank.far_rms = o->far_rms;
-    std::string why;
-    if (!rank.IsValid(&why)) throw std::invalid_argument(why);
+    if (!(rank.within_noise_rms > 0) || !(rank.far_rms >= rank.within_noise_rms)) {
+      throw std::invalid_argument("--within-noise-rms must be > 0 and --far-rms at least as large (got " +
+                                  FormatSignificant(rank.within_noise_rms) + " and " +
+                                  FormatSignificant(rank.far_rms) + ")");
+    }
     std::string error;
     Ranking ranking;
     if (!o->no_rank_update && !RankResultFile(o->result, rank, &ranking, &error)) {
