@@ -224,6 +224,8 @@ TEST(Misfit, RubbingBinReachesTheStop) {
   EXPECT_FALSE(RubbingBin(0.0, 180.0, 100.0, 2.0));     // top at 90
   EXPECT_FALSE(RubbingBin(0.0, std::nan(""), 100.0, 2.0));
   EXPECT_TRUE(RubbingBin(std::nan(""), 200.0, 100.0, 2.0));  // no mean: from pk-pk alone
+  EXPECT_TRUE(RubbingBin(-40.0, 230.0, 100.0, 2.0));         // pushed off the stop: pk-pk says it
+  EXPECT_FALSE(RubbingBin(-40.0, 150.0, 100.0, 2.0));
 }
 
 TEST(Misfit, RejectsBadOptionsAndMismatchedResiduals) {

@@ -28,7 +28,10 @@ bool MisfitOptions::IsValid(std::string* why) const {
 }
 
 bool RubbingBin(double mean_y_um, double pp_y_um, double clearance_um, double tolerance_um) {
-  const double mean = std::isfinite(mean_y_um) ? mean_y_um : 0.0;
+  // A negative mean does not lower the top: the rub pushes the shaft away from the stop, and a
+  // rubbing orbit is not symmetric about its mean (on the bundled 0.1 mm sweeps mean + pp/2 reads
+  // 75-86 um in bins whose pk-pk y, 205-245 um, only an orbit at the stop has).
+  const double mean = std::isfinite(mean_y_um) ? std::max(mean_y_um, 0.0) : 0.0;
   return std::isfinite(pp_y_um) && clearance_um > 0 && mean + 0.5 * pp_y_um >= clearance_um - tolerance_um;
 }
 

@@ -117,8 +117,9 @@ bool AnalyseMisfit(const MisfitInput& input, const MisfitOptions& options, doubl
 // bins) and its likely causes, each line starting with prefix and ending in a newline.
 std::string MisfitSummary(const MisfitAnalysis& analysis, const std::string& prefix);
 
-// Whether a bin rubs: the top of the orbit, mean_y + pp_y / 2 (um, from rest), measured or
-// model, reaches the stop at clearance_um within tolerance_um.
+// Whether a bin rubs: the top of the orbit, max(mean_y, 0) + pp_y / 2 (um, from rest), reaches
+// the stop at clearance_um within tolerance_um. The callers ask it of the measured and of the
+// model's bin.
 bool RubbingBin(double mean_y_um, double pp_y_um, double clearance_um, double tolerance_um);
 
 // The analyses of the laws in a result.json text (models[i].sweeps[j].residuals, or, in files
