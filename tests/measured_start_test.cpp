@@ -12,6 +12,7 @@
 #include "raw_record_support.h"
 #include "rubid/fit/cost.h"
 #include "rubid/fit/load.h"
+#include "rubid/simulate/sweep.h"
 
 namespace rubid {
 namespace {
@@ -184,6 +185,41 @@ TEST(MeasuredStart, SweepWithoutOneFallsBackToTheLinearStart) {
   ASSERT_EQ(a.features.size(), b.features.size());
   for (size_t i = 0; i < a.features.size(); ++i) {
     EXPECT_EQ(a.features[i].pp_y, b.features[i].pp_y);
+  }
+}
+
+// The bundled (SYNTHETIC) stores were made from the linear steady state settled 200 revolutions
+// at the first speed (measurements/README.md): the state the load estimates from their raw
+// channels is that settled state, within its standard errors (1 um noise, 2560 Hz).
+TEST(MeasuredStart, BundledRecordsStartWhereTheirSynthesisSettled) {
+  FitConfig config;
+  std::string why;
+  ASSERT_TRUE(LoadFitConfig(std::string(RUBID_SOURCE_DIR) + "/fits/rk4.toml", &config, &why)) << why;
+  config.orbit_revs = 0;
+  std::vector<FitSweep> fitted, heldout;
+  ASSERT_TRUE(LoadFitData(config, &fitted, &heldout, &why)) << why;
+  ASSERT_EQ(fitted.size(), 4u);
+  for (const FitSweep& s : fitted) {
+    ASSERT_TRUE(s.initial_state.has_value()) << s.name << ": " << s.initial_state_note;
+    const InitialState& m = *s.initial_state;
+    Model truth;  // Kc 2000 k, mu 0.1, e 36 um (defaults), beta 30 deg, db 20 um
+    truth.beta = 30.0 * kPi / 180.0;
+    truth.db = 20e-6;
+    truth.d = s.clearance_m;
+    const std::vector<double> marks = SmoothMarks(s.rev_start_s, config.forward.smooth_marks_revs);
+    const double rpm0 = 60.0 / (marks[1] - marks[0]);
+    Phase settled;
+    ASSERT_TRUE(Settle(truth, rpm0, StartState::kLinear, 200, IntegratorOptions{}, &settled).ok);
+    const State& t = settled.s;
+    const double w = RpmToRadPerSec(rpm0);
+    std::printf("%s at %.1f rpm: measured - settled: x %.2f y %.2f um, vx/w %.2f vy/w %.2f um "
+                "(sigma %.2f, %.2f um)\n", s.name.c_str(), rpm0, (m.x_m - t.x) * 1e6,
+                (m.y_m - t.y) * 1e6, (m.vx_m_per_s - t.vx) / w * 1e6, (m.vy_m_per_s - t.vy) / w * 1e6,
+                m.sigma_position_m * 1e6, m.sigma_velocity_m_per_s / w * 1e6);
+    EXPECT_LT(std::abs(m.x_m - t.x), 4 * m.sigma_position_m) << s.name;
+    EXPECT_LT(std::abs(m.y_m - t.y), 4 * m.sigma_position_m) << s.name;
+    EXPECT_LT(std::abs(m.vx_m_per_s - t.vx), 4 * m.sigma_velocity_m_per_s) << s.name;
+    EXPECT_LT(std::abs(m.vy_m_per_s - t.vy), 4 * m.sigma_velocity_m_per_s) << s.name;
   }
 }
 

@@ -122,5 +122,51 @@ TEST(StateEstimate, RefusesAWindowTheRecordDoesNotCover) {
   EXPECT_NE(why.find("state at t = "), std::string::npos) << why;
 }
 
+// A record that starts settled (the free branch at 2100 rpm, raw samples from the first mark on):
+// the folded estimate is accepted and beats the local one at the record's first sample; a record
+// in its start-up transient is refused as not periodic.
+TEST(StateEstimate, PeriodicStartIsFoldedOverTheFirstRevolutions) {
+  test::RecordSpec spec = RubbingStart();
+  spec.start = LinearSteadyState(spec.model, RpmToRadPerSec(spec.rpm0), 0.0);
+  spec.lead_revs = 0.0;
+  spec.probe_angle_x_deg = -45;
+  spec.probe_angle_y_deg = 45;
+  double periodic_v = 0, local_v = 0, periodic_x = 0, local_x = 0;
+  const int seeds = 8;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    spec.seed = seed;
+    const test::TrueRecord rec = test::SimulateRecord(spec);
+    ASSERT_TRUE(rec.contact_entries_s.empty());
+    const std::vector<double>& marks = rec.sweep.rev_start_s;
+    const double w = 2 * kPi / (marks[1] - marks[0]);
+    StateEstimate p, l;
+    std::string why;
+    ASSERT_TRUE(EstimatePeriodicState(rec.raw, marks, -45, 45, spec.noise_m,
+                                      PeriodicStateOptions{}, &p, &why)) << why;
+    ASSERT_TRUE(EstimateState(rec.raw, marks[0], marks[1] - marks[0], -45, 45, spec.noise_m,
+                              StateEstimateOptions{}, &l, &why)) << why;
+    const State& t = rec.at_mark[0];
+    periodic_x += std::pow(p.x_m - t.x, 2) + std::pow(p.y_m - t.y, 2);
+    local_x += std::pow(l.x_m - t.x, 2) + std::pow(l.y_m - t.y, 2);
+    periodic_v += (std::pow(p.vx_m_per_s - t.vx, 2) + std::pow(p.vy_m_per_s - t.vy, 2)) / (w * w);
+    local_v += (std::pow(l.vx_m_per_s - t.vx, 2) + std::pow(l.vy_m_per_s - t.vy, 2)) / (w * w);
+  }
+  for (double* v : {&periodic_x, &local_x, &periodic_v, &local_v}) *v = std::sqrt(*v / (2 * seeds));
+  std::printf("settled, first sample at the mark, %d seeds: folded position %.3f um rms, velocity / "
+              "omega %.3f um; local %.3f um, %.3f um\n", seeds, periodic_x * 1e6, periodic_v * 1e6,
+              local_x * 1e6, local_v * 1e6);
+  EXPECT_LT(periodic_x, 0.15e-6);
+  EXPECT_LT(periodic_v, 0.4e-6);
+  EXPECT_LT(periodic_v, 0.5 * local_v);
+
+  const test::RecordSpec rest = RubbingStart();
+  const test::TrueRecord transient = test::SimulateRecord(rest);
+  StateEstimate p;
+  std::string why;
+  EXPECT_FALSE(EstimatePeriodicState(transient.raw, transient.sweep.rev_start_s, 0, 90,
+                                     rest.noise_m, PeriodicStateOptions{}, &p, &why));
+  EXPECT_NE(why.find("not periodic"), std::string::npos) << why;
+}
+
 }  // namespace
 }  // namespace rubid

@@ -170,16 +170,22 @@ bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double
     *error = "no keyphasor revolution";
     return false;
   }
-  // The replay's t = 0 is the first mark after smoothing (SimulateSweep).
-  const double t0 = SmoothMarks(sweep->rev_start_s, smooth_marks_revs).front();
-  const double period = sweep->rev_start_s[1] - sweep->rev_start_s[0];
+  // The replay's t = 0 and angles are the marks after smoothing (SimulateSweep). A record that
+  // starts settled gets the precise periodic estimate; any other the local one.
+  const std::vector<double> marks = SmoothMarks(sweep->rev_start_s, smooth_marks_revs);
   StateEstimate e;
-  if (!EstimateState(raw, t0, period, probe_angle_x_deg, probe_angle_y_deg, sweep->noise_m,
-                     StateEstimateOptions{}, &e, error)) {
+  std::string not_periodic;
+  const bool periodic = EstimatePeriodicState(raw, marks, probe_angle_x_deg, probe_angle_y_deg,
+                                              sweep->noise_m, PeriodicStateOptions{}, &e,
+                                              &not_periodic);
+  if (!periodic && !EstimateState(raw, marks[0], marks[1] - marks[0], probe_angle_x_deg,
+                                  probe_angle_y_deg, sweep->noise_m, StateEstimateOptions{}, &e,
+                                  error)) {
     return false;
   }
   InitialState s;
-  s.t_s = t0;
+  s.t_s = marks[0];
+  s.periodic = periodic;
   s.x_m = e.x_m - (runout ? runout->x_m : 0.0);
   s.y_m = e.y_m - (runout ? runout->y_m : 0.0);
   s.vx_m_per_s = e.vx_m_per_s - (runout ? runout->vx_m_per_s : 0.0);

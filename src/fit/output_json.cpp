@@ -294,6 +294,7 @@ json SweepJson(const FitSweep& s, bool heldout) {
   if (s.initial_state) {
     const InitialState& st = *s.initial_state;
     j["initial_state"] = {{"t_s", st.t_s},
+                          {"method", st.periodic ? "periodic" : "local"},
                           {"x_um", st.x_m * 1e6},
                           {"y_um", st.y_m * 1e6},
                           {"vx_mm_per_s", st.vx_m_per_s * 1e3},

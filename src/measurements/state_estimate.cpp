@@ -20,6 +20,103 @@ bool StateEstimateOptions::IsValid(std::string* why) const {
   return true;
 }
 
+namespace {
+
+struct ProbeFrame {  // probe axes -> contact frame, as OrderTrack (reduce.cpp) rotates
+  double cx, sx, cy, sy, det, gain;
+  ProbeFrame(double ax_deg, double ay_deg) {
+    const double ax = ax_deg * kPi / 180.0, ay = ay_deg * kPi / 180.0;
+    cx = std::cos(ax), sx = std::sin(ax), cy = std::cos(ay), sy = std::sin(ay);
+    det = cx * sy - sx * cy;
+    // Independent probe errors of equal size: the worse contact axis's gain.
+    gain = std::sqrt(std::max(sx * sx + sy * sy, cx * cx + cy * cy)) / std::fabs(det);
+  }
+  double X(double px, double py) const { return (sy * px - sx * py) / det; }
+  double Y(double px, double py) const { return (cx * py - cy * px) / det; }
+};
+
+}  // namespace
+
+bool PeriodicStateOptions::IsValid(std::string* why) const {
+  auto bad = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (revs < 2) return bad("revs must be >= 2");
+  if (!(tolerance >= 1.0)) return bad("tolerance must be >= 1");
+  return local.IsValid(why);
+}
+
+bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& marks,
+                           double probe_angle_x_deg, double probe_angle_y_deg, double noise_m,
+                           const PeriodicStateOptions& options, StateEstimate* out,
+                           std::string* why) {
+  if (!options.IsValid(why)) return false;
+  const int K = options.revs, p = options.local.degree;
+  const std::vector<double>& t = raw.time_s;
+  if (static_cast<int>(marks.size()) < K + 1 || t.empty() || t.front() > marks[0] ||
+      t.back() < marks[K]) {
+    *why = "the raw samples do not cover " + std::to_string(K) + " revolutions";
+    return false;
+  }
+  // A local fit at the mark measures the noise and the cubic's misfit whatever the motion.
+  StateEstimate local;
+  if (!EstimateState(raw, marks[0], marks[1] - marks[0], probe_angle_x_deg, probe_angle_y_deg,
+                     noise_m, options.local, &local, why)) {
+    return false;
+  }
+  // Folded angle phi in [-h, h] (h: half the window, rad) of each sample near a mark.
+  const double h = kPi * options.local.window_revs;
+  std::vector<double> phi, px, py;
+  const size_t a = std::lower_bound(t.begin(), t.end(), marks[0]) - t.begin();
+  int rev = 0;
+  for (size_t i = a; i < t.size() && t[i] < marks[K]; ++i) {
+    while (t[i] >= marks[rev + 1]) ++rev;
+    double f = 2 * kPi * (t[i] - marks[rev]) / (marks[rev + 1] - marks[rev]);
+    if (f > kPi) f -= 2 * kPi;
+    if (std::fabs(f) > h) continue;
+    phi.push_back(f / h);
+    px.push_back(raw.x_m[i]);
+    py.push_back(raw.y_m[i]);
+  }
+  const int n = static_cast<int>(phi.size());
+  if (n < K * options.local.min_samples) {
+    *why = std::to_string(n) + " raw samples near the first marks: too few";
+    return false;
+  }
+  Eigen::MatrixXd A(n, p + 1), Y(n, 2);
+  for (int i = 0; i < n; ++i) {
+    double uk = 1.0;
+    for (int k = 0; k <= p; ++k, uk *= phi[i]) A(i, k) = uk;
+    Y(i, 0) = px[i];
+    Y(i, 1) = py[i];
+  }
+  const Eigen::MatrixXd C = A.colPivHouseholderQr().solve(Y);
+  const double rms = std::sqrt((A * C - Y).squaredNorm() / std::max(1, 2 * (n - p - 1)));
+  const double noise = std::max(noise_m, local.residual_rms_m);
+  if (rms > options.tolerance * noise) {
+    *why = "not periodic over the first " + std::to_string(K) + " revolutions (folded residual " +
+           std::to_string(rms * 1e6) + " um rms against noise " + std::to_string(noise * 1e6) +
+           " um)";
+    return false;
+  }
+  const Eigen::MatrixXd cov = (A.transpose() * A).inverse();
+  const double rate = 2 * kPi / (marks[1] - marks[0]) / h;  // d(phi / h) / dt at the first mark
+  const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
+  *out = StateEstimate{};
+  out->t_s = marks[0];
+  out->x_m = f.X(C(0, 0), C(0, 1));
+  out->y_m = f.Y(C(0, 0), C(0, 1));
+  out->vx_m_per_s = f.X(C(1, 0), C(1, 1)) * rate;
+  out->vy_m_per_s = f.Y(C(1, 0), C(1, 1)) * rate;
+  out->sigma_position_m = f.gain * noise * std::sqrt(cov(0, 0));
+  out->sigma_velocity_m_per_s = f.gain * noise * std::sqrt(cov(1, 1)) * rate;
+  out->residual_rms_m = rms;
+  out->samples = n;
+  out->centred = true;
+  return true;
+}
+
 bool EstimateState(const RawRecord& raw, double t_s, double period_s, double probe_angle_x_deg,
                    double probe_angle_y_deg, double noise_m, const StateEstimateOptions& options,
                    StateEstimate* out, std::string* error) {
@@ -66,14 +163,11 @@ bool EstimateState(const RawRecord& raw, double t_s, double period_s, double pro
   const Eigen::MatrixXd cov = (A.transpose() * A).inverse();  // per unit noise variance
   const double noise = std::max(noise_m, residual_rms);
 
-  const double ax = probe_angle_x_deg * kPi / 180.0, ay = probe_angle_y_deg * kPi / 180.0;
-  const double cx = std::cos(ax), sx = std::sin(ax), cy = std::cos(ay), sy = std::sin(ay);
-  const double det = cx * sy - sx * cy;
-  if (std::fabs(det) < 0.1) return fail("probe axes (nearly) parallel");
-  auto to_x = [&](double px, double py) { return (sy * px - sx * py) / det; };
-  auto to_y = [&](double px, double py) { return (cx * py - cy * px) / det; };
-  // Independent probe errors of equal size: the worse contact axis's gain.
-  const double gain = std::sqrt(std::max(sx * sx + sy * sy, cx * cx + cy * cy)) / std::fabs(det);
+  const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
+  if (std::fabs(f.det) < 0.1) return fail("probe axes (nearly) parallel");
+  auto to_x = [&](double px, double py) { return f.X(px, py); };
+  auto to_y = [&](double px, double py) { return f.Y(px, py); };
+  const double gain = f.gain;
 
   *out = StateEstimate{};
   out->t_s = t_s;

@@ -33,6 +33,8 @@ struct InitialState {
   double vx_m_per_s = 0.0, vy_m_per_s = 0.0;  // velocity, m/s
   double sigma_position_m = 0.0;              // standard errors from the probe noise, m
   double sigma_velocity_m_per_s = 0.0;        // and m/s
+  bool periodic = false;  // from the first revolutions' Fourier series (the record starts
+                          // settled), else from the local cubic at the mark
 };
 
 struct FitSweep {

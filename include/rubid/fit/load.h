@@ -17,9 +17,10 @@ namespace rubid {
 // Fails naming the pattern when it matches nothing or a file does not exist.
 bool ExpandDataPaths(const FitConfig& config, std::vector<std::string>* paths, std::string* error);
 
-// The sweep's initial_state from its raw record: EstimateState (measurements/state_estimate.h)
-// at the replay's t = 0 — the first keyphasor mark smoothed over smooth_marks_revs as the replay
-// smooths it — with the probe angles given, minus `runout` (the slow-roll runout and its rate
+// The sweep's initial_state from its raw record (measurements/state_estimate.h) at the replay's
+// t = 0 — the first keyphasor mark smoothed over smooth_marks_revs as the replay smooths it:
+// EstimatePeriodicState where the record starts settled, else EstimateState — with the probe
+// angles given, minus `runout` (the slow-roll runout and its rate
 // there, when the store compensated it; null: none). The sweep's marks and noise_m must be set.
 bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double probe_angle_y_deg,
                           int smooth_marks_revs, const InitialState* runout, FitSweep* sweep,

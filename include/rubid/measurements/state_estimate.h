@@ -11,6 +11,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "rubid/measurements/raw_record.h"
 
@@ -44,5 +45,26 @@ struct StateEstimate {
 bool EstimateState(const RawRecord& raw, double t_s, double period_s, double probe_angle_x_deg,
                    double probe_angle_y_deg, double noise_m, const StateEstimateOptions& options,
                    StateEstimate* out, std::string* error);
+
+// Where the record starts on a periodic orbit (settled: the same revolution over and over), a
+// far better estimate: the samples of the first `revs` revolutions folded onto one revolution
+// (shaft angle from the marks, linear in time between them) and fitted by the same cubic, in the
+// angle, over the same window centred on the mark (the ends of revolutions supply the samples
+// before it). revs times the samples and a centred window: at a record's first sample about
+// 2 sqrt(revs) x smaller a velocity error than EstimateState's window after the mark. Accepted
+// only when the folded samples fit within `tolerance` x the noise (the larger of noise_m and the
+// local cubic's residual rms at the mark, which sees the noise and the cubic's own misfit but not
+// the periodicity): a transient, a jump or a sub-harmonic fails that, and the caller falls back
+// to EstimateState. Returns false with the reason in *why when not accepted.
+struct PeriodicStateOptions {
+  int revs = 4;             // revolutions folded (the speed drifts over more on a ramp)
+  double tolerance = 1.2;   // accepted residual rms, x the noise
+  StateEstimateOptions local;  // window (revolutions of shaft angle) and degree
+  bool IsValid(std::string* why) const;
+};
+bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& marks,
+                           double probe_angle_x_deg, double probe_angle_y_deg, double noise_m,
+                           const PeriodicStateOptions& options, StateEstimate* out,
+                           std::string* why);
 
 }  // namespace rubid
