@@ -58,6 +58,8 @@ double DefaultSigmaFloor(const std::string& feature) {
 
 FitConfig DefaultFitConfig() {
   FitConfig c;
+  // The replay starts where each record starts (linear + settle for a sweep without raw data).
+  c.forward.start = StartState::kMeasured;
   for (const std::string& n : ParameterNames()) c.parameters[n] = DefaultParameterSetting(n);
   for (const char* f : {"pp_x", "pp_y"}) {
     FeatureSetting s;
