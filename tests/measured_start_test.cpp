@@ -188,6 +188,29 @@ TEST(MeasuredStart, SweepWithoutOneFallsBackToTheLinearStart) {
   }
 }
 
+// A measured state past a rebound stop (noise, or a fitted d below the set clearance) starts on
+// the stop: the replay runs and the shaft never goes beyond it.
+TEST(MeasuredStart, ReboundStartPastTheStopStartsOnIt) {
+  test::TrueRecord rec = test::SimulateRecord(RunDownFromRest());
+  InitialState past;
+  past.y_m = Table1().d + 5e-6;
+  past.vy_m_per_s = 0.01;
+  rec.sweep.initial_state = past;
+  Model rebound = Table1();
+  rebound.law = ContactLaw::kRebound;
+  ForwardOptions o = test::TestForward();
+  o.start = StartState::kMeasured;
+  o.orbit_revs = 1 << 30;
+  ForwardResult fr;
+  const SimulationStatus st = SimulateSweep(rebound, rec.sweep, o, &fr);
+  ASSERT_TRUE(st.ok) << st.message;
+  double max_y = 0;
+  for (const SynchronousRecord& r : fr.orbits)
+    for (double y : r.y) max_y = std::max(max_y, y);
+  EXPECT_LE(max_y, rebound.d + 1e-9);
+  EXPECT_GT(fr.stats.impacts, 0);
+}
+
 // The bundled (SYNTHETIC) stores were made from the linear steady state settled 200 revolutions
 // at the first speed (measurements/README.md): the state the load estimates from their raw
 // channels is that settled state, within its standard errors (1 um noise, 2560 Hz).
