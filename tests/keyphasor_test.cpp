@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "measurement_fixtures.h"
 
@@ -197,6 +198,36 @@ TEST(Keyphasor, SpeedChannelIsIntegratedIntoRevolutions) {
     const double tn = (-10.0 + std::sqrt(100.0 + 5.0 * n)) / 2.5;  // 10 t + 1.25 t^2 = n
     EXPECT_NEAR(revs.start_s[n], tn, 1e-6) << n;
   }
+}
+
+// A TTL keyphasor (no slope: 0 V, then 5 V within one sample) sampled with the probes: the
+// half-level crossing interpolated between the last low and the first high sample is their
+// midpoint, so the edge time is unbiased and off by at most half a sample (uniformly: the
+// sample interval over sqrt(12) rms). The shaft-angle estimate (shaft_angle.h) relies on it.
+TEST(Keyphasor, TtlEdgeIsTheMidpointOfTheStraddlingSamples) {
+  const double fs = 4096.0, rpm = 1234.5, period = 60.0 / rpm, phase = 0.0123;
+  std::vector<double> t;
+  std::vector<float> v;
+  for (int i = 0; i < 4096 * 6; ++i) {
+    t.push_back(i / fs);
+    const double turns = (t.back() - phase) / period;
+    v.push_back(turns >= 0.0 && turns - std::floor(turns) < 0.1 ? 5.0f : 0.0f);
+  }
+  std::vector<double> edges;
+  std::string error;
+  ASSERT_TRUE(FindKeyphasorEdges(t, v, KeyphasorOptions(), &edges, &error)) << error;
+  double sum = 0.0, sq = 0.0;
+  int n = 0;
+  for (double e : edges) {
+    const double mark = phase + std::round((e - phase) / period) * period;  // the true edge
+    const double low = std::floor(mark * fs) / fs;                           // last low sample
+    EXPECT_NEAR(e, low + 0.5 / fs, 1e-12);
+    sum += e - mark, sq += (e - mark) * (e - mark), ++n;
+  }
+  ASSERT_GT(n, 100);
+  const double rms = std::sqrt(sq / n), expected = 1.0 / fs / std::sqrt(12.0);
+  EXPECT_LT(std::fabs(sum / n), 4.0 * expected / std::sqrt(n));  // unbiased
+  EXPECT_NEAR(rms, expected, 0.1 * expected);
 }
 
 }  // namespace

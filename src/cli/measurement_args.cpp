@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/store.h"
 #include "rubid/util/units.h"
 
@@ -110,6 +111,42 @@ bool CheckStoreOutput(const std::string& out, bool append, const std::string& sw
   return true;
 }
 
+// The shaft-angle estimate: how far the detected marks scatter about it (against the sample
+// grid's quantisation) and the speed-profile breaks it found. Stores from before the estimate
+// get it made now.
+static std::string DescribeShaftAngle(const Sweep& sw) {
+  if (sw.revolution_start_s.size() < 2) return "";
+  const std::vector<std::uint8_t> detected = DetectedMarks(sw.revolution_start_s, sw.revolution_used);
+  std::vector<double> marks = sw.angle_start_s, breaks = sw.angle_breaks_rev;
+  std::string when = "";
+  if (marks.empty()) {
+    ShaftAngle a;
+    std::string why;
+    if (!EstimateShaftAngle(sw.revolution_start_s, detected, ShaftAngleOptions(), &a, &why))
+      return "  shaft angle: " + why + "\n";
+    marks = a.start_s, breaks = a.breaks_rev;
+    when = " (estimated now: the store predates revolutions/angle_start_s)";
+  }
+  double ss = 0.0;
+  int n = 0;
+  for (std::size_t j = 0; j < marks.size(); ++j)
+    if (detected[j]) ss += std::pow(sw.revolution_start_s[j] - marks[j], 2), ++n;
+  std::ostringstream s;
+  s << "  shaft angle" << when << ": detected marks scatter " << Fixed(std::sqrt(ss / n) * 1e6, 1)
+    << " us rms about it";
+  if (sw.angle_sample_interval_s > 0.0)
+    s << " (quantisation " << Fixed(sw.angle_sample_interval_s / std::sqrt(12.0) * 1e6, 1)
+      << " us rms at " << Fixed(1.0 / sw.angle_sample_interval_s, 0) << " Hz)";
+  s << "; " << breaks.size() << " speed-profile break" << (breaks.size() == 1 ? "" : "s");
+  for (std::size_t i = 0; i < breaks.size(); ++i) {
+    const int r = std::clamp(static_cast<int>(breaks[i]), 0, static_cast<int>(marks.size()) - 1);
+    s << (i == 0 ? " at revolution " : ", ") << Fixed(breaks[i], 1) << " (t = "
+      << Fixed(marks[r], 3) << " s)";
+  }
+  s << "\n";
+  return s.str();
+}
+
 std::string DescribeSweep(const Sweep& sw, bool verbose) {
   const SweepInfo& in = sw.info;
   std::ostringstream s;
@@ -148,6 +185,7 @@ std::string DescribeSweep(const Sweep& sw, bool verbose) {
   s << "  raw channels: "
     << (sw.raw_samples > 0 ? std::to_string(sw.raw_samples) + " samples" : std::string("none"))
     << "\n";
+  s << DescribeShaftAngle(sw);
   if (!in.synthesis.empty()) {
     // name=value pairs, wrapped; the command that made it on a line of its own.
     std::string line = "  synthesised with:", command;

@@ -217,6 +217,10 @@ class Reader {
       else if (field == "max_events_per_rev") f.integrator.max_events_per_rev = Int(x, key);
       else if (field == "closed_form") f.integrator.closed_form = Bool(x, key);
       else if (field == "smooth_marks_revs") f.smooth_marks_revs = Int(x, key);
+      else if (field == "marks") {
+        if (!ParseMarkSource(String(x, key), &f.marks))
+          Fail(x, key, "expected \"spline\", \"local-quadratic\" or \"detected\"");
+      }
       else if (field == "sensitivity_limit") f.sensitivity_limit = Number(x, key);
       else Fail(x, key, "unknown setting");
     }

@@ -37,6 +37,22 @@ std::vector<double> SmoothMarks(const std::vector<double>& marks, int window) {
   return out;
 }
 
+std::string_view MarkSourceName(MarkSource m) {
+  switch (m) {
+    case MarkSource::kLocalQuadratic: return "local-quadratic";
+    case MarkSource::kDetected: return "detected";
+    default: return "spline";
+  }
+}
+
+bool ParseMarkSource(std::string_view text, MarkSource* m) {
+  if (text == "spline") *m = MarkSource::kSpline;
+  else if (text == "local-quadratic") *m = MarkSource::kLocalQuadratic;
+  else if (text == "detected") *m = MarkSource::kDetected;
+  else return false;
+  return true;
+}
+
 bool ForwardOptions::IsValid(std::string* why) const {
   auto bad = [&](const std::string& m) {
     if (why) *why = m;

@@ -9,6 +9,7 @@
 
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/reduce.h"
+#include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/store.h"
 
 namespace rubid {
@@ -62,8 +63,8 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
                     FitSweep* out, std::string* error) {
   RawRecord raw;
   if (!ReadRaw(file, sweep.info.name, &raw, error)) return false;
-  Revolutions revs;
-  revs.start_s = sweep.revolution_start_s;
+  Revolutions revs;  // the marks the reduction resampled with
+  revs.start_s = sweep.angle_start_s.empty() ? sweep.revolution_start_s : sweep.angle_start_s;
   revs.used = sweep.revolution_used;
   ReduceOptions ro;
   ro.samples_per_rev = sweep.info.samples_per_rev > 0 ? sweep.info.samples_per_rev : 128;
@@ -134,6 +135,19 @@ bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitCon
                 "revolutions, so it needs a sweep imported or made by `rubid synth`");
   }
   std::string why;
+  if (config.forward.marks == MarkSource::kSpline) {
+    if (!sweep.angle_start_s.empty()) {
+      out->rev_start_s = sweep.angle_start_s;
+    } else {  // a store from before the estimate: made now from the detected marks
+      ShaftAngle angle;
+      if (!EstimateShaftAngle(sweep.revolution_start_s,
+                              DetectedMarks(sweep.revolution_start_s, sweep.revolution_used),
+                              ShaftAngleOptions(), &angle, &why)) {
+        return fail(why + " (simulation.marks = \"local-quadratic\" or \"detected\" does without)");
+      }
+      out->rev_start_s = angle.start_s;
+    }
+  }
   if (!FeaturesFromTable(sweep.reduced, &out->measured, &why)) return fail(why);
   const ReducedColumn* first = sweep.reduced.Find("first_rev");
   const ReducedColumn* count = sweep.reduced.Find("bin_revs");
@@ -152,7 +166,10 @@ bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitCon
     bo.speed_smoothing_revs = config.speed_smoothing_revs;
     bo.min_revs_per_bin = config.min_revs_per_bin;
     bo.down = out->down;
-    out->bins = BinLikeReduction(out->rev_start_s, sweep.revolution_used, bo);
+    // The marks the reduction binned by (the detected ones in stores this old).
+    out->bins = BinLikeReduction(sweep.angle_start_s.empty() ? sweep.revolution_start_s
+                                                             : sweep.angle_start_s,
+                                 sweep.revolution_used, bo);
     if (out->bins.size() != out->measured.size()) {
       return fail("the reduced table has " + std::to_string(out->measured.size()) +
                   " bins but binning its revolutions gives " + std::to_string(out->bins.size()) +

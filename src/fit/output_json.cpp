@@ -104,6 +104,7 @@ json SettingsObject(const FitConfig& c) {
                      {"max_steps_per_rev", io.max_steps_per_rev},
                      {"max_events_per_rev", io.max_events_per_rev},
                      {"closed_form", io.closed_form},
+                     {"marks", std::string(MarkSourceName(c.forward.marks))},
                      {"smooth_marks_revs", c.forward.smooth_marks_revs},
                      {"sensitivity_limit", c.forward.sensitivity_limit}};
   s["binning"] = {{"speed_smoothing_revs", c.speed_smoothing_revs},

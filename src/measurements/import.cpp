@@ -17,7 +17,8 @@ bool ImportOptions::IsValid(std::string* why) const {
     return false;
   }
   if (!name.empty() && !IsValidSweepName(name, why)) return false;
-  return csv.IsValid(why) && keyphasor.IsValid(why) && reduce.IsValid(why);
+  return csv.IsValid(why) && keyphasor.IsValid(why) && reduce.IsValid(why) &&
+         shaft_angle.IsValid(why);
 }
 
 bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep* sweep,
@@ -43,9 +44,21 @@ bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep*
   }
   for (const KeyphasorFinding& f : revs.findings) notes.push_back(f.message);
 
+  // The shaft angle from all marks at once: the resampling follows the shaft, not the jitter of
+  // each detected mark. Where it cannot be estimated, the detected marks are used (and said so).
+  ShaftAngleOptions ao = options.shaft_angle;
+  if (ao.sample_interval_s == 0.0 && kp)
+    ao.sample_interval_s = (raw.time_s.back() - raw.time_s.front()) / (raw.time_s.size() - 1.0);
+  ShaftAngle angle;
+  Revolutions resampled = revs;
+  if (EstimateShaftAngle(revs.start_s, DetectedMarks(revs.start_s, revs.used), ao, &angle, &why))
+    resampled.start_s = angle.start_s;
+  else
+    notes.push_back(why + "; the order tracking uses the detected marks");
+
   TrackedRecord tracked;
   ReducedSweep reduced;
-  if (!OrderTrack(raw, revs, options.reduce, &tracked, &notes, &why) ||
+  if (!OrderTrack(raw, resampled, options.reduce, &tracked, &notes, &why) ||
       !ReduceTracked(tracked, options.direction, options.reduce, &reduced, &why)) {
     *error = csv_path + ": " + why;
     return false;
@@ -80,6 +93,11 @@ bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep*
   AddRevolutionSpans(reduced.first_rev, reduced.rev_count, &sweep->reduced);
   sweep->revolution_start_s = revs.start_s;
   sweep->revolution_used = std::move(used);
+  if (!angle.start_s.empty()) {
+    sweep->angle_start_s = angle.start_s;
+    sweep->angle_breaks_rev = angle.breaks_rev;
+    sweep->angle_sample_interval_s = ao.sample_interval_s;
+  }
   if (options.keep_raw) sweep->raw = std::move(raw);
   return true;
 }

@@ -95,6 +95,13 @@ void WriteSweep(hid_t sweeps, const Sweep& sw, const StoreOptions& options) {
     Handle r = h5::CreateGroup(id, "revolutions");
     h5::WriteDoubles(r.get(), "start_s", sw.revolution_start_s, h5::Compression{});
     h5::WriteBytes(r.get(), "used", sw.revolution_used);
+    if (!sw.angle_start_s.empty()) {
+      if (sw.angle_start_s.size() != sw.revolution_start_s.size())
+        throw H5Failure("revolutions: estimated marks do not match the detected ones");
+      h5::WriteDoubles(r.get(), "angle_start_s", sw.angle_start_s, h5::Compression{});
+      h5::WriteDoubles(r.get(), "angle_breaks_rev", sw.angle_breaks_rev, h5::Compression{});
+      h5::WriteAttr(r.get(), "angle_sample_interval_s", sw.angle_sample_interval_s);
+    }
   }
 
   if (sw.raw) {
@@ -235,6 +242,16 @@ Sweep ReadSweep(hid_t sweeps, const std::string& name, bool with_raw) {
       if (sw.revolution_used.size() + 1 != sw.revolution_start_s.size())
         throw H5Failure("revolutions/used has " + std::to_string(sw.revolution_used.size()) +
                         " entries for " + std::to_string(sw.revolution_start_s.size()) + " start times");
+      if (h5::Exists(r.get(), "angle_start_s")) {  // stores before the shaft-angle estimate lack it
+        sw.angle_start_s = h5::ReadDoubles(r.get(), "angle_start_s");
+        if (sw.angle_start_s.size() != sw.revolution_start_s.size())
+          throw H5Failure("revolutions/angle_start_s has " + std::to_string(sw.angle_start_s.size()) +
+                          " marks for " + std::to_string(sw.revolution_start_s.size()) + " start times");
+        if (h5::Exists(r.get(), "angle_breaks_rev"))
+          sw.angle_breaks_rev = h5::ReadDoubles(r.get(), "angle_breaks_rev");
+        if (h5::HasAttr(r.get(), "angle_sample_interval_s"))
+          sw.angle_sample_interval_s = h5::ReadAttrDouble(r.get(), "angle_sample_interval_s");
+      }
     }
     if (h5::Exists(id, "raw")) {
       Handle r = h5::OpenGroup(id, "raw");

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rubid/features/features.h"
@@ -20,14 +21,27 @@ namespace rubid {
 // that the integration error (rtol x amplitude, ~1e-5 um) sits far below probe noise.
 IntegratorOptions FitIntegratorOptions();
 
+// Which keyphasor marks the model's speed follows (fit config `simulation.marks`).
+enum class MarkSource {
+  kSpline,          // the shaft-angle estimate from all marks (measurements/shaft_angle.h); the
+                    // loader puts it in FitSweep::rev_start_s, the replay uses that as it is
+  kLocalQuadratic,  // the detected marks smoothed in the replay by SmoothMarks(smooth_marks_revs)
+  kDetected,        // the detected marks as they are
+};
+std::string_view MarkSourceName(MarkSource m);           // "spline", "local-quadratic", "detected"
+bool ParseMarkSource(std::string_view text, MarkSource* m);
+
 struct ForwardOptions {
   StartState start = StartState::kLinear;  // rest, or the linear steady state at the first speed
   int settle_revs = 40;         // revolutions at the first speed before the record starts
   int samples_per_rev = 0;      // model samples per revolution; 0 = the sweep's own
   int orbit_revs = 0;           // keep the last revolutions of each bin's samples (for output)
-  // The model's speed from the keyphasor marks smoothed by a local quadratic over this many
-  // revolutions (odd; 0 or 1: the marks as they are). A detected mark jitters (the bundled
-  // records: 8 us rms); the shaft's speed does not, and rubbing bins are sensitive to it.
+  // The marks the model's speed follows. A detected mark jitters (the bundled records: 8 us rms;
+  // a TTL keyphasor sampled at 4096 Hz: 70 us); the shaft's speed does not, and rubbing bins are
+  // sensitive to it.
+  MarkSource marks = MarkSource::kSpline;
+  // kLocalQuadratic: the marks smoothed by a local quadratic over this many revolutions (odd;
+  // 0 or 1: the marks as they are).
   int smooth_marks_revs = 9;
   // Chaotic motion makes trajectory derivatives grow without bound (a Lyapunov exponent > 0):
   // exact, but useless for a Gauss-Newton step. Where a bin ends with a state sensitivity above

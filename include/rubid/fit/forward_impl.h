@@ -87,7 +87,9 @@ SimulationStatus SimulateSweep(const ModelT<T>& model, const FitSweep& sweep,
   result->derivatives_dropped.assign(nb, false);
 
   // Revolution n of the record is the model's revolution n: theta(mark n) = 2 pi n.
-  std::vector<double> marks = SmoothMarks(sweep.rev_start_s, options.smooth_marks_revs);
+  std::vector<double> marks = options.marks == MarkSource::kLocalQuadratic
+                                  ? SmoothMarks(sweep.rev_start_s, options.smooth_marks_revs)
+                                  : sweep.rev_start_s;
   const double t0 = marks.front();
   for (double& v : marks) v -= t0;
   const SpeedProfile profile = SpeedProfile::FromRevolutions(marks);

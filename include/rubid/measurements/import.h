@@ -7,6 +7,7 @@
 #include "rubid/measurements/csv_reader.h"
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/reduce.h"
+#include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/sweep.h"
 
 namespace rubid {
@@ -22,6 +23,9 @@ struct ImportOptions {
   CsvReadOptions csv;
   KeyphasorOptions keyphasor;
   ReduceOptions reduce;        // also holds the probe angles
+  // The marks the order tracking resamples with: estimated from all detected ones at once
+  // (sample_interval_s 0: the record's mean sample interval; speed-channel records: unknown).
+  ShaftAngleOptions shaft_angle;
   bool IsValid(std::string* why) const;
 };
 

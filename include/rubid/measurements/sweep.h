@@ -79,6 +79,12 @@ struct Sweep {
   ReducedTable reduced;
   std::vector<double> revolution_start_s;   // keyphasor events, s (empty when not from raw)
   std::vector<std::uint8_t> revolution_used;
+  // The marks estimated from all detected ones at once (shaft_angle.h), one per start_s; the
+  // reduction resampled with these. Empty in stores written before them (the fit then estimates
+  // them at load).
+  std::vector<double> angle_start_s;
+  std::vector<double> angle_breaks_rev;     // breaks of the speed profile found, revolution number
+  double angle_sample_interval_s = 0.0;     // raw sample interval the estimate assumed, s (0: unknown)
   std::optional<RawRecord> raw;             // absent for simulated sweeps (and when not loaded)
   std::size_t raw_samples = 0;              // reading: samples in the file's raw channels (0: none)
 };
