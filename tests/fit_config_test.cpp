@@ -256,5 +256,20 @@ TEST(FitConfig, BundledDefaultIsValid) {
   EXPECT_EQ(paths.size(), 2u);
 }
 
+TEST(FitConfig, MarksNameTheMarkSourceOfTheReplay) {
+  EXPECT_EQ(DefaultFitConfig().forward.marks, MarkSource::kSpline);
+  for (const MarkSource m : {MarkSource::kSpline, MarkSource::kLocalQuadratic, MarkSource::kDetected}) {
+    FitConfig c;
+    std::string why;
+    const std::string toml = std::string(kData) + "[simulation]\nmarks = \"" +
+                             std::string(MarkSourceName(m)) + "\"\nsmooth_marks_revs = 7\n";
+    ASSERT_TRUE(ParseFitConfig(toml, "marks.toml", &c, &why)) << why;
+    EXPECT_EQ(c.forward.marks, m);
+    EXPECT_EQ(c.forward.smooth_marks_revs, 7);
+  }
+  ExpectRefused(std::string(kData) + "[simulation]\nmarks = \"cubic\"\n",
+                "expected \"spline\", \"local-quadratic\" or \"detected\"");
+}
+
 }  // namespace
 }  // namespace rubid

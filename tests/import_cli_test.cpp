@@ -85,6 +85,14 @@ TEST(ImportCli, ImportsAppendsAndDescribes) {
   EXPECT_DOUBLE_EQ(sweeps[1].info.rig_k_N_per_m, 36000.0);
   EXPECT_DOUBLE_EQ(sweeps[1].info.clearance_m, 1e-4);
   EXPECT_EQ(sweeps[0].raw_samples, static_cast<std::size_t>(4.0 * 2560));
+  // The estimated marks beside the detected ones, near them (the detected marks jitter by well
+  // under a sample on this notch), at the record's sample interval.
+  for (const Sweep& s : sweeps) {
+    ASSERT_EQ(s.angle_start_s.size(), s.revolution_start_s.size());
+    for (std::size_t j = 0; j < s.angle_start_s.size(); ++j)
+      EXPECT_NEAR(s.angle_start_s[j], s.revolution_start_s[j], 0.5 / 2560) << j;
+    EXPECT_NEAR(s.angle_sample_interval_s, 1.0 / 2560, 1e-9);
+  }
   // The known 1X (50 um, phase lag 0.7 rad) comes through the whole program.
   for (const Sweep& s : sweeps) {
     const ReducedColumn* amp = s.reduced.Find("amp_1x_x_um");
@@ -98,6 +106,8 @@ TEST(ImportCli, ImportsAppendsAndDescribes) {
   EXPECT_NE(r.out.find("2 sweeps"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("sweep 'run_up': measured, clearance 0.100 mm, direction up"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("sweep 'rd': measured, clearance 0.100 mm, direction down"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("shaft angle: detected marks scatter"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("us rms at 2560 Hz)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("max pp_x"), std::string::npos);
   EXPECT_EQ(r.out.find("SYNTHETIC"), std::string::npos);
 

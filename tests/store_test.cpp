@@ -38,6 +38,9 @@ Sweep MakeSweep(const std::string& name, bool with_raw) {
   if (with_raw) {
     s.revolution_start_s = {0.0, 0.03, 0.06, 0.09};
     s.revolution_used = {1, 0, 1};
+    s.angle_start_s = {0.0001, 0.0301, 0.0599, 0.0902};
+    s.angle_breaks_rev = {1.25};
+    s.angle_sample_interval_s = 1e-4;
     RawRecord raw;
     for (int i = 0; i < 100000; ++i) {
       raw.time_s.push_back(i * 1e-4);
@@ -93,10 +96,14 @@ TEST(Store, RoundTripsSweepsWithAndWithoutRaw) {
   EXPECT_DOUBLE_EQ(t.Find("phase_1x_x_deg")->values[2], 370.0);
   EXPECT_EQ(back[0].revolution_start_s, measured.revolution_start_s);
   EXPECT_EQ(back[0].revolution_used, measured.revolution_used);
+  EXPECT_EQ(back[0].angle_start_s, measured.angle_start_s);
+  EXPECT_EQ(back[0].angle_breaks_rev, measured.angle_breaks_rev);
+  EXPECT_DOUBLE_EQ(back[0].angle_sample_interval_s, 1e-4);
 
   const SweepInfo& b = back[1].info;
   EXPECT_TRUE(b.synthetic);
   EXPECT_TRUE(back[1].revolution_start_s.empty());
+  EXPECT_TRUE(back[1].angle_start_s.empty());
   ASSERT_EQ(b.synthesis.size(), 3u);
   for (const NamedValue& nv : b.synthesis) {
     if (nv.name == "law") EXPECT_EQ(std::get<std::string>(nv.value), "piecewise");
