@@ -195,7 +195,7 @@ class SegmentedQuadratic {
   bool ok_ = false;
 };
 
-// The best break between marks lo and hi, given the others: at every mark, then a golden-section
+// The best break between marks lo and hi, given the others: at the marks, then a golden-section
 // search between the best one's neighbours (the kink is anywhere between marks). Returns the
 // gain; *where the scaled time.
 double BestBreak(const Problem& pr, const std::vector<double>& others, const ShaftAngleOptions& o,
@@ -212,11 +212,17 @@ double BestBreak(const Problem& pr, const std::vector<double>& others, const Sha
   };
   double best = 0.0;
   int at = -1;
-  for (int i = std::max(0, lo); i <= std::min(N - 1, hi); ++i) {
-    const double g = gain(pr.x[i]);
-    if (g > best) best = g, at = i;
-  }
+  auto scan = [&](int from, int to, int stride) {
+    for (int i = std::max(0, from); i <= std::min(N - 1, to); i += stride) {
+      const double g = gain(pr.x[i]);
+      if (g > best) best = g, at = i;
+    }
+  };
+  // Long records: every few marks first (a scan costs N^2), then every mark near the best.
+  const int stride = std::max(1, (hi - lo) / 1000);
+  scan(lo, hi, stride);
   if (at < 0) return 0.0;
+  if (stride > 1) scan(at - stride + 1, at + stride - 1, 1);
   const double gr = 0.5 * (std::sqrt(5.0) - 1.0);
   double a = pr.x[std::max(0, at - 1)], c = pr.x[std::min(N - 1, at + 1)];
   double x1 = c - gr * (c - a), x2 = a + gr * (c - a), f1 = gain(x1), f2 = gain(x2);
