@@ -10,7 +10,7 @@
 // gsl_multifit_linear_gcv). Fitting n(t) rather than t(n) puts exactly the rig's profiles in the
 // penalty's null space: a constant speed and a constant angular acceleration (a steady ramp) are
 // quadratics n(t) and cost nothing, so the penalty only removes jitter. (t(n) of a ramp is a
-// square root, and a penalty on it bends the ramp: 12 us rms against 2 us here.)
+// square root, and a penalty on it bends the ramp: 12 us rms against 2.8 us on a quantised 50 s ramp.)
 // Where the speed profile changes (dwell -> ramp, ramp -> hold) omega(t) has a kink: n(t) keeps
 // its slope but its curvature jumps. Such breaks are found from the data (a changepoint scan of
 // the penalised cost, accepted only when adding the break lowers it significantly) and allowed by
@@ -49,7 +49,7 @@ struct ShaftAngle {
   double residual_rms_s = 0.0;         // rms of the residuals of the detected marks, s
   double expected_rms_s = 0.0;         // sample_interval_s / sqrt(12), s (0: unknown)
   std::vector<double> breaks_rev;      // revolution numbers (fractional) of the breaks found
-  double lambda = 0.0;                 // penalty weight chosen (GSL's lambda, data units s)
+  double lambda = 0.0;                 // penalty weight chosen by GCV (GSL lambda; weighted revolutions)
   int coefficients = 0;                // B-spline coefficients used
 };
 
