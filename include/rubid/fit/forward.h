@@ -36,7 +36,7 @@ struct ForwardOptions {
   int settle_revs = 40;         // revolutions at the first speed before the record starts
   int samples_per_rev = 0;      // model samples per revolution; 0 = the sweep's own
   int orbit_revs = 0;           // keep the last revolutions of each bin's samples (for output)
-  // The marks the model's speed follows. A detected mark jitters (the bundled records: 8 us rms;
+  // The marks the model's speed follows. A detected mark jitters (the bundled records: 3.2 us rms about the spline;
   // a TTL keyphasor sampled at 4096 Hz: 70 us); the shaft's speed does not, and rubbing bins are
   // sensitive to it.
   MarkSource marks = MarkSource::kSpline;
