@@ -8,6 +8,7 @@
 #include "rubid/measurements/despike.h"
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/reduce.h"
+#include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/sweep.h"
 
 namespace rubid {
@@ -24,6 +25,9 @@ struct ImportOptions {
   DespikeOptions despike;      // probe spikes removed before the reduction (raw/ keeps them)
   KeyphasorOptions keyphasor;
   ReduceOptions reduce;        // also holds the probe angles
+  // The marks the order tracking resamples with: estimated from all detected ones at once
+  // (sample_interval_s 0: the record's mean sample interval; speed-channel records: unknown).
+  ShaftAngleOptions shaft_angle;
   bool IsValid(std::string* why) const;
 };
 
