@@ -67,6 +67,16 @@ TEST(ClosedFormJet, PiecewiseContactsWithForcingAndClearanceFree) {
   Check(m, {"e", "beta", "d", "Rs"}, 1700, 4, true);
 }
 
+// Kelvin-Voigt contacts (Kc, Cc, mu fixed: every mode closed form, the release at N = 0 an
+// affine event) with a static load W free: its constant particular solution carries dW.
+TEST(ClosedFormJet, KelvinVoigtContactsWithStaticLoadFree) {
+  Model m;
+  m.law = ContactLaw::kKelvinVoigt;
+  m.W = 3.0;
+  m.W_angle = -1.2;
+  Check(m, {"e", "beta", "d", "W"}, 1700, 4, true);
+}
+
 // Inside a dead band the flow has no k: db and e free, Kc free too (contact falls back).
 TEST(ClosedFormJet, DeadbandWithContactStiffnessFree) {
   Model m;

@@ -100,5 +100,31 @@ TEST(SimulateDerivatives, HuntCrossleyAfterSeveralContacts) {
   CheckAgainstFiniteDifferences(c, 5e-3);
 }
 
+// Kelvin-Voigt: contact entry at δ = 0, release where Kc δ + Cc δ' reaches 0 (δ > 0), exit at
+// δ = 0; each event time carries its sensitivity. Kc, Cc free: the contact mode is numerical.
+TEST(SimulateDerivatives, KelvinVoigtAfterSeveralContacts) {
+  Case c;
+  c.model.law = ContactLaw::kKelvinVoigt;
+  c.model.d = 1e-4;
+  c.names = {"e", "Kc", "Cc", "mu", "beta"};
+  c.rpm = 1600;
+  c.revs = 4;
+  CheckAgainstFiniteDifferences(c);
+}
+
+// A static load with a dead band and contact: d/dW and d/dW_angle through the dead-band and
+// contact events (the load's particular solution is numerical inside the band).
+TEST(SimulateDerivatives, StaticLoadWithDeadbandAndContact) {
+  Case c;
+  c.model.d = 1e-4;
+  c.model.db = 20e-6;
+  c.model.W = 2.0;  // 57 um along the load
+  c.model.W_angle = -kPi / 2 + 0.3;
+  c.names = {"W", "W_angle", "e", "db", "Kc"};
+  c.rpm = 1600;
+  c.revs = 4;
+  CheckAgainstFiniteDifferences(c);
+}
+
 }  // namespace
 }  // namespace rubid

@@ -61,6 +61,11 @@ TEST(Units, AnglesStiffnessMassDamping) {
   EXPECT_DOUBLE_EQ(Param("nu", "0.25"), 0.25);
   EXPECT_DOUBLE_EQ(Param("Kh", "7e10"), 7e10);
   EXPECT_DOUBLE_EQ(Param("hc_alpha", "0.5"), 0.5);
+  EXPECT_DOUBLE_EQ(Param("Cc", "1500N*s/m"), 1500.0);
+  EXPECT_DOUBLE_EQ(Param("Cc", "1.5e3"), 1500.0);
+  EXPECT_DOUBLE_EQ(Param("W", "12.3N"), 12.3);
+  EXPECT_DOUBLE_EQ(Param("W", "0.0123kN"), 12.3);
+  EXPECT_NEAR(Param("W_angle", "-90deg"), -kPi / 2, 1e-15);
 }
 
 TEST(Units, SpeedsIntoRadPerSecondBareIsRpm) {

@@ -20,7 +20,7 @@ namespace {
 // "Kc, mu" for the piecewise law: the contact parameters a --set may name besides the rig's.
 std::string LawOwnParameters(ContactLaw law) {
   std::string list;
-  for (const char* name : {"Kc", "mu", "nu", "Kh", "hc_alpha"}) {
+  for (const char* name : {"Kc", "Cc", "mu", "nu", "Kh", "hc_alpha"}) {
     if (LawHasParameter(law, name)) list += (list.empty() ? "" : ", ") + std::string(name);
   }
   return list;
@@ -48,7 +48,7 @@ void ApplySetting(const std::string& setting, Model* model, const std::string& o
   double* slot = FindParameter(*model, name);
   if (!slot) {
     throw std::invalid_argument(option + " '" + setting + "': unknown parameter '" + name +
-                                "' (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha)");
+                                "' (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)");
   }
   if (!LawHasParameter(model->law, name)) {
     throw std::invalid_argument(option + " '" + setting + "': the " +
@@ -67,7 +67,7 @@ void ApplySetting(const std::string& setting, Model* model, const std::string& o
 Model ModelFromArgs(const std::string& law, const std::vector<std::string>& sets) {
   Model model;
   if (!ParseLaw(law, &model.law)) {
-    throw std::invalid_argument("--law '" + law + "': unknown (piecewise, rebound, hunt-crossley)");
+    throw std::invalid_argument("--law '" + law + "': unknown (piecewise, rebound, hunt-crossley, kelvin-voigt)");
   }
   std::map<std::string, std::string> seen;  // name -> the setting that gave it
   for (const auto& s : sets) {

@@ -35,7 +35,7 @@ std::string UserValue(const std::string& name, double v, double k) {
   std::ostringstream s;
   s << std::setprecision(4);
   if (name == "e" || name == "db" || name == "d" || name == "Rs") s << v * 1e6 << " um";
-  else if (name == "beta") s << v * 180 / kPi << " deg";
+  else if (name == "beta" || name == "W_angle") s << v * 180 / kPi << " deg";
   else if (name == "Kc") s << v / k << "k";
   else if (name == "k") s << v / 1e3 << " N/mm";
   else s << v << (ParameterUnit(name) == "-" ? "" : " " + std::string(ParameterUnit(name)));
@@ -43,7 +43,7 @@ std::string UserValue(const std::string& name, double v, double k) {
 }
 
 std::string UserError(const std::string& name, double se, double value, double k) {
-  if (name == "Kc" || name == "Kh" || name == "hc_alpha" || name == "e" || name == "db") {
+  if (name == "Kc" || name == "Cc" || name == "Kh" || name == "hc_alpha" || name == "e" || name == "db") {
     std::ostringstream s;
     s << std::setprecision(2) << 100 * se / std::max(std::abs(value), 1e-300) << " %";
     return s.str();
@@ -176,7 +176,7 @@ void RegisterFit(CLI::App& app) {
       "it fits fits/rk4.toml. Writes DIR/result.json and DIR/fit.h5.");
   cmd->add_option("config", a->config, "fit configuration (TOML); default fits/rk4.toml");
   cmd->add_option("--data", a->data, "measurement store(s) to fit instead of the config's");
-  cmd->add_option("--laws", a->laws, "laws to fit, comma-separated: piecewise,rebound,hunt-crossley");
+  cmd->add_option("--laws", a->laws, "laws to fit, comma-separated: piecewise,rebound,hunt-crossley,kelvin-voigt");
   cmd->add_option("--free", a->free, "free parameters, comma-separated (e,beta,db,Kc,mu,nu); each "
                                      "law frees those it has");
   cmd->add_option("--set", a->sets, "NAME=VALUE (fixed value, or start of a free one), "

@@ -26,11 +26,11 @@ void RegisterSimulate(CLI::App& app) {
     std::string out;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("--law", o->law, "Contact law: piecewise, rebound, hunt-crossley")
+  cmd->add_option("--law", o->law, "Contact law: piecewise, rebound, hunt-crossley, kelvin-voigt")
       ->capture_default_str();
   cmd->add_option("--set", o->sets,
                   "Model parameter NAME=VALUE with units (d=0.1mm, e=36um, Kc=2000k, beta=30deg); "
-                  "names: m c k e beta db d Rs Kc mu nu Kh hc_alpha")
+                  "names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle")
       ->take_all();
   cmd->add_option("--rpm", o->rpm, "Rotor speed, rpm")->capture_default_str();
   cmd->add_option("--revs", o->revs, "Revolutions to simulate")->capture_default_str();

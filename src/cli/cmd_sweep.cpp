@@ -326,7 +326,7 @@ void RegisterSweep(CLI::App& app) {
       "sweep", "Sweep the speed through the critical: stepped (hold, settle, measure at each "
                "speed) or a continuous ramp; one CSV row of features per speed");
   auto a = std::make_shared<SweepArgs>();
-  cmd->add_option("--law", a->law, "Contact law: piecewise, rebound, hunt-crossley")->capture_default_str();
+  cmd->add_option("--law", a->law, "Contact law: piecewise, rebound, hunt-crossley, kelvin-voigt")->capture_default_str();
   cmd->add_option("--set", a->sets, "Model parameter NAME=VALUE with units (d=0.5mm, Kc=2000k)")->take_all();
   cmd->add_option("--vary", a->vary,
                   "A family: NAME=V1,V2,... runs one sweep per value (e.g. Kc=500k,1000k,2000k)");

@@ -177,7 +177,7 @@ void RegisterSynth(CLI::App& app) {
       "Make a SYNTHETIC measured sweep: simulate a continuous run-up/run-down, add probe noise\n"
       "and a keyphasor notch, write the CSV, and import it like a recorded one (marked synthetic,\n"
       "with the generating parameters, noise and seed in the file).");
-  cmd->add_option("--law", a->law, "contact law: piecewise, rebound, hunt-crossley")->capture_default_str();
+  cmd->add_option("--law", a->law, "contact law: piecewise, rebound, hunt-crossley, kelvin-voigt")->capture_default_str();
   cmd->add_option("--set", a->sets, "model parameter NAME=VALUE with units (Kc=2000k, mu=0.1, e=36um)");
   cmd->add_option("--clearance", a->clearance, "clearance to the protrusion, e.g. 0.1mm")->required();
   cmd->add_option("--from", a->from, "speed range start, rpm")->capture_default_str();

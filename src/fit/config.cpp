@@ -44,12 +44,15 @@ ParameterSetting DefaultParameterSetting(const std::string& name) {
   else if (name == "nu") set(def.nu, 0.0, 1.0);
   else if (name == "Kh") set(def.Kh, 7e7, 7e13);
   else if (name == "hc_alpha") set(def.hc_alpha, 1e-3, 100.0);
+  else if (name == "Cc") set(def.Cc, 1.0, 1e5);  // 5e-5 to 5 of critical at Kc = 2000k
+  else if (name == "W") set(def.W, 0.0, 1000.0);
+  else if (name == "W_angle") set(def.W_angle, -kPi, kPi);
   return s;
 }
 
 bool ParameterIsLog(const std::string& name, double* offset) {
   *offset = name == "db" ? 1e-6 : 0.0;  // db may be 0: log(db + 1 um)
-  return !(name == "beta" || name == "mu" || name == "nu");
+  return !(name == "beta" || name == "mu" || name == "nu" || name == "W" || name == "W_angle");
 }
 
 double DefaultSigmaFloor(const std::string& feature) {
@@ -111,7 +114,7 @@ bool FitConfig::IsValid(std::string* why) const {
   std::set<std::string> seen;
   for (const std::string& n : free) {
     if (!Known(n)) {
-      return bad("free parameter '" + n + "' is unknown (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha)");
+      return bad("free parameter '" + n + "' is unknown (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)");
     }
     if (!seen.insert(n).second) return bad("free parameter '" + n + "' listed twice");
     bool used = false;
@@ -256,7 +259,7 @@ bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
     for (const std::string& s : SplitList(o.laws)) {
       ContactLaw law;
       if (!ParseLaw(s, &law)) {
-        *error = "--laws: unknown law '" + s + "' (piecewise, rebound, hunt-crossley)";
+        *error = "--laws: unknown law '" + s + "' (piecewise, rebound, hunt-crossley, kelvin-voigt)";
         return false;
       }
       c->laws.push_back(law);
@@ -306,7 +309,7 @@ bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
     }
     if (!Known(name)) {
       *error = "--set '" + s + "': unknown parameter '" + name +
-               "' (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha)";
+               "' (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)";
       return false;
     }
     if (field != "value" && field != "lower" && field != "upper") {

@@ -113,7 +113,7 @@ class Reader {
     c_->laws.clear();
     for (const std::string& s : Strings(v, "laws")) {
       ContactLaw law;
-      if (!ParseLaw(s, &law)) Fail(v, "laws", "unknown law '" + s + "' (piecewise, rebound, hunt-crossley)");
+      if (!ParseLaw(s, &law)) Fail(v, "laws", "unknown law '" + s + "' (piecewise, rebound, hunt-crossley, kelvin-voigt)");
       c_->laws.push_back(law);
     }
   }
@@ -141,7 +141,7 @@ class Reader {
     for (const std::string& name : order) {
       const toml::value& pv = t.at(name);
       const std::string key = "parameters." + name;
-      if (!Known(name)) Fail(pv, key, "unknown parameter (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha)");
+      if (!Known(name)) Fail(pv, key, "unknown parameter (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)");
       ParameterSetting& p = c_->parameters[name];
       for (const auto& [field, fv] : Table(pv, key)) {
         const std::string fkey = key + "." + field;

@@ -10,6 +10,7 @@ std::string_view LawName(ContactLaw law) {
     case ContactLaw::kPiecewiseLinear: return "piecewise";
     case ContactLaw::kRebound: return "rebound";
     case ContactLaw::kHuntCrossley: return "hunt-crossley";
+    case ContactLaw::kKelvinVoigt: return "kelvin-voigt";
   }
   return "unknown";
 }
@@ -21,6 +22,8 @@ bool ParseLaw(std::string_view name, ContactLaw* law) {
     *law = ContactLaw::kRebound;
   } else if (name == "hunt-crossley" || name == "hc" || name == "huntcrossley") {
     *law = ContactLaw::kHuntCrossley;
+  } else if (name == "kelvin-voigt" || name == "kv" || name == "kelvinvoigt") {
+    *law = ContactLaw::kKelvinVoigt;
   } else {
     return false;
   }
@@ -29,16 +32,18 @@ bool ParseLaw(std::string_view name, ContactLaw* law) {
 
 const std::vector<std::string>& ParameterNames() {
   static const std::vector<std::string> names = {"m",  "c",  "k",  "e",  "beta", "db",      "d",
-                                                 "Rs", "Kc", "mu", "nu", "Kh",   "hc_alpha"};
+                                                 "Rs", "Kc", "mu", "nu", "Kh",   "hc_alpha",
+                                                 "Cc", "W",  "W_angle"};
   return names;
 }
 
 bool LawHasParameter(ContactLaw law, std::string_view name) {
-  if (name == "Kc") return law == ContactLaw::kPiecewiseLinear;
+  if (name == "Kc") return law == ContactLaw::kPiecewiseLinear || law == ContactLaw::kKelvinVoigt;
+  if (name == "Cc") return law == ContactLaw::kKelvinVoigt;
   if (name == "nu") return law == ContactLaw::kRebound;
   if (name == "Kh" || name == "hc_alpha") return law == ContactLaw::kHuntCrossley;
   for (const auto& n : ParameterNames()) {
-    if (n == name) return true;  // shared: m, c, k, e, beta, db, d, Rs, mu
+    if (n == name) return true;  // shared: m, c, k, e, beta, db, d, Rs, mu, W, W_angle
   }
   return false;
 }
@@ -48,7 +53,9 @@ std::string_view ParameterUnit(std::string_view name) {
   if (name == "c") return "kg/s";
   if (name == "k" || name == "Kc") return "N/m";
   if (name == "e" || name == "db" || name == "d" || name == "Rs") return "m";
-  if (name == "beta") return "rad";
+  if (name == "beta" || name == "W_angle") return "rad";
+  if (name == "Cc") return "N.s/m";
+  if (name == "W") return "N";
   if (name == "Kh") return "N/m^1.5";
   if (name == "hc_alpha") return "s/m";
   return "-";
@@ -78,7 +85,8 @@ bool ModelT<double>::IsValid(std::string* why) const {
          Check("d", d, 0, 1.0, true, why) && Check("Rs", Rs, 0, 10.0, false, why) &&
          Check("Kc", Kc, 0, inf, false, why) && Check("mu", mu, 0, 10.0, false, why) &&
          Check("nu", nu, 0, 1.0, false, why) && Check("Kh", Kh, 0, inf, false, why) &&
-         Check("hc_alpha", hc_alpha, 0, inf, false, why) &&
+         Check("hc_alpha", hc_alpha, 0, inf, false, why) && Check("Cc", Cc, 0, inf, false, why) &&
+         Check("W", W, 0, 1e6, false, why) && Check("W_angle", W_angle, -1e3, 1e3, false, why) &&
          Check("stick_velocity", stick_velocity, 0, inf, false, why);
 }
 

@@ -81,7 +81,7 @@ bool ReadQualityThresholds(const std::string& path, QualityThresholds* out, std:
         std::string law;
         if (!NormaliseLaw(v.as_string().str, &law)) {
           return fail(f + At(v, "'" + key + "': unknown law '" + v.as_string().str +
-                                    "' (piecewise, rebound, hunt-crossley)"));
+                                    "' (piecewise, rebound, hunt-crossley, kelvin-voigt)"));
         }
         (key == "law" ? t.law : t.best_law) = law;
       } else if (key == "max_rms" || key == "max_heldout_rms") {

@@ -12,7 +12,7 @@ namespace rubid {
 UserUnit UserUnitFor(std::string_view name, double shaft_k, std::string_view si_unit) {
   if (name == "e" || name == "db" || name == "d") return {1e6, "", "µm"};
   if (name == "Rs") return {1e3, "", "mm"};
-  if (name == "beta") return {180.0 / kPi, "", "deg"};
+  if (name == "beta" || name == "W_angle") return {180.0 / kPi, "", "deg"};
   if (name == "Kc" && shaft_k > 0) return {1.0 / shaft_k, "k", "× k"};
   if (name == "k") return {1e-3, "", "N/mm"};
   if (name == "m") return {1.0, "", "kg"};

@@ -9,7 +9,7 @@ bool LinearFlow::Build(const Model& p, const Mode& mode) {
   const bool shaft = !(p.db > 0) || !mode.outside_deadband;
   if (!shaft) return false;  // F = k (1 - db/|r|) r is not linear
   if (p.law == ContactLaw::kRebound && mode.stuck) return false;
-  if (p.law == ContactLaw::kHuntCrossley && mode.contact && !mode.hc_separated) return false;
+  if (p.law == ContactLaw::kHuntCrossley && mode.contact && !mode.separated) return false;
   const double k = p.db > 0 ? 0.0 : p.k;  // inside the dead band the shaft carries nothing
   A_.setZero();
   Eigen::Vector4d& b0 = b0_;
@@ -23,6 +23,22 @@ bool LinearFlow::Build(const Model& p, const Mode& mode) {
     b0(3) += p.Kc * p.d / p.m;
     A_(2, 1) -= p.mu * mode.slip_sign * p.Kc / p.m;
     b0(2) += p.mu * mode.slip_sign * p.Kc * p.d / p.m;
+  }
+  if (p.law == ContactLaw::kKelvinVoigt && mode.contact && !mode.separated) {
+    // N = Kc (y - d) + Cc y' (linear while it pushes); friction -mu N slip_sign in x.
+    const double fr = p.mu * mode.slip_sign;
+    A_(3, 1) -= p.Kc / p.m;
+    A_(3, 3) -= p.Cc / p.m;
+    b0(3) += p.Kc * p.d / p.m;
+    A_(2, 1) -= fr * p.Kc / p.m;
+    A_(2, 3) -= fr * p.Cc / p.m;
+    b0(2) += fr * p.Kc * p.d / p.m;
+  }
+  if (HasStaticLoad(p)) {
+    // The static load: a constant particular solution W/k with the shaft spring; inside the
+    // dead band (A singular) no bounded one, so Build fails below and the mode is numerical.
+    b0(2) += p.W * std::cos(p.W_angle) / p.m;
+    b0(3) += p.W * std::sin(p.W_angle) / p.m;
   }
   // Unbalance m e w^2 (cos phi, sin phi) = Re(m e w^2 (1, -i) e^{i phi}); w^2 applied in SetSpeed.
   F_ << 0.0, 0.0, std::complex<double>(p.e, 0.0), std::complex<double>(0.0, -p.e);

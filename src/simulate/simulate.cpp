@@ -26,7 +26,7 @@ const char* EventName(EventKind kind) {
     case EventKind::kDeadband: return "deadband";
     case EventKind::kSlip: return "slip";
     case EventKind::kRelease: return "release";
-    case EventKind::kHcSeparate: return "hc-separate";
+    case EventKind::kSeparate: return "separate";
   }
   return "unknown";
 }
@@ -36,6 +36,10 @@ State LinearSteadyState(const Model& p, double omega, double theta) {
   const std::complex<double> z = p.m * p.e * omega * omega * std::polar(1.0, theta + p.beta) /
                                  std::complex<double>(p.k - p.m * omega * omega, p.c * omega);
   const std::complex<double> v = std::complex<double>(0, omega) * z;
+  if (p.W != 0.0) {  // the static load's deflection W/k (exact without a dead band)
+    const std::complex<double> c = std::polar(p.W / p.k, p.W_angle);
+    return State{z.real() + c.real(), z.imag() + c.imag(), v.real(), v.imag()};
+  }
   return State{z.real(), z.imag(), v.real(), v.imag()};
 }
 

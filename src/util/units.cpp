@@ -33,6 +33,7 @@ constexpr Unit kUnits[] = {
     {"Ns/m", "damping", 1.0},
     {"N/m^1.5", "hertzian stiffness", 1.0},
     {"s/m", "inverse velocity", 1.0},
+    {"N", "force", 1.0},           {"kN", "force", 1e3},
 };
 
 // What a bare number means, and the units to list, per dimension.
@@ -53,6 +54,7 @@ constexpr Dimension kDimensions[] = {
     {"damping", "a damping coefficient", "bare = kg/s; kg/s, N.s/m"},
     {"hertzian stiffness", "a Hertzian stiffness", "a bare number in N/m^1.5"},
     {"inverse velocity", "a damping factor", "a bare number in s/m"},
+    {"force", "a force", "bare = N; N, kN"},
 };
 
 const Dimension* FindDimension(std::string_view name) {
@@ -74,7 +76,7 @@ constexpr Parameter kParameters[] = {
     {"m", "mass"},       {"c", "damping"},   {"k", "stiffness"},  {"e", "length"},
     {"beta", "angle"},   {"db", "length"},   {"d", "length"},     {"Rs", "length"},
     {"Kc", "stiffness"}, {"mu", "none"},     {"nu", "none"},      {"Kh", "hertzian stiffness"},
-    {"hc_alpha", "inverse velocity"},
+    {"hc_alpha", "inverse velocity"}, {"Cc", "damping"}, {"W", "force"}, {"W_angle", "angle"},
 };
 
 std::string_view Trim(std::string_view s) {

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "rubid/model/contact/hunt_crossley.h"
+#include "rubid/model/contact/kelvin_voigt.h"
 #include "rubid/model/contact/piecewise_linear.h"
 #include "rubid/model/contact/rebound.h"
 #include "rubid/model/model.h"
@@ -26,7 +28,7 @@ RUBID_INLINE KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) 
   return k;
 }
 
-// Unbalance, damping and shaft force: everything but the contact. The kinematics' scalar K is T,
+// Unbalance, damping, static load and shaft force: everything but the contact. The kinematics' scalar K is T,
 // or double where the time carries no derivatives (a Jet step: fewer Jet products per call).
 template <typename T, typename K>
 RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin,
@@ -40,6 +42,10 @@ RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const Kinemat
   // Unbalance m e (θ'² cos(θ+β) + θ'' sin(θ+β), θ'² sin(θ+β) - θ'' cos(θ+β)); Eq. (1)-(2) at θ'' = 0.
   *fx = me * (w2 * cos(phi) + kin.alpha * sin(phi)) - p.c * s.vx;
   *fy = me * (w2 * sin(phi) - kin.alpha * cos(phi)) - p.c * s.vy;
+  if (HasStaticLoad(p)) {  // a constant force on Eq. (1)-(2)'s right-hand side (gravity)
+    *fx += p.W * cos(p.W_angle);
+    *fy += p.W * sin(p.W_angle);
+  }
   if (!(p.db > 0.0)) {
     *fx -= p.k * s.x;
     *fy -= p.k * s.y;
@@ -76,6 +82,9 @@ RUBID_FLATTEN StateT<T> Derivative(const ModelT<T>& p, const Mode& mode, const K
       break;
     case ContactLaw::kHuntCrossley:
       contact::AddHuntCrossleyForce(p, mode, s, &fx, &fy);
+      break;
+    case ContactLaw::kKelvinVoigt:
+      contact::AddKelvinVoigtForce(p, mode, s, &fx, &fy);
       break;
     case ContactLaw::kRebound:
       if (mode.stuck) {

@@ -4,6 +4,7 @@
 
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace rubid {
@@ -13,10 +14,12 @@ enum class ContactLaw {
   kPiecewiseLinear,  // Eq. (3): N = Kc (y - d) for y > d, friction mu N.
   kRebound,          // Eq. (4): impact y' -> -nu y', optional friction impulse, sticking.
   kHuntCrossley,     // Hertzian N = Kh δ^1.5 (1 + 1.5 α δ'), friction mu N (not in the paper).
+  kKelvinVoigt,      // N = max(0, Kc δ + Cc δ'), friction mu N (not in the paper; ROSS's rub law).
 };
 
-std::string_view LawName(ContactLaw law);  // "piecewise", "rebound", "hunt-crossley"
-// Parses "piecewise" (or "piecewise-linear"), "rebound", "hunt-crossley" (or "hc").
+std::string_view LawName(ContactLaw law);  // "piecewise", "rebound", "hunt-crossley", "kelvin-voigt"
+// Parses "piecewise" (or "piecewise-linear"), "rebound", "hunt-crossley" (or "hc"),
+// "kelvin-voigt" (or "kv").
 // Returns false for an unknown name.
 bool ParseLaw(std::string_view name, ContactLaw* law);
 
@@ -33,11 +36,14 @@ struct ModelT {
   T db = T(0.0);        // bearing clearance (radial dead band of the shaft force), m; 0 = linear shaft
   T d = T(1e-4);        // clearance to the protrusion in +y, m
   T Rs = T(5e-3);       // shaft radius at the contact (slip velocity x' - omega Rs), m (RK-4: 5 mm)
-  T Kc = T(7.0e7);      // piecewise-linear contact stiffness, N/m (2000 k)
+  T Kc = T(7.0e7);      // piecewise-linear and Kelvin-Voigt contact stiffness, N/m (2000 k)
+  T Cc = T(1500.0);     // Kelvin-Voigt contact damping, N s/m (0.08 of critical 2 sqrt(Kc m))
   T mu = T(0.1);        // Coulomb friction coefficient, -
   T nu = T(0.1);        // rebound coefficient of restitution, - in [0, 1]
   T Kh = T(7.0e10);     // Hunt-Crossley Hertzian stiffness, N/m^1.5 (Kh sqrt(1 um) = 2000 k)
   T hc_alpha = T(0.5);  // Hunt-Crossley damping factor, s/m (restitution ~ 1 - alpha v_impact)
+  T W = T(0.0);         // static load on the rotor (gravity on a horizontal rig), N; 0 = none
+  T W_angle = T(0.0);   // its direction from +x toward +y, rad (-pi/2: toward -y)
   bool rebound_friction = false;  // rebound: apply the friction impulse -mu (1 + nu) |y'-| sign(slip)
   double stick_velocity = 1e-5;   // rebound: an impact slower than this (m/s) sticks to the stop
 
@@ -47,9 +53,19 @@ struct ModelT {
 
 using Model = ModelT<double>;
 
-// Names a user can set: m, c, k, e, beta, db, d, Rs, Kc, mu, nu, Kh, hc_alpha.
+// Whether the static load W acts: a non-zero value, or (Jet) a derivative to carry at W = 0.
+template <typename T>
+inline bool HasStaticLoad(const ModelT<T>& p) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return p.W != 0.0;
+  } else {
+    return p.W.a != 0.0 || !p.W.v.isZero();
+  }
+}
+
+// Names a user can set: m, c, k, e, beta, db, d, Rs, Kc, mu, nu, Kh, hc_alpha, Cc, W, W_angle.
 const std::vector<std::string>& ParameterNames();
-// Whether a parameter acts in the given law (e, beta, db, d, m, c, k, Rs act in all).
+// Whether a parameter acts in the given law (e, beta, db, d, m, c, k, Rs, W, W_angle act in all).
 bool LawHasParameter(ContactLaw law, std::string_view name);
 // The SI unit of a parameter, e.g. "m", "N/m", "rad", "-".
 std::string_view ParameterUnit(std::string_view name);
@@ -70,6 +86,9 @@ T* FindParameter(ModelT<T>& model, std::string_view name) {
   if (name == "nu") return &model.nu;
   if (name == "Kh") return &model.Kh;
   if (name == "hc_alpha") return &model.hc_alpha;
+  if (name == "Cc") return &model.Cc;
+  if (name == "W") return &model.W;
+  if (name == "W_angle") return &model.W_angle;
   return nullptr;
 }
 
@@ -82,6 +101,7 @@ ModelT<To> CastModel(const ModelT<From>& in, Convert conv) {
   out.beta = conv(in.beta); out.db = conv(in.db); out.d = conv(in.d); out.Rs = conv(in.Rs);
   out.Kc = conv(in.Kc); out.mu = conv(in.mu); out.nu = conv(in.nu); out.Kh = conv(in.Kh);
   out.hc_alpha = conv(in.hc_alpha);
+  out.Cc = conv(in.Cc); out.W = conv(in.W); out.W_angle = conv(in.W_angle);
   out.rebound_friction = in.rebound_friction;
   out.stick_velocity = in.stick_velocity;
   return out;

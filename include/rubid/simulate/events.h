@@ -11,15 +11,15 @@
 namespace rubid {
 
 enum class EventKind {
-  kContact,      // y = d: contact entry/exit (piecewise, Hunt-Crossley) or impact (rebound)
+  kContact,      // y = d: contact entry/exit (piecewise, Hunt-Crossley, Kelvin-Voigt) or impact
   kDeadband,     // |r| = db: the shaft meets or leaves the bearing clearance
   kSlip,         // x' - omega Rs = 0 while rubbing: friction reverses
   kRelease,      // rebound, stuck: the stop load turns negative
-  kHcSeparate,   // Hunt-Crossley: the damped force reaches zero (or comes back)
+  kSeparate,     // Hunt-Crossley, Kelvin-Voigt: the damped force reaches zero (or comes back)
 };
 constexpr std::array<EventKind, 5> kAllEvents = {EventKind::kContact, EventKind::kDeadband,
                                                  EventKind::kSlip, EventKind::kRelease,
-                                                 EventKind::kHcSeparate};
+                                                 EventKind::kSeparate};
 
 const char* EventName(EventKind kind);
 
@@ -36,8 +36,10 @@ RUBID_INLINE bool EventActive(EventKind kind, const ModelT<T>& p, const Mode& mo
               (p.law == ContactLaw::kRebound && mode.stuck && p.rebound_friction));
     case EventKind::kRelease:
       return p.law == ContactLaw::kRebound && mode.stuck;
-    case EventKind::kHcSeparate:
-      return p.law == ContactLaw::kHuntCrossley && mode.contact;
+    case EventKind::kSeparate:
+      // Kelvin-Voigt without damping is the piecewise law: N = Kc δ > 0 all through a contact.
+      return mode.contact && (p.law == ContactLaw::kHuntCrossley ||
+                              (p.law == ContactLaw::kKelvinVoigt && p.Cc != 0.0));
   }
   return false;
 }
@@ -61,9 +63,10 @@ T EventFunction(EventKind kind, const ModelT<T>& p, const Mode& mode, const Kine
     }
     case EventKind::kRelease:
       return -StopLoad(p, mode, kin, s);
-    case EventKind::kHcSeparate: {
-      const T g = contact::HuntCrossleyFactor(p, s);
-      return mode.hc_separated ? g : T(-g);
+    case EventKind::kSeparate: {
+      const T g = p.law == ContactLaw::kKelvinVoigt ? contact::KelvinVoigtForce(p, s)
+                                                    : contact::HuntCrossleyFactor(p, s);
+      return mode.separated ? g : T(-g);
     }
   }
   return T(0.0);
@@ -84,9 +87,10 @@ inline double EventRateAnalytic(EventKind kind, const Model& p, const Mode& mode
       const double g = f.vx - kin.alpha * p.Rs;
       return mode.slip_sign > 0 ? -g : g;
     }
-    case EventKind::kHcSeparate: {
-      const double g = 1.5 * p.hc_alpha * f.vy;
-      return mode.hc_separated ? g : -g;
+    case EventKind::kSeparate: {
+      const double g = p.law == ContactLaw::kKelvinVoigt ? p.Kc * s.vy + p.Cc * f.vy
+                                                         : 1.5 * p.hc_alpha * f.vy;
+      return mode.separated ? g : -g;
     }
     case EventKind::kRelease:
       break;
@@ -95,7 +99,8 @@ inline double EventRateAnalytic(EventKind kind, const Model& p, const Mode& mode
 }
 
 // The event function as a.z + a0 (z = x, y, x', y') where it is affine in the state at a given
-// speed: contact (not stuck) and slip. False for the others (the dead band's is quadratic).
+// speed: contact (not stuck), slip and the Kelvin-Voigt force zero. False for the others (the
+// dead band's is quadratic).
 inline bool EventAffine(EventKind kind, const Model& p, const Mode& mode, double omega,
                         Eigen::Vector4d* a, double* a0) {
   a->setZero();
@@ -111,6 +116,14 @@ inline bool EventAffine(EventKind kind, const Model& p, const Mode& mode, double
       const double sign = mode.slip_sign > 0 ? -1.0 : 1.0;
       (*a)(2) = sign;
       *a0 = -sign * omega * p.Rs;
+      return true;
+    }
+    case EventKind::kSeparate: {
+      if (p.law != ContactLaw::kKelvinVoigt) return false;
+      const double sign = mode.separated ? 1.0 : -1.0;  // Kc (y - d) + Cc y'
+      (*a)(1) = sign * p.Kc;
+      (*a)(3) = sign * p.Cc;
+      *a0 = -sign * p.Kc * p.d;
       return true;
     }
     default:
@@ -133,7 +146,7 @@ void HandleEvent(EventKind kind, const ModelT<T>& p, const KinematicsT<T>& kin, 
         ++*impacts;
       } else {
         mode->contact = !mode->contact;
-        mode->hc_separated = false;
+        mode->separated = false;
         s->y = p.d;
         const T slip = s->vx - kin.omega * p.Rs;
         mode->slip_sign = slip > 0.0 ? 1 : -1;
@@ -156,8 +169,8 @@ void HandleEvent(EventKind kind, const ModelT<T>& p, const KinematicsT<T>& kin, 
       s->y = p.d;
       s->vy = T(0.0);
       break;
-    case EventKind::kHcSeparate:
-      mode->hc_separated = !mode->hc_separated;
+    case EventKind::kSeparate:
+      mode->separated = !mode->separated;
       break;
   }
 }

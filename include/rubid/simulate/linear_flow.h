@@ -1,5 +1,6 @@
 // Exact flow of a mode whose dynamics are linear at constant speed — the free flight of every
-// law, the piecewise-linear contact (Eq. 3) and the inside of the bearing dead band:
+// law, the piecewise-linear (Eq. 3) and Kelvin-Voigt contacts and the inside of the bearing
+// dead band (without a static load there):
 //   z' = A z + b0 + Re(F e^{i (theta + beta)}),  theta = theta0 + omega tau,
 // solved in closed form: the particular solution z_c + Re(Z e^{i(theta+beta)}) plus the
 // homogeneous part V e^{Lambda tau} V^-1 z_h(0). Only the switching times remain to be found.
@@ -16,7 +17,8 @@ namespace rubid {
 class LinearFlow {
  public:
   // Prepares the flow of a mode. Returns false when the mode is not linear (outside a non-zero
-  // dead band, Hunt-Crossley contact, stuck on the stop) or its eigenvectors are ill-conditioned;
+  // dead band, Hunt-Crossley contact, stuck on the stop), has no bounded particular solution (a
+  // static load inside the dead band) or its eigenvectors are ill-conditioned;
   // the caller then integrates numerically.
   bool Build(const Model& p, const Mode& mode);
   // The forcing frequency, rad/s: recomputes the harmonic particular solution.
@@ -53,7 +55,7 @@ class LinearFlow {
   double ProvenBelow(const Eigen::Vector4d& a, double a0, double margin, double chunk,
                      double tau_max) const;
 
-  // Whether the flow's matrix A (m, c, k and, in contact, Kc, mu) is constant in the model's
+  // Whether the flow's matrix A (m, c, k and, in contact, Kc, mu, Cc) is constant in the model's
   // scalar: only then can a state carrying derivatives (ceres::Jet) propagate in closed form.
   template <typename T>
   static bool MatrixIsConstant(const ModelT<T>& p, const Mode& mode);
@@ -216,8 +218,13 @@ bool LinearFlow::MatrixIsConstant(const ModelT<T>& p, const Mode& mode) {
   } else {
     auto fixed = [](const T& v) { return v.v.isZero(); };
     const bool contact = p.law == ContactLaw::kPiecewiseLinear && mode.contact;
+    const bool kv = p.law == ContactLaw::kKelvinVoigt && mode.contact && !mode.separated;
     return fixed(p.m) && fixed(p.c) && (p.db > 0.0 || fixed(p.k)) &&
-           (!contact || (fixed(p.Kc) && fixed(p.mu)));
+           (!contact || (fixed(p.Kc) && fixed(p.mu))) &&
+           (!kv || (fixed(p.Kc) && fixed(p.Cc) && fixed(p.mu))) &&
+           // A static load inside the dead band has no bounded particular solution (Build
+           // refuses W != 0 there); a W = 0 carrying a derivative must not pass either.
+           !(p.db > 0.0 && !mode.outside_deadband && HasStaticLoad(p));
   }
 }
 
@@ -227,9 +234,14 @@ Eigen::Matrix<T, 4, 1> LinearFlow::ParticularT(const ModelT<T>& p, double theta)
   using std::sin;
   // Eq. (3)'s constant load b0 (contact) through -A^-1, and the unbalance e Re(Zu e^{i(th+b)}).
   Eigen::Matrix<T, 4, 1> b0 = Eigen::Matrix<T, 4, 1>::Constant(T(0.0));
-  if (p.law == ContactLaw::kPiecewiseLinear && mode_.contact) {
+  if ((p.law == ContactLaw::kPiecewiseLinear && mode_.contact) ||
+      (p.law == ContactLaw::kKelvinVoigt && mode_.contact && !mode_.separated)) {
     b0(3) = p.Kc * p.d / p.m;
     b0(2) = p.mu * double(mode_.slip_sign) * p.Kc * p.d / p.m;
+  }
+  if (HasStaticLoad(p)) {  // the static load W (A is invertible: MatrixIsConstant)
+    b0(2) += p.W * cos(p.W_angle) / p.m;
+    b0(3) += p.W * sin(p.W_angle) / p.m;
   }
   Eigen::Matrix<T, 4, 1> z = Ainv_neg_.cast<T>() * b0;
   const T c = cos(theta + p.beta), s = sin(theta + p.beta);

@@ -74,7 +74,7 @@ Mode ConsistentMode(const ModelT<T>& model, const SpeedProfile& profile, double 
                     const StateT<T>& s);
 
 // Steady state of the linear rotor (no contact, no dead band) at constant speed omega and angle
-// theta: the Jeffcott solution m e w^2 / (k - m w^2 + i c w).
+// theta: the Jeffcott solution m e w^2 / (k - m w^2 + i c w), plus W/k along a static load.
 State LinearSteadyState(const Model& model, double omega, double theta);
 // Its pk-pk amplitude in x (= y), m.
 double LinearSteadyPkPk(const Model& model, double omega);

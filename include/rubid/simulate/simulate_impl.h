@@ -37,8 +37,9 @@ inline double EventScale(EventKind kind, const Model& p, double omega) {
     case EventKind::kContact: return p.d;
     case EventKind::kDeadband: return p.db * p.db;
     case EventKind::kSlip: return omega * p.Rs;
-    case EventKind::kRelease: return p.k * p.d + p.m * p.e * omega * omega;
-    case EventKind::kHcSeparate: return 1.0;
+    case EventKind::kRelease: return p.k * p.d + p.m * p.e * omega * omega + std::abs(p.W);
+    case EventKind::kSeparate:  // Hunt-Crossley: a factor; Kelvin-Voigt: a force
+      return p.law == ContactLaw::kKelvinVoigt ? p.Kc * p.d + p.Cc * omega * p.d : 1.0;
   }
   return 1.0;
 }
@@ -244,7 +245,7 @@ SimulationStatus AdvanceTo(const ModelT<T>& model, const SpeedProfile& profile,
   LinearFlow* continued = nullptr;
   double continued_tau = 0;
   auto same_mode = [](const Mode& a, const Mode& b) {
-    return a.contact == b.contact && a.hc_separated == b.hc_separated && a.stuck == b.stuck &&
+    return a.contact == b.contact && a.separated == b.separated && a.stuck == b.stuck &&
            a.outside_deadband == b.outside_deadband && a.slip_sign == b.slip_sign;
   };
 
@@ -424,7 +425,7 @@ SimulationStatus AdvanceTo(const ModelT<T>& model, const SpeedProfile& profile,
     auto exact_h = [&](EventKind kind, double u, double* rate) {
       const KinematicsT<double> kin = Kinematics(profile, tv + u * h);
       const State z = flow->At(u * h);
-      const bool needs_f = kind == EventKind::kSlip || kind == EventKind::kHcSeparate;
+      const bool needs_f = kind == EventKind::kSlip || kind == EventKind::kSeparate;
       *rate = EventRateAnalytic(kind, pv, mode, kin, z, needs_f ? Derivative(pv, mode, kin, z) : z);
       return EventFunction(kind, pv, mode, kin, z);
     };

@@ -12,8 +12,9 @@ struct StateT {
 // Discrete mode. It changes only at located events, never by testing a sign mid-step, so that a
 // trajectory lying on a switching surface does not chatter.
 struct Mode {
-  bool contact = false;          // piecewise / Hunt-Crossley: y > d
-  bool hc_separated = false;     // Hunt-Crossley: in y > d but the damped force would pull (N = 0)
+  bool contact = false;          // piecewise / Hunt-Crossley / Kelvin-Voigt: y > d
+  bool separated = false;        // Hunt-Crossley, Kelvin-Voigt: in y > d but the damped force
+                                 // would pull (N = 0)
   bool stuck = false;            // rebound: resting on the stop (y = d, y' = 0)
   bool outside_deadband = true;  // |r| > db (ignored when db = 0)
   int slip_sign = -1;            // sign of the slip velocity x' - omega Rs while rubbing

@@ -7,9 +7,10 @@
 namespace rubid {
 
 // Parses the value of the named model parameter into SI.
-// Lengths (e, d, db, Rs): m, mm, um (or µm), mil; angles (beta): rad, deg;
+// Lengths (e, d, db, Rs): m, mm, um (or µm), mil; angles (beta, W_angle): rad, deg;
 // stiffness (Kc, k): N/m, N/mm, or a multiple of the shaft stiffness k written "2000k";
-// mass (m): kg, g; damping (c): kg/s, N.s/m; mu, nu: bare; Kh: bare N/m^1.5; hc_alpha: bare s/m;
+// mass (m): kg, g; damping (c, Cc): kg/s, N.s/m; mu, nu: bare; Kh: bare N/m^1.5; hc_alpha: bare
+// s/m; force (W): N, kN;
 // a bare number is SI. On failure (also for an unknown name, a unit of the wrong dimension,
 // NaN/Inf, trailing text) returns false and says why, naming the parameter, the text and what
 // was expected.

@@ -18,7 +18,7 @@ T HuntCrossleyFactor(const ModelT<T>& p, const StateT<T>& s) {
 
 template <typename T>
 void AddHuntCrossleyForce(const ModelT<T>& p, const Mode& mode, const StateT<T>& s, T* fx, T* fy) {
-  if (!mode.contact || mode.hc_separated) return;
+  if (!mode.contact || mode.separated) return;
   using std::pow;
   using std::sqrt;
   const T delta = s.y - p.d;
