@@ -51,6 +51,30 @@ TEST(Cli, SimulateWritesTimeSeries) {
   EXPECT_EQ(lines[0].rfind("time_s,theta_rad,x_um,y_um", 0), 0u);
 }
 
+// The Kelvin-Voigt law and a static load from the command line: gravity presses the journal
+// onto its dead band, so the time series sits at y = -(db + W/k) (analytic; 300 rpm, small e).
+TEST(Cli, SimulateKelvinVoigtWithStaticLoad) {
+  const fs::path d = TempDir("simulate_kv");
+  const auto r = RunCli("simulate --law kelvin-voigt --set Cc=1500N*s/m W=12.3N W_angle=-90deg "
+                        "db=50um e=5um --rpm 300 --revs 40 --samples-per-rev 32 -o " +
+                        (d / "s.csv").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto lines = Lines(d / "s.csv");
+  ASSERT_EQ(lines.size(), 1u + 40 * 32 + 1);
+  double mean_y = 0;
+  for (size_t i = lines.size() - 32; i < lines.size(); ++i) {  // the last revolution
+    std::stringstream row(lines[i]);
+    std::string cell;
+    for (int c = 0; c < 4; ++c) std::getline(row, cell, ',');
+    mean_y += std::stod(cell) / 32;
+  }
+  EXPECT_NEAR(mean_y, -(50 + 12.3 / 35000 * 1e6), 0.05);  // um
+  const auto bad = RunCli("simulate --set Cc=1500 -o " + (d / "bad.csv").string());
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("the piecewise law has no parameter Cc"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(d / "bad.csv"));
+}
+
 TEST(Cli, SweepWritesFeatureColumnsAndOrbits) {
   const fs::path d = TempDir("sweep");
   const auto r = RunCli("sweep --set d=0.5mm --from 1500 --to 1700 --step 100 --direction both "
