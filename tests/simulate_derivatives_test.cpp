@@ -109,6 +109,11 @@ TEST(SimulateDerivatives, KelvinVoigtAfterSeveralContacts) {
   c.names = {"e", "Kc", "Cc", "mu", "beta"};
   c.rpm = 1600;
   c.revs = 4;
+  SimulationStats stats;
+  EndState(c.model, c.model, c.rpm, c.revs, &stats);
+  long separations = 0;
+  for (const auto& e : stats.log) separations += e.kind == static_cast<int>(EventKind::kSeparate);
+  EXPECT_GE(separations, 2) << "the case must cross releases at N = 0";
   CheckAgainstFiniteDifferences(c);
 }
 
