@@ -67,8 +67,10 @@ TEST(KelvinVoigt, SingleImpactRestitutionIsTheOscillatorsClosedForm) {
   const double v_in = 0.05;
   const double wn = std::sqrt(p.Kc / p.m), zeta = p.Cc / (2 * std::sqrt(p.Kc * p.m));
   const double wd = wn * std::sqrt(1 - zeta * zeta);
-  const double tr = (kPi - std::atan(2 * zeta * std::sqrt(1 - zeta * zeta) / (1 - 2 * zeta * zeta))) / wd;
-  const double cor = -std::exp(-zeta * wn * tr) * (std::cos(wd * tr) - zeta * wn / wd * std::sin(wd * tr));
+  const double s = std::sqrt(1 - zeta * zeta);
+  const double tr = (kPi - std::atan(2 * zeta * s / (1 - 2 * zeta * zeta))) / wd;
+  const double cor =
+      -std::exp(-zeta * wn * tr) * (std::cos(wd * tr) - zeta * wn / wd * std::sin(wd * tr));
   ASSERT_GT(zeta, 0.05);
   ASSERT_LT(cor, 0.9);
   const SpeedProfile profile = SpeedProfile::Constant(1500);

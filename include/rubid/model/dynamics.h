@@ -28,8 +28,9 @@ RUBID_INLINE KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) 
   return k;
 }
 
-// Unbalance, damping, static load and shaft force: everything but the contact. The kinematics' scalar K is T,
-// or double where the time carries no derivatives (a Jet step: fewer Jet products per call).
+// Unbalance, damping, static load and shaft force: everything but the contact. The kinematics'
+// scalar K is T, or double where the time carries no derivatives (a Jet step: fewer Jet products
+// per call).
 template <typename T, typename K>
 RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin,
                              const StateT<T>& s, T* fx, T* fy) {
