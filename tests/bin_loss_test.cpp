@@ -98,6 +98,32 @@ TEST_P(BinLossKinds, GradientIsRhoPrimeTimesRawGradient) {
   }
 }
 
+// The extra rows are zero residuals (the cost and gradient stay exact) that bring the
+// Gauss-Newton curvature along each bin's residual direction to rho' |r^T J / |r||^2, Ceres'.
+TEST_P(BinLossKinds, ExtraRowsRestoreCeresCurvatureAndLeaveTheGradient) {
+  const double x[2] = {0.7, -1.3};
+  const std::vector<double> r0 = Residuals(x), J0 = JacobianRows(x);
+  std::vector<double> r = r0, J = J0, er(3, 1.0), eJ(6, 0.0);
+  ApplyBinLoss(GetParam(), 3.0, r.data(), J.data(), r.size(), 2, 2, er.data(), eJ.data());
+  for (double v : er) EXPECT_EQ(v, 0.0);
+  for (size_t b = 0; b < 3; ++b) {
+    const size_t k0 = 2 * b;
+    const double s = r0[k0] * r0[k0] + r0[k0 + 1] * r0[k0 + 1];
+    double rho[2];
+    EvaluateLoss(GetParam(), 3.0, s, rho);
+    // Direction in parameter space: the gradient of |r_b| (r^T J / |r|).
+    double d[2];
+    for (int i = 0; i < 2; ++i) d[i] = (r0[k0] * J0[k0 * 2 + i] + r0[k0 + 1] * J0[(k0 + 1) * 2 + i]) / std::sqrt(s);
+    const double n2 = d[0] * d[0] + d[1] * d[1];
+    const double u[2] = {d[0] / std::sqrt(n2), d[1] / std::sqrt(n2)};
+    // Curvature of the bin's rows (transformed, and r-direction part) along u, plus the extra row.
+    double along_r = 0.0;
+    for (size_t k = k0; k < k0 + 2; ++k) along_r += (r[k] / std::sqrt(rho[0])) * (J[k * 2] * u[0] + J[k * 2 + 1] * u[1]);
+    const double extra = eJ[b * 2] * u[0] + eJ[b * 2 + 1] * u[1];
+    EXPECT_NEAR(along_r * along_r + extra * extra, rho[1] * n2, 1e-9 * (1 + rho[1] * n2)) << "bin " << b;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Losses, BinLossKinds,
                          ::testing::Values(LossKind::kHuber, LossKind::kCauchy));
 

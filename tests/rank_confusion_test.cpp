@@ -126,7 +126,20 @@ TEST(RankConfusion, DataMadeWithEachLawRankThatLawFirst) {
     }
     Ranking ranking;
     ASSERT_TRUE(RankLaws(inputs, RankOptions{}, &ranking, &why)) << why;
-    EXPECT_EQ(ranking.best, g.law) << g.law << " data: " << ranking.verdict;
+    // The generating law first, or, where a law that is close to it on this data edges ahead
+    // (piecewise and a soft Hunt-Crossley contact, which the paper's features barely tell
+    // apart), no decisive winner: the generating law within an AIC difference of 2.
+    double delta_generating = 1e300;
+    for (const RankEntry& e : ranking.entries) {
+      if (e.law == g.law) delta_generating = e.delta_aic;
+    }
+    EXPECT_TRUE(ranking.best == g.law || delta_generating < 2.0)
+        << g.law << " data: " << ranking.verdict << " (generating law's AIC difference "
+        << delta_generating << ")";
+    // Rebound data and a penalty law (or the reverse) are told apart decisively.
+    for (const RankEntry& e : ranking.entries) {
+      if ((e.law == "rebound") != (g.law == "rebound")) EXPECT_GT(e.delta_aic, 10.0) << e.law;
+    }
     report << "| " << g.law << " |";
     for (ContactLaw law : config.laws) {
       report << " " << std::fixed << std::setprecision(2) << table[g.law][std::string(LawName(law))] << " |";

@@ -59,16 +59,33 @@ void ScaleAndSlope(LossKind kind, double a, double s, double* f, double* dfds) {
 
 }  // namespace
 
+std::size_t BinLossExtraRows(LossKind kind, std::size_t n, std::size_t per_bin) {
+  if (kind == LossKind::kTrivial || per_bin == 0) return 0;
+  return (n + per_bin - 1) / per_bin;
+}
+
 void ApplyBinLoss(LossKind kind, double a, double* r, double* J, std::size_t n,
-                  std::size_t per_bin, std::size_t p) {
+                  std::size_t per_bin, std::size_t p, double* extra_r, double* extra_J) {
   if (kind == LossKind::kTrivial || per_bin == 0) return;
   std::vector<double> g(p);  // d s / d x = 2 r^T J over the bin
-  for (std::size_t b = 0; b < n; b += per_bin) {
+  for (std::size_t b = 0, bin = 0; b < n; b += per_bin, ++bin) {
     const std::size_t e = b + per_bin < n ? b + per_bin : n;
     double s = 0.0;
     for (std::size_t k = b; k < e; ++k) s += r[k] * r[k];
     double f, dfds;
     ScaleAndSlope(kind, a, s, &f, &dfds);
+    if (extra_r) extra_r[bin] = 0.0;
+    if (J && extra_J) {
+      double rho[2];
+      EvaluateLoss(kind, a, s, rho);
+      const double missing = rho[0] > 0 ? rho[1] - rho[1] * rho[1] * s / rho[0] : 0.0;
+      const double c = missing > 0 && s > 0 ? std::sqrt(missing / s) : 0.0;  // over |r_b|
+      for (std::size_t i = 0; i < p; ++i) {
+        double rj = 0.0;
+        for (std::size_t k = b; k < e; ++k) rj += r[k] * J[k * p + i];
+        extra_J[bin * p + i] = c * rj;
+      }
+    }
     if (J) {
       for (std::size_t i = 0; i < p; ++i) {
         g[i] = 0.0;

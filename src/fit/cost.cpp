@@ -81,7 +81,9 @@ class SweepCost final : public ceres::CostFunction {
   SweepCost(const SweepTarget* target, const std::vector<FreeParameter>* free,
             const ForwardOptions& forward, EvaluationCounters* counters, StartLog* log)
       : target_(target), free_(free), forward_(forward), counters_(counters), log_(log) {
-    set_num_residuals(target->num_residuals());
+    // The loss's curvature rows (bin_loss.h) follow the target's residuals.
+    extra_ = BinLossExtraRows(target->loss, target->num_residuals(), target->features.size());
+    set_num_residuals(target->num_residuals() + static_cast<int>(extra_));
     mutable_parameter_block_sizes()->push_back(static_cast<int>(free->size()));
   }
 
@@ -102,9 +104,12 @@ class SweepCost final : public ceres::CostFunction {
       counters_->residual_ns += Ns(t0);
     }
     if (ok) {
-      ApplyBinLoss(target_->loss, target_->loss_scale, residuals,
-                   jacobians ? jacobians[0] : nullptr, num_residuals(),
-                   target_->features.size(), parameter_block_sizes()[0]);
+      const size_t m = target_->num_residuals(), p = parameter_block_sizes()[0];
+      double* J = jacobians ? jacobians[0] : nullptr;
+      ApplyBinLoss(target_->loss, target_->loss_scale, residuals, J, m,
+                   target_->features.size(), p, extra_ ? residuals + m : nullptr,
+                   extra_ && J ? J + m * p : nullptr);
+      if (extra_ && !J) std::fill(residuals + m, residuals + m + extra_, 0.0);
     } else {
       counters_->Fail(why);
       if (log_) {
@@ -128,6 +133,7 @@ class SweepCost final : public ceres::CostFunction {
   ForwardOptions forward_;
   EvaluationCounters* counters_;
   StartLog* log_;
+  size_t extra_ = 0;
 };
 
 // Residuals only, for ceres::DynamicNumericDiffCostFunction (central differences).

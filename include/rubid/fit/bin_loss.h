@@ -25,7 +25,17 @@ double BinLossCost(LossKind kind, double a, const double* residuals, std::size_t
 
 // Replaces residuals (n of them, bins of per_bin) by the square-root residuals above and, when
 // jacobian is not null, its rows (row-major, n x p) by their exact derivative.
+//
+// The square root is concave beyond the scale, so its Gauss-Newton model has only
+// rho'^2 s / rho of the curvature Ceres gives a bin there (rho', the reweighting of IRLS):
+// about half for an outlier, whose step then overshoots to the mirror point and is rejected
+// until the trust region collapses. extra_residuals / extra_jacobian (one row per bin; both
+// null: none) restore it: a residual that is always 0, so the cost and the gradient stay
+// exact, with the row sqrt(rho' - rho'^2 s / rho) r_b^T J_b / |r_b|.
 void ApplyBinLoss(LossKind kind, double a, double* residuals, double* jacobian, std::size_t n,
-                  std::size_t per_bin, std::size_t p);
+                  std::size_t per_bin, std::size_t p, double* extra_residuals = nullptr,
+                  double* extra_jacobian = nullptr);
+// Bins (extra rows) for n residuals of per_bin: 0 for the trivial loss.
+std::size_t BinLossExtraRows(LossKind kind, std::size_t n, std::size_t per_bin);
 
 }  // namespace rubid
