@@ -8,12 +8,7 @@
 namespace rubid {
 namespace {
 
-const ParameterEstimate& Find(const LawFit& fit, const std::string& name) {
-  for (const ParameterEstimate& p : fit.parameters) {
-    if (p.name == name) return p;
-  }
-  throw std::runtime_error("no parameter " + name);
-}
+using test::Find;
 
 // A record at one constant speed: shifting the unbalance angle only shifts the motion in time,
 // so pk-pk cannot see beta; the 1X phase can.

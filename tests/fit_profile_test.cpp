@@ -16,12 +16,7 @@
 namespace rubid {
 namespace {
 
-const ParameterEstimate& Find(const LawFit& fit, const std::string& name) {
-  for (const ParameterEstimate& p : fit.parameters) {
-    if (p.name == name) return p;
-  }
-  throw std::runtime_error("no parameter " + name);
-}
+using test::Find;
 
 // The run-down of the round-trip test (1900 -> 1550 rpm at 0.1 mm, rubbing from ~1750 rpm
 // down), e, beta, Kc and mu free: the Kc profile brackets the estimate and the truth, both ends

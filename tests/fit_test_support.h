@@ -8,12 +8,21 @@
 #include <vector>
 
 #include "rubid/fit/config.h"
+#include "rubid/fit/fit.h"
 #include "rubid/fit/fit_data.h"
 #include "rubid/fit/forward.h"
 #include "rubid/simulate/speed_profile.h"
 #include "rubid/util/units.h"
 
 namespace rubid::test {
+
+// A fitted law's estimate of the named parameter (throws when the law has none).
+inline const ParameterEstimate& Find(const LawFit& fit, const std::string& name) {
+  for (const ParameterEstimate& p : fit.parameters) {
+    if (p.name == name) return p;
+  }
+  throw std::runtime_error("no parameter " + name);
+}
 
 struct SynthSpec {
   std::string name = "synthetic";

@@ -11,12 +11,7 @@
 namespace rubid {
 namespace {
 
-const ParameterEstimate& Find(const LawFit& fit, const std::string& name) {
-  for (const ParameterEstimate& p : fit.parameters) {
-    if (p.name == name) return p;
-  }
-  throw std::runtime_error("no parameter " + name);
-}
+using test::Find;
 
 TEST(StaticLoadFit, DefaultsAreFixedAndOff) {
   const FitConfig c = DefaultFitConfig();
