@@ -149,10 +149,15 @@ int main(int argc, char** argv) {
         FitConfig c = base;
         c.source.clear();
         c.data = {store};
-        c.laws = mode == "confusion" ? gen : std::vector<ContactLaw>{o.truth.law};
+        // As `rubid fit --laws ...`: the config's free list keeps what these laws have.
+        FitOverrides ov;
+        for (ContactLaw l : mode == "confusion" ? gen : std::vector<ContactLaw>{o.truth.law}) {
+          ov.laws += (ov.laws.empty() ? "" : ",") + std::string(LawName(l));
+        }
+        if (!ApplyOverrides(ov, &c, &w)) o.error = "config: " + w;
         c.starts = starts;
         c.threads = 1;
-        if (!RunFit(c, nullptr, &o.run, &w)) o.error = "fit: " + w;
+        if (o.error.empty() && !RunFit(c, nullptr, &o.run, &w)) o.error = "fit: " + w;
       }
       std::lock_guard<std::mutex> lock(io_mutex);
       std::cerr << "record " << ++done << "/" << outcomes.size() << (o.error.empty() ? "" : ": " + o.error) << "\n";

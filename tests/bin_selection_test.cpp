@@ -91,7 +91,7 @@ TEST(BinSelection, FlagsAProbeSpike) {
   std::vector<BinSpec> v = SmoothRamp();
   v[2].spike_rev = 6;
   const std::vector<std::string> r = NonStationaryReasons(BinSelectionSettings{}, MakeSweep(v));
-  EXPECT_NE(r[2].find("probe spike"), std::string::npos) << r[2];
+  EXPECT_NE(r[2].find("outlying revolution: a probe spike"), std::string::npos) << r[2];
   EXPECT_EQ(r[3], "");
 }
 

@@ -88,8 +88,9 @@ std::string SpikeReason(const BinSelectionSettings& o, const FitSweep& s, size_t
   const double spread = std::max(sc.pp_spread, std::sqrt(2.0) * s.noise_m);
   if (!(spread > 0) || sc.pp_outlier <= o.spike_sigmas * spread) return "";
   const int r = s.bins[b][std::clamp(sc.outlier_rev, 0, static_cast<int>(s.bins[b].size()) - 1)];
-  return "probe spike (the revolution at " + Num(s.rev_start_s[r] - s.rev_start_s.front(), "%.2f") +
-         " s has pk-pk " + Num(sc.pp_outlier * 1e6, "%.1f") + " um off the bin's median)";
+  return "outlying revolution: a probe spike or a transient's beat (the revolution at " +
+         Num(s.rev_start_s[r] - s.rev_start_s.front(), "%.2f") + " s has pk-pk " +
+         Num(sc.pp_outlier * 1e6, "%.1f") + " um off the bin's trend)";
 }
 
 std::string SpeedReason(const BinSelectionSettings& o, const FitSweep& s, size_t b,

@@ -123,6 +123,25 @@ const json* Array(const json& obj, const char* key, const std::string& where) {
   return v;
 }
 
+// Older files have no bin_selection: nothing flagged, nothing left out.
+void ReadBinSelection(const json& s, const std::string& where, SweepSummary* sw) {
+  const json* sel = Get(s, "bin_selection");
+  if (!sel) return;
+  const std::string w = where + ".bin_selection";
+  for (const char* list : {"flagged", "left_out"}) {
+    const json* a = Array(*sel, list, w);
+    if (!a) continue;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string wi = w + "." + list + "[" + std::to_string(i) + "]";
+      SweepSummary::BinNote n;
+      n.speed_rpm = Number((*a)[i], "speed_rpm", wi);
+      n.reason = String((*a)[i], "reason", wi, "");
+      n.action = String((*a)[i], "action", wi, "left out");
+      (std::string(list) == "flagged" ? sw->flagged_bins : sw->left_out_bins).push_back(n);
+    }
+  }
+}
+
 SweepSummary ReadSweep(const json& s, const std::string& where) {
   if (!s.is_object()) Fail(where, "expected an object");
   SweepSummary sw;
@@ -149,6 +168,7 @@ SweepSummary ReadSweep(const json& s, const std::string& where) {
       sw.orbits.push_back(ReadOrbit((*orbits)[i], where + ".orbits[" + std::to_string(i) + "]", sw.name));
     }
   }
+  ReadBinSelection(s, where, &sw);
   return sw;
 }
 

@@ -52,6 +52,28 @@ std::vector<const LawSummary*> LawsInRankOrder(const FitSummary& r, const Rankin
   return order;
 }
 
+// Bins the fit down-weighted (not stationary) or left out, with the reasons.
+void AddBinSelection(const FitSummary& r, Section* s) {
+  Table t;
+  t.header = {"sweep", "speed (rpm)", "what the fit did", "why"};
+  t.numeric = {false, true, false, false};
+  for (const SweepSummary& sw : r.sweeps) {
+    for (const auto& n : sw.left_out_bins) t.rows.push_back({sw.name, Sig(n.speed_rpm, 4), "left out", n.reason});
+    for (const auto& n : sw.flagged_bins) t.rows.push_back({sw.name, Sig(n.speed_rpm, 4), n.action, n.reason});
+  }
+  if (t.rows.empty()) {
+    s->blocks.push_back(Paragraph("Every speed bin was fitted at its own sigmas: none was flagged as "
+                                  "not stationary, none left out (docs/fit-config.md, [bins])."));
+    return;
+  }
+  t.flagged_rows.assign(t.rows.size(), false);
+  s->blocks.push_back(Paragraph(std::to_string(t.rows.size()) +
+                                " bin(s) not fitted as the others: left out (speed_range, exclude, or not "
+                                "stationary with non_stationary = \"exclude\"), or down-weighted as not "
+                                "stationary (their sigmas multiplied; docs/fit-config.md, [bins])."));
+  s->blocks.push_back(TableBlock(std::move(t)));
+}
+
 Section DataSection(const FitSummary& r) {
   Section s{"Data", {}};
   if (r.sweeps.empty()) {
@@ -79,6 +101,7 @@ Section DataSection(const FitSummary& r) {
                                std::to_string(heldout) + " held out; " + std::to_string(synthetic) +
                                " synthetic."));
   s.blocks.push_back(TableBlock(std::move(t)));
+  AddBinSelection(r, &s);
   return s;
 }
 

@@ -63,6 +63,13 @@ struct SweepSummary {
   std::optional<double> noise_m;  // probe noise, m rms
   SpeedCurve measured;            // may be empty when the file carries no curves
   std::vector<OrbitSamples> orbits;
+  // The fit's bin selection (result.json sweeps[].bin_selection): bins flagged as not
+  // stationary and bins left out, each with its speed (rpm), reason and what was done.
+  struct BinNote {
+    double speed_rpm = 0.0;
+    std::string reason, action;
+  };
+  std::vector<BinNote> flagged_bins, left_out_bins;
 };
 
 struct StartsSummary {
