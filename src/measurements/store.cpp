@@ -289,7 +289,8 @@ bool IsolatedGuard(const std::string& path, const StoreReadOptions& o, std::stri
   if (o.isolate) {
     std::error_code ec;
     const auto bytes = fs::file_size(path, ec);
-    const double limit = o.timeout_s > 0 ? o.timeout_s : 10.0 + (ec ? 0.0 : bytes / 1e7);
+    // 60 s: a loaded machine (a study fitting records in parallel) once took over 10 s.
+    const double limit = o.timeout_s > 0 ? o.timeout_s : 60.0 + (ec ? 0.0 : bytes / 1e7);
     const auto probe = [&] {
       h5::Silence();
       body();

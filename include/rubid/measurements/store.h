@@ -30,7 +30,7 @@ struct StoreOptions {
 // the child finished is repeated here (on a file of 100 MB, ~0.1 s more).
 struct StoreReadOptions {
   bool isolate = true;     // probe each read in a child process first
-  double timeout_s = 0.0;  // the child's time limit, s; 0: 10 s + 1 s per 10 MB of file
+  double timeout_s = 0.0;  // the child's time limit, s; 0: 60 s + 1 s per 10 MB of file
   bool IsValid(std::string* why) const;
 };
 
