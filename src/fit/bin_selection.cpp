@@ -177,13 +177,13 @@ bool ParseSpeedInterval(std::string_view text, SpeedInterval* out, bool* single,
   *single = colon == std::string_view::npos;
   std::string w;
   if (*single) {
-    if (!ParseRpm(text, &out->lo_rpm, &w)) return *why = "'" + std::string(text) + "': " + w, false;
+    if (!ParseRpm(text, &out->lo_rpm, &w)) return *why = w, false;  // w quotes the text
     out->hi_rpm = out->lo_rpm;
     return true;
   }
   if (!ParseRpm(text.substr(0, colon), &out->lo_rpm, &w) ||
       !ParseRpm(text.substr(colon + 1), &out->hi_rpm, &w)) {
-    *why = "'" + std::string(text) + "': " + w + " (expected LO:HI in rpm, e.g. 1200:2000)";
+    *why = w + " (expected LO:HI in rpm, e.g. 1200:2000)";
     return false;
   }
   if (!(out->lo_rpm <= out->hi_rpm)) {
