@@ -154,6 +154,8 @@ int main(int argc, char** argv) {
         for (ContactLaw l : mode == "confusion" ? gen : std::vector<ContactLaw>{o.truth.law}) {
           ov.laws += (ov.laws.empty() ? "" : ",") + std::string(LawName(l));
         }
+        // Confusion: every law with its own contact parameters free (Kh, Cc beside Kc, nu).
+        if (mode == "confusion") ov.free = "e,beta,db,Kc,mu,nu,Kh,Cc";
         if (!ApplyOverrides(ov, &c, &w)) o.error = "config: " + w;
         c.starts = starts;
         c.threads = 1;
