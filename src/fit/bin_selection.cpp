@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "line_stats.h"
 #include "rubid/util/units.h"
 
 namespace rubid {
@@ -23,22 +24,15 @@ bool ParseRpm(std::string_view text, double* rpm, std::string* why) {
   return true;
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
+using internal::Median;
 
 // Speed change per revolution inside a bin (rpm per revolution, least squares over its revs).
 double BinRate(const FitSweep& s, const std::vector<int>& revs) {
-  const double n = static_cast<double>(revs.size()), mid = 0.5 * (n - 1.0);
-  double sxy = 0.0, sxx = 0.0;
+  std::vector<double> rpm(revs.size());
   for (size_t i = 0; i < revs.size(); ++i) {
-    const double rpm = 60.0 / (s.rev_start_s[revs[i] + 1] - s.rev_start_s[revs[i]]);
-    sxy += (i - mid) * rpm;
-    sxx += (i - mid) * (i - mid);
+    rpm[i] = 60.0 / (s.rev_start_s[revs[i] + 1] - s.rev_start_s[revs[i]]);
   }
-  return sxx > 0 ? sxy / sxx : 0.0;
+  return internal::SlopePerIndex(rpm);
 }
 
 std::string TransientReason(const BinSelectionSettings& o, const FitSweep& s, size_t b) {

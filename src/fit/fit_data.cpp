@@ -5,6 +5,8 @@
 #include <complex>
 #include <map>
 
+#include "line_stats.h"
+
 namespace rubid {
 
 std::string_view DirectionName(const FitSweep& sweep) { return sweep.down ? "down" : "up"; }
@@ -81,29 +83,13 @@ std::vector<std::vector<int>> BinLikeReduction(const std::vector<double>& marks,
 
 namespace {
 
-// Least-squares straight line through v against revolution index: its change over the bin.
-double Trend(const std::vector<double>& v) {
-  const double n = static_cast<double>(v.size()), mid = 0.5 * (n - 1.0);
-  double sxy = 0.0, sxx = 0.0;
-  for (size_t r = 0; r < v.size(); ++r) {
-    sxy += (r - mid) * v[r];
-    sxx += (r - mid) * (r - mid);
-  }
-  return sxx > 0 ? sxy / sxx * (n - 1.0) : 0.0;
-}
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
-
 // Trend, and the revolution farthest from the trend line (x or y, whichever is farther) with
 // the robust spread of the others about it.
 void Stationarity(const std::vector<double>& ppx, const std::vector<double>& ppy, BinScatter* out) {
-  out->pp_trend_x = Trend(ppx);
-  out->pp_trend_y = Trend(ppy);
+  using internal::Median;
   for (const std::vector<double>* v : {&ppx, &ppy}) {
-    const double n = static_cast<double>(v->size()), slope = Trend(*v) / std::max(1.0, n - 1.0);
+    const double n = static_cast<double>(v->size()), slope = internal::SlopePerIndex(*v);
+    (v == &ppx ? out->pp_trend_x : out->pp_trend_y) = slope * (n - 1.0);  // last minus first
     std::vector<double> res(v->size());
     for (size_t r = 0; r < v->size(); ++r) res[r] = (*v)[r] - slope * (r - 0.5 * (n - 1.0));
     const double med = Median(res);
