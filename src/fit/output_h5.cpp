@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "output_internal.h"
+#include "rubid/util/hdf5_lock.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/fit/output.h"
 
@@ -100,6 +101,7 @@ void WriteOrbits(hid_t g, const std::vector<SynchronousRecord>& orbits, const st
 bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) {
   TemporaryFile temporary(path);
   const std::filesystem::path tmp = temporary.path();
+  std::lock_guard<std::recursive_mutex> lock(Hdf5Lock());  // util/hdf5_lock.h
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   try {
     {
@@ -133,8 +135,10 @@ bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) 
               Closer lg{Group(fg.id, std::string(LawName(law.law)))};
               WriteCurves(lg.id, sf.fitted);
               WriteOrbits(lg.id, sf.orbits, "orbit_");
-              Dataset(lg.id, "residual", sf.residuals,
-                      run.config.features.empty() ? 0 : run.config.features.size());
+              const size_t nf = run.config.features.size();
+              Dataset(lg.id, "residual", sf.residuals, nf);
+              Dataset(lg.id, "sigma", sf.sigma, nf);
+              Dataset(lg.id, "sigma_model", sf.sigma_model, nf);
             }
           }
         }

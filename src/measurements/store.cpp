@@ -5,6 +5,7 @@
 
 #include "hdf5_io.h"
 #include "rubid/util/atomic_write.h"
+#include "rubid/util/hdf5_lock.h"
 #include "isolate.h"
 
 namespace rubid {
@@ -266,6 +267,7 @@ Sweep ReadSweep(hid_t sweeps, const std::string& name, bool with_raw) {
 
 template <typename F>
 bool Guard(const std::string& path, std::string* error, F&& body) {
+  std::lock_guard<std::recursive_mutex> lock(Hdf5Lock());
   h5::Silence();
   try {
     body();
@@ -295,6 +297,8 @@ bool IsolatedGuard(const std::string& path, const StoreReadOptions& o, std::stri
       h5::Silence();
       body();
     };
+    // No other thread inside HDF5 while the child is forked (hdf5_lock.h).
+    std::lock_guard<std::recursive_mutex> lock(Hdf5Lock());
     if (!ProbeInChild(probe, limit, &why)) {
       *error = path + ": " + why;
       return false;
