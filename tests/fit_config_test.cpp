@@ -175,6 +175,10 @@ TEST(FitConfig, RefusesOtherContradictionsEachWithItsMessage) {
   ExpectRefused(d + "[features.pp_x]\nweight = -1\n", "features.pp_x: weight must be > 0");
   ExpectRefused(d + "[features.pp_x]\nsigma = \"0um\"\n", "features.pp_x: sigma must be > 0");
   ExpectRefused(d + "[uncertainty]\nprofile_refine = -1\n", "profile_refine >= 0");
+  ExpectRefused(d + "[uncertainty]\nprofile_restarts = -1\n", "profile_restarts >= 0");
+  ExpectRefused(d + "[uncertainty]\nmax_rms = 0\n", "max_rms > 0");
+  ExpectRefused(d + "replay_spread_draws = -1\n", "replay_spread_draws must be >= 0");
+  ExpectRefused(d + "replay_spread_perturbation = 0.1\n", "replay_spread_perturbation must be in");
 }
 
 TEST(FitConfig, ParseErrorsNameTheFileLineAndKey) {

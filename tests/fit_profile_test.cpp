@@ -125,6 +125,37 @@ TEST(FitProfile, ParameterWithoutEffectHasOpenEnds) {
   for (const ProfilePoint& q : p->points) EXPECT_LT(q.delta_chi2, p->threshold);
 }
 
+// A fit stopped short (2 iterations a start) leaves Kc where a profile refit, with 20 iterations,
+// finds a lower cost: the polish restarts from the profile's lowest point, ends lower, and the
+// intervals are redone there. Without restarts the fit keeps its short result.
+TEST(FitProfile, LowerProfilePointRestartsThePolish) {
+  Model truth;
+  truth.beta = 0.4;
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1900, 1550);
+  FitConfig config = test::RunDownConfig();
+  config.starts = 1;
+  config.solver.max_iterations = 2;
+  config.uncertainty.profile = {"Kc"};
+  LawFit once, restarted;
+  std::string why;
+  config.uncertainty.profile_restarts = 0;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &once, &why)) << why;
+  ASSERT_TRUE(once.ok) << once.message;
+  ASSERT_NE(once.FindProfile("Kc"), nullptr);
+  ASSERT_TRUE(once.FindProfile("Kc")->lower_cost_found) << once.FindProfile("Kc")->message;
+  EXPECT_TRUE(once.profile_restarts.empty());
+  config.uncertainty.profile_restarts = 2;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &restarted, &why)) << why;
+  ASSERT_FALSE(restarted.profile_restarts.empty());
+  EXPECT_LT(restarted.cost, once.cost);
+  // The result is the kept restart's, and its profile is about the new estimate.
+  const ParameterProfile* p = restarted.FindProfile("Kc");
+  ASSERT_NE(p, nullptr);
+  EXPECT_DOUBLE_EQ(p->estimate, Find(restarted, "Kc").value);
+  EXPECT_LT(std::abs(std::log(Find(restarted, "Kc").value / truth.Kc)),
+            std::abs(std::log(Find(once, "Kc").value / truth.Kc)));
+}
+
 // A law that does not free the profiled parameter has no profile (rebound has no Kc).
 TEST(FitProfile, LawWithoutTheParameterHasNone) {
   Model truth;

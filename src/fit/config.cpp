@@ -204,6 +204,10 @@ bool FitConfig::IsValid(std::string* why) const {
   if (screen_points < 0) return bad("screen_points must be >= 0 (0: off)");
   if (orbit_revs < 0) return bad("orbit_revs must be >= 0");
   if (noise_bias_draws < 1) return bad("noise_bias_draws must be >= 1");
+  if (replay_spread_draws < 0) return bad("replay_spread_draws must be >= 0 (0: off)");
+  if (!(replay_spread_perturbation > 0 && replay_spread_perturbation < 1e-3)) {
+    return bad("replay_spread_perturbation must be in (0, 1e-3)");
+  }
   if (!(irregular_scatter >= 0)) return bad("irregular_scatter must be >= 0 (0: off)");
   if (speed_smoothing_revs < 1) return bad("binning.speed_smoothing_revs must be >= 1");
   if (min_revs_per_bin < 1) return bad("binning.min_revs_per_bin must be >= 1");
@@ -225,6 +229,8 @@ bool FitConfig::IsValid(std::string* why) const {
     return bad("uncertainty: profile_threshold > 0, profile_max_steps and profile_max_iterations >= 1, "
                "profile_refine >= 0");
   }
+  if (u.profile_restarts < 0) return bad("uncertainty: profile_restarts >= 0 (0: never)");
+  if (!(u.max_rms > 0)) return bad("uncertainty: max_rms > 0");
   for (const std::string& n : u.profile) {
     // A profiled parameter that is not free (e.g. --free e on a config profiling Kc) is skipped.
     const auto& names = ParameterNames();

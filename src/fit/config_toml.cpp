@@ -40,6 +40,8 @@ class Reader {
       else if (key == "orbit_revs") c_->orbit_revs = Int(v, key);
       else if (key == "noise_bias") c_->noise_bias = Bool(v, key);
       else if (key == "noise_bias_draws") c_->noise_bias_draws = Int(v, key);
+      else if (key == "replay_spread_draws") c_->replay_spread_draws = Int(v, key);
+      else if (key == "replay_spread_perturbation") c_->replay_spread_perturbation = Number(v, key);
       else if (key == "irregular_scatter") c_->irregular_scatter = Number(v, key);
       else if (key == "parameters") Parameters(v);
       else if (key == "features") Features(v);
@@ -315,6 +317,7 @@ class Reader {
     for (const auto& [field, x] : Table(v, "uncertainty")) {
       const std::string key = "uncertainty." + field;
       if (field == "scale_by_residual") u.scale_by_residual = Bool(x, key);
+      else if (field == "max_rms") u.max_rms = Number(x, key);
       else if (field == "max_relative_stderr") u.max_relative_stderr = Number(x, key);
       else if (field == "null_space_tolerance") u.null_space_tolerance = Number(x, key);
       else if (field == "null_space_share") u.null_space_share = Number(x, key);
@@ -324,6 +327,7 @@ class Reader {
       else if (field == "profile_max_steps") u.profile_max_steps = Int(x, key);
       else if (field == "profile_max_iterations") u.profile_max_iterations = Int(x, key);
       else if (field == "profile_refine") u.profile_refine = Int(x, key);
+      else if (field == "profile_restarts") u.profile_restarts = Int(x, key);
       else Fail(x, key, "unknown setting");
     }
   }

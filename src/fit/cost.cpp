@@ -245,6 +245,54 @@ bool ComputeNoiseBias(SweepTarget* target, const std::vector<FreeParameter>& fre
   return true;
 }
 
+bool ComputeReplaySpread(SweepTarget* target, const std::vector<FreeParameter>& free,
+                         const double* x, const ForwardOptions& forward, int draws,
+                         double perturbation, std::string* why) {
+  const size_t m = target->num_residuals(), nf = target->features.size();
+  std::vector<double> sigma_model(m, 0.0);
+  if (draws < 1 || !(perturbation > 0)) return target->SetModelError(sigma_model), true;
+  const Model model = ModelAt(*target, free, x);
+  ForwardResult fr;
+  std::vector<double> r0, r;
+  if (!ReplayResiduals(*target, model, forward, &fr, &r0, why)) return false;
+  std::mt19937 rng(20261217u);
+  std::normal_distribution<double> z(0.0, 1.0);
+  std::vector<double> sum2(m, 0.0);
+  for (int k = 0; k < draws; ++k) {
+    // Far below what a rig measures: only bins whose replay amplifies it (chaotic motion,
+    // coexisting branches) move.
+    Model perturbed = model;
+    perturbed.e *= 1.0 + perturbation * z(rng);
+    perturbed.beta += perturbation * z(rng);
+    if (!ReplayResiduals(*target, perturbed, forward, &fr, &r, why)) return false;
+    for (size_t i = 0; i < m; ++i) {
+      double d = (r[i] - r0[i]) / target->scale[i];
+      if (IsPhase(target->features[i % nf])) d = std::remainder(d, 360.0);
+      sum2[i] += d * d;
+    }
+  }
+  // Two independent draws of a chaotic feature differ by sqrt(2) of its spread.
+  for (size_t i = 0; i < m; ++i) sigma_model[i] = std::sqrt(sum2[i] / (2.0 * draws));
+  target->SetModelError(sigma_model);
+  return true;
+}
+
+void UpdateNuisance(const FitConfig& config, const std::vector<FreeParameter>& free,
+                    const double* x, SweepTarget* target) {
+  std::string why;
+  SweepTarget trial = *target;
+  if (config.noise_bias &&
+      ComputeNoiseBias(&trial, free, x, config.forward, config.noise_bias_draws, &why)) {
+    target->bias = trial.bias;
+  }
+  trial = *target;
+  if (config.replay_spread_draws > 0 &&
+      ComputeReplaySpread(&trial, free, x, config.forward, config.replay_spread_draws,
+                          config.replay_spread_perturbation, &why)) {
+    *target = std::move(trial);
+  }
+}
+
 bool EvaluateSweepJacobian(const SweepTarget& target, const std::vector<FreeParameter>& free,
                            const double* x, const ForwardOptions& forward, Derivatives derivatives,
                            std::vector<double>* residuals, std::vector<double>* jacobian,

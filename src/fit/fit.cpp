@@ -290,6 +290,10 @@ void Uncertainty(LawProblem& lp, const std::vector<double>& x, LawFit* fit) {
         r = "at its upper bound " + Fmt(f.upper) + " " + e.unit + " (the data want it higher)";
       }
     }
+    if (r.empty() && !(fit->rms <= u.max_rms)) {
+      r = "the fit does not reach the noise (weighted rms " + Fmt(fit->rms, 3) + " > " +
+          Fmt(u.max_rms, 3) + "): an interval about this minimum would hold nothing";
+    }
     if (r.empty() && s_u[i] >= 0) {
       const double rel = f.log ? s_u[i]
                                : s_u[i] / std::max(std::abs(e.value), 0.1 * (f.upper - f.lower));
@@ -374,6 +378,72 @@ void Profiles(LawProblem& lp, ContactLaw law, const std::vector<FitSweep>& fitte
   }
 }
 
+// -log likelihood up to a constant: the cost plus the log of each residual's sigma, so that
+// points whose replay spreads differ (model-error sigma, ComputeReplaySpread) compare fairly.
+double NegLogLikelihood(const LawProblem& lp, double cost) {
+  double v = cost;
+  for (const SweepTarget& t : lp.targets) {
+    for (double s : t.sigma) v += std::log(s);
+  }
+  return v;
+}
+
+// The profiles' lowest point, if one is below the fit's cost: the others refitted there, so a
+// better start than the fit's. Returns its internal coordinates.
+bool ProfileLowerPoint(const LawProblem& lp, const LawFit& fit, std::vector<double>* x) {
+  const ProfilePoint* best = nullptr;
+  for (const ParameterProfile& pr : fit.profiles) {
+    if (!pr.lower_cost_found) continue;
+    for (const ProfilePoint& pt : pr.points) {
+      if (pt.others.size() == lp.free.size() && (!best || pt.cost < best->cost)) best = &pt;
+    }
+  }
+  if (!best || !(best->cost < fit.cost)) return false;
+  x->resize(lp.free.size());
+  for (size_t i = 0; i < lp.free.size(); ++i) (*x)[i] = lp.free[i].ToInternal(best->others[i]);
+  return true;
+}
+
+// A profile found a lower cost than the fit's: polish from there, with the nuisance terms (noise
+// bias, replay spread) recomputed at that point, and keep the result when its -log likelihood is
+// lower than the fit's; else the nuisance terms are put back. True when *xb moved.
+bool RestartFromProfile(LawProblem& lp, std::vector<SweepTarget*> all_targets,
+                        const std::function<void(const std::vector<double>&)>& update_nuisance,
+                        const ProgressFn& progress, LawFit* fit, std::vector<double>* xb) {
+  std::vector<double> x;
+  if (!ProfileLowerPoint(lp, *fit, &x)) return false;
+  const double before = NegLogLikelihood(lp, fit->cost);
+  std::vector<SweepTarget> saved;
+  for (const SweepTarget* t : all_targets) saved.push_back(*t);
+  update_nuisance(x);
+  StartOutcome o = RunStart(lp, -1, x, lp.config->threads, lp.config->solver.max_iterations);
+  std::string why;
+  std::vector<double> xo(x.size());
+  for (size_t i = 0; i < x.size(); ++i) xo[i] = lp.free[i].ToInternal(o.final[i]);
+  bool ok = !o.failed;
+  for (const SweepTarget& t : lp.targets) {
+    std::vector<double> r;
+    ok = ok && EvaluateSweep(t, lp.free, xo.data(), lp.config->forward, &r, nullptr, &why);
+  }
+  const double after = ok ? NegLogLikelihood(lp, o.cost) : before;
+  const bool better = ok && after < before;
+  if (progress) {
+    progress("fit " + std::string(LawName(fit->law)) + ": a profile found a lower cost; " +
+             "polished from there: " + (ok ? "cost " + Fmt(o.cost, 6) : "failed") + ", " +
+             (better ? "kept (-log likelihood " + Fmt(before, 6) + " -> " + Fmt(after, 6) + ")"
+                     : "not kept"));
+  }
+  fit->profile_restarts.push_back(o);
+  if (!better) {
+    for (size_t i = 0; i < all_targets.size(); ++i) *all_targets[i] = std::move(saved[i]);
+    return false;
+  }
+  fit->cost = o.cost;
+  fit->converged = o.converged;
+  *xb = xo;
+  return true;
+}
+
 }  // namespace
 
 const ParameterProfile* LawFit::FindProfile(const std::string& name) const {
@@ -436,18 +506,18 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   std::vector<SweepTarget*> all_targets;
   for (SweepTarget& t : lp.targets) all_targets.push_back(&t);
   for (SweepTarget& t : held) all_targets.push_back(&t);
-  auto update_bias = [&](const std::vector<double>& x) {
-    if (!config.noise_bias) return;
+  // The replay's own spread (model-error sigma) only at the best start: the spread at a far start
+  // would blank the bins that are chaotic there, not those chaotic at the optimum.
+  auto update_bias = [&](const std::vector<double>& x, bool spread) {
+    FitConfig c = config;
+    if (!spread) c.replay_spread_draws = 0;
+    if (!c.noise_bias && c.replay_spread_draws == 0) return;
     ParallelFor(static_cast<int>(all_targets.size()), config.threads, [&](int i) {
       SweepTarget& t = *all_targets[i];
-      std::string w;
-      SweepTarget trial = t;
-      if (ComputeNoiseBias(&trial, lp.free, x.data(), config.forward, config.noise_bias_draws, &w)) {
-        t.bias = trial.bias;
-      }
+      UpdateNuisance(c, lp.free, x.data(), &t);
     });
   };
-  update_bias(x0);
+  update_bias(x0, false);
 
   // Starts: the configured values, then Sobol points of the (internal) box: the first
   // starts - 1, or with screening the starts - 1 of the first screen_points whose residual-only
@@ -570,8 +640,8 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
     const StartOutcome& b = fit->starts[fit->best_start];
     fit->cost = b.cost;
     fit->converged = b.converged;
-    if (config.noise_bias || config.solver.start_iterations > 0) {
-      update_bias(xb);
+    if (config.noise_bias || config.replay_spread_draws > 0 || config.solver.start_iterations > 0) {
+      update_bias(xb, true);
       fit->polish = RunStart(lp, -1, xb, config.threads, config.solver.max_iterations);
       fit->polished = true;
       std::string w;
@@ -594,55 +664,76 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
       }
     }
 
-    // Curves and residuals at the best parameters, fitted and held-out sweeps alike.
-    ForwardOptions fwd = config.forward;
-    fwd.orbit_revs = config.orbit_revs;
-    double ss = 0.0, hss = 0.0;
-    auto score = [&](const SweepTarget& t, bool is_held) {
-      SweepFit sf;
-      sf.name = t.sweep->name;
-      sf.heldout = is_held;
-      sf.irregular_bins = t.irregular_bins();
-      std::string w;
-      ForwardResult fr;
-      sf.ok = EvaluateSweep(t, lp.free, xb.data(), fwd, &sf.residuals, &fr, &w);
-      sf.message = w;
-      sf.fitted = std::move(fr.features);
-      sf.orbits = std::move(fr.orbits);
-      if (sf.ok) {
-        double s2 = 0.0;
-        for (double r : sf.residuals) s2 += r * r;
-        sf.rms = std::sqrt(s2 / std::max<size_t>(1, sf.residuals.size()));
-        (is_held ? hss : ss) += s2;
-        const size_t nf = t.features.size();
-        sf.feature_rms.assign(nf, 0.0);
-        for (size_t b2 = 0; b2 < sf.fitted.size(); ++b2) {
-          for (size_t f = 0; f < nf; ++f) {
-            const double d = sf.residuals[b2 * nf + f] / t.scale[b2 * nf + f];
-            sf.feature_rms[f] += FeatureToUser(t.features[f], d) * FeatureToUser(t.features[f], d);
+    // Curves and residuals at the best parameters, fitted and held-out sweeps alike; then the
+    // intervals. A profile that finds a lower cost than the fit's restarts the polish there
+    // (RestartFromProfile), and the scoring is redone at the new optimum.
+    auto score_all = [&](const std::vector<double>& xb) {
+      fit->sweeps.clear();
+      fit->parameters.clear();
+      fit->profiles.clear();
+      fit->singular_values.clear();
+      fit->correlation.clear();
+      fit->heldout_n_residuals = 0;
+      fit->covariance_ok = false;
+      fit->covariance_message.clear();
+      // Curves and residuals at the best parameters, fitted and held-out sweeps alike.
+      ForwardOptions fwd = config.forward;
+      fwd.orbit_revs = config.orbit_revs;
+      double ss = 0.0, hss = 0.0;
+      auto score = [&](const SweepTarget& t, bool is_held) {
+        SweepFit sf;
+        sf.name = t.sweep->name;
+        sf.heldout = is_held;
+        sf.irregular_bins = t.irregular_bins();
+        sf.sigma = t.sigma;
+        sf.sigma_model = t.sigma_model;
+        std::string w;
+        ForwardResult fr;
+        sf.ok = EvaluateSweep(t, lp.free, xb.data(), fwd, &sf.residuals, &fr, &w);
+        sf.message = w;
+        sf.fitted = std::move(fr.features);
+        sf.orbits = std::move(fr.orbits);
+        if (sf.ok) {
+          double s2 = 0.0;
+          for (double r : sf.residuals) s2 += r * r;
+          sf.rms = std::sqrt(s2 / std::max<size_t>(1, sf.residuals.size()));
+          (is_held ? hss : ss) += s2;
+          const size_t nf = t.features.size();
+          sf.feature_rms.assign(nf, 0.0);
+          for (size_t b2 = 0; b2 < sf.fitted.size(); ++b2) {
+            for (size_t f = 0; f < nf; ++f) {
+              const double d = sf.residuals[b2 * nf + f] / t.scale[b2 * nf + f];
+              sf.feature_rms[f] += FeatureToUser(t.features[f], d) * FeatureToUser(t.features[f], d);
+            }
           }
+          for (double& v : sf.feature_rms) v = std::sqrt(v / std::max<size_t>(1, sf.fitted.size()));
         }
-        for (double& v : sf.feature_rms) v = std::sqrt(v / std::max<size_t>(1, sf.fitted.size()));
+        fit->sweeps.push_back(std::move(sf));
+      };
+      for (const SweepTarget& t : lp.targets) score(t, false);
+      for (const SweepTarget& t : held) {
+        score(t, true);
+        fit->heldout_n_residuals += t.num_residuals();
       }
-      fit->sweeps.push_back(std::move(sf));
+      // A sweep that could not be replayed has no residuals: an rms over the others (or 0 over
+      // none) would claim a fit that was never measured. NaN is written as null.
+      bool fitted_ok = true, held_ok = true;
+      for (const SweepFit& sf : fit->sweeps) (sf.heldout ? held_ok : fitted_ok) &= sf.ok;
+      fit->rms = fitted_ok ? std::sqrt(ss / std::max(1, fit->n_residuals))
+                           : std::numeric_limits<double>::quiet_NaN();
+      if (!held.empty()) {
+        fit->heldout_rms = held_ok ? std::sqrt(hss / std::max(1, fit->heldout_n_residuals))
+                                   : std::numeric_limits<double>::quiet_NaN();
+      }
+      Uncertainty(lp, xb, fit);
+      Profiles(lp, law, fitted, xb, progress, fit);
     };
-    for (const SweepTarget& t : lp.targets) score(t, false);
-    for (const SweepTarget& t : held) {
-      score(t, true);
-      fit->heldout_n_residuals += t.num_residuals();
+    score_all(xb);
+    for (int restart = 0; restart < config.uncertainty.profile_restarts; ++restart) {
+      auto nuisance = [&](const std::vector<double>& x) { update_bias(x, true); };
+      if (!RestartFromProfile(lp, all_targets, nuisance, progress, fit, &xb)) break;
+      score_all(xb);
     }
-    // A sweep that could not be replayed has no residuals: an rms over the others (or 0 over
-    // none) would claim a fit that was never measured. NaN is written as null.
-    bool fitted_ok = true, held_ok = true;
-    for (const SweepFit& sf : fit->sweeps) (sf.heldout ? held_ok : fitted_ok) &= sf.ok;
-    fit->rms = fitted_ok ? std::sqrt(ss / std::max(1, fit->n_residuals))
-                         : std::numeric_limits<double>::quiet_NaN();
-    if (!held.empty()) {
-      fit->heldout_rms = held_ok ? std::sqrt(hss / std::max(1, fit->heldout_n_residuals))
-                                 : std::numeric_limits<double>::quiet_NaN();
-    }
-    Uncertainty(lp, xb, fit);
-    Profiles(lp, law, fitted, xb, progress, fit);
   }
   // Fixed parameters the law has, from the first sweep's model (m, c, k, d from the files).
   Model base = lp.targets.front().base;

@@ -94,6 +94,8 @@ json SettingsObject(const FitConfig& c) {
   s["derivatives"] = std::string(DerivativesName(c.derivatives));
   s["noise_bias"] = c.noise_bias;
   s["noise_bias_draws"] = c.noise_bias_draws;
+  s["replay_spread_draws"] = c.replay_spread_draws;
+  s["replay_spread_perturbation"] = c.replay_spread_perturbation;
   s["irregular_scatter"] = c.irregular_scatter;
   s["orbit_revs"] = c.orbit_revs;
   const IntegratorOptions& io = c.forward.integrator;
@@ -124,6 +126,7 @@ json SettingsObject(const FitConfig& c) {
                  {"bounds_line_search", v.bounds_line_search}};
   const UncertaintySettings& u = c.uncertainty;
   s["uncertainty"] = {{"scale_by_residual", u.scale_by_residual},
+                      {"max_rms", u.max_rms},
                       {"max_relative_stderr", u.max_relative_stderr},
                       {"null_space_tolerance", u.null_space_tolerance},
                       {"null_space_share", u.null_space_share},
@@ -132,7 +135,8 @@ json SettingsObject(const FitConfig& c) {
                       {"profile_threshold", u.profile_threshold},
                       {"profile_max_steps", u.profile_max_steps},
                       {"profile_max_iterations", u.profile_max_iterations},
-                      {"profile_refine", u.profile_refine}};
+                      {"profile_refine", u.profile_refine},
+                      {"profile_restarts", u.profile_restarts}};
   return s;
 }
 
@@ -225,6 +229,8 @@ json ModelJson(const FitRun& run, const LawFit& f) {
   for (const StartOutcome& o : f.starts) starts.push_back(StartJson(o, f.free_names));
   m["starts"] = starts;
   m["polish"] = f.polished ? StartJson(f.polish, f.free_names) : json(nullptr);
+  m["profile_restarts"] = json::array();
+  for (const StartOutcome& o : f.profile_restarts) m["profile_restarts"].push_back(StartJson(o, f.free_names));
   m["covariance"] = {{"ok", f.covariance_ok},
                      {"scale", f.covariance_scale},
                      {"message", f.covariance_message}};

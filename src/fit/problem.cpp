@@ -142,6 +142,15 @@ int SweepTarget::irregular_bins() const {
   return static_cast<int>(std::count(irregular.begin(), irregular.end(), true));
 }
 
+void SweepTarget::SetModelError(const std::vector<double>& model_sigma) {
+  for (size_t k = 0; k < scale.size() && k < model_sigma.size(); ++k) {
+    const double s = std::hypot(sigma_data[k], model_sigma[k]);
+    scale[k] *= sigma[k] / s;  // keeps sqrt(weight)
+    sigma[k] = s;
+    sigma_model[k] = model_sigma[k];
+  }
+}
+
 bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sweep,
                      SweepTarget* t, std::string* why) {
   *t = SweepTarget{};
@@ -244,6 +253,8 @@ bool MakeSweepTarget(const FitConfig& config, ContactLaw law, const FitSweep& sw
         return false;
       }
       t->sigma.push_back(sigma);
+      t->sigma_data.push_back(sigma);
+      t->sigma_model.push_back(0.0);
       t->scale.push_back(std::sqrt(f.weight) / sigma);
       t->bias.push_back(0.0);
     }

@@ -179,14 +179,9 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
       *error = "profile: sweep '" + fitted[s].name + "': " + why;
       return false;
     }
-    // The probe-noise bias at the estimate, held along the profile (as the fit's polish holds it
+    // The probe-noise bias and the replay spread at the estimate, held along the profile (as the fit's polish holds it
     // at the best start): the profile then moves the model only.
-    if (config.noise_bias) {
-      SweepTarget trial = pp.targets[s];
-      if (ComputeNoiseBias(&trial, pp.free, x.data(), config.forward, config.noise_bias_draws, &why)) {
-        pp.targets[s].bias = trial.bias;
-      }
-    }
+    UpdateNuisance(config, pp.free, x.data(), &pp.targets[s]);
   }
   profile->estimate = estimate[pp.index];
   o.first_step = options.first_step > 0 ? options.first_step : 0.1;

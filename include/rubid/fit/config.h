@@ -63,6 +63,10 @@ struct UncertaintySettings {
   double null_space_tolerance = 1e-5;  // flag directions with singular value / largest below this
   double null_space_share = 0.3;       // ... for parameters whose weight in them exceeds this
   double bound_tolerance = 1e-3;       // fraction of the (internal) range: "on a bound"
+  // A fit whose weighted rms exceeds this has not reached the noise (a wrong minimum, or a law
+  // that does not explain the data): its parameters are not flagged identifiable, whatever
+  // their covariance, since an interval about a wrong minimum would hold nothing.
+  double max_rms = 3.0;
   // Profile-likelihood intervals (pyPESTO/AMICI style) for these free parameters, at the best
   // start of each law that frees them: the parameter held at values stepping out from its
   // estimate, the other free ones refitted at each, until 2 x the cost has risen by
@@ -72,6 +76,10 @@ struct UncertaintySettings {
   int profile_max_steps = 5;           // refits per side before an end counts as not found
   int profile_max_iterations = 20;     // Levenberg-Marquardt iterations per refit (warm start)
   int profile_refine = 2;              // bisections toward an end a step overshot (0: none)
+  // A profile point with a lower cost than the fit's means the fit stopped in a side valley:
+  // the polish restarts from that point (the nuisance terms recomputed there) and, if it ends
+  // lower, the intervals are redone at the new optimum; at most this many times (0: never).
+  int profile_restarts = 2;
 };
 
 struct FitConfig {
@@ -103,6 +111,12 @@ struct FitConfig {
   int orbit_revs = 2;                   // fitted orbits kept per bin in fit.h5
   bool noise_bias = true;               // add the probe noise's mean effect to model features
   int noise_bias_draws = 16;            // noise draws averaged for it
+  // Model-error sigma per bin: the spread of the model's features over this many replays with e
+  // and beta perturbed by replay_spread_perturbation (relative, rad), added in quadrature to the
+  // data's sigma; computed at the start and at the best start, held along each descent. Bins
+  // whose replay amplifies rounding (chaos, a branch about to jump) lose their grip. 0 = off.
+  int replay_spread_draws = 4;
+  double replay_spread_perturbation = 1e-6;
   // A bin whose measured pk-pk scatters from revolution to revolution by more than this times
   // what the probe noise explains (sqrt(2) x noise) is irregular (rubbing that never settles):
   // its residuals count, its derivatives (erratic there) do not. 0 = off. Needs raw channels.

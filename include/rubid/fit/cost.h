@@ -100,6 +100,21 @@ bool EvaluateSweep(const SweepTarget& target, const std::vector<FreeParameter>& 
 bool ComputeNoiseBias(SweepTarget* target, const std::vector<FreeParameter>& free,
                       const double* x, const ForwardOptions& forward, int draws, std::string* why);
 
+// Sets target->sigma_model (and with it sigma and scale): per residual, the spread of the model's
+// feature over `draws` replays at x with e and beta perturbed by `perturbation` (relative, rad;
+// fixed-seed draws, so deterministic). Regular bins move by ~perturbation and keep their sigma;
+// a bin whose replay amplifies rounding (chaotic motion, a branch about to jump) gets a
+// model-error sigma of its own size, so that it cannot rule the cost by chance (docs/fit-config.md).
+bool ComputeReplaySpread(SweepTarget* target, const std::vector<FreeParameter>& free,
+                         const double* x, const ForwardOptions& forward, int draws,
+                         double perturbation, std::string* why);
+
+// The nuisance terms at x that a descent holds fixed: the noise bias (config.noise_bias) and
+// the replay spread (config.replay_spread_draws > 0). A term that cannot be computed (a
+// replay fails at x) keeps its previous value.
+void UpdateNuisance(const FitConfig& config, const std::vector<FreeParameter>& free,
+                    const double* x, SweepTarget* target);
+
 // Residuals and the row-major Jacobian (residuals x free) by the chosen derivatives (Jets of
 // the size JetSizeFor picks, or Ceres' central differences); dropped_bins as below.
 bool EvaluateSweepJacobian(const SweepTarget& target, const std::vector<FreeParameter>& free,

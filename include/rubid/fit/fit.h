@@ -55,6 +55,8 @@ struct SweepFit {
   std::vector<Features> fitted;    // per bin
   std::vector<SynchronousRecord> orbits;  // per bin: the last orbit_revs revolutions
   std::vector<double> residuals;   // weighted, per (bin, feature)
+  std::vector<double> sigma;       // per (bin, feature), SI: the sigma the residual is divided by
+  std::vector<double> sigma_model; // per (bin, feature), SI: its replay-spread part
   double rms = 0.0;                // sqrt(mean of residual^2)
   std::vector<double> feature_rms; // per feature, in user units (um, deg): unweighted misfit
   int derivatives_dropped_bins = 0; // bins whose derivatives the chaos guard dropped at the best
@@ -88,6 +90,9 @@ struct LawFit {
   // max_iterations. Its result is the fit's.
   StartOutcome polish;
   bool polished = false;
+  // Polishes restarted from a profile's lower point (UncertaintySettings::profile_restarts),
+  // in order; the last accepted one is the fit's result.
+  std::vector<StartOutcome> profile_restarts;
   bool covariance_ok = false;
   std::string covariance_message;
   double covariance_scale = 1.0;   // chi2 / dof multiplier applied (>= 1), or 1

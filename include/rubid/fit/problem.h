@@ -84,8 +84,10 @@ struct SweepTarget {
   const FitSweep* sweep = nullptr;
   Model base;
   std::vector<FeatureId> features;
-  std::vector<double> sigma;  // per residual, SI (m or deg)
+  std::vector<double> sigma;  // per residual, SI (m or deg): sqrt(sigma_data^2 + sigma_model^2)
   std::vector<double> scale;  // per residual, sqrt(weight) / sigma
+  std::vector<double> sigma_data;   // per residual, SI: from the settings (noise, floor, flags)
+  std::vector<double> sigma_model;  // per residual, SI: the replay's own spread (0 unless computed)
   std::vector<double> bias;   // per residual, SI: added to the model's feature
   // Per bin: the measured motion is irregular (its revolution scatter of pk-pk exceeds
   // irregular_scatter x the noise's): the bin's residuals count, its derivatives do not.
@@ -94,6 +96,8 @@ struct SweepTarget {
   LossKind loss = LossKind::kTrivial;
   double loss_scale = 3.0;
   int irregular_bins() const;
+  // Sets sigma_model (one per residual, SI) and with it sigma and scale.
+  void SetModelError(const std::vector<double>& model_sigma);
   int num_residuals() const { return static_cast<int>(scale.size()); }
 };
 
