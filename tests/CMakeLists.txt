@@ -26,3 +26,10 @@ foreach(src ${RUBID_TESTS})
 endforeach()
 # The fuzz targets' corpus replay also drives the CLI's --set path.
 target_sources(fuzz_corpus_test PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cli_common.cpp)
+
+# /dev/null, /dev/full and /dev/stdout as outputs of the real rubid, inside a private mount
+# namespace with its own /dev (the machine's devices cannot be touched); skipped (77) where
+# unshare, mount or mknod is not permitted.
+add_test(NAME OutputPath.PrivateDevNodes
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/private_dev_test.sh $<TARGET_FILE:rubid_cli>)
+set_tests_properties(OutputPath.PrivateDevNodes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "rubid/util/atomic_write.h"
+#include "rubid/util/output_path.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -91,12 +92,19 @@ Model ModelFromArgs(const std::string& law, const std::vector<std::string>& sets
 }
 
 void PrepareOutput(const std::string& path, const std::string& option) {
-  if (path.empty()) throw std::invalid_argument(option + ": empty output path");
-  const fs::path target(path);
-  std::error_code ec;
-  if (fs::is_directory(target, ec)) {
-    throw std::invalid_argument(option + " " + path + ": is a folder; give a file name");
+  OutputTarget out;
+  std::string why;
+  if (!ResolveOutput(path, &out, &why)) throw std::invalid_argument(option + " " + why);
+  if (out.kind == OutputKind::kDescriptor) return;
+  if (out.kind == OutputKind::kStream) {
+    if (::access(out.path.c_str(), W_OK) != 0) {
+      throw std::invalid_argument(option + " " + path + ": cannot write: " + std::strerror(errno));
+    }
+    return;
   }
+  // The folder of the file a link ends at is the one written in.
+  const fs::path target(out.path);
+  std::error_code ec;
   const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
   if (!fs::exists(folder, ec)) {
     // A relative folder is made (as `-o out/sweep.csv`); a missing absolute one is more likely a
@@ -123,6 +131,11 @@ void PrepareOutput(const std::string& path, const std::string& option) {
 void AtomicWrite(const std::string& path, const std::function<void(std::ostream&)>& write) {
   std::string error;
   if (!WriteFileAtomic(path, write, &error)) throw std::runtime_error(error);
+}
+
+bool IsStdout(const std::string& path) {
+  OutputTarget t;
+  return ResolveOutput(path, &t, nullptr) && t.kind == OutputKind::kDescriptor && t.fd == 1;
 }
 
 std::string Num(double v) {

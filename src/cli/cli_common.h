@@ -20,13 +20,18 @@ void ApplySetting(const std::string& setting, Model* model, const std::string& o
 
 // Checks an output path before any work starts: creates its folder when missing and relative
 // (out/sweep.csv), refuses a missing absolute folder, a folder given as the file, a folder that
-// cannot be written and an empty path (std::invalid_argument).
+// cannot be written and an empty path (std::invalid_argument). "-" (standard output), a device,
+// FIFO or socket is accepted (written in place); a link is checked where it ends
+// (rubid/util/output_path.h).
 void PrepareOutput(const std::string& path, const std::string& option = "-o");
 
 // Writes a file through a temporary in the same folder (".~NAME.PID"), flushed to disk and
 // renamed on success, so that a failure or a kill half-way leaves any previous file intact.
 // A killed process cannot remove its temporary: at most one ".~NAME.PID" per killed run remains.
 void AtomicWrite(const std::string& path, const std::function<void(std::ostream&)>& write);
+
+// "-", /dev/stdout: the output goes to standard output, so the command's messages go to stderr.
+bool IsStdout(const std::string& path);
 
 // A number as the user would write it back in a message ("1e-09", "1600", "nan").
 std::string Num(double v);

@@ -62,14 +62,15 @@ int RunImport(const ImportArgs& a) {
   const double mb = std::filesystem::file_size(a.csv) / 1e6;
   const double read_s = std::chrono::duration<double>(t1 - t0).count();
   const double write_s = std::chrono::duration<double>(t2 - t1).count();
-  std::cout << a.csv << ": " << (sweep.raw ? sweep.raw->size() : 0) << " samples, "
-            << Fixed(mb, 1) << " MB read and reduced in " << Fixed(read_s, 2) << " s ("
-            << Fixed(mb / std::max(read_s, 1e-9), 0) << " MB/s), stored in " << Fixed(write_s, 2)
-            << " s\n";
+  // With -o - the store is standard output: the summary goes to stderr.
+  std::ostream& info = IsStdout(a.out) ? std::cerr : std::cout;
+  info << a.csv << ": " << (sweep.raw ? sweep.raw->size() : 0) << " samples, "
+       << Fixed(mb, 1) << " MB read and reduced in " << Fixed(read_s, 2) << " s ("
+       << Fixed(mb / std::max(read_s, 1e-9), 0) << " MB/s), stored in " << Fixed(write_s, 2)
+       << " s\n";
   sweep.raw_samples = sweep.raw ? sweep.raw->size() : 0;
-  std::cout << DescribeSweep(sweep, true);
-  std::cout << (a.append ? "appended to " : "wrote ") << a.out << " ("
-            << Fixed(std::filesystem::file_size(a.out) / 1e6, 2) << " MB)\n";
+  info << DescribeSweep(sweep, true);
+  info << (a.append ? "appended to " : "wrote ") << a.out << SizeNote(a.out) << "\n";
   return 0;
 }
 

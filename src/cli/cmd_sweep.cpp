@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "rubid/measurements/store.h"
 #include "rubid/simulate/sweep.h"
+#include "rubid/util/output_path.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -389,6 +390,15 @@ void RegisterSweep(CLI::App& app) {
       if (values == 0) throw std::invalid_argument("--vary '" + v + "': no values after '='");
     }
     PrepareOutput(a->out);
+    if (!a->orbits.empty()) {
+      // The orbits go beside the output, to OUT.orbits.csv: there is no beside for a stream.
+      OutputTarget t;
+      std::string why;
+      if (ResolveOutput(a->out, &t, &why) && t.kind != OutputKind::kFile) {
+        throw std::invalid_argument("--orbits writes OUT.orbits.csv beside -o OUT, and -o " +
+                                    a->out + " is not a file (give -o FILE)");
+      }
+    }
     // Independent sweeps in parallel threads, progress on stderr.
     std::atomic<size_t> next{0}, done{0};
     std::mutex mu;

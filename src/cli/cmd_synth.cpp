@@ -14,6 +14,8 @@
 #include "rubid/measurements/import.h"
 #include "rubid/measurements/store.h"
 #include "rubid/measurements/synth.h"
+#include "rubid/util/atomic_write.h"
+#include "rubid/util/output_path.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -67,6 +69,22 @@ struct RemoveOnExit {
     if (!path.empty()) std::filesystem::remove(path, ec);
   }
 };
+
+// Where the record's CSV waits for the import when no --csv keeps it: beside the store (its
+// file system has room for it), or in the temporary folder when the store goes to a stream.
+std::string ScratchCsvPath(const std::string& out) {
+  namespace fs = std::filesystem;
+  const std::string name = ".synth-" + std::to_string(getpid()) + ".csv";
+  OutputTarget t;
+  std::string why;
+  if (ResolveOutput(out, &t, &why) && t.kind == OutputKind::kFile) {
+    const fs::path p(t.path);
+    return (p.parent_path() / ("." + p.stem().string() + name)).string();
+  }
+  std::error_code ec;
+  const fs::path tmp = fs::temp_directory_path(ec);
+  return ((ec ? fs::path("/tmp") : tmp) / ("rubid" + name)).string();
+}
 
 // The options that make the record look like a DAQ's (keyphasor, start, artefacts).
 bool ApplyDaqOptions(const SynthArgs& a, SynthOptions* o, std::string* why) {
@@ -183,12 +201,17 @@ int RunSynth(const SynthArgs& a) {
   if (!SynthesizeRecord(o, &record, &stats, &why, &truth)) return fail("simulation: " + why);
   const auto t1 = std::chrono::steady_clock::now();
 
-  // The CSV goes to a temporary (next to --csv, else next to the output) and is renamed to
-  // --csv only once the store is written, so a failure leaves neither behind.
-  const std::filesystem::path near(a.csv.empty() ? a.out : a.csv);
-  RemoveOnExit tmp_csv{(near.parent_path() / ("." + near.stem().string() + ".synth-" +
-                                              std::to_string(getpid()) + ".csv")).string()};
-  const std::string csv = tmp_csv.path;
+  // The CSV goes to a temporary (that of --csv, beside the file it names; else beside the
+  // store) and reaches --csv only once the store is written, so a failure leaves neither behind.
+  std::unique_ptr<TemporaryFile> kept_csv;
+  RemoveOnExit scratch_csv;
+  if (!a.csv.empty()) {
+    kept_csv = std::make_unique<TemporaryFile>(a.csv, /*binary=*/false);
+    if (!kept_csv->Ready(&why)) return fail(why);
+  } else {
+    scratch_csv.path = ScratchCsvPath(a.out);
+  }
+  const std::string csv = kept_csv ? kept_csv->path() : scratch_csv.path;
   if (!WriteRawCsv(record, csv, &why)) return fail(why);
   const std::size_t samples = record.size();
   record = RawRecord();  // the import reads the CSV back, as for a recorded file
@@ -205,27 +228,25 @@ int RunSynth(const SynthArgs& a) {
   const bool ok = a.append ? AppendSweep(a.out, sweeps[0], StoreOptions(), &why)
                            : WriteStore(a.out, sweeps, StoreOptions(), &why);
   if (!ok) return fail(why);
-  if (!a.csv.empty()) {
-    std::error_code ec;
-    std::filesystem::rename(csv, a.csv, ec);
-    if (ec) return fail(a.csv + ": cannot write: " + ec.message());
-  }
+  if (kept_csv && !kept_csv->Commit(&why)) return fail(why);
   if (!a.truth.empty() && !WriteTruthCsv(truth, a.truth, &why)) return fail(why);
   const auto t2 = std::chrono::steady_clock::now();
 
   sweeps[0].raw_samples = samples;
-  std::cout << "simulated " << Fixed(o.dwell_s + std::abs(a.to - a.from) / o.rate_rpm_per_s, 1)
+  // An output on standard output: the summary goes to stderr.
+  std::ostream& info =
+      IsStdout(a.out) || IsStdout(a.csv) || IsStdout(a.truth) ? std::cerr : std::cout;
+  info << "simulated " << Fixed(o.dwell_s + std::abs(a.to - a.from) / o.rate_rpm_per_s, 1)
             << " s, recorded " << Fixed((samples - 1) / o.sample_rate_hz, 1) << " s ("
             << samples << " samples, " << stats.steps << " steps, " << stats.events
             << " contact events) in " << Fixed(std::chrono::duration<double>(t1 - t0).count(), 2)
             << " s; CSV + import + store in "
             << Fixed(std::chrono::duration<double>(t2 - t1).count(), 2) << " s\n";
-  std::cout << DescribeSweep(sweeps[0], true);
-  std::cout << (a.append ? "appended to " : "wrote ") << a.out << " ("
-            << Fixed(std::filesystem::file_size(a.out) / 1e6, 2) << " MB)";
-  if (!a.csv.empty()) std::cout << " and " << a.csv;
-  if (!a.truth.empty()) std::cout << " and " << a.truth;
-  std::cout << "\n";
+  info << DescribeSweep(sweeps[0], true);
+  info << (a.append ? "appended to " : "wrote ") << a.out << SizeNote(a.out);
+  if (!a.csv.empty()) info << " and " << a.csv;
+  if (!a.truth.empty()) info << " and " << a.truth;
+  info << "\n";
   return 0;
 }
 

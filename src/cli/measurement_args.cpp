@@ -36,6 +36,13 @@ std::string Fixed(double v, int decimals) {
   return s.str();
 }
 
+std::string SizeNote(const std::string& path) {
+  std::error_code ec;
+  if (path == "-" || !std::filesystem::is_regular_file(path, ec)) return "";
+  const auto bytes = std::filesystem::file_size(path, ec);
+  return ec ? "" : " (" + Fixed(bytes / 1e6, 2) + " MB)";
+}
+
 bool ParseClearance(const std::string& text, double* m, std::string* why) {
   if (!ParseQuantity(text, "length", m, why)) return false;
   if (!(*m > 0.0 && *m <= 0.01)) {
@@ -93,6 +100,12 @@ bool CheckStoreOutput(const std::string& out, bool append, const std::string& sw
   if (!input.empty() && std::filesystem::exists(out, ec) &&
       std::filesystem::equivalent(input, out, ec)) {
     *why = "-o " + out + " is the input record itself; give another output file";
+    return false;
+  }
+  if (append && (out == "-" || (std::filesystem::exists(out, ec) &&
+                                 !std::filesystem::is_regular_file(out, ec)))) {
+    *why = "--append -o " + out + ": appending needs a store file (not standard output, a "
+           "device or a FIFO)";
     return false;
   }
   if (!append || !std::filesystem::exists(out, ec)) return true;

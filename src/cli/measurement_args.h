@@ -24,5 +24,7 @@ bool CheckStoreOutput(const std::string& out, bool append, const std::string& sw
 // A one-paragraph summary of a sweep for the terminal (used by import, synth and info).
 std::string DescribeSweep(const Sweep& sweep, bool verbose);
 std::string Fixed(double v, int decimals);
+// " (1.23 MB)" for a regular file; "" for standard output, a device or a FIFO.
+std::string SizeNote(const std::string& path);
 
 }  // namespace rubid::cli

@@ -99,6 +99,7 @@ void WriteOrbits(hid_t g, const std::vector<SynchronousRecord>& orbits, const st
 
 bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) {
   TemporaryFile temporary(path);
+  if (!temporary.Ready(error)) return false;
   const std::filesystem::path tmp = temporary.path();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   try {

@@ -342,11 +342,8 @@ bool WriteStore(const std::string& path, const std::vector<Sweep>& sweeps,
   return Guard(path, error, [&] {
     std::string why;
     if (!options.IsValid(&why)) throw H5Failure(why);
-    const fs::path folder = fs::path(path).parent_path();
-    std::error_code ec;
-    if (!folder.empty() && !fs::is_directory(folder, ec))
-      throw H5Failure("cannot write: the folder " + folder.string() + " does not exist");
     TemporaryFile tmp(path);
+    if (!tmp.Ready(&why)) throw H5Failure(why);
     {
       Handle f = CreateFile(tmp.path());
       bool synthetic = false;
@@ -363,6 +360,12 @@ bool WriteStore(const std::string& path, const std::vector<Sweep>& sweeps,
 
 bool AppendSweep(const std::string& path, const Sweep& sweep, const StoreOptions& options,
                  std::string* error) {
+  OutputTarget target;
+  if (!ResolveOutput(path, &target, error)) return false;
+  if (target.kind != OutputKind::kFile) {
+    *error = path + ": cannot append to standard output, a device or a FIFO (give a store file)";
+    return false;
+  }
   std::error_code ec;
   if (!fs::exists(path, ec)) return WriteStore(path, {sweep}, options, error);
   {

@@ -1,6 +1,9 @@
 // Whole-file writes that never leave partial output: a temporary file in the target's folder
 // (same file system, so the rename is atomic), flushed to disk and renamed over the target on
 // success. Every writer of rubid (CSV, stores, result.json, fit.h5, the report) goes through it.
+// What the path names is resolved first (rubid/util/output_path.h): a symbolic link is followed
+// and its target replaced; "-" (standard output), a character device, FIFO or socket is written
+// in place, never renamed over; a folder is refused.
 #pragma once
 
 #include <functional>
@@ -8,24 +11,35 @@
 #include <string>
 #include <string_view>
 
+#include "rubid/util/output_path.h"
+
 namespace rubid {
 
-// The temporary ".~NAME.PID.N" next to a target, removed on destruction unless committed. A
-// killed process leaves its temporary; the next successful commit to the same target removes
-// those whose process is gone (the PID in the name).
+// The temporary ".~NAME.PID.N" next to a target (next to the file a link ends at), removed on
+// destruction unless committed. A killed process leaves its temporary; the next successful
+// commit to the same target removes those whose process is gone (the PID in the name). For a
+// stream target ("-", a device, a FIFO: HDF5 needs a seekable file) the temporary is in the
+// system's temporary folder and Commit copies its bytes to the target.
 class TemporaryFile {
  public:
-  explicit TemporaryFile(const std::string& target);
+  // binary: refuse standard output when it is a terminal (an HDF5 file there helps nobody).
+  explicit TemporaryFile(const std::string& target, bool binary = true);
   ~TemporaryFile();
   TemporaryFile(const TemporaryFile&) = delete;
   TemporaryFile& operator=(const TemporaryFile&) = delete;
 
   const std::string& path() const { return path_; }
-  // fsync, then rename onto the target; false with error naming the target when it fails.
+  // False, with error naming the target, when it cannot be written at all (a folder, a missing
+  // folder, binary output to a terminal): check before the work of filling the temporary.
+  bool Ready(std::string* error) const;
+  // fsync, then rename onto the target (or copy to a stream target); false with error naming
+  // the target when it fails.
   bool Commit(std::string* error);
 
  private:
-  std::string target_, path_;
+  OutputTarget target_;
+  std::string path_, error_;
+  bool binary_ = true;
   bool committed_ = false;
 };
 
