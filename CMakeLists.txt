@@ -43,6 +43,17 @@ find_package(CLI11 REQUIRED)
 file(GLOB_RECURSE RUBID_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(FILTER RUBID_SOURCES EXCLUDE REGEX "/src/cli/")
+# The default fit configuration, fits/rk4.toml, compiled into the library (BuiltinFitConfigText)
+# so that `rubid fit --data STORE` runs from any folder: read here, re-read whenever the file
+# changes (CMAKE_CONFIGURE_DEPENDS), never copied by hand.
+set(RUBID_DEFAULT_FIT_CONFIG ${CMAKE_CURRENT_SOURCE_DIR}/fits/rk4.toml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${RUBID_DEFAULT_FIT_CONFIG})
+file(READ ${RUBID_DEFAULT_FIT_CONFIG} RUBID_BUILTIN_FIT_CONFIG)
+if(RUBID_BUILTIN_FIT_CONFIG MATCHES "\\)rubid_toml\"")
+  message(FATAL_ERROR "fits/rk4.toml contains the raw-string end ')rubid_toml\"'")
+endif()
+configure_file(src/fit/builtin_config.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_config.cpp @ONLY)
+list(APPEND RUBID_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_config.cpp)
 add_library(rubid ${RUBID_SOURCES})
 add_library(rubid::rubid ALIAS rubid)
 target_include_directories(rubid PUBLIC
@@ -59,6 +70,12 @@ file(GLOB RUBID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cl
 add_executable(rubid_cli ${RUBID_CLI_SOURCES})
 set_target_properties(rubid_cli PROPERTIES OUTPUT_NAME rubid)
 target_link_libraries(rubid_cli PRIVATE rubid::rubid CLI11::CLI11 nlohmann_json::nlohmann_json toml11::toml11)
+
+# `cmake --install build`: the program, and the default fit config and quality thresholds in
+# share/rubid to start from (the program carries the fit config itself: --print-config).
+include(GNUInstallDirs)
+install(TARGETS rubid_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES fits/rk4.toml fits/quality.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/rubid)
 
 if(RUBID_BUILD_TESTS)
   enable_testing()

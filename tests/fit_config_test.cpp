@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "rubid/fit/config.h"
 #include "rubid/fit/load.h"
@@ -264,6 +265,72 @@ TEST(FitConfig, BundledDefaultIsValid) {
   std::vector<std::string> paths;
   EXPECT_TRUE(ExpandDataPaths(c, &paths, &why)) << why;
   EXPECT_EQ(paths.size(), 2u);
+}
+
+TEST(FitConfig, BuiltinIsFitsRk4Toml) {
+  // CMake embeds the file at configure time; a stale copy would fit something else than the
+  // file the docs describe.
+  std::ifstream is(std::string(RUBID_SOURCE_DIR) + "/fits/rk4.toml", std::ios::binary);
+  std::stringstream file;
+  file << is.rdbuf();
+  ASSERT_FALSE(file.str().empty());
+  EXPECT_TRUE(BuiltinFitConfigText() == file.str())
+      << "the built-in config differs from fits/rk4.toml: re-run cmake";
+  FitConfig builtin, loaded;
+  std::string why;
+  ASSERT_TRUE(LoadBuiltinFitConfig(&builtin, &why)) << why;
+  ASSERT_TRUE(LoadFitConfig(std::string(RUBID_SOURCE_DIR) + "/fits/rk4.toml", &loaded, &why)) << why;
+  EXPECT_EQ(builtin.laws, loaded.laws);
+  EXPECT_EQ(builtin.free, loaded.free);
+  EXPECT_EQ(builtin.data.size(), loaded.data.size());
+  EXPECT_NE(builtin.source.find("built-in"), std::string::npos) << builtin.source;
+}
+
+TEST(FitConfig, ParametersOfLawsNotFittedAreIgnoredWithANote) {
+  // A config written for piecewise and rebound, fitted with piecewise only: nu's block and its
+  // entry in the free list are ignored, each with a note; before, both were refused.
+  const std::string toml = std::string(kData) +
+                           "laws = [\"piecewise\"]\nfree = [\"e\", \"Kc\", \"nu\"]\n"
+                           "[parameters.nu]\nvalue = 0.3\nlower = 0.0\nupper = 1.0\n"
+                           "[parameters.Kh]\nvalue = 1.0e9\n";
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(ParseFitConfig(toml, "test.toml", &c, &why)) << why;
+  EXPECT_FALSE(c.IsValid(&why));
+  const std::vector<std::string> notes = IgnoreUnusedParameters(&c, /*prune_free=*/true);
+  EXPECT_TRUE(c.IsValid(&why)) << why;
+  EXPECT_EQ(c.free, (std::vector<std::string>{"e", "Kc"}));
+  ASSERT_EQ(notes.size(), 3u);
+  std::string all;
+  for (const std::string& n : notes) all += n + "\n";
+  EXPECT_NE(all.find("free parameter 'nu' ignored"), std::string::npos) << all;
+  EXPECT_NE(all.find("[parameters.nu] ignored"), std::string::npos) << all;
+  EXPECT_NE(all.find("[parameters.Kh] ignored"), std::string::npos) << all;
+  EXPECT_NE(all.find("piecewise"), std::string::npos) << all;
+}
+
+TEST(FitConfig, LawsOverrideNotesTheDefaultsUnusedBlocks) {
+  // The default with --laws piecewise: its [parameters.nu] is noted, the fit valid; --set nu
+  // on the same command line is still refused (the user asked for it).
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  FitOverrides o;
+  o.data = {"x.h5"};
+  o.laws = "piecewise";
+  ASSERT_TRUE(ApplyOverrides(o, &c, &why)) << why;
+  const std::vector<std::string> notes = IgnoreUnusedParameters(&c, true);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("[parameters.nu]"), std::string::npos) << notes[0];
+  EXPECT_TRUE(c.IsValid(&why)) << why;
+
+  ASSERT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  o.sets = {"nu=0.2"};
+  ASSERT_TRUE(ApplyOverrides(o, &c, &why)) << why;
+  for (const std::string& n : IgnoreUnusedParameters(&c, true))
+    EXPECT_EQ(n.find("nu"), std::string::npos) << "--set nu was ignored: " << n;
+  EXPECT_FALSE(c.IsValid(&why));
+  EXPECT_NE(why.find("fixed parameter 'nu'"), std::string::npos) << why;
 }
 
 TEST(FitConfig, MarksNameTheMarkSourceOfTheReplay) {

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -36,11 +37,21 @@ ShellRun Shell(const fs::path& dir, const std::string& script) {
   return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, Slurp(dir / ".out"), Slurp(dir / ".err")};
 }
 
+// The test's folders, removed when the program ends.
+struct Folders {
+  std::vector<fs::path> made;
+  ~Folders() {
+    std::error_code ec;
+    for (const fs::path& d : made) fs::remove_all(d, ec);
+  }
+} folders;
+
 fs::path TempDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("rubid_output_cli_" + name + "_" +
                                                   std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
+  folders.made.push_back(d);
   return d;
 }
 

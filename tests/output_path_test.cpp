@@ -18,6 +18,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <thread>
 
 #include "rubid/util/atomic_write.h"
@@ -26,11 +27,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The test's folders, removed when the program ends.
+struct Folders {
+  std::vector<fs::path> made;
+  ~Folders() {
+    std::error_code ec;
+    for (const fs::path& d : made) fs::remove_all(d, ec);
+  }
+} folders;
+
 fs::path TempDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("rubid_output_path_" + name + "_" +
                                                   std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
+  folders.made.push_back(d);
   return d;
 }
 

@@ -28,6 +28,7 @@ struct FitArgs {
   int starts = 0, threads = 0;
   bool quiet = false;
   bool no_report = false;
+  bool print_config = false;
 };
 
 // A value in the unit an engineer reads it in.
@@ -97,23 +98,34 @@ void PrintSummary(const FitRun& run, const std::string& dir) {
             << std::setprecision(1) << run.wall_s << " s)\n";
 }
 
+// CONFIG; else fits/rk4.toml in the current folder (its data paths relative to it); else, with
+// --data, the copy of it built into rubid (run from any folder).
+bool LoadConfig(const FitArgs& a, FitConfig* config, std::string* why) {
+  if (!a.config.empty()) return LoadFitConfig(a.config, config, why);
+  std::error_code ec;
+  if (std::filesystem::exists(kDefaultConfig, ec)) return LoadFitConfig(kDefaultConfig, config, why);
+  if (a.data.empty()) {
+    *why = std::string("no CONFIG, no --data, and no ") + kDefaultConfig +
+           " in the current folder: give the measurements with --data STORE.h5 (fitted with the "
+           "built-in default, `rubid fit --print-config` shows it) or a CONFIG";
+    return false;
+  }
+  return LoadBuiltinFitConfig(config, why);
+}
+
 int RunFitCommand(const FitArgs& a) {
   auto fail = [](const std::string& msg) {
     std::cerr << "rubid fit: error: " << msg << "\n";
     return 1;
   };
   namespace fs = std::filesystem;
-  std::string path = a.config;
-  if (path.empty()) {
-    path = kDefaultConfig;
-    if (!fs::exists(path)) {
-      return fail(std::string("no CONFIG given and ") + kDefaultConfig +
-                  " is not in the current folder (run from the rubid folder, or give CONFIG)");
-    }
+  if (a.print_config) {
+    std::cout << BuiltinFitConfigText() << std::flush;
+    return std::cout ? 0 : 1;
   }
   FitConfig config;
   std::string why;
-  if (!LoadFitConfig(path, &config, &why)) return fail(why);
+  if (!LoadConfig(a, &config, &why)) return fail(why);
   FitOverrides o;
   o.data = a.data;
   o.laws = a.laws;
@@ -124,6 +136,8 @@ int RunFitCommand(const FitArgs& a) {
   o.excludes = a.excludes;
   o.non_stationary = a.non_stationary;
   if (!ApplyOverrides(o, &config, &why)) return fail(why);
+  for (const std::string& note : IgnoreUnusedParameters(&config, a.free.empty()))
+    std::cerr << "rubid fit: note: " << note << "\n";
   if (a.threads > 0) config.threads = a.threads;
   if (!config.IsValid(&why)) return fail(why);
 
@@ -178,8 +192,13 @@ void RegisterFit(CLI::App& app) {
       "Identify each contact law's parameters from measured sweeps (Levenberg-Marquardt with\n"
       "bounds, multistart, exact derivatives through the simulator), with standard errors, 95 %\n"
       "intervals and identifiability. Settings: a TOML file (docs/fit-config.md); with no CONFIG\n"
-      "it fits fits/rk4.toml. Writes DIR/result.json and DIR/fit.h5.");
-  cmd->add_option("config", a->config, "fit configuration (TOML); default fits/rk4.toml");
+      "it fits fits/rk4.toml of the current folder, or else the copy built into rubid (its data\n"
+      "replaced by --data). Writes DIR/result.json and DIR/fit.h5.");
+  cmd->add_option("config", a->config,
+                  "fit configuration (TOML); default fits/rk4.toml, else the built-in one");
+  cmd->add_flag("--print-config", a->print_config,
+                "print the built-in default configuration (TOML) and exit: a file to start from "
+                "(rubid fit --print-config > my.toml)");
   cmd->add_option("--data", a->data, "measurement store(s) to fit instead of the config's");
   cmd->add_option("--laws", a->laws, "laws to fit, comma-separated: piecewise,rebound,hunt-crossley,kelvin-voigt");
   cmd->add_option("--free", a->free, "free parameters, comma-separated (e,beta,db,Kc,mu,nu); each "

@@ -296,6 +296,40 @@ bool ApplyBinOverrides(const FitOverrides& o, BinSelectionSettings* b, std::stri
 
 }  // namespace
 
+std::vector<std::string> IgnoreUnusedParameters(FitConfig* c, bool prune_free) {
+  auto used = [&](const std::string& n) {
+    for (ContactLaw l : c->laws) {
+      if (LawUsesParameter(*c, l, n)) return true;
+    }
+    return false;
+  };
+  const std::string laws = c->laws.size() == 1 ? "law (" + LawList(c->laws) + ")"
+                                               : "laws (" + LawList(c->laws) + ")";
+  std::vector<std::string> notes;
+  if (prune_free) {
+    std::vector<std::string> kept;
+    for (const std::string& n : c->free) {
+      if (!Known(n) || used(n)) {
+        kept.push_back(n);  // an unknown name stays, for IsValid to refuse by name
+      } else {
+        notes.push_back("free parameter '" + n + "' ignored: the fitted " + laws + " do" +
+                        (c->laws.size() == 1 ? "es" : "") + " not have it");
+      }
+    }
+    c->free = kept;
+  }
+  for (auto& [name, p] : c->parameters) {
+    if (!p.in_config || used(name)) continue;  // --set values are checked by IsValid
+    bool had = false;  // a shared parameter (mu) that some law has keeps its fixed value
+    for (ContactLaw l : c->laws) had = had || LawHasParameter(l, name);
+    if (had) continue;
+    p.value_given = false;
+    notes.push_back("[parameters." + name + "] ignored: the fitted " + laws + " do" +
+                    (c->laws.size() == 1 ? "es" : "") + " not have " + name);
+  }
+  return notes;
+}
+
 bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
   if (!o.data.empty()) c->data = o.data;
   if (!o.laws.empty()) {
@@ -370,6 +404,7 @@ bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
       return false;
     }
     ParameterSetting& p = c->parameters[name];
+    p.in_config = false;  // the command line's now, checked against the laws as given
     if (field == "value") {
       p.value = v;
       p.value_given = true;

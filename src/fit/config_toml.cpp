@@ -144,6 +144,7 @@ class Reader {
       const std::string key = "parameters." + name;
       if (!Known(name)) Fail(pv, key, "unknown parameter (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)");
       ParameterSetting& p = c_->parameters[name];
+      p.in_config = true;
       for (const auto& [field, fv] : Table(pv, key)) {
         const std::string fkey = key + "." + field;
         if (field == "value") {
@@ -352,6 +353,11 @@ bool ParseFitConfig(const std::string& text, const std::string& name, FitConfig*
                     std::string* error) {
   std::istringstream is(text);
   return ParseStream(is, name, config, error);
+}
+
+bool LoadBuiltinFitConfig(FitConfig* config, std::string* error) {
+  return ParseFitConfig(std::string(BuiltinFitConfigText()), "built-in fits/rk4.toml", config,
+                        error);
 }
 
 bool LoadFitConfig(const std::string& path, FitConfig* config, std::string* error) {

@@ -26,6 +26,7 @@ struct ParameterSetting {
   double lower = 0.0;           // SI bounds of a free parameter
   double upper = 0.0;
   bool value_given = false;     // the config or --set gave a value (for "no law has it")
+  bool in_config = false;       // a [parameters.NAME] block sets it (for the note when unused)
 };
 
 // Defaults per parameter (value absent for m, c, k, d: they come from each sweep's file).
@@ -113,6 +114,11 @@ struct FitConfig {
 };
 
 FitConfig DefaultFitConfig();
+// The default configuration file, fits/rk4.toml as it was when rubid was built (CMake embeds
+// it): what `rubid fit` fits outside the rubid folder, and `rubid fit --print-config` prints.
+std::string_view BuiltinFitConfigText();
+// It, parsed; source "built-in fits/rk4.toml", data paths as written (relative to fits/).
+bool LoadBuiltinFitConfig(FitConfig* config, std::string* error);
 // Reads a TOML fit config over the defaults. Errors name the file, the line and the key.
 bool LoadFitConfig(const std::string& path, FitConfig* config, std::string* error);
 // The same from text (name stands for the file in messages; data paths are taken as given).
@@ -136,5 +142,11 @@ bool ApplyOverrides(const FitOverrides& overrides, FitConfig* config, std::strin
 
 // Whether the parameter acts in the law under these settings (mu in rebound only with friction).
 bool LawUsesParameter(const FitConfig& config, ContactLaw law, const std::string& name);
+
+// What a config sets for parameters that none of the laws being fitted uses (a [parameters.nu]
+// block when only piecewise is fitted, "nu" in its free list) is ignored rather than refused:
+// such free parameters leave the free list (when prune_free: not when --free named them), such
+// values stop counting as "given". Returns one note per parameter, for the user.
+std::vector<std::string> IgnoreUnusedParameters(FitConfig* config, bool prune_free);
 
 }  // namespace rubid
