@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <stdlib.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -67,6 +68,13 @@ int Temporaries(const fs::path& dir) {
   return n;
 }
 
+// A reader blocked in open() of a FIFO that the code under test failed to open: a writer's open
+// lets it through (to EOF), so that a failing test fails instead of hanging.
+void Unblock(const fs::path& fifo) {
+  const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+  if (fd >= 0) ::close(fd);
+}
+
 std::string Content(size_t bytes) {
   std::string s(bytes, 'x');
   for (size_t i = 0; i < bytes; i += 61) s[i] = '\n';
@@ -108,6 +116,26 @@ TEST(OutputPath, ProcSelfFdWritesTheDescriptor) {
   ::close(p[1]);
   EXPECT_EQ(ReadAll(p[0]), "through the pipe\n");
   ::close(p[0]);
+}
+
+TEST(OutputPath, BinaryOutputToATerminalIsRefused) {
+  // An HDF5 store on a terminal helps nobody: /proc/self/fd/N of a pseudo-terminal stands for a
+  // standard output that is one. Text may go there.
+  const int master = ::posix_openpt(O_RDWR | O_NOCTTY);
+  if (master < 0 || ::grantpt(master) != 0 || ::unlockpt(master) != 0) GTEST_SKIP() << "no pty";
+  const int slave = ::open(::ptsname(master), O_RDWR | O_NOCTTY);
+  ASSERT_GE(slave, 0);
+  const std::string path = "/proc/self/fd/" + std::to_string(slave);
+  std::string error;
+  {
+    rubid::TemporaryFile binary(path);
+    EXPECT_FALSE(binary.Ready(&error));
+    EXPECT_NE(error.find("is a terminal"), std::string::npos) << error;
+    rubid::TemporaryFile text(path, /*binary=*/false);
+    EXPECT_TRUE(text.Ready(&error)) << error;
+  }
+  ::close(slave);
+  ::close(master);
 }
 
 TEST(OutputPath, SymlinkIsFollowedAndStaysALink) {
@@ -177,6 +205,7 @@ TEST(OutputPath, FifoIsWrittenInPlace) {
   const std::string content = Content(300000);  // more than a pipe holds: the reader drains it
   std::string error;
   const bool ok = rubid::WriteFileAtomic(fifo.string(), content, &error);
+  if (!ok) Unblock(fifo);
   reader.join();
   ASSERT_TRUE(ok) << error;
   EXPECT_EQ(received.size(), content.size());
@@ -204,6 +233,7 @@ TEST(OutputPath, BinaryThroughTemporaryReachesTheFifo) {
     std::ofstream(temporary, std::ios::binary) << "\x89HDF\r\n\x1a\n";
     ok = tmp.Commit(&error);
   }
+  if (!ok) Unblock(fifo);
   reader.join();
   ASSERT_TRUE(ok) << error;
   EXPECT_EQ(received, "\x89HDF\r\n\x1a\n");

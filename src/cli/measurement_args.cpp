@@ -9,6 +9,7 @@
 #include "cli_common.h"
 #include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/store.h"
+#include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -102,6 +103,8 @@ bool CheckStoreOutput(const std::string& out, bool append, const std::string& sw
     *why = "-o " + out + " is the input record itself; give another output file";
     return false;
   }
+  // Before the work: an HDF5 store cannot go to a terminal, nor into a folder that is missing.
+  if (!TemporaryFile(out).Ready(why)) return false;
   if (append && (out == "-" || (std::filesystem::exists(out, ec) &&
                                  !std::filesystem::is_regular_file(out, ec)))) {
     *why = "--append -o " + out + ": appending needs a store file (not standard output, a "

@@ -62,8 +62,9 @@ bool TemporaryFile::Ready(std::string* error) const {
   };
   if (!error_.empty()) return fail(error_);
   if (binary_ && target_.kind == OutputKind::kDescriptor && ::isatty(target_.fd)) {
-    return fail(target_.given + ": a terminal, and this output is binary (HDF5): redirect it "
-                "(> FILE, | CMD) or give a file name");
+    return fail((target_.given == "-" ? "-: standard output" : target_.given) +
+                " is a terminal, and this output is binary (HDF5): redirect it (> FILE, | CMD) "
+                "or give a file name");
   }
   if (target_.kind != OutputKind::kFile) return true;
   const fs::path folder = fs::path(target_.path).parent_path();
