@@ -9,6 +9,7 @@
 #include "cli_common.h"
 #include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/store.h"
+#include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
 
 namespace rubid::cli {
@@ -34,6 +35,13 @@ std::string Fixed(double v, int decimals) {
   s.precision(decimals);
   s << v;
   return s.str();
+}
+
+std::string SizeNote(const std::string& path) {
+  std::error_code ec;
+  if (path == "-" || !std::filesystem::is_regular_file(path, ec)) return "";
+  const auto bytes = std::filesystem::file_size(path, ec);
+  return ec ? "" : " (" + Fixed(bytes / 1e6, 2) + " MB)";
 }
 
 bool ParseClearance(const std::string& text, double* m, std::string* why) {
@@ -93,6 +101,14 @@ bool CheckStoreOutput(const std::string& out, bool append, const std::string& sw
   if (!input.empty() && std::filesystem::exists(out, ec) &&
       std::filesystem::equivalent(input, out, ec)) {
     *why = "-o " + out + " is the input record itself; give another output file";
+    return false;
+  }
+  // Before the work: an HDF5 store cannot go to a terminal, nor into a folder that is missing.
+  if (!TemporaryFile(out).Ready(why)) return false;
+  if (append && (out == "-" || (std::filesystem::exists(out, ec) &&
+                                 !std::filesystem::is_regular_file(out, ec)))) {
+    *why = "--append -o " + out + ": appending needs a store file (not standard output, a "
+           "device or a FIFO)";
     return false;
   }
   if (!append || !std::filesystem::exists(out, ec)) return true;

@@ -100,6 +100,7 @@ void WriteOrbits(hid_t g, const std::vector<SynchronousRecord>& orbits, const st
 
 bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) {
   TemporaryFile temporary(path);
+  if (!temporary.Ready(error)) return false;
   const std::filesystem::path tmp = temporary.path();
   std::lock_guard<std::recursive_mutex> lock(Hdf5Lock());  // util/hdf5_lock.h
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
