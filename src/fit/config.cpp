@@ -230,6 +230,7 @@ bool FitConfig::IsValid(std::string* why) const {
                "profile_refine >= 0");
   }
   if (u.profile_restarts < 0) return bad("uncertainty: profile_restarts >= 0 (0: never)");
+  if (u.profile_scan < 0) return bad("uncertainty: profile_scan >= 0 (0: none)");
   if (!(u.max_rms > 0)) return bad("uncertainty: max_rms > 0");
   for (const std::string& n : u.profile) {
     // A profiled parameter that is not free (e.g. --free e on a config profiling Kc) is skipped.

@@ -349,6 +349,7 @@ void Profiles(LawProblem& lp, ContactLaw law, const std::vector<FitSweep>& fitte
     o.max_steps = c.uncertainty.profile_max_steps;
     o.max_iterations = c.uncertainty.profile_max_iterations;
     o.refine = c.uncertainty.profile_refine;
+    o.scan = c.uncertainty.profile_scan;
     o.scale = fit->covariance_scale;
     o.threads = c.threads;
     o.first_step = 0.05 * (lp.upper_u[index] - lp.lower_u[index]);
@@ -373,6 +374,16 @@ void Profiles(LawProblem& lp, ContactLaw law, const std::vector<FitSweep>& fitte
                               (prof.message.empty() ? "" : "; " + prof.message)
                         : "failed: " + prof.message) +
                " (" + Fmt(prof.wall_s, 3) + " s)");
+    }
+    // A rugged profile: the cost's steps along the parameter are as large as the threshold,
+    // so neither interval holds what it says.
+    for (ParameterEstimate& e : fit->parameters) {
+      if (e.name == name && prof.rugged && e.identifiable) {
+        e.identifiable = false;
+        e.std_error = -1.0;  // as Uncertainty does for a parameter it cannot back
+        e.reason = "its profile is rugged (steps in the cost as large as the 95 % threshold, from "
+                   "bins that change regime with it): no interval can be trusted";
+      }
     }
     fit->profiles.push_back(std::move(prof));
   }

@@ -184,6 +184,7 @@ bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) 
             Attr(q.id, "ci95_lower", pr.ok && pr.lower_found ? pr.lower : NAN);
             Attr(q.id, "ci95_upper", pr.ok && pr.upper_found ? pr.upper : NAN);
             Attr(q.id, "lower_cost_found", pr.lower_cost_found ? 1.0 : 0.0);
+            Attr(q.id, "rugged", pr.rugged ? 1.0 : 0.0);
             Attr(q.id, "best_value", pr.best_value);
             std::vector<double> value, cost, delta, converged;
             for (const ProfilePoint& pt : pr.points) {

@@ -136,7 +136,8 @@ json SettingsObject(const FitConfig& c) {
                       {"profile_max_steps", u.profile_max_steps},
                       {"profile_max_iterations", u.profile_max_iterations},
                       {"profile_refine", u.profile_refine},
-                      {"profile_restarts", u.profile_restarts}};
+                      {"profile_restarts", u.profile_restarts},
+                      {"profile_scan", u.profile_scan}};
   return s;
 }
 
@@ -181,6 +182,7 @@ json ProfileJson(const ParameterProfile& p) {
   j["scale"] = p.scale;
   j["estimate"] = p.estimate;
   j["lower_cost_found"] = p.lower_cost_found;
+  j["rugged"] = p.rugged;
   j["best_value"] = p.ok ? json(p.best_value) : json(nullptr);
   j["message"] = p.message;
   json pts = json::array();

@@ -136,6 +136,35 @@ void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>
   side->message = "not reached within " + std::to_string(o.max_steps) + " steps";
 }
 
+// A coarse scan of the parameter's whole range outside the walked part: o.scan points evenly
+// spaced in the fitting coordinate, each the others refitted from the centre's. A weakly
+// identified parameter (K_c where few bins rub) can have other valleys within the threshold,
+// which the walk from the estimate never reaches; they belong in the interval.
+std::vector<std::pair<double, ProfilePoint>> Scan(ProfileProblem& pp, const ProfileOptions& o,
+                                                  const std::vector<double>& centre,
+                                                  double walked_lo, double walked_hi) {
+  std::vector<std::pair<double, ProfilePoint>> out;
+  const int k = pp.index;
+  if (o.scan < 1 || pp.free[k].periodic) return out;
+  std::vector<double> us;
+  for (int i = 0; i < o.scan; ++i) {
+    const double u = pp.lower_u[k] + (pp.upper_u[k] - pp.lower_u[k]) * (i + 0.5) / o.scan;
+    if (u < walked_lo || u > walked_hi) us.push_back(u);
+  }
+  std::vector<ProfilePoint> pts(us.size());
+  std::vector<char> ok(us.size(), 0);
+  ParallelFor(static_cast<int>(us.size()), o.threads, [&](int i) {
+    std::vector<double> x = centre;
+    x[k] = us[i];
+    std::string why;
+    ok[i] = Refit(pp, o.max_iterations, &x, &pts[i], &why);
+  });
+  for (size_t i = 0; i < us.size(); ++i) {
+    if (ok[i]) out.push_back({us[i], pts[i]});
+  }
+  return out;
+}
+
 }  // namespace
 
 bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
@@ -204,6 +233,10 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   std::vector<std::pair<double, ProfilePoint>> all = down.points;
   all.push_back({xc[pp.index], centre});
   all.insert(all.end(), up.points.begin(), up.points.end());
+  double walked_lo = xc[pp.index], walked_hi = xc[pp.index];
+  for (const auto& [u, pt] : all) walked_lo = std::min(walked_lo, u), walked_hi = std::max(walked_hi, u);
+  const std::vector<std::pair<double, ProfilePoint>> scanned = Scan(pp, o, xc, walked_lo, walked_hi);
+  all.insert(all.end(), scanned.begin(), scanned.end());
   std::sort(all.begin(), all.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
   size_t best = 0;
@@ -216,26 +249,36 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   profile->best_value = all[best].second.value;
   for (auto& [u, pt] : all) pt.delta_chi2 = 2.0 * (pt.cost - cmin) / o.scale;
   const FreeParameter& f = pp.free[pp.index];
-  // Walk out from the lowest point to the first crossing on each side.
+  // From the outermost point below the threshold on each side of the lowest to its neighbour
+  // above: the hull of the region within the threshold, valleys the scan found included (a
+  // rugged or two-valley profile: the first crossing from the lowest point would hold only the
+  // valley the fit happened to end in).
+  bool other_valley = false;
   auto crossing = [&](int dir, double* end, bool* found) {
     size_t i = best;
-    while (true) {
-      const size_t j = dir < 0 ? i - 1 : i + 1;
-      if ((dir < 0 && i == 0) || (dir > 0 && j >= all.size())) {
-        *end = all[i].second.value;
-        *found = false;
-        return;
-      }
-      const double da = all[i].second.delta_chi2, db = all[j].second.delta_chi2;
-      if (db >= o.threshold) {
-        const double w = db > da ? (o.threshold - da) / (db - da) : 1.0;
-        *end = f.FromInternal(all[i].first + w * (all[j].first - all[i].first));
-        *found = true;
-        return;
-      }
-      i = j;
+    for (size_t k = 0; k < all.size(); ++k) {
+      if (all[k].second.delta_chi2 < o.threshold && (dir < 0 ? k < i : k > i)) i = k;
     }
+    for (size_t k = std::min(i, best); k <= std::max(i, best); ++k) {
+      other_valley = other_valley || all[k].second.delta_chi2 >= o.threshold;
+    }
+    const size_t j = dir < 0 ? i - 1 : i + 1;
+    if ((dir < 0 && i == 0) || (dir > 0 && j >= all.size())) {
+      *end = all[i].second.value;
+      *found = false;
+      return;
+    }
+    const double da = all[i].second.delta_chi2, db = all[j].second.delta_chi2;
+    const double w = db > da ? (o.threshold - da) / (db - da) : 1.0;
+    *end = f.FromInternal(all[i].first + w * (all[j].first - all[i].first));
+    *found = true;
   };
+  for (size_t i = 1; i + 1 < all.size(); ++i) {
+    const double d = all[i].second.delta_chi2 + 0.5 * o.threshold;
+    if (i != best && d < all[i - 1].second.delta_chi2 && d < all[i + 1].second.delta_chi2) {
+      profile->rugged = true;
+    }
+  }
   crossing(-1, &profile->lower, &profile->lower_found);
   crossing(+1, &profile->upper, &profile->upper_found);
   std::string msg;
@@ -243,6 +286,15 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   if (!profile->upper_found) {
     msg += std::string(msg.empty() ? "" : "; ") + "upper end " +
            (up.message.empty() ? "not reached" : up.message);
+  }
+  if (profile->rugged) {
+    msg += std::string(msg.empty() ? "" : "; ") + "the profile is rugged (local minima apart " +
+           "from the lowest, each deeper than half the threshold): its steps are the size of " +
+           "the threshold, so the interval is not trusted";
+  }
+  if (other_valley) {
+    msg += std::string(msg.empty() ? "" : "; ") + "the profile has more than one valley within " +
+           "the threshold: the interval spans them";
   }
   if (profile->lower_cost_found) {
     // best_value says where (the caller formats it in its units).

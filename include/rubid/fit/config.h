@@ -81,6 +81,7 @@ struct UncertaintySettings {
   // the polish restarts from that point (the nuisance terms recomputed there) and, if it ends
   // lower, the intervals are redone at the new optimum; at most this many times (0: never).
   int profile_restarts = 2;
+  int profile_scan = 8;                // points of a coarse scan of the whole range (profile.h)
 };
 
 struct FitConfig {

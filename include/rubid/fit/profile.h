@@ -42,6 +42,10 @@ struct ParameterProfile {
   // parameter (its value then is not the profile's optimum, and the interval is about the
   // profile's lowest point).
   bool lower_cost_found = false;
+  // Another local minimum than the lowest, deeper than half the threshold below both its
+  // neighbours: the cost has steps of the threshold's size along the parameter (bins that
+  // change regime with it), and no interval of this threshold can be trusted.
+  bool rugged = false;
   double best_value = 0.0;   // SI: the parameter at the profile's lowest cost
   std::vector<ProfilePoint> points;  // ascending value, the centre included
   double wall_s = 0.0;
@@ -58,6 +62,10 @@ struct ProfileOptions {
   double scale = 1.0;           // divides 2 x the cost rise (the fit's covariance scale)
   double first_step = 0.1;      // first step in the fitting coordinate (the Wald SE when known)
   int threads = 2;              // the two sides run in parallel
+  // Points of a coarse scan over the parameter's whole range (evenly in the fitting
+  // coordinate) outside the walked part: other valleys within the threshold join the interval,
+  // a lower one shows as lower_cost_found. 0: none; periodic parameters are not scanned.
+  int scan = 0;
 };
 
 // Profiles free parameter `name` of the law's problem at the fitted values `estimate` (SI, in
