@@ -12,6 +12,7 @@
 // One command: see studies/README.md.
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +22,7 @@
 #include <map>
 #include <mutex>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "rubid/fit/run.h"
@@ -97,6 +99,37 @@ struct Outcome {
   FitRun run;
 };
 
+// The Kelvin-Voigt law with C_c = 0 is the piecewise law: on piecewise data it fits as well with
+// one parameter more, so no AIC lead over it can reach 10.
+bool Nests(const std::string& wider, const std::string& narrower) {
+  return wider == "kelvin-voigt" && narrower == "piecewise";
+}
+
+// Told apart: the generating law's AIC lead over every other law exceeds 10, except over a law
+// that nests it, which must not reject it (likelihood ratio 2 (cost_gen - cost_wider) / scale
+// below chi2_1(95 %) = 3.84, from n rms^2 as the AIC is, scale the wider fit's max(1, rms^2) as
+// for the intervals).
+bool ToldApart(const std::vector<RankInput>& in, const Ranking& r, const std::string& gen) {
+  const RankInput* g = nullptr;
+  for (const RankInput& i : in) g = i.law == gen ? &i : g;
+  if (!g) return false;
+  double aic_gen = 0.0;
+  for (const auto& e : r.entries) aic_gen = e.law == gen ? e.aic : aic_gen;
+  for (const auto& e : r.entries) {
+    if (e.law == gen) continue;
+    if (Nests(e.law, gen)) {
+      const RankInput* w = nullptr;
+      for (const RankInput& i : in) w = i.law == e.law ? &i : w;
+      const double scale = std::max(1.0, w->rms * w->rms);
+      const double lr = (g->n_residuals * g->rms * g->rms - w->n_residuals * w->rms * w->rms) / scale;
+      if (lr >= 3.84) return false;
+    } else if (!(e.aic - aic_gen > 10.0)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 double TruthValue(const Model& m, const std::string& name) {
   Model copy = m;
   return *FindParameter(copy, name);
@@ -172,7 +205,12 @@ int main(int argc, char** argv) {
   std::ofstream csv(out + "/" + mode + ".csv");
   csv << "record,law,fitted_law,parameter,truth,value,ci_lower,ci_upper,identifiable,covered,rms\n";
   std::map<std::string, std::pair<int, int>> cover;  // parameter -> (identifiable, covered)
-  std::map<std::string, std::array<int, 3>> confusion;  // law -> records, first, first by AIC > 10
+  std::map<std::string, std::array<int, 4>> confusion;  // law -> records, first, AIC > 10, told apart
+  std::ofstream per_record;
+  if (mode == "confusion") {
+    per_record.open(out + "/confusion_records.csv");
+    per_record << "record,law,best,second,delta_aic,told_apart,generating_rms\n";
+  }
   for (const Outcome& o : outcomes) {
     if (!o.error.empty()) continue;
     std::vector<RankInput> in;
@@ -200,10 +238,19 @@ int main(int argc, char** argv) {
     auto& row = confusion[std::string(LawName(o.truth.law))];
     ++row[0];
     if (!RankLaws(in, RankOptions{}, &r, &w) || r.entries.empty()) continue;
-    if (r.best == LawName(o.truth.law)) {
+    const std::string gen(LawName(o.truth.law));
+    const bool apart = ToldApart(in, r, gen);
+    if (r.best == gen) {
       ++row[1];
       if (r.entries.size() < 2 || r.entries[1].aic - r.entries[0].aic > 10) ++row[2];
     }
+    row[3] += apart;
+    double gen_rms = NAN;
+    for (const RankInput& i : in) gen_rms = i.law == gen ? i.rms : gen_rms;
+    per_record << o.index << "," << gen << "," << r.best << ","
+               << (r.entries.size() > 1 ? r.entries[1].law : std::string()) << ","
+               << (r.entries.size() > 1 ? r.entries[1].aic - r.entries[0].aic : NAN) << ","
+               << apart << "," << gen_rms << "\n";
   }
   std::ostringstream md;
   if (mode == "calibration") {
@@ -214,8 +261,10 @@ int main(int argc, char** argv) {
       md << "| " << name << " | " << c.first << " | " << c.second << " | " << pct << " |\n";
     }
   } else {
-    md << "| generating law | records | ranked first | first with ΔAIC > 10 |\n|---|---:|---:|---:|\n";
-    for (const auto& [law, c] : confusion) md << "| " << law << " | " << c[0] << " | " << c[1] << " | " << c[2] << " |\n";
+    md << "| generating law | records | ranked first | first with ΔAIC > 10 | told apart (nesting: LR test) |\n|---|---:|---:|---:|---:|\n";
+    for (const auto& [law, c] : confusion) {
+      md << "| " << law << " | " << c[0] << " | " << c[1] << " | " << c[2] << " | " << c[3] << " |\n";
+    }
   }
   int failed = 0;
   for (const Outcome& o : outcomes) failed += !o.error.empty();

@@ -156,6 +156,44 @@ TEST(FitProfile, LowerProfilePointRestartsThePolish) {
             std::abs(std::log(Find(once, "Kc").value / truth.Kc)));
 }
 
+// The interval from the points alone (ShapeOfProfile): a parabola 2 cost = u^2 crosses 3.84 at
+// +-1.96; a second valley within the threshold widens the interval to hold it; a local minimum
+// well above the lowest makes the profile rugged; an end within the threshold is open.
+TEST(FitProfile, ShapeFromPointsAlone) {
+  std::vector<double> u, cost;
+  for (int i = -10; i <= 10; ++i) u.push_back(0.5 * i), cost.push_back(0.5 * 0.25 * i * i);
+  ProfileShape s = ShapeOfProfile(u, cost, 3.84, 1.0);
+  EXPECT_EQ(s.lowest, 10u);
+  ASSERT_TRUE(s.lower_found && s.upper_found);
+  // Linear between the points on either side of 1.96 (1.5 and 2.0): within their spacing.
+  EXPECT_NEAR(s.lower, -1.96, 0.05);
+  EXPECT_NEAR(s.upper, 1.96, 0.05);
+  EXPECT_FALSE(s.rugged);
+  EXPECT_FALSE(s.other_valley);
+  // A second valley at u = 2.5 within the threshold (delta chi2 1): the upper end moves past it.
+  std::vector<double> two = cost;
+  two[15] = 0.5;
+  s = ShapeOfProfile(u, two, 3.84, 1.0);
+  EXPECT_TRUE(s.other_valley);
+  EXPECT_GT(s.upper, 2.5);
+  EXPECT_LT(s.upper, 3.0);
+  EXPECT_NEAR(s.lower, -1.96, 0.05);
+  // A dip at u = -4 to delta chi2 8 (its neighbours 20.25 and 12.25): rugged, the interval kept.
+  std::vector<double> rough = cost;
+  rough[2] = 4.0;
+  s = ShapeOfProfile(u, rough, 3.84, 1.0);
+  EXPECT_TRUE(s.rugged);
+  EXPECT_FALSE(s.other_valley);
+  EXPECT_NEAR(s.lower, -1.96, 0.05);
+  // The scale divides the rise: scale 4 doubles the interval of a parabola (1.96 x 2).
+  s = ShapeOfProfile(u, cost, 3.84, 4.0);
+  EXPECT_NEAR(s.upper, 3.92, 0.05);
+  // An end whose outermost point is within the threshold is open, at that point.
+  s = ShapeOfProfile(u, cost, 3.84, 8.0);
+  EXPECT_FALSE(s.lower_found);  // -5 is the last point, at delta chi2 25 / 8 < 3.84
+  EXPECT_DOUBLE_EQ(s.lower, -5.0);
+}
+
 // A law that does not free the profiled parameter has no profile (rebound has no Kc).
 TEST(FitProfile, LawWithoutTheParameterHasNone) {
   Model truth;

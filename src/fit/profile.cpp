@@ -167,6 +167,44 @@ std::vector<std::pair<double, ProfilePoint>> Scan(ProfileProblem& pp, const Prof
 
 }  // namespace
 
+ProfileShape ShapeOfProfile(const std::vector<double>& u, const std::vector<double>& cost,
+                            double threshold, double scale) {
+  ProfileShape s;
+  const size_t n = u.size();
+  if (n == 0 || cost.size() != n) return s;
+  for (size_t i = 0; i < n; ++i) s.lowest = cost[i] < cost[s.lowest] ? i : s.lowest;
+  for (size_t i = 0; i < n; ++i) s.delta_chi2.push_back(2.0 * (cost[i] - cost[s.lowest]) / scale);
+  const std::vector<double>& d = s.delta_chi2;
+  // From the outermost point below the threshold on each side of the lowest to its neighbour
+  // above: the hull of the region within the threshold (a two-valley profile: the first crossing
+  // from the lowest point would hold only the valley the fit happened to end in).
+  auto crossing = [&](int dir, double* end, bool* found) {
+    size_t i = s.lowest;
+    for (size_t k = 0; k < n; ++k) {
+      if (d[k] < threshold && (dir < 0 ? k < i : k > i)) i = k;
+    }
+    for (size_t k = std::min(i, s.lowest); k <= std::max(i, s.lowest); ++k) {
+      s.other_valley = s.other_valley || d[k] >= threshold;
+    }
+    if ((dir < 0 && i == 0) || (dir > 0 && i + 1 >= n)) {
+      *end = u[i];
+      *found = false;
+      return;
+    }
+    const size_t j = dir < 0 ? i - 1 : i + 1;
+    const double w = d[j] > d[i] ? (threshold - d[i]) / (d[j] - d[i]) : 1.0;
+    *end = u[i] + w * (u[j] - u[i]);
+    *found = true;
+  };
+  crossing(-1, &s.lower, &s.lower_found);
+  crossing(+1, &s.upper, &s.upper_found);
+  for (size_t i = 1; i + 1 < n; ++i) {
+    const double deep = d[i] + 0.5 * threshold;
+    s.rugged = s.rugged || (i != s.lowest && deep < d[i - 1] && deep < d[i + 1]);
+  }
+  return s;
+}
+
 bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
                       const std::vector<double>& estimate, const std::string& name,
                       const ProfileOptions& options, ParameterProfile* profile,
@@ -239,48 +277,22 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   all.insert(all.end(), scanned.begin(), scanned.end());
   std::sort(all.begin(), all.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
-  size_t best = 0;
-  for (size_t i = 0; i < all.size(); ++i) {
-    if (all[i].second.cost < all[best].second.cost) best = i;
-  }
-  const double cmin = all[best].second.cost;
+  std::vector<double> us, costs;
+  for (const auto& [u, pt] : all) us.push_back(u), costs.push_back(pt.cost);
+  const ProfileShape shape = ShapeOfProfile(us, costs, o.threshold, o.scale);
+  const size_t best = shape.lowest;
   // A lower cost than the centre's by more than 1 % of the threshold: the fit stopped short.
-  profile->lower_cost_found = 2.0 * (centre.cost - cmin) / o.scale > 0.01 * o.threshold;
+  profile->lower_cost_found = 2.0 * (centre.cost - costs[best]) / o.scale > 0.01 * o.threshold;
   profile->best_value = all[best].second.value;
-  for (auto& [u, pt] : all) pt.delta_chi2 = 2.0 * (pt.cost - cmin) / o.scale;
+  for (size_t i = 0; i < all.size(); ++i) all[i].second.delta_chi2 = shape.delta_chi2[i];
   const FreeParameter& f = pp.free[pp.index];
-  // From the outermost point below the threshold on each side of the lowest to its neighbour
-  // above: the hull of the region within the threshold, valleys the scan found included (a
-  // rugged or two-valley profile: the first crossing from the lowest point would hold only the
-  // valley the fit happened to end in).
-  bool other_valley = false;
-  auto crossing = [&](int dir, double* end, bool* found) {
-    size_t i = best;
-    for (size_t k = 0; k < all.size(); ++k) {
-      if (all[k].second.delta_chi2 < o.threshold && (dir < 0 ? k < i : k > i)) i = k;
-    }
-    for (size_t k = std::min(i, best); k <= std::max(i, best); ++k) {
-      other_valley = other_valley || all[k].second.delta_chi2 >= o.threshold;
-    }
-    const size_t j = dir < 0 ? i - 1 : i + 1;
-    if ((dir < 0 && i == 0) || (dir > 0 && j >= all.size())) {
-      *end = all[i].second.value;
-      *found = false;
-      return;
-    }
-    const double da = all[i].second.delta_chi2, db = all[j].second.delta_chi2;
-    const double w = db > da ? (o.threshold - da) / (db - da) : 1.0;
-    *end = f.FromInternal(all[i].first + w * (all[j].first - all[i].first));
-    *found = true;
-  };
-  for (size_t i = 1; i + 1 < all.size(); ++i) {
-    const double d = all[i].second.delta_chi2 + 0.5 * o.threshold;
-    if (i != best && d < all[i - 1].second.delta_chi2 && d < all[i + 1].second.delta_chi2) {
-      profile->rugged = true;
-    }
-  }
-  crossing(-1, &profile->lower, &profile->lower_found);
-  crossing(+1, &profile->upper, &profile->upper_found);
+  // The interval holds the estimate it is reported with, also where a lower valley was found
+  // that the fit's restart did not keep (fit.cpp, RestartFromProfile).
+  profile->lower = f.FromInternal(std::min(shape.lower, xc[pp.index]));
+  profile->upper = f.FromInternal(std::max(shape.upper, xc[pp.index]));
+  profile->lower_found = shape.lower_found, profile->upper_found = shape.upper_found;
+  profile->rugged = shape.rugged;
+  const bool other_valley = shape.other_valley;
   std::string msg;
   if (!profile->lower_found) msg += "lower end " + (down.message.empty() ? "not reached" : down.message);
   if (!profile->upper_found) {

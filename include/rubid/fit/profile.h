@@ -7,6 +7,7 @@
 #pragma once
 
 #include <string>
+#include <cstddef>
 #include <vector>
 
 #include "rubid/fit/config.h"
@@ -67,6 +68,22 @@ struct ProfileOptions {
   // a lower one shows as lower_cost_found. 0: none; periodic parameters are not scanned.
   int scan = 0;
 };
+
+// The shape of a profile from its points (u ascending, the fitting coordinate; cost the refits'):
+// delta chi2 = 2 (cost - lowest) / scale; the 95 % interval as the hull of the points within the
+// threshold, each end interpolated linearly in u to the next point above it (not found: the
+// outermost point is within the threshold); rugged: a local minimum other than the lowest more
+// than half the threshold below both neighbours; other_valley: a point above the threshold
+// inside the interval.
+struct ProfileShape {
+  std::size_t lowest = 0;
+  std::vector<double> delta_chi2;
+  double lower = 0.0, upper = 0.0;  // in u
+  bool lower_found = false, upper_found = false;
+  bool rugged = false, other_valley = false;
+};
+ProfileShape ShapeOfProfile(const std::vector<double>& u, const std::vector<double>& cost,
+                            double threshold, double scale);
 
 // Profiles free parameter `name` of the law's problem at the fitted values `estimate` (SI, in
 // the order of FreeParameters), the noise bias computed at them and held along the profile.
