@@ -121,7 +121,8 @@ bool ToldApart(const std::vector<RankInput>& in, const Ranking& r, const std::st
       const RankInput* w = nullptr;
       for (const RankInput& i : in) w = i.law == e.law ? &i : w;
       const double scale = std::max(1.0, w->rms * w->rms);
-      const double lr = (g->n_residuals * g->rms * g->rms - w->n_residuals * w->rms * w->rms) / scale;
+      const double lr = (g->n_residuals * g->rms * g->rms + g->model_error_penalty -
+                         w->n_residuals * w->rms * w->rms - w->model_error_penalty) / scale;
       if (lr >= 3.84) return false;
     } else if (!(e.aic - aic_gen > 10.0)) {
       return false;
@@ -150,6 +151,10 @@ int main(int argc, char** argv) {
   app.add_option("--starts", starts, "starts per fit")->capture_default_str();
   app.add_option("--threads", threads, "records fitted in parallel")->capture_default_str();
   app.add_option("--config", config_path, "fit config (default: fits/rk4.toml of the source)");
+  bool no_profile = false;
+  app.add_flag("--no-profile", no_profile,
+               "no profile intervals (the ranking does not use them; a confusion run is ~2x faster, "
+               "without the profile's restarts)");
   app.add_option("-o,--out", out, "output folder (records kept there)")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (config_path.empty()) config_path = std::string(RUBID_SOURCE_DIR) + "/fits/rk4.toml";
@@ -192,6 +197,7 @@ int main(int argc, char** argv) {
         if (!ApplyOverrides(ov, &c, &w)) o.error = "config: " + w;
         c.starts = starts;
         c.threads = 1;
+        if (no_profile) c.uncertainty.profile.clear();
         if (o.error.empty() && !RunFit(c, nullptr, &o.run, &w)) o.error = "fit: " + w;
       }
       std::lock_guard<std::mutex> lock(io_mutex);
@@ -216,7 +222,8 @@ int main(int argc, char** argv) {
     std::vector<RankInput> in;
     for (const LawFit& f : o.run.laws) {
       if (!f.ok) continue;
-      in.push_back({std::string(LawName(f.law)), f.cost, f.n_residuals, f.n_parameters, f.rms});
+      in.push_back({std::string(LawName(f.law)), f.cost, f.n_residuals, f.n_parameters, f.rms,
+                    std::nullopt, f.converged, f.model_error_penalty});
       for (const ParameterEstimate& p : f.parameters) {
         if (!p.free || f.law != o.truth.law) continue;
         double lo = p.ci_lower, hi = p.ci_upper;

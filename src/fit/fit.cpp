@@ -665,6 +665,19 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
         fit->converged = fit->polish.converged;
         xb = internal(fit->polish.final);
       }
+      if (progress && config.replay_spread_draws > 0) {
+        int above = 0, bins = 0;
+        for (const SweepTarget& t : lp.targets) {
+          const size_t nf = t.features.size();
+          for (size_t b = 0; nf > 0 && (b + 1) * nf <= t.sigma.size(); ++b, ++bins) {
+            bool a = false;
+            for (size_t i = b * nf; i < (b + 1) * nf; ++i) a = a || t.sigma_model[i] > t.sigma_data[i];
+            above += a;
+          }
+        }
+        progress("fit " + lname + ": replay spread at the best start: " + std::to_string(above) +
+                 " of " + std::to_string(bins) + " bins carry a model-error sigma above the data's");
+      }
       if (progress) {
         progress("fit " + lname + ": " +
                  (config.noise_bias ? "polished the best start with the noise bias at it"
@@ -737,6 +750,12 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
                                    : std::numeric_limits<double>::quiet_NaN();
       }
       Uncertainty(lp, xb, fit);
+      fit->model_error_penalty = 0.0;
+      for (const SweepTarget& t : lp.targets) {
+        for (size_t i = 0; i < t.sigma.size(); ++i) {
+          fit->model_error_penalty += 2.0 * std::log(t.sigma[i] / t.sigma_data[i]);
+        }
+      }
       Profiles(lp, law, fitted, xb, progress, fit);
     };
     score_all(xb);

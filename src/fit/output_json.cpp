@@ -221,6 +221,7 @@ json ModelJson(const FitRun& run, const LawFit& f) {
   m["parameters"] = params;
   m["cost"] = f.ok ? json(f.cost) : json(nullptr);
   m["rms"] = f.ok ? Number(f.rms) : json(nullptr);
+  m["model_error_penalty"] = f.ok ? Number(f.model_error_penalty) : json(nullptr);
   m["heldout_rms"] = f.ok && !(f.heldout_rms < 0) ? Number(f.heldout_rms) : json(nullptr);
   m["n_residuals"] = f.n_residuals;
   m["heldout_n_residuals"] = f.heldout_n_residuals;
@@ -288,6 +289,17 @@ json ModelJson(const FitRun& run, const LawFit& f) {
     s["residuals"] = sf.ok ? res : json(nullptr);
     s["derivatives_dropped_bins"] = sf.derivatives_dropped_bins;
     s["irregular_bins"] = sf.irregular_bins;
+    // Bins whose replay spread (model-error sigma) exceeds the data's sigma in some feature.
+    json spread = json::array();
+    for (size_t b = 0; nf > 0 && (b + 1) * nf <= sf.sigma_model.size(); ++b) {
+      bool above = false;
+      for (size_t i = b * nf; i < (b + 1) * nf; ++i) {
+        const double data2 = sf.sigma[i] * sf.sigma[i] - sf.sigma_model[i] * sf.sigma_model[i];
+        above = above || sf.sigma_model[i] * sf.sigma_model[i] > data2;
+      }
+      if (above) spread.push_back(b);
+    }
+    s["model_error_bins"] = spread;
     sweeps.push_back(s);
   }
   m["curves"] = curves;

@@ -160,7 +160,7 @@ bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ra
     e.heldout_rms = f.heldout_rms;
     // sum r^2 from the rms, not from the cost: with a robust loss the cost is 0.5 sum rho(r^2),
     // but the likelihood of Gaussian noise wants sum r^2 (with the trivial loss they agree).
-    const double ss = f.n_residuals * f.rms * f.rms;
+    const double ss = f.n_residuals * f.rms * f.rms + f.model_error_penalty;
     e.aic = Aic(ss, f.n_parameters);
     e.aicc = Aicc(ss, f.n_parameters, f.n_residuals);
     e.bic = Bic(ss, f.n_parameters, f.n_residuals);

@@ -83,6 +83,9 @@ bool ReadModels(const json& doc, const std::string& source, std::vector<RankInpu
       if (!number("heldout_rms", &h)) return false;
       f.heldout_rms = h;
     }
+    if (m.contains("model_error_penalty") && !m["model_error_penalty"].is_null()) {
+      if (!number("model_error_penalty", &f.model_error_penalty)) return false;
+    }
     if (m.contains("converged")) {
       if (!m["converged"].is_boolean()) return fail(where, "\"converged\" is not true/false");
       f.converged = m["converged"].get<bool>();

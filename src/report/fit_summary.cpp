@@ -251,6 +251,7 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
   }
   law.n_parameters = Integer(m, "n_parameters", where, 0);
   law.heldout_rms = OptNumber(m, "heldout_rms", where);
+  law.model_error_penalty = OptNumber(m, "model_error_penalty", where).value_or(0.0);
   law.converged = Bool(m, "converged", where, law.fitted);
   if (const json* ps = Get(m, "parameters")) {
     if (!ps->is_object()) Fail(where + ".parameters", "expected an object {NAME: {...}}");
@@ -462,7 +463,8 @@ bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* err
     const std::string bad = l.FailedSweep();
     if (!l.fitted) excluded += " " + l.law + " (no successful start)";
     else if (!bad.empty()) excluded += " " + l.law + " (the replay at the best parameters failed on sweep " + bad + ")";
-    else fits.push_back({l.law, l.cost, l.n_residuals, l.n_parameters, l.rms, l.heldout_rms, l.converged});
+    else fits.push_back({l.law, l.cost, l.n_residuals, l.n_parameters, l.rms, l.heldout_rms, l.converged,
+                         l.model_error_penalty});
   }
   RankOptions options;
   options.criterion = result.ranked_by;

@@ -81,6 +81,9 @@ struct LawFit {
   std::vector<ParameterEstimate> parameters;  // free ones (config order), then the fixed ones
   double cost = 0.0;               // best start's Ceres cost
   double rms = 0.0;                // sqrt(sum r^2 / n) over the fitted sweeps
+  // 2 sum log(sigma / sigma_data) over the fitted residuals: what the replay spread's wider
+  // sigmas cost in -2 log likelihood (0 without spread); the ranking adds it to sum r^2.
+  double model_error_penalty = 0.0;
   int n_residuals = 0, n_parameters = 0;
   bool converged = false;          // the best start converged
   int best_start = -1;

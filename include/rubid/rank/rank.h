@@ -28,6 +28,10 @@ struct RankInput {
   double rms = 0.0;                   // weighted rms residual sqrt(sum r^2 / n), -; the criteria use n rms^2
   std::optional<double> heldout_rms;  // weighted rms on held-out sweeps, - (when configured)
   bool converged = true;              // the best start's solver reported convergence
+  // 2 sum log(sigma / sigma_data): the -2 log likelihood of the model-error sigmas the fit gave
+  // its bins (replay spread); added to n rms^2 by the criteria, so that a law whose replay
+  // wanders (wide sigmas) is not ranked up by them. 0 = none.
+  double model_error_penalty = 0.0;
 };
 
 enum class RankCriterion {

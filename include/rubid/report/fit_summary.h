@@ -91,6 +91,7 @@ struct LawSummary {
   std::string law;
   std::vector<ReportedParameter> parameters;  // in file order
   double cost = 0.0, rms = 0.0;
+  double model_error_penalty = 0.0;  // result.json's; 0 in files before it
   std::optional<double> heldout_rms;
   int n_residuals = 0, n_parameters = 0;
   bool converged = true;
