@@ -76,10 +76,11 @@ TEST(FitMultistart, FailingStartIsRecordedAndTheFitGoesOn) {
   EXPECT_FALSE(fit.starts[fit.best_start].failed);
   EXPECT_NEAR(fit.parameters[1].value, 0.1, 0.02) << "mu recovered from mu = 5";
   EXPECT_GT(fit.timing.failed_evaluations, 0);
-  ASSERT_EQ(lines.size(), 5u) << "one progress line per start, one for the polish";
+  ASSERT_EQ(lines.size(), 6u) << "one progress line per start, the replay spread, the polish";
   EXPECT_NE(lines[3].find("start 4/4 done"), std::string::npos) << lines[3];
   EXPECT_NE(lines[3].find("best cost"), std::string::npos) << lines[3];
-  EXPECT_NE(lines[4].find("polished"), std::string::npos) << lines[4];
+  EXPECT_NE(lines[4].find("replay spread at the best start"), std::string::npos) << lines[4];
+  EXPECT_NE(lines[5].find("polished"), std::string::npos) << lines[5];
 }
 
 // Screening: of the first screen_points Sobol points, Levenberg-Marquardt starts from those whose
