@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli_test_support.h"
 #include "rubid/fit/config.h"
 
 namespace rubid {
@@ -18,17 +19,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream is(p, std::ios::binary);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
+using CliRun = test::ShellRun;
+using test::Slurp;
 
 class FitBuiltinConfig : public ::testing::Test {
  protected:
@@ -43,10 +35,7 @@ class FitBuiltinConfig : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static CliRun Rubid(const std::string& args) {
-    const std::string cmd = "cd '" + dir_.string() + "' && '" + RUBID_CLI + "' " + args +
-                            " > .out 2> .err";
-    const int rc = std::system(cmd.c_str());
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, Slurp(dir_ / ".out"), Slurp(dir_ / ".err")};
+    return test::RunIn(dir_, std::string("'") + RUBID_CLI + "' " + args);
   }
   static fs::path dir_;
 };

@@ -13,47 +13,21 @@
 #include <string>
 #include <vector>
 
+#include "cli_test_support.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ShellRun {
-  int code;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream is(p, std::ios::binary);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
+using rubid::test::ShellRun;
+using rubid::test::Slurp;
 
 // sh -c "cd DIR && SCRIPT", with $RUBID the program; stdout and stderr kept apart.
 ShellRun Shell(const fs::path& dir, const std::string& script) {
-  const std::string cmd = "cd '" + dir.string() + "' && RUBID='" + RUBID_CLI + "' sh -c '" +
-                          script + "' > .out 2> .err";
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, Slurp(dir / ".out"), Slurp(dir / ".err")};
+  return rubid::test::RunIn(dir, std::string("RUBID='") + RUBID_CLI + "' sh -c '" + script + "'");
 }
 
-// The test's folders, removed when the program ends.
-struct Folders {
-  std::vector<fs::path> made;
-  ~Folders() {
-    std::error_code ec;
-    for (const fs::path& d : made) fs::remove_all(d, ec);
-  }
-} folders;
-
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("rubid_output_cli_" + name + "_" +
-                                                  std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  folders.made.push_back(d);
-  return d;
-}
+fs::path TempDir(const std::string& name) { return rubid::test::TempDir("rubid_output_cli_", name); }
 
 constexpr const char* kSim = "$RUBID simulate --revs 3 --samples-per-rev 16";
 constexpr const char* kSynth =

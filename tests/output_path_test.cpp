@@ -22,36 +22,16 @@
 #include <vector>
 #include <thread>
 
+#include "cli_test_support.h"
 #include "rubid/util/atomic_write.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-// The test's folders, removed when the program ends.
-struct Folders {
-  std::vector<fs::path> made;
-  ~Folders() {
-    std::error_code ec;
-    for (const fs::path& d : made) fs::remove_all(d, ec);
-  }
-} folders;
+using rubid::test::Slurp;
 
-fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("rubid_output_path_" + name + "_" +
-                                                  std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  folders.made.push_back(d);
-  return d;
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream is(p, std::ios::binary);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
+fs::path TempDir(const std::string& name) { return rubid::test::TempDir("rubid_output_path_", name); }
 
 // Everything a descriptor delivers until its writer closes it.
 std::string ReadAll(int fd) {
