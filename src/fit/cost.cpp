@@ -278,7 +278,7 @@ bool ComputeReplaySpread(SweepTarget* target, const std::vector<FreeParameter>& 
 }
 
 void UpdateNuisance(const FitConfig& config, const std::vector<FreeParameter>& free,
-                    const double* x, SweepTarget* target) {
+                    const double* x, SweepTarget* target, bool spread) {
   std::string why;
   SweepTarget trial = *target;
   if (config.noise_bias &&
@@ -286,7 +286,7 @@ void UpdateNuisance(const FitConfig& config, const std::vector<FreeParameter>& f
     target->bias = trial.bias;
   }
   trial = *target;
-  if (config.replay_spread_draws > 0 &&
+  if (spread && config.replay_spread_draws > 0 &&
       ComputeReplaySpread(&trial, free, x, config.forward, config.replay_spread_draws,
                           config.replay_spread_perturbation, &why)) {
     *target = std::move(trial);

@@ -520,12 +520,9 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   // The replay's own spread (model-error sigma) only at the best start: the spread at a far start
   // would blank the bins that are chaotic there, not those chaotic at the optimum.
   auto update_bias = [&](const std::vector<double>& x, bool spread) {
-    FitConfig c = config;
-    if (!spread) c.replay_spread_draws = 0;
-    if (!c.noise_bias && c.replay_spread_draws == 0) return;
+    if (!config.noise_bias && !(spread && config.replay_spread_draws > 0)) return;
     ParallelFor(static_cast<int>(all_targets.size()), config.threads, [&](int i) {
-      SweepTarget& t = *all_targets[i];
-      UpdateNuisance(c, lp.free, x.data(), &t);
+      UpdateNuisance(config, lp.free, x.data(), all_targets[i], spread);
     });
   };
   update_bias(x0, false);
@@ -666,14 +663,10 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
         xb = internal(fit->polish.final);
       }
       if (progress && config.replay_spread_draws > 0) {
-        int above = 0, bins = 0;
+        size_t above = 0, bins = 0;
         for (const SweepTarget& t : lp.targets) {
-          const size_t nf = t.features.size();
-          for (size_t b = 0; nf > 0 && (b + 1) * nf <= t.sigma.size(); ++b, ++bins) {
-            bool a = false;
-            for (size_t i = b * nf; i < (b + 1) * nf; ++i) a = a || t.sigma_model[i] > t.sigma_data[i];
-            above += a;
-          }
+          above += t.ModelErrorBins().size();
+          bins += t.sigma.size() / std::max<size_t>(1, t.features.size());
         }
         progress("fit " + lname + ": replay spread at the best start: " + std::to_string(above) +
                  " of " + std::to_string(bins) + " bins carry a model-error sigma above the data's");
@@ -711,6 +704,7 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
         sf.irregular_bins = t.irregular_bins();
         sf.sigma = t.sigma;
         sf.sigma_model = t.sigma_model;
+        sf.model_error_bins = t.ModelErrorBins();
         std::string w;
         ForwardResult fr;
         sf.ok = EvaluateSweep(t, lp.free, xb.data(), fwd, &sf.residuals, &fr, &w);

@@ -289,17 +289,7 @@ json ModelJson(const FitRun& run, const LawFit& f) {
     s["residuals"] = sf.ok ? res : json(nullptr);
     s["derivatives_dropped_bins"] = sf.derivatives_dropped_bins;
     s["irregular_bins"] = sf.irregular_bins;
-    // Bins whose replay spread (model-error sigma) exceeds the data's sigma in some feature.
-    json spread = json::array();
-    for (size_t b = 0; nf > 0 && (b + 1) * nf <= sf.sigma_model.size(); ++b) {
-      bool above = false;
-      for (size_t i = b * nf; i < (b + 1) * nf; ++i) {
-        const double data2 = sf.sigma[i] * sf.sigma[i] - sf.sigma_model[i] * sf.sigma_model[i];
-        above = above || sf.sigma_model[i] * sf.sigma_model[i] > data2;
-      }
-      if (above) spread.push_back(b);
-    }
-    s["model_error_bins"] = spread;
+    s["model_error_bins"] = sf.model_error_bins;
     sweeps.push_back(s);
   }
   m["curves"] = curves;

@@ -142,6 +142,20 @@ int SweepTarget::irregular_bins() const {
   return static_cast<int>(std::count(irregular.begin(), irregular.end(), true));
 }
 
+std::vector<int> SweepTarget::ModelErrorBins() const {
+  std::vector<int> bins;
+  const size_t nf = features.size();
+  for (size_t b = 0; nf > 0 && (b + 1) * nf <= sigma_model.size(); ++b) {
+    for (size_t i = b * nf; i < (b + 1) * nf; ++i) {
+      if (sigma_model[i] > sigma_data[i]) {
+        bins.push_back(static_cast<int>(b));
+        break;
+      }
+    }
+  }
+  return bins;
+}
+
 void SweepTarget::SetModelError(const std::vector<double>& model_sigma) {
   for (size_t k = 0; k < scale.size() && k < model_sigma.size(); ++k) {
     const double s = std::hypot(sigma_data[k], model_sigma[k]);

@@ -110,10 +110,10 @@ bool ComputeReplaySpread(SweepTarget* target, const std::vector<FreeParameter>& 
                          double perturbation, std::string* why);
 
 // The nuisance terms at x that a descent holds fixed: the noise bias (config.noise_bias) and
-// the replay spread (config.replay_spread_draws > 0). A term that cannot be computed (a
-// replay fails at x) keeps its previous value.
+// the replay spread (config.replay_spread_draws > 0, and spread). A term that cannot be
+// computed (a replay fails at x) keeps its previous value.
 void UpdateNuisance(const FitConfig& config, const std::vector<FreeParameter>& free,
-                    const double* x, SweepTarget* target);
+                    const double* x, SweepTarget* target, bool spread = true);
 
 // Residuals and the row-major Jacobian (residuals x free) by the chosen derivatives (Jets of
 // the size JetSizeFor picks, or Ceres' central differences); dropped_bins as below.

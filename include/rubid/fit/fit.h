@@ -57,6 +57,7 @@ struct SweepFit {
   std::vector<double> residuals;   // weighted, per (bin, feature)
   std::vector<double> sigma;       // per (bin, feature), SI: the sigma the residual is divided by
   std::vector<double> sigma_model; // per (bin, feature), SI: its replay-spread part
+  std::vector<int> model_error_bins;  // bins where it exceeds the data's sigma in some feature
   double rms = 0.0;                // sqrt(mean of residual^2)
   std::vector<double> feature_rms; // per feature, in user units (um, deg): unweighted misfit
   int derivatives_dropped_bins = 0; // bins whose derivatives the chaos guard dropped at the best

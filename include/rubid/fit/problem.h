@@ -98,6 +98,8 @@ struct SweepTarget {
   int irregular_bins() const;
   // Sets sigma_model (one per residual, SI) and with it sigma and scale.
   void SetModelError(const std::vector<double>& model_sigma);
+  // Bins with a feature whose sigma_model exceeds its sigma_data.
+  std::vector<int> ModelErrorBins() const;
   int num_residuals() const { return static_cast<int>(scale.size()); }
 };
 
