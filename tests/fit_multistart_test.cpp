@@ -137,6 +137,7 @@ TEST(FitMultistart, StartBudgetContinuesOnlyTheBestStart) {
   config.noise_bias = false;
   config.starts = 3;
   config.solver.start_iterations = 2;
+  config.solver.contact_scan_points = 0;  // the scan would move the result on from the polish
   LawFit fit;
   std::string why;
   ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &fit, &why)) << why;
@@ -151,6 +152,39 @@ TEST(FitMultistart, StartBudgetContinuesOnlyTheBestStart) {
   }
   EXPECT_LE(fit.polish.cost, best.cost);
   EXPECT_DOUBLE_EQ(fit.cost, fit.polish.cost);
+}
+
+// One start with Kc 5x too soft ends in a side valley, 10x too stiff at cost ~7000 against ~8 at
+// the truth (measured); the line scan of the contact parameters through the polished point finds the valley of the truth,
+// and the polish restarted there ends lower and nearer the generating Kc. Off, the fit keeps
+// the side valley.
+TEST(FitMultistart, ContactScanLeavesASideValleyOfKc) {
+  Model truth;
+  truth.beta = 0.4;
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1900, 1550);
+  FitConfig config = test::RunDownConfig();
+  config.starts = 1;
+  config.parameters["Kc"].value = 0.2 * truth.Kc;
+  config.uncertainty.profile.clear();
+  LawFit off, on;
+  std::string why;
+  config.solver.contact_scan_points = 0;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &off, &why)) << why;
+  ASSERT_TRUE(off.ok) << off.message;
+  EXPECT_TRUE(off.scan_restarts.empty());
+  config.solver.contact_scan_points = 12;
+  ASSERT_TRUE(FitLaw(config, ContactLaw::kPiecewiseLinear, {sweep}, {}, nullptr, &on, &why)) << why;
+  ASSERT_TRUE(on.ok) << on.message;
+  ASSERT_FALSE(on.scan_restarts.empty());
+  EXPECT_LT(on.cost, off.cost - 1.0);
+  auto kc = [](const LawFit& f) {
+    for (const ParameterEstimate& p : f.parameters) {
+      if (p.name == "Kc") return p.value;
+    }
+    return 0.0;
+  };
+  EXPECT_LT(std::abs(std::log(kc(on) / truth.Kc)), std::abs(std::log(kc(off) / truth.Kc)));
+  EXPECT_LT(std::abs(std::log(kc(on) / truth.Kc)), std::log(1.1)) << "within 10 % of the truth";
 }
 
 TEST(FitMultistart, EveryStartFailingIsAFailedFitNotACrash) {

@@ -135,6 +135,7 @@ TEST(FitProfile, LowerProfilePointRestartsThePolish) {
   FitConfig config = test::RunDownConfig();
   config.starts = 1;
   config.solver.max_iterations = 2;
+  config.solver.contact_scan_points = 0;  // the scan would reach the lower point before the profile
   config.uncertainty.profile = {"Kc"};
   LawFit once, restarted;
   std::string why;

@@ -213,6 +213,11 @@ bool FitConfig::IsValid(std::string* why) const {
   if (min_revs_per_bin < 1) return bad("binning.min_revs_per_bin must be >= 1");
   if (solver.max_iterations < 0) return bad("solver.max_iterations must be >= 0");
   if (solver.start_iterations < 0) return bad("solver.start_iterations must be >= 0 (0: off)");
+  if (solver.contact_scan_points < 0 || solver.contact_scan_points == 1) {
+    return bad("solver.contact_scan_points must be 0 (off) or >= 2");
+  }
+  if (!(solver.contact_scan_margin >= 0.0)) return bad("solver.contact_scan_margin must be >= 0");
+  if (solver.contact_scan_restarts < 0) return bad("solver.contact_scan_restarts must be >= 0");
   if (!(solver.function_tolerance > 0 && solver.gradient_tolerance > 0 &&
         solver.parameter_tolerance > 0 && solver.initial_trust_region_radius > 0)) {
     return bad("solver tolerances and initial_trust_region_radius must be > 0");

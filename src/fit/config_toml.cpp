@@ -305,6 +305,9 @@ class Reader {
       const std::string key = "solver." + field;
       if (field == "max_iterations") s.max_iterations = Int(x, key);
       else if (field == "start_iterations") s.start_iterations = Int(x, key);
+      else if (field == "contact_scan_points") s.contact_scan_points = Int(x, key);
+      else if (field == "contact_scan_margin") s.contact_scan_margin = Number(x, key);
+      else if (field == "contact_scan_restarts") s.contact_scan_restarts = Int(x, key);
       else if (field == "function_tolerance") s.function_tolerance = Number(x, key);
       else if (field == "gradient_tolerance") s.gradient_tolerance = Number(x, key);
       else if (field == "parameter_tolerance") s.parameter_tolerance = Number(x, key);

@@ -415,14 +415,14 @@ bool ProfileLowerPoint(const LawProblem& lp, const LawFit& fit, std::vector<doub
   return true;
 }
 
-// A profile found a lower cost than the fit's: polish from there, with the nuisance terms (noise
-// bias, replay spread) recomputed at that point, and keep the result when its -log likelihood is
-// lower than the fit's; else the nuisance terms are put back. True when *xb moved.
-bool RestartFromProfile(LawProblem& lp, std::vector<SweepTarget*> all_targets,
-                        const std::function<void(const std::vector<double>&)>& update_nuisance,
-                        const ProgressFn& progress, LawFit* fit, std::vector<double>* xb) {
-  std::vector<double> x;
-  if (!ProfileLowerPoint(lp, *fit, &x)) return false;
+// Polishes from x with the nuisance terms (noise bias, replay spread) recomputed there, and keeps
+// the result when its -log likelihood is lower than the fit's; else the nuisance terms are put
+// back. True when *xb moved. `what` says where x came from, for the progress line.
+bool RestartFrom(LawProblem& lp, const std::vector<double>& x, const std::string& what,
+                 std::vector<SweepTarget*> all_targets,
+                 const std::function<void(const std::vector<double>&)>& update_nuisance,
+                 const ProgressFn& progress, LawFit* fit, std::vector<double>* xb,
+                 StartOutcome* outcome) {
   const double before = NegLogLikelihood(lp, fit->cost);
   std::vector<SweepTarget> saved;
   for (const SweepTarget* t : all_targets) saved.push_back(*t);
@@ -439,12 +439,12 @@ bool RestartFromProfile(LawProblem& lp, std::vector<SweepTarget*> all_targets,
   const double after = ok ? NegLogLikelihood(lp, o.cost) : before;
   const bool better = ok && after < before;
   if (progress) {
-    progress("fit " + std::string(LawName(fit->law)) + ": a profile found a lower cost; " +
-             "polished from there: " + (ok ? "cost " + Fmt(o.cost, 6) : "failed") + ", " +
+    progress("fit " + std::string(LawName(fit->law)) + ": " + what + "; polished from there: " +
+             (ok ? "cost " + Fmt(o.cost, 6) : "failed") + ", " +
              (better ? "kept (-log likelihood " + Fmt(before, 6) + " -> " + Fmt(after, 6) + ")"
                      : "not kept"));
   }
-  fit->profile_restarts.push_back(o);
+  *outcome = o;
   if (!better) {
     for (size_t i = 0; i < all_targets.size(); ++i) *all_targets[i] = std::move(saved[i]);
     return false;
@@ -452,6 +452,40 @@ bool RestartFromProfile(LawProblem& lp, std::vector<SweepTarget*> all_targets,
   fit->cost = o.cost;
   fit->converged = o.converged;
   *xb = xo;
+  return true;
+}
+
+// Contact parameters: along these the cost has basins far apart (K_c, K_h, C_c a decade and
+// more; nu, mu between regimes of the impacts), as the confusion study's fits showed.
+bool IsContactParameter(const std::string& name) {
+  return name == "Kc" || name == "Kh" || name == "Cc" || name == "nu" || name == "mu" ||
+         name == "hc_alpha";
+}
+
+// Line scans of the contact parameters through xb, the others held (residuals only, in
+// parallel): the cheapest point, if it beats xb's own replay cost by contact_scan_margin.
+bool ScanLowerPoint(LawProblem& lp, const std::vector<double>& xb, std::vector<double>* x,
+                    double* gain) {
+  const int n = lp.config->solver.contact_scan_points;
+  if (n < 2) return false;
+  std::vector<std::vector<double>> points;
+  for (size_t i = 0; i < lp.free.size(); ++i) {
+    if (!IsContactParameter(lp.free[i].name) || lp.free[i].periodic) continue;
+    for (int k = 0; k < n; ++k) {
+      std::vector<double> q = xb;
+      q[i] = lp.lower_u[i] + (lp.upper_u[i] - lp.lower_u[i]) * k / (n - 1);
+      points.push_back(std::move(q));
+    }
+  }
+  if (points.empty()) return false;
+  std::vector<double> cost(points.size());
+  ParallelFor(static_cast<int>(points.size()), lp.config->threads,
+              [&](int k) { cost[k] = ScreenCost(lp, points[k]); });
+  const double at = ScreenCost(lp, xb);
+  const size_t best = std::min_element(cost.begin(), cost.end()) - cost.begin();
+  if (!(cost[best] < at - lp.config->solver.contact_scan_margin)) return false;
+  *x = points[best];
+  *gain = at - cost[best];
   return true;
 }
 
@@ -752,10 +786,27 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
       }
       Profiles(lp, law, fitted, xb, progress, fit);
     };
+    auto nuisance = [&](const std::vector<double>& x) { update_bias(x, true); };
+    for (int k = 0; k < config.solver.contact_scan_restarts; ++k) {
+      std::vector<double> x;
+      double gain = 0.0;
+      if (!ScanLowerPoint(lp, xb, &x, &gain)) break;
+      StartOutcome o;
+      const bool moved = RestartFrom(
+          lp, x, "a line scan of the contact parameters found a cost lower by " + Fmt(gain, 4),
+          all_targets, nuisance, progress, fit, &xb, &o);
+      fit->scan_restarts.push_back(std::move(o));
+      if (!moved) break;
+    }
     score_all(xb);
-    for (int restart = 0; restart < config.uncertainty.profile_restarts; ++restart) {
-      auto nuisance = [&](const std::vector<double>& x) { update_bias(x, true); };
-      if (!RestartFromProfile(lp, all_targets, nuisance, progress, fit, &xb)) break;
+    for (int k = 0; k < config.uncertainty.profile_restarts; ++k) {
+      std::vector<double> x;
+      if (!ProfileLowerPoint(lp, *fit, &x)) break;
+      StartOutcome o;
+      const bool moved = RestartFrom(lp, x, "a profile found a lower cost", all_targets,
+                                     nuisance, progress, fit, &xb, &o);
+      fit->profile_restarts.push_back(std::move(o));
+      if (!moved) break;
       score_all(xb);
     }
   }

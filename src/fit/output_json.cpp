@@ -119,6 +119,9 @@ json SettingsObject(const FitConfig& c) {
   const SolverSettings& v = c.solver;
   s["solver"] = {{"max_iterations", v.max_iterations},
                  {"start_iterations", v.start_iterations},
+                 {"contact_scan_points", v.contact_scan_points},
+                 {"contact_scan_margin", v.contact_scan_margin},
+                 {"contact_scan_restarts", v.contact_scan_restarts},
                  {"function_tolerance", v.function_tolerance},
                  {"gradient_tolerance", v.gradient_tolerance},
                  {"parameter_tolerance", v.parameter_tolerance},
@@ -234,6 +237,8 @@ json ModelJson(const FitRun& run, const LawFit& f) {
   m["polish"] = f.polished ? StartJson(f.polish, f.free_names) : json(nullptr);
   m["profile_restarts"] = json::array();
   for (const StartOutcome& o : f.profile_restarts) m["profile_restarts"].push_back(StartJson(o, f.free_names));
+  m["scan_restarts"] = json::array();
+  for (const StartOutcome& o : f.scan_restarts) m["scan_restarts"].push_back(StartJson(o, f.free_names));
   m["covariance"] = {{"ok", f.covariance_ok},
                      {"scale", f.covariance_scale},
                      {"message", f.covariance_message}};

@@ -56,6 +56,13 @@ struct SolverSettings {
   double parameter_tolerance = 1e-8;   // relative step (internal coordinates)
   double initial_trust_region_radius = 1e3;
   bool bounds_line_search = false;     // Ceres' line search along the projected step at bounds
+  // Line scans of the contact parameters (Kc, Kh, Cc, nu, mu, hc_alpha) at the polished point:
+  // this many residual-only replays evenly spaced over each one's range (fitting coordinate),
+  // the others held. Their cost has basins a decade apart that a local descent cannot leave;
+  // a point cheaper than the polish by more than contact_scan_margin restarts it there. 0 = off.
+  int contact_scan_points = 12;
+  double contact_scan_margin = 1.0;    // cost (half the delta chi2) a scan point must gain
+  int contact_scan_restarts = 2;       // restarts from the scans at most
 };
 
 struct UncertaintySettings {

@@ -97,6 +97,9 @@ struct LawFit {
   // Polishes restarted from a profile's lower point (UncertaintySettings::profile_restarts),
   // in order; the last accepted one is the fit's result.
   std::vector<StartOutcome> profile_restarts;
+  // Polishes restarted from a contact-parameter line scan's lower point
+  // (SolverSettings::contact_scan_points), in order, before the intervals.
+  std::vector<StartOutcome> scan_restarts;
   bool covariance_ok = false;
   std::string covariance_message;
   double covariance_scale = 1.0;   // chi2 / dof multiplier applied (>= 1), or 1
