@@ -9,7 +9,15 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(RUBID_BUILD_TESTS "Build the test suite" ON)
+# Tests on by default only when rubid is the top-level project, not when a project adds it with
+# add_subdirectory or FetchContent (fmt's FMT_MASTER_PROJECT).
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(RUBID_MASTER_PROJECT ON)
+else()
+  set(RUBID_MASTER_PROJECT OFF)
+endif()
+option(RUBID_BUILD_TESTS "Build the test suite" ${RUBID_MASTER_PROJECT})
+option(RUBID_INSTALL "Generate the install target (library, headers, rubidConfig.cmake)" ${RUBID_MASTER_PROJECT})
 option(RUBID_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" OFF)
 option(RUBID_BUILD_STUDIES "Build the long studies in studies/ (calibration, confusion)" OFF)
 option(RUBID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -30,6 +38,7 @@ if(RUBID_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(GSL REQUIRED)
@@ -54,16 +63,17 @@ if(RUBID_BUILTIN_FIT_CONFIG MATCHES "\\)rubid_toml\"")
 endif()
 configure_file(src/fit/builtin_config.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_config.cpp @ONLY)
 list(APPEND RUBID_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/builtin_config.cpp)
+configure_file(include/rubid/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/rubid/version.h @ONLY)
 add_library(rubid ${RUBID_SOURCES})
 add_library(rubid::rubid ALIAS rubid)
 target_include_directories(rubid PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(rubid PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(rubid
   PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
   PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json toml11::toml11)
-target_compile_definitions(rubid PUBLIC RUBID_VERSION="${PROJECT_VERSION}")
 target_compile_options(rubid PRIVATE -Wall -Wextra)
 
 file(GLOB RUBID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
@@ -72,10 +82,28 @@ set_target_properties(rubid_cli PROPERTIES OUTPUT_NAME rubid)
 target_link_libraries(rubid_cli PRIVATE rubid::rubid CLI11::CLI11 nlohmann_json::nlohmann_json toml11::toml11)
 
 # `cmake --install build`: the program, and the default fit config and quality thresholds in
-# share/rubid to start from (the program carries the fit config itself: --print-config).
-include(GNUInstallDirs)
-install(TARGETS rubid_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES fits/rk4.toml fits/quality.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/rubid)
+# share/rubid to start from (the program carries the fit config itself: --print-config); the
+# library, its headers and rubidConfig.cmake, so that find_package(rubid) finds rubid::rubid.
+if(RUBID_INSTALL)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS rubid_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(FILES fits/rk4.toml fits/quality.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/rubid)
+  install(TARGETS rubid EXPORT rubidTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/rubid DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.h")
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/include/rubid/version.h
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rubid)
+  set(RUBID_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/rubid)
+  install(EXPORT rubidTargets NAMESPACE rubid:: DESTINATION ${RUBID_CMAKE_DIR})
+  configure_package_config_file(cmake/rubidConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/rubidConfig.cmake INSTALL_DESTINATION ${RUBID_CMAKE_DIR})
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/rubidConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rubidConfig.cmake
+                ${CMAKE_CURRENT_BINARY_DIR}/rubidConfigVersion.cmake DESTINATION ${RUBID_CMAKE_DIR})
+endif()
 
 if(RUBID_BUILD_TESTS)
   enable_testing()

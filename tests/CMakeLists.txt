@@ -33,3 +33,10 @@ target_sources(fuzz_corpus_test PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cli_common
 add_test(NAME OutputPath.PrivateDevNodes
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/private_dev_test.sh $<TARGET_FILE:rubid_cli>)
 set_tests_properties(OutputPath.PrivateDevNodes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# find_package(rubid) in another project, against `cmake --install` of this build.
+if(RUBID_INSTALL AND NOT RUBID_SANITIZE)  # the consumer is built without the sanitizers
+  add_test(NAME Library.FindPackageConsumer
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Library.FindPackageConsumer PROPERTIES TIMEOUT 900)
+endif()

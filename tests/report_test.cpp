@@ -17,6 +17,7 @@
 #include "rubid/report/report.h"
 #include "rubid/report/user_units.h"
 #include "rubid/util/atomic_write.h"
+#include "rubid/version.h"
 #include "misfit_fixture.h"
 
 namespace rubid {

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "rubid/version.h"
 
 namespace rubid::cli {
 int& ExitCode() {

@@ -1,4 +1,5 @@
 #include "rubid/fit/bin_selection.h"
+#include "rubid/util/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,12 +11,6 @@
 namespace rubid {
 
 namespace {
-
-std::string Num(double v, const char* format = "%.4g") {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
 
 bool ParseRpm(std::string_view text, double* rpm, std::string* why) {
   double w;
@@ -39,8 +34,8 @@ std::string TransientReason(const BinSelectionSettings& o, const FitSweep& s, si
   const double decay = 2.0 * s.rig_m_kg / s.rig_c_kg_per_s;  // envelope time constant, s
   const double end = s.rev_start_s[s.bins[b].back() + 1] - s.rev_start_s.front();
   if (end >= o.transient_decay_times * decay) return "";
-  return "start transient (ends " + Num(end, "%.2f") + " s after the record's first mark, within " +
-         Num(o.transient_decay_times) + " decay times 2m/c = " + Num(decay, "%.2f") + " s)";
+  return "start transient (ends " + FormatFixed(end, 2) + " s after the record's first mark, within " +
+         FormatG(o.transient_decay_times, 4) + " decay times 2m/c = " + FormatFixed(decay, 2) + " s)";
 }
 
 // A bin's pk-pk trend per revolution, x or y.
@@ -69,8 +64,8 @@ std::string TrendReason(const BinSelectionSettings& o, const FitSweep& s, size_t
     const double excess = std::fabs(trend - expected);
     if (excess > o.trend_sigmas * noise && excess > o.trend_fraction * pp) {
       return std::string("amplitude trend (pk-pk ") + (axis == 0 ? "x" : "y") + " changes by " +
-             Num(trend * 1e6, "%.1f") + " um across the bin, its neighbours' slope explains " +
-             Num(expected * 1e6, "%.1f") + " um)";
+             FormatFixed(trend * 1e6, 1) + " um across the bin, its neighbours' slope explains " +
+             FormatFixed(expected * 1e6, 1) + " um)";
     }
   }
   return "";
@@ -83,8 +78,8 @@ std::string SpikeReason(const BinSelectionSettings& o, const FitSweep& s, size_t
   if (!(spread > 0) || sc.pp_outlier <= o.spike_sigmas * spread) return "";
   const int r = s.bins[b][std::clamp(sc.outlier_rev, 0, static_cast<int>(s.bins[b].size()) - 1)];
   return "outlying revolution: a probe spike or a transient's beat (the revolution at " +
-         Num(s.rev_start_s[r] - s.rev_start_s.front(), "%.2f") + " s has pk-pk " +
-         Num(sc.pp_outlier * 1e6, "%.1f") + " um off the bin's trend)";
+         FormatFixed(s.rev_start_s[r] - s.rev_start_s.front(), 2) + " s has pk-pk " +
+         FormatFixed(sc.pp_outlier * 1e6, 1) + " um off the bin's trend)";
 }
 
 std::string SpeedReason(const BinSelectionSettings& o, const FitSweep& s, size_t b,
@@ -92,12 +87,12 @@ std::string SpeedReason(const BinSelectionSettings& o, const FitSweep& s, size_t
   if (static_cast<int>(s.bins[b].size()) < o.dwell_revs || sweep_rate == 0.0) return "";
   const double rate = BinRate(s, s.bins[b]);
   if (rate * sweep_rate < 0 && std::fabs(rate) > o.dwell_rate_fraction * std::fabs(sweep_rate)) {
-    return "speed reverses (" + Num(rate, "%.3f") + " rpm per revolution in a sweep going " +
-           Num(sweep_rate, "%.3f") + ")";
+    return "speed reverses (" + FormatFixed(rate, 3) + " rpm per revolution in a sweep going " +
+           FormatFixed(sweep_rate, 3) + ")";
   }
   if (std::fabs(rate) < o.dwell_rate_fraction * std::fabs(sweep_rate)) {
     return "speed dwells (" + std::to_string(s.bins[b].size()) + " revolutions at " +
-           Num(rate, "%.3f") + " rpm per revolution in a sweep going " + Num(sweep_rate, "%.3f") +
+           FormatFixed(rate, 3) + " rpm per revolution in a sweep going " + FormatFixed(sweep_rate, 3) +
            ")";
   }
   return "";
@@ -122,7 +117,7 @@ void Join(std::string* out, const std::string& reason) {
 std::string ChoiceReason(const SweepBinChoice& c, const std::string& where, double rpm,
                          double half_bin) {
   if (c.range && !c.range->Contains(rpm)) {
-    return "outside speed_range " + Num(c.range->lo_rpm) + ":" + Num(c.range->hi_rpm) + " rpm" +
+    return "outside speed_range " + FormatG(c.range->lo_rpm, 4) + ":" + FormatG(c.range->hi_rpm, 4) + " rpm" +
            where;
   }
   for (size_t i = 0; i < c.exclude.size(); ++i) {

@@ -1,4 +1,5 @@
 #include "rubid/fit/config.h"
+#include "rubid/util/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -80,13 +81,6 @@ bool LawUsesParameter(const FitConfig& config, ContactLaw law, const std::string
 
 namespace {
 
-std::string Fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
-
 std::string LawList(const std::vector<ContactLaw>& laws) {
   std::string s;
   for (ContactLaw l : laws) s += (s.empty() ? "" : ", ") + std::string(LawName(l));
@@ -150,25 +144,25 @@ bool FitConfig::IsValid(std::string* why) const {
     if (p.value && !std::isfinite(*p.value)) return bad("parameters." + name + ": value is not finite");
     if (!is_free) continue;
     if (!(std::isfinite(p.lower) && std::isfinite(p.upper) && p.lower < p.upper)) {
-      return bad("parameters." + name + ": bounds [" + Fmt(p.lower) + ", " + Fmt(p.upper) +
+      return bad("parameters." + name + ": bounds [" + FormatG(p.lower) + ", " + FormatG(p.upper) +
                  "] " + std::string(ParameterUnit(name)) + " are empty (need lower < upper)");
     }
     double offset;
     if (ParameterIsLog(name, &offset) && !(p.lower + offset > 0)) {
       return bad("parameters." + name + ": fitted in log scale, so the lower bound must be > " +
-                 Fmt(offset > 0 ? -offset : 0.0) + " " + std::string(ParameterUnit(name)) +
-                 ", not " + Fmt(p.lower));
+                 FormatG(offset > 0 ? -offset : 0.0) + " " + std::string(ParameterUnit(name)) +
+                 ", not " + FormatG(p.lower));
     }
     if ((name == "mu" || name == "nu") && p.lower < 0) {
-      return bad("parameters." + name + ": lower bound " + Fmt(p.lower) + " is negative");
+      return bad("parameters." + name + ": lower bound " + FormatG(p.lower) + " is negative");
     }
     if (name == "nu" && p.upper > 1) {
-      return bad("parameters.nu: upper bound " + Fmt(p.upper) + " exceeds 1 (restitution)");
+      return bad("parameters.nu: upper bound " + FormatG(p.upper) + " exceeds 1 (restitution)");
     }
     if (p.value && (*p.value < p.lower || *p.value > p.upper)) {
-      return bad("parameters." + name + ": start value " + Fmt(*p.value) + " " +
-                 std::string(ParameterUnit(name)) + " lies outside its bounds [" + Fmt(p.lower) +
-                 ", " + Fmt(p.upper) + "]");
+      return bad("parameters." + name + ": start value " + FormatG(*p.value) + " " +
+                 std::string(ParameterUnit(name)) + " lies outside its bounds [" + FormatG(p.lower) +
+                 ", " + FormatG(p.upper) + "]");
     }
   }
   // Sweeps: the held-out ones are never fitted.
@@ -190,7 +184,7 @@ bool FitConfig::IsValid(std::string* why) const {
     if (!FindFeature(f.name, &id)) return bad("features." + f.name + ": unknown feature");
     if (!fnames.insert(f.name).second) return bad("features." + f.name + ": listed twice");
     if (!(f.weight > 0 && std::isfinite(f.weight))) {
-      return bad("features." + f.name + ": weight must be > 0, not " + Fmt(f.weight));
+      return bad("features." + f.name + ": weight must be > 0, not " + FormatG(f.weight));
     }
     if (!f.sigma_auto && !(f.sigma > 0 && std::isfinite(f.sigma))) {
       return bad("features." + f.name + ": sigma must be > 0 or \"auto\"");

@@ -7,6 +7,7 @@
 #include "rubid/util/hdf5_lock.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/fit/output.h"
+#include "rubid/version.h"
 
 namespace rubid {
 namespace {

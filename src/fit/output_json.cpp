@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rubid/util/units.h"
+#include "rubid/version.h"
 
 namespace rubid {
 namespace {

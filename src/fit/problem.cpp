@@ -1,4 +1,5 @@
 #include "rubid/fit/problem.h"
+#include "rubid/util/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -29,13 +30,6 @@ const FeatureInfo& Info(FeatureId id) {
     if (f.id == id) return f;
   }
   return kFeatures[0];
-}
-
-std::string Fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
 }
 
 // The value of a parameter the files set, in a sweep (nullopt for the others).
@@ -111,8 +105,8 @@ bool FreeParameters(const FitConfig& config, ContactLaw law, const std::vector<F
       for (const FitSweep& sw : fitted) {
         if (*FileValue(name, sw) != *f) {
           *why = "free parameter '" + name + "' is one value for all sweeps, but sweep '" +
-                 sw.name + "' has " + Fmt(*FileValue(name, sw)) + " and sweep '" +
-                 fitted.front().name + "' " + Fmt(*f) + " " + std::string(ParameterUnit(name)) +
+                 sw.name + "' has " + FormatG(*FileValue(name, sw)) + " and sweep '" +
+                 fitted.front().name + "' " + FormatG(*f) + " " + std::string(ParameterUnit(name)) +
                  (name == "d" ? " (fit each clearance separately to free d)" : "");
           return false;
         }
@@ -123,10 +117,10 @@ bool FreeParameters(const FitConfig& config, ContactLaw law, const std::vector<F
       p.start = *FindParameter(def, name);
     }
     if (p.start < p.lower || p.start > p.upper) {
-      *why = "parameters." + name + ": start value " + Fmt(p.start) + " " +
+      *why = "parameters." + name + ": start value " + FormatG(p.start) + " " +
              std::string(ParameterUnit(name)) + " (from " +
              (s.value ? "the config" : "the file of sweep '" + fitted.front().name + "'") +
-             ") lies outside its bounds [" + Fmt(p.lower) + ", " + Fmt(p.upper) + "]";
+             ") lies outside its bounds [" + FormatG(p.lower) + ", " + FormatG(p.upper) + "]";
       return false;
     }
     free->push_back(p);

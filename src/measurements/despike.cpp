@@ -1,4 +1,5 @@
 #include "rubid/measurements/despike.h"
+#include "rubid/util/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -101,13 +102,6 @@ bool IsSpike(const std::vector<float>& v, std::size_t a, std::size_t b, const st
   return true;
 }
 
-std::string Fmt(double v, int precision) {
-  std::ostringstream s;
-  s.precision(precision);
-  s << v;
-  return s.str();
-}
-
 }  // namespace
 
 bool DespikeOptions::IsValid(std::string* why) const {
@@ -177,12 +171,12 @@ std::string DespikeFinding(std::string_view channel, const DespikeOptions& o, co
   std::ostringstream s;
   s << "despiked " << channel << ": " << r.spikes() << " spike" << (r.spikes() == 1 ? "" : "s") << " ("
     << r.index.size() << " sample" << (r.index.size() == 1 ? "" : "s") << ") departing more than "
-    << Fmt(o.threshold_sigmas, 3) << " sigma (" << Fmt(o.threshold_sigmas * r.sigma * 1e6, 3)
+    << FormatG(o.threshold_sigmas, 3) << " sigma (" << FormatG(o.threshold_sigmas * r.sigma * 1e6, 3)
     << " um) from the local quadratic of the " << window
     << "-sample neighbourhood, replaced by it; at t =";
   const std::size_t shown = std::min<std::size_t>(r.spikes(), 8);
   for (std::size_t k = 0; k < shown; ++k)
-    s << (k ? ", " : " ") << Fmt(time_s[r.spike_first[k]], 7);
+    s << (k ? ", " : " ") << FormatG(time_s[r.spike_first[k]], 7);
   s << (shown < r.spikes() ? ", ... s" : " s");
   return s.str();
 }

@@ -1,4 +1,5 @@
 #include "rubid/measurements/keyphasor.h"
+#include "rubid/util/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,13 +8,6 @@
 
 namespace rubid {
 namespace {
-
-std::string Fmt(double v, int precision = 4) {
-  std::ostringstream s;
-  s.precision(precision);
-  s << v;
-  return s.str();
-}
 
 // Median, lower and upper quantiles (q, 1 - q) and the median absolute deviation from the
 // median, with one working copy of the signal.
@@ -84,8 +78,8 @@ bool FindKeyphasorEdges(const std::vector<double>& t, const std::vector<float>& 
   const double dir = (hi - median) > (median - lo) ? 1.0 : -1.0;  // projection or notch
   const double swing = dir > 0 ? hi - median : median - lo;
   if (!(swing > 0.0) || swing < options.min_swing_to_noise * noise) {
-    *error = "keyphasor: no pulses (the signal swings " + Fmt(swing) + " V about its median " +
-             Fmt(median) + " V, noise " + Fmt(noise) + " V rms)";
+    *error = "keyphasor: no pulses (the signal swings " + FormatG(swing, 4) + " V about its median " +
+             FormatG(median, 4) + " V, noise " + FormatG(noise, 4) + " V rms)";
     return false;
   }
   // u: signal toward the pulse, in units of the swing; the half level is 0.5.
@@ -149,8 +143,8 @@ bool RevolutionsFromEdges(const std::vector<double>& e, double sample_interval_s
     if (drop_l < drop_c) kept.back() = c;
     revs->findings.push_back(
         {KeyphasorFinding::Kind::kGlitch, glitch,
-         "keyphasor glitch at t = " + Fmt(glitch, 7) + " s: an extra pulse " +
-             Fmt((c - l) / m, 2) + " rev from its neighbour; ignored"});
+         "keyphasor glitch at t = " + FormatG(glitch, 7) + " s: an extra pulse " +
+             FormatG((c - l) / m, 2) + " rev from its neighbour; ignored"});
   }
   int count = static_cast<int>(kept.size()) - 1;
   if (count + 1 < options.min_pulses) {
@@ -174,16 +168,16 @@ bool RevolutionsFromEdges(const std::vector<double>& e, double sample_interval_s
       used.insert(used.end(), parts, 0);
       revs->findings.push_back(
           {KeyphasorFinding::Kind::kMissingPulse, kept[i],
-           "missing keyphasor pulse: the revolution from t = " + Fmt(kept[i], 7) + " s lasts " +
-               Fmt(ratio, 3) + " x its neighbours (" + std::to_string(parts - 1) + " pulse" +
+           "missing keyphasor pulse: the revolution from t = " + FormatG(kept[i], 7) + " s lasts " +
+               FormatG(ratio, 3) + " x its neighbours (" + std::to_string(parts - 1) + " pulse" +
                (parts == 2 ? "" : "s") + " missing); split into " + std::to_string(parts) +
                ", excluded"});
     } else if (ratio < options.glitch_ratio) {
       used.push_back(0);
       revs->findings.push_back(
           {KeyphasorFinding::Kind::kGlitch, kept[i],
-           "keyphasor: the revolution from t = " + Fmt(kept[i], 7) + " s lasts only " +
-               Fmt(ratio, 3) + " x its neighbours; excluded"});
+           "keyphasor: the revolution from t = " + FormatG(kept[i], 7) + " s lasts only " +
+               FormatG(ratio, 3) + " x its neighbours; excluded"});
     } else {
       used.push_back(1);
     }
@@ -198,14 +192,14 @@ bool RevolutionsFromEdges(const std::vector<double>& e, double sample_interval_s
     if (!revs->used[i]) continue;
     const double rpm = 60.0 / periods[i];
     if (rpm > options.max_rpm) {
-      *error = "speed " + Fmt(rpm, 6) + " rpm at t = " + Fmt(kept[i], 7) +
-               " s is out of range (above " + Fmt(options.max_rpm, 6) + " rpm)";
+      *error = "speed " + FormatG(rpm, 6) + " rpm at t = " + FormatG(kept[i], 7) +
+               " s is out of range (above " + FormatG(options.max_rpm, 6) + " rpm)";
       return false;
     }
     if (sample_interval_s > 0.0 && periods[i] / sample_interval_s < options.min_samples_per_rev) {
-      *error = "speed " + Fmt(rpm, 6) + " rpm at t = " + Fmt(kept[i], 7) +
-               " s is out of range for the sample rate " + Fmt(1.0 / sample_interval_s, 6) +
-               " Hz: " + Fmt(periods[i] / sample_interval_s, 3) +
+      *error = "speed " + FormatG(rpm, 6) + " rpm at t = " + FormatG(kept[i], 7) +
+               " s is out of range for the sample rate " + FormatG(1.0 / sample_interval_s, 6) +
+               " Hz: " + FormatG(periods[i] / sample_interval_s, 3) +
                " samples per revolution, at least " + std::to_string(options.min_samples_per_rev) +
                " are needed";
       return false;

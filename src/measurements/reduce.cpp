@@ -1,4 +1,5 @@
 #include "rubid/measurements/reduce.h"
+#include "rubid/util/format.h"
 
 #include <gsl/gsl_interp.h>
 
@@ -13,13 +14,6 @@
 
 namespace rubid {
 namespace {
-
-std::string Fmt(double v, int precision = 4) {
-  std::ostringstream s;
-  s.precision(precision);
-  s << v;
-  return s.str();
-}
 
 std::string Rpm1(double rpm) {
   std::ostringstream s;
@@ -85,12 +79,12 @@ bool ReduceOptions::IsValid(std::string* why) const {
   if (samples_per_rev < 8 || samples_per_rev > 4096)
     return fail("samples per revolution must be in [8, 4096], not " + std::to_string(samples_per_rev));
   if (!(bin_rpm > 0.0 && bin_rpm <= 10000.0))
-    return fail("speed bin width must be in (0, 10000] rpm, not " + Fmt(bin_rpm));
+    return fail("speed bin width must be in (0, 10000] rpm, not " + FormatG(bin_rpm, 4));
   if (min_revs_per_bin < 1) return fail("min_revs_per_bin must be at least 1");
   if (speed_smoothing_revs < 1) return fail("speed_smoothing_revs must be at least 1");
   const double s = std::sin((probe_angle_y_deg - probe_angle_x_deg) * kPi / 180.0);
   if (!std::isfinite(s) || std::fabs(s) < 0.1)
-    return fail("probe angles " + Fmt(probe_angle_x_deg) + " and " + Fmt(probe_angle_y_deg) +
+    return fail("probe angles " + FormatG(probe_angle_x_deg, 4) + " and " + FormatG(probe_angle_y_deg, 4) +
                 " deg are (nearly) parallel: they cannot resolve x and y");
   if (!(slow_roll_rpm >= 0.0)) return fail("slow-roll speed must be >= 0 rpm");
   if (!(max_gap_samples > 1.0)) return fail("max_gap_samples must be > 1");
@@ -128,8 +122,8 @@ bool OrderTrack(const RawRecord& raw, const Revolutions& revs, const ReduceOptio
     for (std::size_t i = first; i < last; ++i) max_dt = std::max(max_dt, t[i + 1] - t[i]);
     if (max_dt > options.max_gap_samples * mean_dt) {
       if (gaps++ < 10)
-        notes->push_back("data gap of " + Fmt(max_dt, 3) + " s in the revolution from t = " +
-                         Fmt(a, 7) + " s; excluded");
+        notes->push_back("data gap of " + FormatG(max_dt, 3) + " s in the revolution from t = " +
+                         FormatG(a, 7) + " s; excluded");
       continue;
     }
     const std::size_t lo = first >= kMargin ? first - kMargin : 0;
@@ -289,7 +283,7 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
                          " revolutions dropped");
   if (out->bins.empty()) {
     *error = "no speed bin has " + std::to_string(options.min_revs_per_bin) +
-             " usable revolutions (bin width " + Fmt(options.bin_rpm) + " rpm)";
+             " usable revolutions (bin width " + FormatG(options.bin_rpm, 4) + " rpm)";
     return false;
   }
   return true;

@@ -7,6 +7,7 @@
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/hdf5_lock.h"
 #include "isolate.h"
+#include "rubid/version.h"
 
 namespace rubid {
 namespace fs = std::filesystem;

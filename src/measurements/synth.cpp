@@ -1,4 +1,5 @@
 #include "rubid/measurements/synth.h"
+#include "rubid/util/format.h"
 
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
+#include "rubid/version.h"
 
 namespace rubid {
 namespace {
@@ -22,12 +24,6 @@ double NotchLevel(double f, double width, double w) {
   if (f < 0.5 * w) return (f + 0.5 * w) / w;
   if (f <= width - 0.5 * w) return 1.0;
   return (width + 0.5 * w - f) / w;
-}
-
-std::string Num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
 }
 
 std::string UnitSuffix(std::string_view unit) {
@@ -338,8 +334,8 @@ bool SynthOptions::IsValid(std::string* why) const {
   if (!(ttl_high_V > 0.0 && ttl_high_V <= 100.0)) return fail("--ttl-high must be in (0, 100] V");
   if (!(ttl_width_deg > 0.0 && ttl_width_deg <= 90.0)) return fail("--ttl-width must be in (0, 90] deg");
   if (keyphasor == SynthKeyphasor::kTtl && ttl_width_deg / 360.0 * 60.0 / max_rpm * sample_rate_hz < 1.0)
-    return fail("--ttl-width " + Num(ttl_width_deg) + " deg is shorter than one sample at " +
-                Num(max_rpm) + " rpm and " + Num(sample_rate_hz) +
+    return fail("--ttl-width " + FormatG(ttl_width_deg) + " deg is shorter than one sample at " +
+                FormatG(max_rpm) + " rpm and " + FormatG(sample_rate_hz) +
                 " Hz: pulses would be missed (a wider pulse or a higher --sample-rate)");
   const double s = std::sin((probe_angle_y_deg - probe_angle_x_deg) * kPi / 180.0);
   if (std::fabs(s) < 0.1) return fail("probe angles are (nearly) parallel");
@@ -347,7 +343,7 @@ bool SynthOptions::IsValid(std::string* why) const {
   if (!(dwell_s >= 0.0 && dwell_s <= 3600.0)) return fail("--dwell must be in [0, 3600] s");
   const double total = dwell_s + std::fabs(to_rpm - from_rpm) / rate_rpm_per_s;
   if (!(record_start_s >= 0.0 && record_start_s < total))
-    return fail("--record-start must be in [0, " + Num(total) + ") s (the dwell plus the ramp)");
+    return fail("--record-start must be in [0, " + FormatG(total) + ") s (the dwell plus the ramp)");
   if (!(spike_rate_per_s >= 0.0 && spike_rate_per_s <= 0.01 * sample_rate_hz))
     return fail("--spike-rate must be in [0, 1% of the sample rate] per s");
   if (!(spike_m >= 0.0 && spike_m < 1e-2)) return fail("--spike must be in [0, 10 mm)");

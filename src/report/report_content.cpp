@@ -6,6 +6,7 @@
 
 #include "rubid/model/model.h"
 #include "rubid/report/user_units.h"
+#include "rubid/version.h"
 
 namespace rubid::report_internal {
 namespace {

@@ -47,7 +47,7 @@ int ConnectSocket(const std::string& path) {
 // N for /dev/fd/N, /proc/self/fd/N or /proc/PID/fd/N of this process; else -1.
 int DescriptorOf(const std::string& p) {
   std::string rest;
-  for (const std::string prefix : {std::string("/dev/fd/"), std::string("/proc/self/fd/"),
+  for (const std::string& prefix : {std::string("/dev/fd/"), std::string("/proc/self/fd/"),
                                    "/proc/" + std::to_string(::getpid()) + "/fd/"}) {
     if (p.size() > prefix.size() && p.compare(0, prefix.size(), prefix) == 0) {
       rest = p.substr(prefix.size());

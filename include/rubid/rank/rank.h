@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "rubid/rank/misfit.h"
+#include "rubid/util/format.h"  // FormatSignificant, used with the verdicts
 
 namespace rubid {
 
@@ -120,7 +121,5 @@ bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ra
 // noise (weighted rms 57.5 vs rebound 58.4); the ranking is relative only (AIC difference 7100)".
 std::string Verdict(const Ranking& ranking);
 
-// A number with three significant digits, without exponent below 1e6 ("1.02", "3.40", "310").
-std::string FormatSignificant(double value, int digits = 3);
 
 }  // namespace rubid
