@@ -61,6 +61,44 @@ TEST(Reduce, RecoversKnownSinusoidAtConstantSpeed) {
   EXPECT_EQ(f.period, 1);  // with the noise-aware repeat tolerance
 }
 
+// x = 50 cos(theta - 0.7) um, y = 30 cos(theta - 2) um: the forward and reverse 1X are
+// |X + i Y| and |conj(X) + i conj(Y)| pk-pk of the probes' 1X phasors X, Y (zero-pk: x = Re X e^{i theta}). The same
+// spectrum comes back from the raw channels of a stored sweep (a store from before it).
+TEST(Reduce, FullSpectrumPerBinFromTheProbePhasorsAndFromRaw) {
+  SyntheticSpec s;
+  s.noise_m = 0.5e-6;
+  const RawRecord raw = MakeSynthetic(s);
+  Revolutions revs;
+  std::string error;
+  ASSERT_TRUE(RevolutionsFromKeyphasor(raw.time_s, raw.keyphasor_V, KeyphasorOptions(), &revs, &error)) << error;
+  ReducedSweep out;
+  ASSERT_TRUE(ReduceRecord(raw, revs, SweepDirection::kUp, ReduceOptions(), &out, &error)) << error;
+  ASSERT_EQ(out.spectra.size(), out.bins.size());
+  const std::complex<double> X = std::polar(50e-6, -0.7), Y = std::polar(30e-6, -2.0);
+  const std::complex<double> i(0.0, 1.0);
+  const FullSpectrum& f = out.spectra[0];
+  EXPECT_EQ(f.n_revs % 6, 0);
+  for (std::size_t k = 0; k < f.order.size(); ++k) {
+    if (f.order[k] == 1.0) EXPECT_NEAR(f.amp_pp[k], std::abs(X + i * Y), 0.5e-6);
+    if (f.order[k] == -1.0) EXPECT_NEAR(f.amp_pp[k], std::abs(std::conj(X) + i * std::conj(Y)), 0.5e-6);
+  }
+  Sweep sweep;
+  sweep.info.name = "synthetic";
+  sweep.info.samples_per_rev = ReduceOptions().samples_per_rev;
+  sweep.reduced = MakeReducedTable(out.bins);
+  AddRevolutionSpans(out.first_rev, out.rev_count, &sweep.reduced);
+  sweep.revolution_start_s = revs.start_s;
+  sweep.revolution_used = revs.used;
+  FullSpectrumTable from_raw;
+  EXPECT_FALSE(FullSpectrumFromRaw(sweep, &from_raw, &error));  // no raw channels loaded
+  EXPECT_NE(error.find("no raw channels"), std::string::npos) << error;
+  sweep.raw = raw;
+  ASSERT_TRUE(FullSpectrumFromRaw(sweep, &from_raw, &error)) << error;
+  const FullSpectrumTable stored = MakeFullSpectrumTable(out.spectra);
+  ASSERT_EQ(from_raw.amp_pp_um.size(), stored.amp_pp_um.size());
+  for (std::size_t k = 0; k < stored.amp_pp_um.size(); ++k) EXPECT_NEAR(from_raw.amp_pp_um[k], stored.amp_pp_um[k], 1e-9);
+}
+
 TEST(Reduce, RunUpIsBinnedAndTracksAmplitudeAndUnwrappedPhase) {
   SyntheticSpec s;
   s.rpm0 = 1200.0;

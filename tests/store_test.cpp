@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "measurement_fixtures.h"
@@ -173,6 +174,40 @@ TEST(Store, FailedWriteLeavesNothingBehind) {
 }
 
 // An HDF5 file with the given root attributes (format string, version integer), or none.
+// The full spectrum goes in and comes back per reduced row; a sweep written without one (as
+// every store before it) reads back without one, no error.
+TEST(Store, FullSpectrumRoundTripsAndIsOptional) {
+  TempDir dir;
+  const std::string path = dir.File("fs.h5");
+  Sweep with = MakeSweep("with", false), without = MakeSweep("without", false);
+  std::vector<FullSpectrum> lines(3);
+  for (int i = 0; i < 3; ++i) {
+    lines[i].order = FullSpectrumOrders({});
+    lines[i].n_revs = 30 + i;
+    for (std::size_t k = 0; k < lines[i].order.size(); ++k)
+      lines[i].amp_pp.push_back(k == 3 && i == 1 ? std::nan("") : (i + 1) * 1e-6 * lines[i].order[k]);
+  }
+  with.full_spectrum = MakeFullSpectrumTable(lines);
+  std::string error;
+  ASSERT_TRUE(WriteStore(path, {with, without}, StoreOptions(), &error)) << error;
+  std::vector<Sweep> back;
+  ASSERT_TRUE(ReadStore(path, false, &back, &error)) << error;
+  ASSERT_TRUE(back[0].full_spectrum.has_value());
+  const FullSpectrumTable& t = *back[0].full_spectrum;
+  EXPECT_EQ(t.order, lines[0].order);
+  EXPECT_EQ(t.n_revs, (std::vector<int>{30, 31, 32}));
+  EXPECT_EQ(t.window, "rectangular");
+  ASSERT_EQ(t.rows(), 3u);
+  EXPECT_NEAR(t.At(2, 0), 3.0 * -4.0, 1e-12);  // um: 3e-6 m x order -4
+  EXPECT_TRUE(std::isnan(t.At(1, 3)));
+  EXPECT_FALSE(back[1].full_spectrum.has_value());
+
+  // A spectrum of another length than the table is refused at writing, naming it.
+  with.full_spectrum->n_revs.pop_back();
+  EXPECT_FALSE(WriteStore(dir.File("bad.h5"), {with}, StoreOptions(), &error));
+  EXPECT_NE(error.find("full spectrum"), std::string::npos) << error;
+}
+
 void WriteForeignHdf5(const std::string& path, const char* format, int version) {
   hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   hid_t space = H5Screate(H5S_SCALAR);

@@ -90,6 +90,8 @@ SpeedProfile ReadProfile(const std::string& path) {
   }
 }
 
+bool IsStorePath(const std::string& out) { return out.size() > 3 && out.substr(out.size() - 3) == ".h5"; }
+
 SweepOptions MakeOptions(const SweepArgs& a) {
   SweepOptions o;
   o.settle_revs = a.settle;
@@ -98,7 +100,8 @@ SweepOptions MakeOptions(const SweepArgs& a) {
   o.bin_rpm = a.bin;
   o.integrator.rtol = a.rtol;
   o.integrator.closed_form = !a.numeric_only;
-  o.keep_records = !a.orbits.empty();
+  // A store gets each point's full spectrum, computed from its samples.
+  o.keep_records = !a.orbits.empty() || IsStorePath(a.out);
   return o;
 }
 
@@ -257,8 +260,13 @@ void WriteStoreFile(const std::string& path, const std::vector<Job>& jobs, const
       }
       sw.info.synthesis.push_back({"noise_m", 0.0});
       std::vector<Features> f;
-      for (const auto& p : pts) f.push_back(p.features);
+      std::vector<FullSpectrum> spectra;
+      for (const auto& p : pts) {
+        f.push_back(p.features);
+        if (p.record.revs() > 0) spectra.push_back(ComputeFullSpectrum(p.record));
+      }
       sw.reduced = MakeReducedTable(f);
+      if (spectra.size() == pts.size()) sw.full_spectrum = MakeFullSpectrumTable(spectra);
       sweeps.push_back(std::move(sw));
     }
   }
@@ -421,7 +429,7 @@ void RegisterSweep(CLI::App& app) {
       if (!j.error.empty()) throw std::runtime_error((j.tag.empty() ? "" : j.tag + ": ") + j.error);
     }
     const bool tagged = !a->vary.empty();
-    const bool h5 = a->out.size() > 3 && a->out.substr(a->out.size() - 3) == ".h5";
+    const bool h5 = IsStorePath(a->out);
     if (h5) {
       WriteStoreFile(a->out, jobs, *a);
     } else {

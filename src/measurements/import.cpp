@@ -101,6 +101,7 @@ bool ImportCsv(const std::string& csv_path, const ImportOptions& options, Sweep*
   in.findings = std::move(notes);
   sweep->reduced = MakeReducedTable(reduced.bins);
   AddRevolutionSpans(reduced.first_rev, reduced.rev_count, &sweep->reduced);
+  sweep->full_spectrum = MakeFullSpectrumTable(reduced.spectra);
   sweep->revolution_start_s = revs.start_s;
   sweep->revolution_used = std::move(used);
   if (!angle.start_s.empty()) {

@@ -276,6 +276,7 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
       bin.rpm.push_back(rec.rpm[i]);
     }
     out->bins.push_back(ExtractFeatures(bin, fopt));
+    out->spectra.push_back(ComputeFullSpectrum(bin));
     out->first_rev.push_back(tracked.rev_index[list.front()]);
     out->rev_count.push_back(static_cast<int>(list.size()));
   };
@@ -302,6 +303,56 @@ bool ReduceRecord(const RawRecord& raw, const Revolutions& revs, SweepDirection 
   if (!OrderTrack(raw, revs, options, &tracked, &notes, error)) return false;
   if (!ReduceTracked(tracked, direction, options, out, error)) return false;
   out->notes.insert(out->notes.begin(), notes.begin(), notes.end());
+  return true;
+}
+
+bool FullSpectrumFromRaw(const Sweep& sweep, FullSpectrumTable* table, std::string* error) {
+  const std::string where = "sweep '" + sweep.info.name + "': full spectrum from the raw channels: ";
+  const ReducedColumn* first = sweep.reduced.Find("first_rev");
+  const ReducedColumn* count = sweep.reduced.Find("bin_revs");
+  if (!sweep.raw || !first || !count || sweep.revolution_start_s.size() < 2) {
+    *error = where + "the sweep has no raw channels or revolution spans";
+    return false;
+  }
+  if (sweep.info.slow_roll != "off") {
+    *error = where + "slow-roll compensated (" + sweep.info.slow_roll + "), not redone here";
+    return false;
+  }
+  Revolutions revs;
+  revs.start_s = sweep.angle_start_s.empty() ? sweep.revolution_start_s : sweep.angle_start_s;
+  revs.used = sweep.revolution_used;
+  ReduceOptions ro;
+  ro.samples_per_rev = sweep.info.samples_per_rev > 0 ? sweep.info.samples_per_rev : 128;
+  ro.probe_angle_x_deg = sweep.info.probe_angle_x_deg;
+  ro.probe_angle_y_deg = sweep.info.probe_angle_y_deg;
+  TrackedRecord tracked;
+  std::vector<std::string> notes;
+  if (!OrderTrack(*sweep.raw, revs, ro, &tracked, &notes, error)) {
+    *error = where + *error;
+    return false;
+  }
+  const int S = tracked.record.samples_per_rev;
+  std::vector<int> at(revs.start_s.size(), -1);  // revolution -> tracked index
+  for (std::size_t k = 0; k < tracked.rev_index.size(); ++k) at[tracked.rev_index[k]] = static_cast<int>(k);
+  std::vector<FullSpectrum> spectra;
+  for (std::size_t b = 0; b < first->values.size(); ++b) {
+    SynchronousRecord rec;
+    rec.samples_per_rev = S;
+    const int r0 = static_cast<int>(first->values[b]), n = static_cast<int>(count->values[b]);
+    for (int r = r0; r < r0 + n; ++r) {
+      const int k = r >= 0 && r < static_cast<int>(at.size()) ? at[r] : -1;
+      if (k < 0) continue;
+      rec.x.insert(rec.x.end(), tracked.record.x.begin() + k * S, tracked.record.x.begin() + (k + 1) * S);
+      rec.y.insert(rec.y.end(), tracked.record.y.begin() + k * S, tracked.record.y.begin() + (k + 1) * S);
+      rec.rpm.push_back(tracked.record.rpm[k]);
+    }
+    if (rec.rpm.empty()) {
+      *error = where + "bin " + std::to_string(b) + " has no usable revolution";
+      return false;
+    }
+    spectra.push_back(ComputeFullSpectrum(rec));
+  }
+  *table = MakeFullSpectrumTable(spectra);
   return true;
 }
 

@@ -51,6 +51,39 @@ Handle OpenStore(const std::string& path, unsigned flags = H5F_ACC_RDONLY) {
   return f;
 }
 
+// full_spectrum/: the order grid and one line of amplitudes per reduced row (row-major).
+void WriteFullSpectrum(hid_t sweep, const FullSpectrumTable& t, std::size_t rows) {
+  if (t.order.empty() && rows == 0) return;
+  if (t.order.empty() || t.amp_pp_um.size() != rows * t.order.size() || t.n_revs.size() != rows)
+    throw H5Failure("full spectrum: " + std::to_string(t.rows()) + " lines for " + std::to_string(rows) +
+                    " reduced rows");
+  Handle g = h5::CreateGroup(sweep, "full_spectrum");
+  h5::WriteAttr(g.get(), "window", t.window);
+  h5::WriteAttr(g.get(), "rows", static_cast<std::int64_t>(rows));
+  h5::WriteDoubles(g.get(), "order", t.order, h5::Compression{});
+  h5::WriteDoubles(g.get(), "amp_pp_um", t.amp_pp_um, h5::Compression{});
+  h5::WriteInts(g.get(), "n_revs", std::vector<double>(t.n_revs.begin(), t.n_revs.end()));
+  for (const char* name : {"order", "amp_pp_um", "n_revs"}) {
+    Handle d(H5Dopen2(g.get(), name, H5P_DEFAULT), H5Dclose);
+    h5::WriteAttr(d.get(), "unit", std::string(name[0] == 'o' ? "X" : name[0] == 'a' ? "um" : "rev"));
+  }
+}
+
+FullSpectrumTable ReadFullSpectrum(hid_t sweep, std::size_t rows) {
+  Handle g = h5::OpenGroup(sweep, "full_spectrum");
+  FullSpectrumTable t;
+  if (h5::HasAttr(g.get(), "window")) t.window = h5::ReadAttrString(g.get(), "window");
+  t.order = h5::ReadDoubles(g.get(), "order");
+  t.amp_pp_um = h5::ReadDoubles(g.get(), "amp_pp_um");
+  const std::vector<double> n = h5::ReadDoubles(g.get(), "n_revs");
+  for (double v : n) t.n_revs.push_back(static_cast<int>(v));
+  if (t.order.empty() || t.amp_pp_um.size() != rows * t.order.size() || n.size() != rows)
+    throw H5Failure("full_spectrum: amp_pp_um has " + std::to_string(t.amp_pp_um.size()) + " values, n_revs " +
+                    std::to_string(n.size()) + ", for " + std::to_string(rows) + " rows x " +
+                    std::to_string(t.order.size()) + " orders");
+  return t;
+}
+
 void WriteSweep(hid_t sweeps, const Sweep& sw, const StoreOptions& options) {
   const SweepInfo& in = sw.info;
   std::string why;
@@ -89,6 +122,8 @@ void WriteSweep(hid_t sweeps, const Sweep& sw, const StoreOptions& options) {
     h5::WriteAttr(d.get(), "unit", c.unit);
     h5::WriteAttr(d.get(), "description", c.description);
   }
+
+  if (sw.full_spectrum) WriteFullSpectrum(id, *sw.full_spectrum, sw.reduced.rows());
 
   if (!sw.revolution_start_s.empty()) {
     if (sw.revolution_used.size() + 1 != sw.revolution_start_s.size())
@@ -235,6 +270,9 @@ Sweep ReadSweep(hid_t sweeps, const std::string& name, bool with_raw) {
                         " rows, the other columns " + std::to_string(sw.reduced.rows()));
       sw.reduced.columns.push_back(std::move(c));
     }
+
+    // Stores written before the full spectrum have none: left absent.
+    if (h5::Exists(id, "full_spectrum")) sw.full_spectrum = ReadFullSpectrum(id, sw.reduced.rows());
 
     if (h5::Exists(id, "revolutions")) {
       Handle r = h5::OpenGroup(id, "revolutions");

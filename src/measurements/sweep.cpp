@@ -1,6 +1,7 @@
 #include "rubid/measurements/sweep.h"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace rubid {
 namespace {
@@ -119,6 +120,18 @@ bool FeaturesFromTable(const ReducedTable& table, std::vector<Features>* bins,
     }
   }
   return true;
+}
+
+FullSpectrumTable MakeFullSpectrumTable(const std::vector<FullSpectrum>& bins) {
+  FullSpectrumTable t;
+  if (bins.empty()) return t;
+  t.order = bins.front().order;
+  for (const FullSpectrum& b : bins) {
+    if (b.order != t.order) throw std::invalid_argument("full spectra on different order grids");
+    for (double a : b.amp_pp) t.amp_pp_um.push_back(a * 1e6);
+    t.n_revs.push_back(b.n_revs);
+  }
+  return t;
 }
 
 }  // namespace rubid

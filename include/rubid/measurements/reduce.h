@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rubid/features/features.h"
+#include "rubid/features/full_spectrum.h"
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/raw_record.h"
 #include "rubid/measurements/sweep.h"
@@ -58,6 +59,7 @@ bool OrderTrack(const RawRecord& raw, const Revolutions& revs, const ReduceOptio
 
 struct ReducedSweep {
   std::vector<Features> bins;      // in sweep order (up: rising speed; down: falling)
+  std::vector<FullSpectrum> spectra;  // per bin, FullSpectrumOptions{} (full_spectrum.h)
   // Each bin is the revolutions [first_rev, first_rev + rev_count) of the Revolutions (all used),
   // so that a simulation can replay exactly them (RevolutionBins in simulate/sweep.h).
   std::vector<int> first_rev, rev_count;
@@ -78,5 +80,12 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
 // OrderTrack then ReduceTracked.
 bool ReduceRecord(const RawRecord& raw, const Revolutions& revs, SweepDirection direction,
                   const ReduceOptions& options, ReducedSweep* out, std::string* error);
+
+// The full spectrum of each bin of a stored sweep that lacks one (a store written before it),
+// from its raw channels (sweep.raw loaded): order-tracked with the store's marks, each bin the
+// revolutions [first_rev, first_rev + bin_revs) of its reduced table, as the import computes it.
+// Fails (error says why) without raw channels, revolution spans, or for a slow-roll compensated
+// sweep (the compensation is not redone here).
+bool FullSpectrumFromRaw(const Sweep& sweep, FullSpectrumTable* table, std::string* error);
 
 }  // namespace rubid

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "rubid/features/features.h"
+#include "rubid/features/full_spectrum.h"
 #include "rubid/measurements/raw_record.h"
 
 namespace rubid {
@@ -47,6 +48,19 @@ void AddRevolutionSpans(const std::vector<int>& first_rev, const std::vector<int
 // Back to features (SI, phases wrapped into [0, 360)). Fails naming a missing column.
 bool FeaturesFromTable(const ReducedTable& table, std::vector<Features>* bins, std::string* error);
 
+// The full spectrum of every bin (full_spectrum.h), as the store holds it: one line of
+// forward/reverse amplitudes per row of the reduced table, in sweep order.
+struct FullSpectrumTable {
+  std::vector<double> order;     // signed orders, X (reverse < 0 < forward)
+  std::vector<double> amp_pp_um; // rows x order.size(), row-major: um pk-pk (NaN: not on the window)
+  std::vector<int> n_revs;       // per row: revolutions in the DFT window
+  std::string window = "rectangular";  // over whole revolutions (synchronous: no leakage)
+  std::size_t rows() const { return order.empty() ? 0 : amp_pp_um.size() / order.size(); }
+  double At(std::size_t row, std::size_t k) const { return amp_pp_um[row * order.size() + k]; }
+};
+// The table of spectra computed per bin (all on one order grid), amplitudes to um.
+FullSpectrumTable MakeFullSpectrumTable(const std::vector<FullSpectrum>& bins);
+
 // A metadata attribute whose name carries its unit (noise_m, sample_rate_Hz, Kc_N_per_m).
 struct NamedValue {
   std::string name;
@@ -77,6 +91,9 @@ struct SweepInfo {
 struct Sweep {
   SweepInfo info;
   ReducedTable reduced;
+  // Per row of reduced: the full spectrum (imported and simulated sweeps; absent in stores
+  // written before it).
+  std::optional<FullSpectrumTable> full_spectrum;
   std::vector<double> revolution_start_s;   // keyphasor events, s (empty when not from raw)
   std::vector<std::uint8_t> revolution_used;
   // The marks estimated from all detected ones at once (shaft_angle.h), one per start_s; the
