@@ -33,3 +33,9 @@ target_sources(fuzz_corpus_test PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/cli_common
 add_test(NAME OutputPath.PrivateDevNodes
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/private_dev_test.sh $<TARGET_FILE:rubid_cli>)
 set_tests_properties(OutputPath.PrivateDevNodes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# The report and `rubid plot` figures rendered by headless Chromium, each screenshot checked not
+# blank (tests/png_nonblank.py); skipped (77) where chromium or python3 is missing.
+add_test(NAME Browser.ReportAndPlotScreenshots
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/browser_screenshot.sh $<TARGET_FILE:rubid_cli>)
+set_tests_properties(Browser.ReportAndPlotScreenshots PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -2,6 +2,8 @@
 // parameters, fitted from other start values; the output files; refusals before any work.
 #include <hdf5.h>
 #include <gtest/gtest.h>
+
+#include "rubid/fit/output.h"
 #include <unistd.h>
 
 #include <cmath>
@@ -157,6 +159,38 @@ TEST_F(FitCli, RoundTripFromSynthRecoversTheParameters) {
   H5Sclose(s);
   H5Dclose(d);
   H5Fclose(f);
+
+  // The full spectra, measured and fitted, one line per bin: a probe's 1X pk-pk lies between
+  // the difference and the sum of the forward and reverse 1X (x = Re(Z+ e^{i theta} + Z- e^{-i theta})).
+  std::vector<rubid::FitH5Sweep> curves;
+  std::string error;
+  ASSERT_TRUE(rubid::ReadFitH5Curves((dir_ / "out" / "fit.h5").string(), &curves, &error)) << error;
+  ASSERT_EQ(curves.size(), 2u);
+  for (const rubid::FitH5Sweep& sw : curves) {
+    ASSERT_EQ(sw.fitted.size(), 1u) << sw.name;
+    for (const rubid::FitH5Curves* c : {&sw.measured, &sw.fitted[0].second}) {
+      const std::size_t K = c->spectrum_order.size();
+      ASSERT_EQ(K, 48u) << sw.name;
+      ASSERT_EQ(c->spectrum_amp_pp_um.size(), c->speed_rpm.size() * K);
+      const std::size_t plus = 24 + 5, minus = 23 - 5;  // +1X, -1X on the 1/6X grid
+      ASSERT_DOUBLE_EQ(c->spectrum_order[plus], 1.0);
+      ASSERT_DOUBLE_EQ(c->spectrum_order[minus], -1.0);
+      for (std::size_t b = 0; b < c->speed_rpm.size(); ++b) {
+        const double ap = c->spectrum_amp_pp_um[b * K + plus], am = c->spectrum_amp_pp_um[b * K + minus];
+        for (double a1x : {c->amp_1x_x_um[b], c->amp_1x_y_um[b]}) {
+          EXPECT_LE(a1x, ap + am + 1e-6) << sw.name << " bin " << b;
+          EXPECT_GE(a1x, std::abs(ap - am) - 1e-6) << sw.name << " bin " << b;
+        }
+      }
+    }
+  }
+  // The report beside it carries the diagnostic figures, measured against the fit.
+  std::ifstream html(dir_ / "out" / "report.html");
+  std::stringstream page;
+  page << html.rdbuf();
+  for (const char* title : {"Bode plot", "Polar plot", "Full-spectrum cascade", "Shaft centreline"})
+    EXPECT_NE(page.str().find(title), std::string::npos) << title;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "plots" / "cascade-1.svg"));
 }
 
 TEST_F(FitCli, MissingDataIsRefusedWithoutOutput) {

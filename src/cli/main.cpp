@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   rubid::cli::RegisterFit(app);
   rubid::cli::RegisterReport(app);
   rubid::cli::RegisterCheck(app);
+  rubid::cli::RegisterPlot(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

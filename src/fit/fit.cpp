@@ -696,6 +696,7 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
       // Curves and residuals at the best parameters, fitted and held-out sweeps alike.
       ForwardOptions fwd = config.forward;
       fwd.orbit_revs = config.orbit_revs;
+      fwd.full_spectrum = true;
       double ss = 0.0, hss = 0.0;
       auto score = [&](const SweepTarget& t, bool is_held) {
         SweepFit sf;
@@ -711,6 +712,7 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
         sf.message = w;
         sf.fitted = std::move(fr.features);
         sf.orbits = std::move(fr.orbits);
+        sf.spectra = std::move(fr.spectra);
         if (sf.ok) {
           double s2 = 0.0;
           for (double r : sf.residuals) s2 += r * r;

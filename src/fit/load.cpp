@@ -118,6 +118,7 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
   std::vector<std::string> notes;
   if (!OrderTrack(raw, revs, ro, &tracked, &notes, error)) return false;
   const int S = tracked.record.samples_per_rev;
+  const bool compute_spectra = out->measured_spectra.empty();  // a store from before it
   std::vector<int> where(out->rev_start_s.size(), -1);  // revolution -> tracked index
   for (size_t k = 0; k < tracked.rev_index.size(); ++k) where[tracked.rev_index[k]] = static_cast<int>(k);
   for (const std::vector<int>& list : out->bins) {
@@ -131,6 +132,7 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
       rec.rpm.push_back(tracked.record.rpm[k]);
     }
     out->scatter.push_back(RevolutionScatter(rec));
+    if (compute_spectra) out->measured_spectra.push_back(rec.rpm.empty() ? FullSpectrum{} : ComputeFullSpectrum(rec));
   }
   SlowRoll slow_roll = SlowRoll::kOff;
   ParseSlowRoll(sweep.info.slow_roll, &slow_roll);
@@ -279,6 +281,17 @@ bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitCon
   }
   if (!out->IsValid(&why)) return fail(why);
   out->orbit_bins = DefaultOrbitBins(*out);
+  if (sweep.full_spectrum && sweep.full_spectrum->rows() == out->measured.size()) {
+    const FullSpectrumTable& t = *sweep.full_spectrum;
+    for (std::size_t b = 0; b < t.rows(); ++b) {
+      FullSpectrum f;
+      f.speed_rpm = out->measured[b].speed_rpm;
+      f.n_revs = t.n_revs[b];
+      f.order = t.order;
+      for (std::size_t k = 0; k < t.order.size(); ++k) f.amp_pp.push_back(t.At(b, k) * 1e-6);
+      out->measured_spectra.push_back(std::move(f));
+    }
+  }
   if (sweep.raw_samples > 0) {
     if (!FromRaw(sweep, file, config, out, &why)) return fail("raw channels: " + why);
   } else {

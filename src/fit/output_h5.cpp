@@ -96,6 +96,22 @@ void WriteOrbits(hid_t g, const std::vector<SynchronousRecord>& orbits, const st
   Dataset(g, prefix + "speed_rpm", rpm);
 }
 
+// Full spectra of every bin (bins x orders, um pk-pk) and their order grid; a bin without one
+// (no revolutions) is a row of NaN.
+void WriteSpectra(hid_t g, const std::vector<FullSpectrum>& spectra) {
+  std::vector<double> order;
+  for (const FullSpectrum& f : spectra)
+    if (!f.order.empty()) order = f.order;
+  if (order.empty()) return;
+  std::vector<double> amp;
+  for (const FullSpectrum& f : spectra) {
+    for (std::size_t k = 0; k < order.size(); ++k)
+      amp.push_back(f.order == order ? f.amp_pp[k] * 1e6 : NAN);
+  }
+  Dataset(g, "full_spectrum_order", order);
+  Dataset(g, "full_spectrum_amp_pp_um", amp, order.size());
+}
+
 }  // namespace
 
 bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) {
@@ -124,6 +140,7 @@ bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) 
           Attr(g.id, "noise_m", s.noise_m);
           Closer m{Group(g.id, "measured")};
           WriteCurves(m.id, s.measured);
+          WriteSpectra(m.id, s.measured_spectra);
           if (!s.measured_orbits.empty()) {
             std::vector<double> bins(s.orbit_bins.begin(), s.orbit_bins.end());
             Dataset(m.id, "orbit_bin", bins);
@@ -136,6 +153,7 @@ bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error) 
               Closer lg{Group(fg.id, std::string(LawName(law.law)))};
               WriteCurves(lg.id, sf.fitted);
               WriteOrbits(lg.id, sf.orbits, "orbit_");
+              WriteSpectra(lg.id, sf.spectra);
               const size_t nf = run.config.features.size();
               Dataset(lg.id, "residual", sf.residuals, nf);
               Dataset(lg.id, "sigma", sf.sigma, nf);

@@ -6,12 +6,15 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <sstream>
 
 #include "rubid/report/plots.h"
+#include "rubid/util/atomic_write.h"
 
 extern char** environ;
 
@@ -85,6 +88,90 @@ int RunProgram(const std::string& program, const std::vector<std::string>& args,
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (error) *error = program + " was killed by signal " + std::to_string(WTERMSIG(status));
   return -1;
+}
+
+std::string LawColour(const std::string& law, std::size_t index) {
+  if (law == "piecewise") return "#D55E00";
+  if (law == "rebound") return "#0072B2";
+  if (law == "hunt-crossley") return "#009E73";
+  static const char* extra[] = {"#CC79A7", "#E69F00", "#56B4E9", "#F0E442"};
+  return extra[index % 4];
+}
+
+std::string Q(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "''";
+    else if (c == '\n') out += ' ';
+    else out += c;
+  }
+  return out + "'";
+}
+
+std::string Num(double v) {
+  if (!std::isfinite(v)) return "NaN";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::string ScriptBuilder::Data(const std::vector<std::vector<double>>& columns, bool close_loop,
+                                std::size_t block_rows) {
+  const std::string name = "d" + std::to_string(n_data_++) + ".dat";
+  std::string text;
+  const std::size_t n = columns.empty() ? 0 : columns[0].size();
+  for (std::size_t i = 0; i < n + (close_loop && n ? 1 : 0); ++i) {
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (c) text += ' ';
+      text += Num(columns[c][i % n]);
+    }
+    text += "\n";
+    if (block_rows > 0 && (i + 1) % block_rows == 0) text += "\n";
+  }
+  std::string err;
+  if (!WriteFileAtomic(dir_ + "/" + name, text, &err)) failed_ = err;
+  return name;
+}
+
+void ScriptBuilder::Terminal(int w, int h, const std::string& output, PlotFormat format) {
+  s_ << "reset\n";
+  if (format == PlotFormat::kPng) {
+    s_ << "set terminal pngcairo size " << w << "," << h << " font 'Helvetica," << o_.font_pt * 0.75
+       << "' linewidth 1 background rgb 'white' noenhanced\n";
+  } else {
+    s_ << "set terminal svg size " << w << "," << h << " fixed font 'Helvetica," << o_.font_pt
+       << "' linewidth 1 background rgb 'white' noenhanced\n";
+  }
+  s_ << "set output " << Q(output) << "\n"
+     << "set datafile missing 'NaN'\n"
+     << "set grid xtics ytics lc rgb '#d9d9d9' lw 1 dt 1\n"
+     << "set border lw 1.2\nset tics out nomirror\nset mxtics 2\nset mytics 2\n";
+}
+
+bool RunGnuplot(const std::string& gnuplot, const std::string& dir, const std::string& script_text,
+                const std::string& what, std::vector<PlotFile>* figures, std::string* error) {
+  const std::string script = "cd " + Q(dir) + "\n" + script_text;
+  const std::string script_path = dir + "/plots.gp", log = dir + "/gnuplot.log";
+  if (!WriteFileAtomic(script_path, script, error)) return false;
+  std::string run_error;
+  const int rc = RunProgram(gnuplot, {script_path}, log, &run_error);
+  std::string log_text;
+  ReadWholeFile(log, &log_text, nullptr);
+  if (rc != 0) {
+    if (log_text.size() > 2000) log_text = "..." + log_text.substr(log_text.size() - 2000);
+    if (error) {
+      *error = rc < 0 ? run_error
+                      : gnuplot + " failed (exit " + std::to_string(rc) + ") drawing " + what + ":\n" + log_text;
+    }
+    return false;
+  }
+  for (PlotFile& f : *figures) {
+    if (!ReadWholeFile(dir + "/" + f.name, &f.svg, error)) {
+      if (error) *error = "gnuplot wrote no " + f.name + ": " + *error + "\n" + log_text;
+      return false;
+    }
+  }
+  return true;
 }
 
 }  // namespace report_internal

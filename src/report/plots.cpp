@@ -33,32 +33,10 @@ bool PlotOptions::IsValid(std::string* why) const {
 
 namespace {
 
-// gnuplot single-quoted string: only ' needs escaping, as ''.
-std::string Q(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "''";
-    else if (c == '\n') out += ' ';
-    else out += c;
-  }
-  return out + "'";
-}
-
-std::string Num(double v) {
-  if (!std::isfinite(v)) return "NaN";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
-// Okabe-Ito colours, safe for colour-blind readers; fixed per law so that figures agree.
-std::string LawColour(const std::string& law, std::size_t index) {
-  if (law == "piecewise") return "#D55E00";
-  if (law == "rebound") return "#0072B2";
-  if (law == "hunt-crossley") return "#009E73";
-  static const char* extra[] = {"#CC79A7", "#E69F00", "#56B4E9", "#F0E442"};
-  return extra[index % 4];
-}
+using report_internal::Num;
+using report_internal::Q;
+using report_internal::LawColour;
+using report_internal::ScriptBuilder;
 
 std::string UmText(double metres) { return FormatSignificant(metres * 1e6, 3) + " µm"; }
 
@@ -101,48 +79,6 @@ std::vector<Group> GroupSweeps(const FitSummary& r) {
   }
   return groups;
 }
-
-class ScriptBuilder {
- public:
-  ScriptBuilder(const std::string& dir, const PlotOptions& o) : dir_(dir), o_(o) {}
-
-  // Writes a data file of columns; returns its name (relative to the script's folder).
-  std::string Data(const std::vector<std::vector<double>>& columns, bool close_loop = false) {
-    const std::string name = "d" + std::to_string(n_data_++) + ".dat";
-    std::string text;
-    const std::size_t n = columns.empty() ? 0 : columns[0].size();
-    for (std::size_t i = 0; i < n + (close_loop && n ? 1 : 0); ++i) {
-      for (std::size_t c = 0; c < columns.size(); ++c) {
-        if (c) text += ' ';
-        text += Num(columns[c][i % n]);
-      }
-      text += "\n";
-    }
-    std::string err;
-    if (!WriteFileAtomic(dir_ + "/" + name, text, &err)) failed_ = err;
-    return name;
-  }
-
-  void Terminal(int w, int h, const std::string& output) {
-    s_ << "reset\n"
-       << "set terminal svg size " << w << "," << h << " fixed font 'Helvetica," << o_.font_pt
-       << "' linewidth 1 background rgb 'white' noenhanced\n"
-       << "set output " << Q(output) << "\n"
-       << "set datafile missing 'NaN'\n"
-       << "set grid xtics ytics lc rgb '#d9d9d9' lw 1 dt 1\n"
-       << "set border lw 1.2\nset tics out nomirror\nset mxtics 2\nset mytics 2\n";
-  }
-
-  std::ostringstream& s() { return s_; }
-  const std::string& failed() const { return failed_; }
-
- private:
-  std::string dir_;
-  const PlotOptions& o_;
-  std::ostringstream s_;
-  int n_data_ = 0;
-  std::string failed_;
-};
 
 // The linear critical speed from the first law's m and k (fixed or fitted), when present.
 std::optional<double> CriticalRpm(const FitSummary& r) {
@@ -436,27 +372,8 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
     if (error) *error = "writing gnuplot data: " + b.failed();
     return false;
   }
-  const std::string script = "cd " + Q(tmp.path()) + "\n" + b.s().str();
-  const std::string script_path = tmp.path() + "/report.gp", log = tmp.path() + "/gnuplot.log";
-  if (!WriteFileAtomic(script_path, script, error)) return false;
-  std::string run_error;
-  const int rc = report_internal::RunProgram(gnuplot, {script_path}, log, &run_error);
-  std::string log_text;
-  ReadWholeFile(log, &log_text, nullptr);
-  if (rc != 0) {
-    if (log_text.size() > 2000) log_text = "..." + log_text.substr(log_text.size() - 2000);
-    if (error) {
-      *error = rc < 0 ? run_error
-                      : gnuplot + " failed (exit " + std::to_string(rc) + ") drawing the report's figures:\n" + log_text;
-    }
+  if (!report_internal::RunGnuplot(gnuplot, tmp.path(), b.s().str(), "the report's figures", &figures, error))
     return false;
-  }
-  for (PlotFile& f : figures) {
-    if (!ReadWholeFile(tmp.path() + "/" + f.name, &f.svg, error)) {
-      if (error) *error = "gnuplot wrote no " + f.name + ": " + *error + "\n" + log_text;
-      return false;
-    }
-  }
   *plots = std::move(figures);
   return true;
 }

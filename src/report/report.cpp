@@ -1,5 +1,7 @@
 #include "rubid/report/report.h"
 
+#include "rubid/report/diagnostic_plots.h"
+
 #include <cctype>
 #include <filesystem>
 #include <set>
@@ -221,6 +223,31 @@ std::string RenderMarkdown(const FitSummary& result, const Ranking& ranking,
   return o.str();
 }
 
+// The Bode, polar, cascade and centreline figures, measured against the best law, from the
+// fit.h5 beside result.json; none (no error) when there is no fit.h5 or no ranked law.
+bool AddDiagnosticPlots(const FitSummary& result, const Ranking& ranking, const std::string& out_dir,
+                        const PlotOptions& options, std::vector<PlotFile>* plots, std::string* error) {
+  const fs::path h5 = fs::path(out_dir) / "fit.h5";
+  std::error_code ec;
+  if (ranking.best.empty() || !fs::exists(h5, ec)) return true;
+  std::vector<FitH5Sweep> curves;
+  std::string why;
+  if (!ReadFitH5Curves(h5.string(), &curves, &why)) {
+    if (error) *error = "the diagnostic figures: " + why;
+    return false;
+  }
+  const std::vector<DiagnosticGroup> groups = DiagnosticGroupsFromFit(result, ranking.best, curves);
+  std::vector<PlotFile> more;
+  if (!MakeDiagnosticPlots(groups, {std::begin(kAllDiagnosticKinds), std::end(kAllDiagnosticKinds)}, options,
+                           PlotFormat::kSvg, &more, error))
+    return false;
+  for (PlotFile& p : more) {
+    p.caption = "Measured (markers) against the " + ranking.best + " fit (lines). " + p.caption;
+    plots->push_back(std::move(p));
+  }
+  return true;
+}
+
 bool WriteReport(const FitSummary& result, const std::string& out_dir, const ReportOptions& options,
                  ReportFiles* files, std::string* error) {
   if (!options.IsValid(error)) return false;
@@ -228,6 +255,7 @@ bool WriteReport(const FitSummary& result, const std::string& out_dir, const Rep
   if (!RankFitSummary(result, &ranking, error)) return false;
   std::vector<PlotFile> plots;
   if (!MakePlots(result, options.plots, &plots, error)) return false;
+  if (!AddDiagnosticPlots(result, ranking, out_dir, options.plots, &plots, error)) return false;
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) {
@@ -253,7 +281,9 @@ bool WriteReport(const FitSummary& result, const std::string& out_dir, const Rep
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
       const std::string n = entry.path().filename().string();
       const bool ours = entry.path().extension() == ".svg" &&
-                        (n.rfind("pkpk-", 0) == 0 || n.rfind("residuals-", 0) == 0 || n.rfind("orbit-", 0) == 0);
+                        (n.rfind("pkpk-", 0) == 0 || n.rfind("residuals-", 0) == 0 || n.rfind("orbit-", 0) == 0 ||
+                         n.rfind("bode-", 0) == 0 || n.rfind("polar-", 0) == 0 || n.rfind("cascade-", 0) == 0 ||
+                         n.rfind("centreline-", 0) == 0);
       if (ours && !names.count(n)) fs::remove(entry.path(), ec);
     }
     written.markdown = (fs::path(out_dir) / "report.md").string();

@@ -468,6 +468,11 @@ Document BuildDocument(const FitSummary& r, const Ranking& ranking, const std::v
                                        "result.json carries no curves to take residuals of."));
   doc.sections.push_back(FigureSection("Orbits", PlotKind::kOrbit, plots,
                                        "result.json carries no orbit samples."));
+  const std::string no_h5 = "No fit.h5 with the measured and fitted 1X curves beside result.json.";
+  doc.sections.push_back(FigureSection("Bode plots (1X amplitude and phase lag)", PlotKind::kBode, plots, no_h5));
+  doc.sections.push_back(FigureSection("Polar plots (1X vector)", PlotKind::kPolar, plots, no_h5));
+  doc.sections.push_back(FigureSection("Full-spectrum cascades", PlotKind::kCascade, plots, no_h5));
+  doc.sections.push_back(FigureSection("Shaft centreline", PlotKind::kCentreline, plots, no_h5));
   doc.sections.push_back(SettingsSection(r));
   doc.sections.push_back(ProvenanceSection(r));
   return doc;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "rubid/features/full_spectrum.h"
 #include "rubid/fit/config.h"
 #include "rubid/fit/fit_data.h"
 #include "rubid/fit/problem.h"
@@ -54,6 +55,7 @@ struct SweepFit {
   std::string message;             // the simulation's, when !ok
   std::vector<Features> fitted;    // per bin
   std::vector<SynchronousRecord> orbits;  // per bin: the last orbit_revs revolutions
+  std::vector<FullSpectrum> spectra;      // per bin (fit.h5; empty when the replay failed)
   std::vector<double> residuals;   // weighted, per (bin, feature)
   std::vector<double> sigma;       // per (bin, feature), SI: the sigma the residual is divided by
   std::vector<double> sigma_model; // per (bin, feature), SI: its replay-spread part

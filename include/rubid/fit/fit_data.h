@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rubid/features/features.h"
+#include "rubid/features/full_spectrum.h"
 
 namespace rubid {
 
@@ -77,6 +78,9 @@ struct FitSweep {
   std::vector<LeftOutBin> left_out;
   std::vector<int> orbit_bins;             // bins whose orbits the output shows
   std::vector<SynchronousRecord> measured_orbits;  // their measured revolutions (empty: no raw)
+  // Per bin, the measured full spectrum (for fit.h5 and the report): the store's, else computed
+  // from the raw channels; empty when there is neither.
+  std::vector<FullSpectrum> measured_spectra;
   // The record's own start, for start_state = "measured" (none without raw channels: the
   // replay then falls back to the linear steady state and settle_revs).
   std::optional<InitialState> initial_state;

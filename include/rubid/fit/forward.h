@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "rubid/features/features.h"
+#include "rubid/features/full_spectrum.h"
 #include "rubid/fit/fit_data.h"
 #include "rubid/model/model.h"
 #include "rubid/simulate/simulate.h"
@@ -38,6 +39,7 @@ struct ForwardOptions {
   int settle_revs = 40;         // revolutions at the first speed before the record starts
   int samples_per_rev = 0;      // model samples per revolution; 0 = the sweep's own
   int orbit_revs = 0;           // keep the last revolutions of each bin's samples (for output)
+  bool full_spectrum = false;   // each bin's full spectrum (T = double only; for output)
   // The marks the model's speed follows. A detected mark jitters (the bundled records: 3.2 us rms about the spline;
   // a TTL keyphasor sampled at 4096 Hz: 70 us); the shaft's speed does not, and rubbing bins are
   // sensitive to it.
@@ -68,6 +70,7 @@ template <typename T>
 struct ForwardResultT {
   std::vector<FeaturesT<T>> features;           // one per bin, in bin order
   std::vector<SynchronousRecordT<T>> orbits;    // per bin the last orbit_revs revolutions
+  std::vector<FullSpectrum> spectra;            // per bin, when full_spectrum (T = double)
   std::vector<bool> derivatives_dropped;        // per bin: sensitivity_limit was exceeded
   int derivative_restarts = 0;                  // times the state's derivatives were restarted
   SimulationStats stats;

@@ -173,6 +173,9 @@ SimulationStatus SimulateSweep(const ModelT<T>& model, const FitSweep& sweep,
   try {
     for (size_t b = 0; b < records.size(); ++b) {
       result->features[b] = ExtractFeatures(records[b], options.features);
+      if constexpr (std::is_same_v<T, double>) {
+        if (options.full_spectrum) result->spectra.push_back(ComputeFullSpectrum(records[b]));
+      }
       if (result->derivatives_dropped[b]) DropDerivatives(&result->features[b]);
       if (options.orbit_revs > 0) {
         const SynchronousRecordT<T>& rec = records[b];

@@ -29,4 +29,22 @@ std::string SettingsJson(const FitConfig& config);
 bool WriteResultJson(const std::string& path, const FitRun& run, std::string* error);
 bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error);
 
+// What the report's diagnostic plots read back from fit.h5: per sweep the measured and each
+// law's fitted columns (user units, one value per bin; phases in [0, 360) deg) and full spectra.
+struct FitH5Curves {
+  std::vector<double> speed_rpm, amp_1x_x_um, amp_1x_y_um, phase_1x_x_deg, phase_1x_y_deg,
+      mean_x_um, mean_y_um;
+  std::vector<double> spectrum_order;      // signed orders, X (empty: no spectrum)
+  std::vector<double> spectrum_amp_pp_um;  // bins x orders, row-major, um pk-pk
+};
+struct FitH5Sweep {
+  std::string name, direction;  // direction "up" or "down"
+  double clearance_m = 0.0;
+  FitH5Curves measured;
+  std::vector<std::pair<std::string, FitH5Curves>> fitted;  // law -> its curves
+};
+// Reads those curves (datasets a file lacks stay empty). False, error naming the file and the
+// object, when it is not a fit.h5 or is damaged.
+bool ReadFitH5Curves(const std::string& path, std::vector<FitH5Sweep>* sweeps, std::string* error);
+
 }  // namespace rubid

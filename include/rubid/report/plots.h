@@ -19,14 +19,17 @@ struct PlotOptions {
   bool IsValid(std::string* why) const;
 };
 
-enum class PlotKind { kPkPk, kResiduals, kOrbit };
+enum class PlotKind { kPkPk, kResiduals, kOrbit, kBode, kPolar, kCascade, kCentreline };
+
+// gnuplot's svg terminal, or pngcairo (raster, for pages that take no SVG).
+enum class PlotFormat { kSvg, kPng };
 
 struct PlotFile {
   PlotKind kind = PlotKind::kPkPk;
   std::string name;     // file name, e.g. "pkpk-1.svg"
   std::string title;    // one line, for the figure heading
   std::string caption;  // what is drawn, for the reader
-  std::string svg;      // the SVG document as gnuplot wrote it
+  std::string svg;      // the SVG document as gnuplot wrote it (PNG bytes for PlotFormat::kPng)
 };
 
 // The full path of the gnuplot program, or an error saying how to install it

@@ -1,0 +1,176 @@
+// rubid plot: the diagnostic plots (Bode, polar, full-spectrum cascade, shaft centreline) of a
+// measurement store or a simulated sweep (`rubid sweep -o FILE.h5`), as SVG or PNG.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "rubid/measurements/reduce.h"
+#include "rubid/measurements/store.h"
+#include "rubid/report/diagnostic_plots.h"
+#include "rubid/util/atomic_write.h"
+#include "rubid/util/output_path.h"
+#include "rubid/util/units.h"
+
+namespace rubid::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct PlotArgs {
+  std::string input, out, kind, format, gnuplot = "gnuplot";
+  std::vector<std::string> sweeps;
+};
+
+bool EndsWith(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+// A sweep `rubid sweep` simulated (drawn as lines), not a record (markers).
+bool IsSimulation(const Sweep& s) { return s.info.source.rfind("rubid sweep", 0) == 0; }
+
+// The store's sweeps (those named by --sweep, when given), one group per clearance.
+std::vector<DiagnosticGroup> GroupsOf(const std::vector<Sweep>& sweeps, const PlotArgs& a) {
+  for (const std::string& want : a.sweeps) {
+    bool found = false;
+    std::string names;
+    for (const Sweep& s : sweeps) found = found || s.info.name == want, names += " " + s.info.name;
+    if (!found) throw std::invalid_argument("--sweep " + want + ": not in " + a.input + " (it has:" + names + ")");
+  }
+  std::vector<DiagnosticGroup> groups;
+  for (const Sweep& s : sweeps) {
+    if (!a.sweeps.empty() && std::find(a.sweeps.begin(), a.sweeps.end(), s.info.name) == a.sweeps.end()) continue;
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const DiagnosticGroup& g) {
+      return std::abs(g.clearance_m - s.info.clearance_m) < 1e-9;
+    });
+    if (it == groups.end()) {
+      DiagnosticGroup g;
+      g.id = std::to_string(groups.size() + 1);
+      g.clearance_m = s.info.clearance_m;
+      g.title = "clearance " + FormatSignificant(s.info.clearance_m * 1e6, 3) + " µm";
+      groups.push_back(g);
+      it = groups.end() - 1;
+    }
+    DiagnosticSeries d = SeriesFromSweep(s, IsSimulation(s));
+    d.label += IsSimulation(s) ? " simulated" : s.info.synthetic ? " synthetic record" : " measured";
+    if (IsSimulation(s)) d.colour = "#0072B2";
+    it->title += std::string(it->series.empty() ? ": " : ", ") + s.info.name;
+    it->series.push_back(std::move(d));
+  }
+  return groups;
+}
+
+// A store written before the full spectrum: computed from its raw channels when it has them,
+// else left out (the cascade says so).
+void AddMissingSpectrum(const std::string& path, Sweep* s) {
+  if (s->full_spectrum || s->raw_samples == 0) return;
+  std::string why;
+  RawRecord raw;
+  if (!ReadRaw(path, s->info.name, &raw, &why)) throw std::runtime_error(why);
+  s->raw = std::move(raw);
+  FullSpectrumTable t;
+  if (FullSpectrumFromRaw(*s, &t, &why)) {
+    s->full_spectrum = std::move(t);
+    std::cerr << "rubid plot: " << path << ": sweep " << s->info.name
+              << " has no stored full spectrum (a store from before it): computed from its raw channels\n";
+  } else {
+    std::cerr << "rubid plot: " << path << ": no full spectrum: " << why << "\n";
+  }
+  s->raw.reset();
+}
+
+PlotFormat FormatOf(const PlotArgs& a) {
+  if (a.format == "png") return PlotFormat::kPng;
+  if (a.format == "svg") return PlotFormat::kSvg;
+  if (!a.format.empty()) throw std::invalid_argument("--format '" + a.format + "': expected svg or png");
+  return !a.kind.empty() && EndsWith(a.out, ".png") ? PlotFormat::kPng : PlotFormat::kSvg;
+}
+
+// pngcairo is an optional part of gnuplot (gnuplot-nox has it; a build without cairo does not).
+void CheckPngTerminal(const std::string& gnuplot) {
+  std::string path, error;
+  if (!FindGnuplot(gnuplot, &path, &error)) throw std::runtime_error(error);
+  const std::string cmd = "'" + path + "' -e \"set terminal pngcairo\" >/dev/null 2>&1";
+  if (std::system(cmd.c_str()) != 0)
+    throw std::runtime_error("--format png: " + path + " has no pngcairo terminal (install gnuplot-nox or "
+                             "gnuplot-qt, or draw SVG with --format svg)");
+}
+
+void Run(const PlotArgs& a) {
+  std::vector<DiagnosticKind> kinds;
+  if (!a.kind.empty()) {
+    DiagnosticKind k;
+    if (!ParseDiagnosticKind(a.kind, &k))
+      throw std::invalid_argument("--kind '" + a.kind + "': expected bode, polar, cascade or centreline");
+    kinds.push_back(k);
+  } else {
+    kinds.assign(std::begin(kAllDiagnosticKinds), std::end(kAllDiagnosticKinds));
+  }
+  const PlotFormat format = FormatOf(a);
+  const std::string ext = format == PlotFormat::kPng ? ".png" : ".svg";
+  if (!a.kind.empty() && (EndsWith(a.out, ".svg") || EndsWith(a.out, ".png")) && !EndsWith(a.out, ext))
+    throw std::invalid_argument("-o " + a.out + ": the name says another format than --format " + a.format);
+  std::error_code ec;
+  if (a.kind.empty() && a.out == "-")
+    throw std::invalid_argument("-o -: without --kind the output is a folder of plots; give --kind for one plot on standard output");
+  if (a.kind.empty() && fs::exists(a.out, ec) && !fs::is_directory(a.out, ec))
+    throw std::invalid_argument("-o " + a.out + ": without --kind the output is a folder (one file per plot), "
+                                "and this is a file");
+  if (!a.kind.empty()) PrepareOutput(a.out);
+  if (format == PlotFormat::kPng) CheckPngTerminal(a.gnuplot);
+
+  std::string error;
+  if (!CheckStore(a.input, &error)) {
+    if (EndsWith(a.input, ".csv"))
+      error += " (a `rubid sweep` CSV carries no full spectrum: write the sweep with -o FILE.h5 to plot it)";
+    throw std::runtime_error(error);
+  }
+  std::vector<Sweep> sweeps;
+  if (!ReadStore(a.input, false, &sweeps, &error)) throw std::runtime_error(error);
+  for (Sweep& s : sweeps) AddMissingSpectrum(a.input, &s);
+  const std::vector<DiagnosticGroup> groups = GroupsOf(sweeps, a);
+  if (groups.empty()) throw std::runtime_error(a.input + ": no sweeps to plot");
+  if (!a.kind.empty() && groups.size() > 1)
+    throw std::invalid_argument("-o " + a.out + " is one file, and " + a.input + " holds " +
+                                std::to_string(groups.size()) + " clearances: name one with --sweep, or give a folder without --kind");
+  PlotOptions options;
+  options.gnuplot = a.gnuplot;
+  std::vector<PlotFile> plots;
+  if (!MakeDiagnosticPlots(groups, kinds, options, format, &plots, &error)) throw std::runtime_error(error);
+  if (!a.kind.empty()) {
+    AtomicWrite(a.out, [&](std::ostream& os) { os << plots.front().svg; });
+    std::cerr << "rubid plot: " << DiagnosticKindName(kinds.front()) << " -> " << a.out << "\n";
+    return;
+  }
+  fs::create_directories(a.out, ec);
+  if (ec) throw std::runtime_error("-o " + a.out + ": cannot create the folder: " + ec.message());
+  for (const PlotFile& p : plots) {
+    AtomicWrite((fs::path(a.out) / p.name).string(), [&](std::ostream& os) { os << p.svg; });
+  }
+  std::cerr << "rubid plot: " << plots.size() << " plots -> " << a.out << "\n";
+}
+
+}  // namespace
+
+void RegisterPlot(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "plot", "Draw the diagnostic plots of a store or a simulated sweep (.h5): Bode, polar, "
+              "full-spectrum cascade and shaft centreline");
+  auto a = std::make_shared<PlotArgs>();
+  cmd->add_option("input", a->input, "Measurement store (rubid import, rubid synth) or simulated sweep "
+                                     "(rubid sweep -o FILE.h5)")->required();
+  cmd->add_option("-o,--output", a->out,
+                  "A folder (one file per plot and clearance: bode-1.svg, polar-1.svg, ...) or, with "
+                  "--kind, one file (FILE.svg, FILE.png, - for standard output)")->required();
+  cmd->add_option("--kind", a->kind, "One plot: bode, polar, cascade or centreline");
+  cmd->add_option("--format", a->format, "svg or png (gnuplot's pngcairo); default svg, or png for -o FILE.png");
+  cmd->add_option("--sweep", a->sweeps, "Only these sweeps of the store (repeat or comma-separate)")->delimiter(',');
+  cmd->add_option("--gnuplot", a->gnuplot, "gnuplot program (draws the plots)")->capture_default_str();
+  cmd->callback([a]() { Run(*a); });
+}
+
+}  // namespace rubid::cli
