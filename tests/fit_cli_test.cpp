@@ -34,6 +34,13 @@ CliRun Rubid(const std::string& args, const fs::path& dir) {
   return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
 }
 
+std::string Slurp(const fs::path& p) {
+  std::ifstream is(p);
+  std::stringstream ss;
+  ss << is.rdbuf();
+  return ss.str();
+}
+
 class FitCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -191,6 +198,12 @@ TEST_F(FitCli, RoundTripFromSynthRecoversTheParameters) {
   for (const char* title : {"Bode plot", "Polar plot", "Full-spectrum cascade", "Shaft centreline"})
     EXPECT_NE(page.str().find(title), std::string::npos) << title;
   EXPECT_TRUE(fs::exists(dir_ / "out" / "plots" / "cascade-1.svg"));
+  // rubid plot draws the same from the fit's folder.
+  const CliRun p = Rubid("plot out --kind cascade -o fit_cascade.svg", dir_);
+  ASSERT_EQ(p.code, 0) << p.out;
+  const std::string svg = Slurp(dir_ / "fit_cascade.svg");
+  EXPECT_NE(svg.find("piecewise fit (down)"), std::string::npos);
+  EXPECT_NE(svg.find("down measured (down)"), std::string::npos);
 }
 
 TEST_F(FitCli, MissingDataIsRefusedWithoutOutput) {

@@ -12,7 +12,9 @@
 #include "commands.h"
 #include "rubid/measurements/reduce.h"
 #include "rubid/measurements/store.h"
+#include "rubid/rank/rank.h"
 #include "rubid/report/diagnostic_plots.h"
+#include "rubid/report/fit_summary.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/output_path.h"
 #include "rubid/util/units.h"
@@ -100,6 +102,11 @@ void CheckPngTerminal(const std::string& gnuplot) {
                              "gnuplot-qt, or draw SVG with --format svg)");
 }
 
+bool IsFitResult(const std::string& input);
+std::vector<DiagnosticGroup> FitGroups(const std::string& input, const std::vector<std::string>& only);
+std::vector<DiagnosticGroup> StoreGroups(const PlotArgs& a);
+void Write(const PlotArgs& a, const std::vector<DiagnosticKind>& kinds, const std::vector<PlotFile>& plots);
+
 void Run(const PlotArgs& a) {
   std::vector<DiagnosticKind> kinds;
   if (!a.kind.empty()) {
@@ -124,15 +131,12 @@ void Run(const PlotArgs& a) {
   if (format == PlotFormat::kPng) CheckPngTerminal(a.gnuplot);
 
   std::string error;
-  if (!CheckStore(a.input, &error)) {
-    if (EndsWith(a.input, ".csv"))
-      error += " (a `rubid sweep` CSV carries no full spectrum: write the sweep with -o FILE.h5 to plot it)";
-    throw std::runtime_error(error);
+  std::vector<DiagnosticGroup> groups;
+  if (IsFitResult(a.input)) {
+    groups = FitGroups(a.input, a.sweeps);
+  } else {
+    groups = StoreGroups(a);
   }
-  std::vector<Sweep> sweeps;
-  if (!ReadStore(a.input, false, &sweeps, &error)) throw std::runtime_error(error);
-  for (Sweep& s : sweeps) AddMissingSpectrum(a.input, &s);
-  const std::vector<DiagnosticGroup> groups = GroupsOf(sweeps, a);
   if (groups.empty()) throw std::runtime_error(a.input + ": no sweeps to plot");
   if (!a.kind.empty() && groups.size() > 1)
     throw std::invalid_argument("-o " + a.out + " is one file, and " + a.input + " holds " +
@@ -141,6 +145,55 @@ void Run(const PlotArgs& a) {
   options.gnuplot = a.gnuplot;
   std::vector<PlotFile> plots;
   if (!MakeDiagnosticPlots(groups, kinds, options, format, &plots, &error)) throw std::runtime_error(error);
+  Write(a, kinds, plots);
+}
+
+// A fit's output (its folder, result.json or fit.h5): measured against the best law.
+bool IsFitResult(const std::string& input) {
+  std::error_code ec;
+  return fs::is_directory(input, ec) || EndsWith(input, ".json") || fs::path(input).filename() == "fit.h5";
+}
+
+std::vector<DiagnosticGroup> FitGroups(const std::string& input, const std::vector<std::string>& only) {
+  std::error_code ec;
+  const fs::path dir = fs::is_directory(input, ec) ? fs::path(input) : fs::path(input).parent_path();
+  const fs::path json = EndsWith(input, ".json") ? fs::path(input) : dir / "result.json";
+  FitSummary summary;
+  Ranking ranking;
+  std::vector<FitH5Sweep> curves;
+  std::string error;
+  if (!ReadFitSummary(json.string(), &summary, &error) || !RankFitSummary(summary, &ranking, &error) ||
+      !ReadFitH5Curves((json.parent_path().empty() ? fs::path(".") : json.parent_path()).append("fit.h5").string(),
+                       &curves, &error))
+    throw std::runtime_error(error);
+  if (ranking.best.empty()) throw std::runtime_error(json.string() + ": no law was ranked: " + ranking.verdict);
+  for (const std::string& want : only) {
+    if (std::none_of(summary.sweeps.begin(), summary.sweeps.end(), [&](const SweepSummary& s) { return s.name == want; }))
+      throw std::invalid_argument("--sweep " + want + ": not in " + json.string());
+  }
+  if (!only.empty()) {
+    std::erase_if(summary.sweeps, [&](const SweepSummary& s) {
+      return std::find(only.begin(), only.end(), s.name) == only.end();
+    });
+  }
+  return DiagnosticGroupsFromFit(summary, ranking.best, curves);
+}
+
+std::vector<DiagnosticGroup> StoreGroups(const PlotArgs& a) {
+  std::string error;
+  if (!CheckStore(a.input, &error)) {
+    if (EndsWith(a.input, ".csv"))
+      error += " (a `rubid sweep` CSV carries no full spectrum: write the sweep with -o FILE.h5 to plot it)";
+    throw std::runtime_error(error);
+  }
+  std::vector<Sweep> sweeps;
+  if (!ReadStore(a.input, false, &sweeps, &error)) throw std::runtime_error(error);
+  for (Sweep& s : sweeps) AddMissingSpectrum(a.input, &s);
+  return GroupsOf(sweeps, a);
+}
+
+void Write(const PlotArgs& a, const std::vector<DiagnosticKind>& kinds, const std::vector<PlotFile>& plots) {
+  std::error_code ec;
   if (!a.kind.empty()) {
     AtomicWrite(a.out, [&](std::ostream& os) { os << plots.front().svg; });
     std::cerr << "rubid plot: " << DiagnosticKindName(kinds.front()) << " -> " << a.out << "\n";
@@ -161,8 +214,9 @@ void RegisterPlot(CLI::App& app) {
       "plot", "Draw the diagnostic plots of a store or a simulated sweep (.h5): Bode, polar, "
               "full-spectrum cascade and shaft centreline");
   auto a = std::make_shared<PlotArgs>();
-  cmd->add_option("input", a->input, "Measurement store (rubid import, rubid synth) or simulated sweep "
-                                     "(rubid sweep -o FILE.h5)")->required();
+  cmd->add_option("input", a->input, "Measurement store (rubid import, rubid synth), simulated sweep "
+                                     "(rubid sweep -o FILE.h5), or a fit's folder (its result.json and "
+                                     "fit.h5: measured against the best law)")->required();
   cmd->add_option("-o,--output", a->out,
                   "A folder (one file per plot and clearance: bode-1.svg, polar-1.svg, ...) or, with "
                   "--kind, one file (FILE.svg, FILE.png, - for standard output)")->required();
