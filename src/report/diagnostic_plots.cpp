@@ -130,9 +130,16 @@ void PolarFigure(const DiagnosticGroup& g, const std::string& out, PlotFormat fo
     s << "unset title\nset label 30 " << Q(x ? "x probe (horizontal), 1X µm pk-pk" : "y probe (vertical), 1X µm pk-pk")
       << " at screen " << (x ? "0.27" : "0.76") << ", screen 0.9 center\n";
     s << "set polar\nset angles degrees\nset theta top clockwise\nset size square\nunset border\n"
-      << "unset xtics\nunset ytics\nset rtics axis scale 0.5 format '%g' font '," << o.font_pt - 2 << "'\n"
+      << "unset xtics\nunset ytics\nset rtics axis scale 0.5 format ''\n"
       << "set rtics " << Num(NiceStep(rmax)) << "\nset ttics 0,30\n"
       << "set grid polar 30 lc rgb '#d9d9d9'\nset rrange [0:" << Num(rmax > 0 ? rmax * 1.08 : 1.0) << "]\n";
+    // The amplitude circles' values along the 135 deg ray (clear of the 90 deg label).
+    const double step = NiceStep(rmax);
+    for (int k = 1; rmax > 0 && k * step <= rmax * 1.08 && k < 10; ++k) {
+      const double r = k * step, a = 135.0 * kPi / 180;
+      s << "set label " << 40 + k << " " << Q(FormatSignificant(r, 3)) << " at first " << Num(r * std::sin(a))
+        << ", first " << Num(r * std::cos(a)) << " center front tc rgb '#777777' font '," << o.font_pt - 3 << "'\n";
+    }
     Key(s, panel == 0, o);
     std::vector<std::string> items;
     for (const DiagnosticSeries& d : g.series) {
@@ -158,7 +165,7 @@ void PolarFigure(const DiagnosticGroup& g, const std::string& out, PlotFormat fo
                       " font '," + std::to_string(o.font_pt - 3) + "' tc rgb '#555555' notitle");
     }
     Plot(s, items, "no 1X values");
-    s << "unset polar\nset border\nunset label 30\n";
+    s << "unset polar\nset border\nunset label\n";
   }
   s << "unset multiplot\nset output\n";
 }
