@@ -84,6 +84,26 @@ TEST(PlotCli, SimulatedSweepIsDrawnWithItsSpectrum) {
   EXPECT_FALSE(Contains(svg, "no full spectrum"));
 }
 
+// A sweep's CSV (here a family, both directions): Bode, polar and centreline per member; the
+// cascade says there is no spectrum. A CSV that is not a sweep's is refused naming the column.
+TEST(PlotCli, SweepCsvFamilyIsDrawnWithoutACascade) {
+  const fs::path d = TempDir("csv");
+  ShellRun r = Rubid(d, "sweep --set d=0.1mm --vary Kc=500k,2000k --direction both --from 1450 --to 1700 "
+                        "--step 50 --settle-revs 30 --measure-revs 12 --samples-per-rev 64 -o fam.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Rubid(d, "plot fam.csv -o plots");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string bode = Slurp(d / "plots/bode-1.svg");
+  for (const char* label : {"Kc=500k simulated (up)", "Kc=500k simulated (down)", "Kc=2000k simulated (up)"})
+    EXPECT_TRUE(Contains(bode, label)) << label;
+  EXPECT_TRUE(Contains(Slurp(d / "plots/cascade-1.svg"), "no full spectrum"));
+  std::ofstream(d / "other.csv") << "direction,speed_rpm\nup,1000\n";
+  r = Rubid(d, "plot other.csv -o other");
+  EXPECT_NE(r.code, 0);
+  EXPECT_TRUE(Contains(r.err, "other.csv:1: no column amp_1x_x_um")) << r.err;
+  EXPECT_FALSE(fs::exists(d / "other"));
+}
+
 // The bundled stores predate the full spectrum: it is computed from their raw channels.
 TEST(PlotCli, StoreFromBeforeTheSpectrumHasItComputedFromRaw) {
   const fs::path d = TempDir("old");

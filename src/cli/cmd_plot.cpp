@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -105,6 +107,7 @@ void CheckPngTerminal(const std::string& gnuplot) {
 bool IsFitResult(const std::string& input);
 std::vector<DiagnosticGroup> FitGroups(const std::string& input, const std::vector<std::string>& only);
 std::vector<DiagnosticGroup> StoreGroups(const PlotArgs& a);
+std::vector<DiagnosticGroup> CsvGroups(const std::string& path);
 void Write(const PlotArgs& a, const std::vector<DiagnosticKind>& kinds, const std::vector<PlotFile>& plots);
 
 void Run(const PlotArgs& a) {
@@ -134,6 +137,8 @@ void Run(const PlotArgs& a) {
   std::vector<DiagnosticGroup> groups;
   if (IsFitResult(a.input)) {
     groups = FitGroups(a.input, a.sweeps);
+  } else if (EndsWith(a.input, ".csv")) {
+    groups = CsvGroups(a.input);
   } else {
     groups = StoreGroups(a);
   }
@@ -181,15 +186,68 @@ std::vector<DiagnosticGroup> FitGroups(const std::string& input, const std::vect
 
 std::vector<DiagnosticGroup> StoreGroups(const PlotArgs& a) {
   std::string error;
-  if (!CheckStore(a.input, &error)) {
-    if (EndsWith(a.input, ".csv"))
-      error += " (a `rubid sweep` CSV carries no full spectrum: write the sweep with -o FILE.h5 to plot it)";
-    throw std::runtime_error(error);
-  }
+  if (!CheckStore(a.input, &error)) throw std::runtime_error(error);
   std::vector<Sweep> sweeps;
   if (!ReadStore(a.input, false, &sweeps, &error)) throw std::runtime_error(error);
   for (Sweep& s : sweeps) AddMissingSpectrum(a.input, &s);
   return GroupsOf(sweeps, a);
+}
+
+// A `rubid sweep` CSV (one row per speed; a family has a leading `vary` column): one group, a
+// series per family member and direction. It has no full spectrum (the cascade says so).
+std::vector<DiagnosticGroup> CsvGroups(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) head.push_back(c);
+  auto col = [&](const std::string& name, bool required) {
+    const auto it = std::find(head.begin(), head.end(), name);
+    if (it == head.end() && required)
+      throw std::runtime_error(path + ":1: no column " + name + " (not a rubid sweep CSV)");
+    return it == head.end() ? -1 : static_cast<int>(it - head.begin());
+  };
+  const int vary = col("vary", false), dir = col("direction", true);
+  const char* names[] = {"speed_rpm", "amp_1x_x_um", "amp_1x_y_um", "phase_1x_x_deg", "phase_1x_y_deg", "mean_x_um", "mean_y_um"};
+  int at[7];
+  for (int i = 0; i < 7; ++i) at[i] = col(names[i], true);
+  DiagnosticGroup g;
+  g.id = "1";
+  g.title = std::filesystem::path(path).filename().string() + " (simulated)";
+  for (int lineno = 2; std::getline(in, line); ++lineno) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (cells.size() != head.size()) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " +
+                                                              std::to_string(cells.size()) + " cells, the header has " +
+                                                              std::to_string(head.size()));
+    const std::string label = (vary >= 0 ? cells[vary] + " " : "") + "simulated (" + cells[dir] + ")";
+    if (g.series.empty() || g.series.back().label != label) {
+      DiagnosticSeries d;
+      d.label = label;
+      d.fitted = true;
+      d.down = cells[dir] == "down";
+      static const char* palette[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9"};
+      std::size_t members = 0;
+      for (const DiagnosticSeries& e : g.series) members += !e.down;
+      d.colour = palette[(d.down && members > 0 ? members - 1 : members) % 6];
+      g.series.push_back(d);
+    }
+    DiagnosticSeries& d = g.series.back();
+    std::vector<double>* dst[] = {&d.speed_rpm, &d.amp_1x_x_um, &d.amp_1x_y_um, &d.phase_1x_x_deg, &d.phase_1x_y_deg, &d.mean_x_um, &d.mean_y_um};
+    for (int i = 0; i < 7; ++i) {
+      char* end = nullptr;
+      const double v = std::strtod(cells[at[i]].c_str(), &end);
+      if (end == cells[at[i]].c_str() || *end != '\0')
+        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " + names[i] + " '" + cells[at[i]] + "' is not a number");
+      dst[i]->push_back(v);
+    }
+  }
+  if (g.series.empty()) throw std::runtime_error(path + ": no rows");
+  return {g};
 }
 
 void Write(const PlotArgs& a, const std::vector<DiagnosticKind>& kinds, const std::vector<PlotFile>& plots) {
