@@ -137,6 +137,13 @@ TEST(PlotCli, BadInputIsRefusedNamingItAndLeavesNoOutput) {
     EXPECT_FALSE(fs::exists(d / "out")) << c.args;
     EXPECT_FALSE(fs::exists(d / "out.svg")) << c.args;
   }
+  // A gnuplot without pngcairo (here a program that fails on every script): PNG refused, saying so.
+  std::ofstream(d / "nocairo") << "#!/bin/sh\necho 'unknown or ambiguous terminal type' >&2\nexit 1\n";
+  fs::permissions(d / "nocairo", fs::perms::owner_all);
+  const ShellRun png = Rubid(d, "plot s.h5 --format png --gnuplot ./nocairo -o out");
+  EXPECT_NE(png.code, 0);
+  EXPECT_TRUE(Contains(png.err, "no pngcairo terminal")) << png.err;
+  EXPECT_FALSE(fs::exists(d / "out"));
   std::ofstream(d / "file") << "x";
   const ShellRun r = Rubid(d, "plot s.h5 -o file");  // without --kind: a folder, and this is a file
   EXPECT_NE(r.code, 0);

@@ -94,16 +94,6 @@ PlotFormat FormatOf(const PlotArgs& a) {
   return !a.kind.empty() && EndsWith(a.out, ".png") ? PlotFormat::kPng : PlotFormat::kSvg;
 }
 
-// pngcairo is an optional part of gnuplot (gnuplot-nox has it; a build without cairo does not).
-void CheckPngTerminal(const std::string& gnuplot) {
-  std::string path, error;
-  if (!FindGnuplot(gnuplot, &path, &error)) throw std::runtime_error(error);
-  const std::string cmd = "'" + path + "' -e \"set terminal pngcairo\" >/dev/null 2>&1";
-  if (std::system(cmd.c_str()) != 0)
-    throw std::runtime_error("--format png: " + path + " has no pngcairo terminal (install gnuplot-nox or "
-                             "gnuplot-qt, or draw SVG with --format svg)");
-}
-
 bool IsFitResult(const std::string& input);
 std::vector<DiagnosticGroup> FitGroups(const std::string& input, const std::vector<std::string>& only);
 std::vector<DiagnosticGroup> StoreGroups(const PlotArgs& a);
@@ -131,7 +121,6 @@ void Run(const PlotArgs& a) {
     throw std::invalid_argument("-o " + a.out + ": without --kind the output is a folder (one file per plot), "
                                 "and this is a file");
   if (!a.kind.empty()) PrepareOutput(a.out);
-  if (format == PlotFormat::kPng) CheckPngTerminal(a.gnuplot);
 
   std::string error;
   std::vector<DiagnosticGroup> groups;

@@ -338,7 +338,12 @@ bool FullSpectrumFromRaw(const Sweep& sweep, FullSpectrumTable* table, std::stri
   for (std::size_t b = 0; b < first->values.size(); ++b) {
     SynchronousRecord rec;
     rec.samples_per_rev = S;
-    const int r0 = static_cast<int>(first->values[b]), n = static_cast<int>(count->values[b]);
+    const double f0 = first->values[b], c0 = count->values[b];
+    if (!(f0 >= 0 && f0 < at.size() && c0 >= 1 && c0 <= at.size())) {
+      *error = where + "bin " + std::to_string(b) + ": first_rev/bin_revs outside the revolutions";
+      return false;
+    }
+    const int r0 = static_cast<int>(f0), n = static_cast<int>(c0);
     for (int r = r0; r < r0 + n; ++r) {
       const int k = r >= 0 && r < static_cast<int>(at.size()) ? at[r] : -1;
       if (k < 0) continue;

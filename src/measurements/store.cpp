@@ -76,7 +76,10 @@ FullSpectrumTable ReadFullSpectrum(hid_t sweep, std::size_t rows) {
   t.order = h5::ReadDoubles(g.get(), "order");
   t.amp_pp_um = h5::ReadDoubles(g.get(), "amp_pp_um");
   const std::vector<double> n = h5::ReadDoubles(g.get(), "n_revs");
-  for (double v : n) t.n_revs.push_back(static_cast<int>(v));
+  for (double v : n) {
+    if (!(v >= 0 && v <= 1e9)) throw H5Failure("full_spectrum/n_revs: " + std::to_string(v) + " is not a count");
+    t.n_revs.push_back(static_cast<int>(v));
+  }
   if (t.order.empty() || t.amp_pp_um.size() != rows * t.order.size() || n.size() != rows)
     throw H5Failure("full_spectrum: amp_pp_um has " + std::to_string(t.amp_pp_um.size()) + " values, n_revs " +
                     std::to_string(n.size()) + ", for " + std::to_string(rows) + " rows x " +

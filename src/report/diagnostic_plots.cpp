@@ -305,6 +305,20 @@ const std::vector<double>* Column(const ReducedTable& t, const char* name) {
   return c ? &c->values : nullptr;
 }
 
+// pngcairo is an optional part of gnuplot (Debian's gnuplot-nox has it; a build without cairo
+// does not): asked before drawing, so that the error says what is missing.
+bool HasPngTerminal(const std::string& gnuplot, std::string* error) {
+  report_internal::TempDir tmp;
+  std::string why;
+  if (!tmp.path().empty() &&
+      report_internal::RunProgram(gnuplot, {"-e", "set terminal pngcairo"}, tmp.path() + "/log", &why) == 0)
+    return true;
+  if (error)
+    *error = "PNG output: " + gnuplot + " has no pngcairo terminal (install gnuplot-nox, or draw SVG)" +
+             (why.empty() ? "" : ": " + why);
+  return false;
+}
+
 }  // namespace
 
 std::string_view DiagnosticKindName(DiagnosticKind k) {
@@ -416,6 +430,7 @@ bool MakeDiagnosticPlots(const std::vector<DiagnosticGroup>& groups,
   if (groups.empty() || kinds.empty()) return true;
   std::string gnuplot;
   if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
+  if (format == PlotFormat::kPng && !HasPngTerminal(gnuplot, error)) return false;
   report_internal::TempDir tmp;
   if (tmp.path().empty()) {
     if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
