@@ -136,7 +136,7 @@ std::string ScriptBuilder::Data(const std::vector<std::vector<double>>& columns,
 void ScriptBuilder::Terminal(int w, int h, const std::string& output, PlotFormat format) {
   s_ << "reset\n";
   if (format == PlotFormat::kPng) {
-    s_ << "set terminal pngcairo size " << w << "," << h << " font 'Helvetica," << o_.font_pt * 0.75
+    s_ << "set terminal pngcairo size " << w << "," << h << " font 'Helvetica," << o_.font_pt
        << "' linewidth 1 background rgb 'white' noenhanced\n";
   } else {
     s_ << "set terminal svg size " << w << "," << h << " fixed font 'Helvetica," << o_.font_pt
