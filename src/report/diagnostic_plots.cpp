@@ -390,9 +390,10 @@ std::vector<DiagnosticGroup> DiagnosticGroupsFromFit(const FitSummary& result, c
                                                      const std::vector<FitH5Sweep>& curves) {
   std::vector<DiagnosticGroup> groups;
   std::vector<std::string> files;  // per group: the store it came from
-  const std::size_t law_index = std::max<std::ptrdiff_t>(
-      0, std::find_if(result.laws.begin(), result.laws.end(), [&](const LawSummary& l) { return l.law == best_law; }) -
-             result.laws.begin());
+  // The law's place in the file, for its colour (as the pk-pk figures colour it).
+  const std::size_t law_index = static_cast<std::size_t>(
+      std::find_if(result.laws.begin(), result.laws.end(), [&](const LawSummary& l) { return l.law == best_law; }) -
+      result.laws.begin());
   for (const SweepSummary& s : result.sweeps) {
     const auto c = std::find_if(curves.begin(), curves.end(), [&](const FitH5Sweep& f) { return f.name == s.name; });
     if (c == curves.end()) continue;
@@ -418,7 +419,7 @@ std::vector<DiagnosticGroup> DiagnosticGroupsFromFit(const FitSummary& result, c
       g.series.push_back(std::move(d));
     }
   }
-  // Measured and fitted side by side in the cascade: each sweep's measured panel, then its fit.
+  // Series order: each sweep's measured, then its fit, so the cascade has them side by side.
   return groups;
 }
 
