@@ -40,3 +40,9 @@ if(RUBID_INSTALL AND NOT RUBID_SANITIZE)  # the consumer is built without the sa
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(Library.FindPackageConsumer PROPERTIES TIMEOUT 900)
 endif()
+
+# The report and `rubid plot` figures rendered by headless Chromium, each screenshot checked not
+# blank (tests/png_nonblank.py); skipped (77) where chromium or python3 is missing.
+add_test(NAME Browser.ReportAndPlotScreenshots
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/browser_screenshot.sh $<TARGET_FILE:rubid_cli>)
+set_tests_properties(Browser.ReportAndPlotScreenshots PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -265,6 +265,7 @@ SweepFit ScoreSweep(const LawProblem& lp, const SweepTarget& t, bool heldout,
                     const std::vector<double>& xb) {
   ForwardOptions fwd = lp.config->forward;
   fwd.orbit_revs = lp.config->orbit_revs;
+  fwd.full_spectrum = true;
   SweepFit sf;
   sf.name = t.sweep->name;
   sf.heldout = heldout;
@@ -278,6 +279,7 @@ SweepFit ScoreSweep(const LawProblem& lp, const SweepTarget& t, bool heldout,
   sf.message = w;
   sf.fitted = std::move(fr.features);
   sf.orbits = std::move(fr.orbits);
+  sf.spectra = std::move(fr.spectra);
   if (!sf.ok) return sf;
   double s2 = 0.0;
   for (double r : sf.residuals) s2 += r * r;
