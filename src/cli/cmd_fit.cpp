@@ -12,6 +12,8 @@
 
 #include "commands.h"
 #include "rubid/fit/run.h"
+#include "rubid/report/user_units.h"
+#include "rubid/util/format.h"
 #include "rubid/rank/result_file.h"
 #include "rubid/report/report.h"
 #include "rubid/util/units.h"
@@ -31,16 +33,13 @@ struct FitArgs {
   bool print_config = false;
 };
 
-// A value in the unit an engineer reads it in.
+// A value in the unit an engineer reads it in (report/user_units.h, as the report uses),
+// four significant digits, the unit in ASCII for terminals.
 std::string UserValue(const std::string& name, double v, double k) {
-  std::ostringstream s;
-  s << std::setprecision(4);
-  if (name == "e" || name == "db" || name == "d" || name == "Rs") s << v * 1e6 << " um";
-  else if (name == "beta" || name == "W_angle") s << v * 180 / kPi << " deg";
-  else if (name == "Kc") s << v / k << "k";
-  else if (name == "k") s << v / 1e3 << " N/mm";
-  else s << v << (ParameterUnit(name) == "-" ? "" : " " + std::string(ParameterUnit(name)));
-  return s.str();
+  const UserUnit u = UserUnitFor(name, k, ParameterUnit(name));
+  if (!u.suffix.empty()) return FormatG(v * u.per_si, 4) + u.suffix;
+  const std::string label = u.label == "µm" ? "um" : u.label;
+  return FormatG(v * u.per_si, 4) + (label == "-" ? "" : " " + label);
 }
 
 std::string UserError(const std::string& name, double se, double value, double k) {

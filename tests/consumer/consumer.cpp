@@ -29,17 +29,20 @@ int main(int argc, char** argv) {
   std::cout << "pk-pk x at 1000 rpm: " << pp * 1e6 << " um, linear " << linear * 1e6 << " um\n";
   if (!(std::abs(pp - linear) <= 1e-6 * linear)) return std::cerr << "pk-pk off\n", 1;
 
-  // Fit: the built-in configuration on one store, e alone, one start, a few bins.
+  // Fit: the built-in configuration on one store below the rub: e, beta, db, one start.
   rubid::FitConfig config;
   std::string error;
   if (!rubid::LoadBuiltinFitConfig(&config, &error)) return std::cerr << error << "\n", 1;
   config.data = {argv[1]};
   config.sweeps = {"d0.5mm_up"};
-  config.laws = {rubid::ContactLaw::kPiecewiseLinear};
-  config.free = {"e"};
+  rubid::FitOverrides overrides;  // as `rubid fit --laws piecewise --free e,beta,db`
+  overrides.laws = "piecewise";
+  overrides.free = "e,beta,db";
+  if (!rubid::ApplyOverrides(overrides, &config, &error)) return std::cerr << error << "\n", 1;
+  rubid::IgnoreUnusedParameters(&config, false);  // the built-in [parameters.nu] block
   config.starts = 1;
   config.uncertainty.profile.clear();
-  config.bins.all.range = rubid::SpeedInterval{1200.0, 1300.0};
+  config.bins.all.range = rubid::SpeedInterval{1310.0, 1400.0};
   rubid::FitRun run;
   if (!rubid::RunFit(config, nullptr, &run, &error)) return std::cerr << error << "\n", 1;
   if (run.laws.size() != 1 || !run.laws[0].ok) return std::cerr << "fit failed\n", 1;
