@@ -8,6 +8,7 @@
 
 #include "rubid/fit/config.h"
 #include "rubid/fit/load.h"
+#include "rubid/fit/output.h"
 #include "rubid/fit/problem.h"
 #include "rubid/util/units.h"
 
@@ -350,6 +351,32 @@ TEST(FitConfig, MarksNameTheMarkSourceOfTheReplay) {
   }
   ExpectRefused(std::string(kData) + "[simulation]\nmarks = \"cubic\"\n",
                 "expected \"spline\", \"local-quadratic\" or \"detected\"");
+}
+
+}  // namespace
+}  // namespace rubid
+
+namespace rubid {
+namespace {
+
+// A value-initialised FitConfig is the documented default (as Ceres' Solver::Options is): every
+// parameter's setting, the pk-pk features, the measured start; the same settings JSON as
+// DefaultFitConfig() and as a file that sets nothing but data.
+TEST(FitConfig, DefaultConstructedIsTheDefault) {
+  const FitConfig c{};
+  EXPECT_EQ(c.parameters.size(), ParameterNames().size());
+  for (const std::string& n : ParameterNames()) EXPECT_EQ(c.parameters.count(n), 1u) << n;
+  ASSERT_EQ(c.features.size(), 2u);
+  EXPECT_EQ(c.features[0].name, "pp_x");
+  EXPECT_EQ(c.features[1].name, "pp_y");
+  EXPECT_EQ(c.forward.start, StartState::kMeasured);
+  EXPECT_EQ(SettingsJson(c), SettingsJson(DefaultFitConfig()));
+  FitConfig parsed;
+  std::string why;
+  ASSERT_TRUE(ParseFitConfig("data = [\"x.h5\"]\n", "t.toml", &parsed, &why)) << why;
+  parsed.data.clear();
+  parsed.source.clear();
+  EXPECT_EQ(SettingsJson(parsed), SettingsJson(c));
 }
 
 }  // namespace

@@ -60,19 +60,24 @@ double DefaultSigmaFloor(const std::string& feature) {
   return feature.rfind("phase", 0) == 0 ? 1.0 : 0.5e-6;
 }
 
-FitConfig DefaultFitConfig() {
-  FitConfig c;
-  // The replay starts where each record starts (linear + settle for a sweep without raw data).
-  c.forward.start = StartState::kMeasured;
-  for (const std::string& n : ParameterNames()) c.parameters[n] = DefaultParameterSetting(n);
+std::map<std::string, ParameterSetting> DefaultParameterSettings() {
+  std::map<std::string, ParameterSetting> m;
+  for (const std::string& n : ParameterNames()) m[n] = DefaultParameterSetting(n);
+  return m;
+}
+
+std::vector<FeatureSetting> DefaultFeatureSettings() {
+  std::vector<FeatureSetting> v;
   for (const char* f : {"pp_x", "pp_y"}) {
     FeatureSetting s;
     s.name = f;
     s.floor = DefaultSigmaFloor(f);
-    c.features.push_back(s);
+    v.push_back(s);
   }
-  return c;
+  return v;
 }
+
+FitConfig DefaultFitConfig() { return FitConfig{}; }
 
 bool LawUsesParameter(const FitConfig& config, ContactLaw law, const std::string& name) {
   if (!LawHasParameter(law, name)) return false;

@@ -45,6 +45,9 @@ struct FeatureSetting {
 };
 // The default floor of a feature: 0.5 um for amplitudes, 1 deg for phases.
 double DefaultSigmaFloor(const std::string& feature);
+// FitConfig's defaults: every parameter's setting, the pk-pk features with their floors.
+std::map<std::string, ParameterSetting> DefaultParameterSettings();
+std::vector<FeatureSetting> DefaultFeatureSettings();
 
 struct SolverSettings {
   int max_iterations = 50;             // Levenberg-Marquardt iterations per start
@@ -98,9 +101,9 @@ struct FitConfig {
   std::vector<std::string> heldout;     // sweep names scored at the fit, never fitted
   std::vector<ContactLaw> laws = {ContactLaw::kPiecewiseLinear};
   std::vector<std::string> free = {"e", "beta", "db", "Kc", "mu"};
-  std::map<std::string, ParameterSetting> parameters;  // every ParameterNames() entry
+  std::map<std::string, ParameterSetting> parameters = DefaultParameterSettings();  // every ParameterNames() entry
   bool rebound_friction = false;        // rebound law: friction impulse (then mu acts in it)
-  std::vector<FeatureSetting> features; // default pp_x, pp_y
+  std::vector<FeatureSetting> features = DefaultFeatureSettings();  // pp_x, pp_y
   LossKind loss = LossKind::kTrivial;
   double loss_scale = 3.0;              // residual (in sigma) where a robust loss bends
   int starts = 8;                       // multistart: the given start, then a Sobol sample
@@ -113,7 +116,13 @@ struct FitConfig {
   Derivatives derivatives = Derivatives::kAutomatic;
   SolverSettings solver;
   UncertaintySettings uncertainty;
-  ForwardOptions forward;               // start state, settle revs, integrator
+  // Start state, settle revs, integrator. The replay starts where each record starts (linear +
+  // settle for a sweep without raw data).
+  ForwardOptions forward = [] {
+    ForwardOptions f;
+    f.start = StartState::kMeasured;
+    return f;
+  }();
   BinSelectionSettings bins;            // speed ranges, excluded speeds, non-stationary bins
   int speed_smoothing_revs = 5;         // binning of the reduction (see BinningOptions)
   int min_revs_per_bin = 3;
@@ -135,6 +144,8 @@ struct FitConfig {
   bool IsValid(std::string* why) const;
 };
 
+// FitConfig{}: the defaults every setting documents (docs/fit-config.md); a file or the flags
+// change them from there.
 FitConfig DefaultFitConfig();
 // The default configuration file, fits/rk4.toml as it was when rubid was built (CMake embeds
 // it): what `rubid fit` fits outside the rubid folder, and `rubid fit --print-config` prints.
