@@ -9,17 +9,54 @@
 #include "measurement_args.h"
 #include "rubid/measurements/import.h"
 #include "rubid/measurements/store.h"
+#include "rubid/measurements/system1.h"
 
 namespace rubid::cli {
 namespace {
 
 struct ImportArgs {
-  std::string csv, out, clearance, direction, name, probe_angles = "0,90", slow_roll = "off";
+  std::vector<std::string> csv;
+  std::string format = "auto";
+  int settle_revs = 100;
+  std::string out, clearance, direction, name, probe_angles = "0,90", slow_roll = "off";
   double bin_rpm = 10.0, slow_roll_rpm = 0.0;
   int samples_per_rev = 128;
   bool append = false, no_raw = false, no_despike = false;
   std::vector<std::string> sets;
 };
+
+// --format: rubid (one CSV with time_s and a speed reference), system1 (two System 1 / ADRE
+// exports, x probe then y probe), or auto (System 1 when the first file's header says so).
+bool ChooseFormat(const ImportArgs& a, bool* system1, std::string* why) {
+  if (a.format != "auto" && a.format != "rubid" && a.format != "system1") {
+    *why = "--format '" + a.format + "': use auto, rubid or system1";
+    return false;
+  }
+  std::string not_s1;
+  *system1 = a.format == "system1" || (a.format == "auto" && IsSystem1Csv(a.csv.front(), &not_s1));
+  if (*system1) {
+    if (a.format == "system1") {
+      for (const std::string& f : a.csv) {
+        if (!IsSystem1Csv(f, why)) {
+          *why = "--format system1: " + *why;
+          return false;
+        }
+      }
+    }
+    if (a.csv.size() != 2) {
+      *why = "System 1 waveforms: give two files, the x probe's then the y probe's (got " +
+             std::to_string(a.csv.size()) + ")";
+      return false;
+    }
+    return true;
+  }
+  if (a.csv.size() != 1) {
+    *why = "a rubid CSV record holds both probes: give one file (got " + std::to_string(a.csv.size()) +
+           "; two System 1 exports start with 'Machine Name,...', see --format)";
+    return false;
+  }
+  return true;
+}
 
 int RunImport(const ImportArgs& a) {
   auto fail = [](const std::string& msg) {
@@ -46,25 +83,35 @@ int RunImport(const ImportArgs& a) {
   if (a.slow_roll_rpm != 0.0 && o.reduce.slow_roll == SlowRoll::kOff)
     return fail("--slow-roll-rpm " + Fixed(a.slow_roll_rpm, 0) +
                 " without --slow-roll vector or waveform: no compensation would use it");
-  const std::string name = a.name.empty() ? std::filesystem::path(a.csv).stem().string() : a.name;
-  if (!CheckStoreOutput(a.out, a.append, name, a.csv, &why)) return fail(why);
+  o.hold_settle_revs = a.settle_revs;
+  bool system1 = false;
+  if (!ChooseFormat(a, &system1, &why)) return fail(why);
+  if (!o.IsValid(&why)) return fail(why);
+  const std::string& csv = a.csv.front();
+  const std::string name = a.name.empty() ? std::filesystem::path(csv).stem().string() : a.name;
+  for (const std::string& in : a.csv)
+    if (!CheckStoreOutput(a.out, a.append, name, in, &why)) return fail(why);
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Sweep> sweeps(1);  // a vector, so that writing does not copy the raw channels
   Sweep& sweep = sweeps[0];
-  if (!ImportCsv(a.csv, o, &sweep, &why)) return fail(why);
+  if (system1 ? !ImportSystem1(a.csv[0], a.csv[1], o, &sweep, &why) : !ImportCsv(csv, o, &sweep, &why))
+    return fail(why);
   const auto t1 = std::chrono::steady_clock::now();
   const bool ok = a.append ? AppendSweep(a.out, sweep, StoreOptions(), &why)
                            : WriteStore(a.out, sweeps, StoreOptions(), &why);
   if (!ok) return fail(why);
   const auto t2 = std::chrono::steady_clock::now();
 
-  const double mb = std::filesystem::file_size(a.csv) / 1e6;
+  double mb = 0.0;
+  for (const std::string& in : a.csv) mb += std::filesystem::file_size(in) / 1e6;
   const double read_s = std::chrono::duration<double>(t1 - t0).count();
   const double write_s = std::chrono::duration<double>(t2 - t1).count();
   // With -o - the store is standard output: the summary goes to stderr.
   std::ostream& info = IsStdout(a.out) ? std::cerr : std::cout;
-  info << a.csv << ": " << (sweep.raw ? sweep.raw->size() : 0) << " samples, "
+  info << csv << (system1 ? " + " + a.csv[1] : "") << ": "
+       << (system1 ? std::to_string(sweep.reduced.rows()) + " System 1 records"
+                   : std::to_string(sweep.raw ? sweep.raw->size() : 0) + " samples") << ", "
        << Fixed(mb, 1) << " MB read and reduced in " << Fixed(read_s, 2) << " s ("
        << Fixed(mb / std::max(read_s, 1e-9), 0) << " MB/s), stored in " << Fixed(write_s, 2)
        << " s\n";
@@ -82,8 +129,19 @@ void RegisterImport(CLI::App& app) {
       "import",
       "Import a raw gap-sensor record (CSV: time_s, x_<unit>, y_<unit>, keyphasor_V or speed_rpm;\n"
       "units m, mm, um, mil) into a measurement store: revolutions from the keyphasor, order\n"
-      "tracking, reduction per speed bin (pk-pk, 1X/2X/3X, 1/2X, 1/3X, orbit centre, period).");
-  cmd->add_option("csv", args->csv, "raw record, CSV")->required();
+      "tracking, reduction per speed bin (pk-pk, 1X/2X/3X, 1/2X, 1/3X, orbit centre, period).\n"
+      "Or two Bently System 1 / ADRE waveform exports (x probe, y probe): a stepped sweep, one\n"
+      "bin per record speed.");
+  cmd->add_option("csv", args->csv,
+                  "raw record, CSV; or two System 1 / ADRE waveform exports, x probe then y probe")
+      ->required();
+  cmd->add_option("--format", args->format,
+                  "input format: auto (System 1 when the header says so), rubid, system1")
+      ->capture_default_str();
+  cmd->add_option("--settle-revs", args->settle_revs,
+                  "System 1: unmeasured revolutions at each hold's speed before its record, for "
+                  "the fit's replay")
+      ->capture_default_str();
   cmd->add_option("-o,--output", args->out, "measurement store to write (HDF5)")->required();
   cmd->add_option("--clearance", args->clearance, "clearance to the protrusion, e.g. 0.1mm")->required();
   cmd->add_option("--direction", args->direction, "sweep direction: up (run-up) or down (run-down)")

@@ -201,7 +201,11 @@ std::string DescribeSweep(const Sweep& sw, bool verbose) {
   s << "  raw channels: "
     << (sw.raw_samples > 0 ? std::to_string(sw.raw_samples) + " samples" : std::string("none"))
     << "\n";
-  s << DescribeShaftAngle(sw);
+  if (in.hold_settle_revs > 0)
+    s << "  stepped sweep: " << sw.reduced.rows() << " holds, each replayed after "
+      << in.hold_settle_revs << " unmeasured revolutions at its speed (constructed timeline)\n";
+  else
+    s << DescribeShaftAngle(sw);
   if (!in.synthesis.empty()) {
     // name=value pairs, wrapped; the command that made it on a line of its own.
     std::string line = "  synthesised with:", command;

@@ -16,6 +16,10 @@ bool ImportOptions::IsValid(std::string* why) const {
     *why = "rig parameters must be m > 0, c >= 0, k > 0";
     return false;
   }
+  if (hold_settle_revs < 0 || hold_settle_revs > 100000) {
+    *why = "hold settle revolutions must be in [0, 100000]";
+    return false;
+  }
   if (!name.empty() && !IsValidSweepName(name, why)) return false;
   return csv.IsValid(why) && despike.IsValid(why) && keyphasor.IsValid(why) &&
          reduce.IsValid(why) && shaft_angle.IsValid(why);

@@ -107,6 +107,7 @@ void WriteSweep(hid_t sweeps, const Sweep& sw, const StoreOptions& options) {
   h5::WriteAttr(id, "samples_per_rev", in.samples_per_rev);
   h5::WriteAttr(id, "slow_roll", in.slow_roll);
   h5::WriteAttr(id, "noise_estimate_m", in.noise_estimate_m);
+  if (in.hold_settle_revs > 0) h5::WriteAttr(id, "hold_settle_revs", in.hold_settle_revs);
   h5::WriteStrings(id, "findings", in.findings);
 
   if (!in.synthesis.empty()) {
@@ -245,6 +246,8 @@ Sweep ReadSweep(hid_t sweeps, const std::string& name, bool with_raw) {
       in.samples_per_rev = static_cast<int>(h5::ReadAttrInt(id, "samples_per_rev"));
     opt_string("slow_roll", &in.slow_roll);
     opt_double("noise_estimate_m", &in.noise_estimate_m);
+    if (h5::HasAttr(id, "hold_settle_revs"))
+      in.hold_settle_revs = static_cast<int>(h5::ReadAttrInt(id, "hold_settle_revs"));
     if (h5::Exists(id, "findings")) in.findings = h5::ReadStrings(id, "findings");
 
     if (h5::Exists(id, "synthesis")) {

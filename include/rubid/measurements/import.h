@@ -28,6 +28,10 @@ struct ImportOptions {
   // The marks the order tracking resamples with: estimated from all detected ones at once
   // (sample_interval_s 0: the record's mean sample interval; speed-channel records: unknown).
   ShaftAngleOptions shaft_angle;
+  // Stepped imports (System 1 records, system1.h): unmeasured revolutions at each hold's speed
+  // before its record, so that the fit's replay settles from the previous hold (as `rubid
+  // sweep` holds settle: 100 by default).
+  int hold_settle_revs = 100;
   bool IsValid(std::string* why) const;
 };
 

@@ -83,6 +83,10 @@ struct SweepInfo {
   int samples_per_rev = 0;
   std::string slow_roll = "off";    // "off", "vector", "waveform"
   double noise_estimate_m = 0.0;    // probe noise estimated from the record, m rms (0: none)
+  // A stepped sweep of holds (a System 1 import): revolutions/start_s is a constructed timeline,
+  // each hold this many unmeasured revolutions (revolution_used 0) at its speed, then its
+  // record's revolutions. 0: the revolutions are a record's own.
+  int hold_settle_revs = 0;
   std::vector<std::string> findings;  // keyphasor and reduction findings, for the user
   // Synthesised sweeps: the generating parameters, the noise, the seed (group `synthesis`).
   std::vector<NamedValue> synthesis;
