@@ -284,6 +284,18 @@ TEST(System1Import, RoundTripsASteppedSweepThroughAStore) {
   }
   // Rubbing holds (pk-pk y above the clearance's reach) are in the data: the test is not trivial.
   EXPECT_GT(got[3].pp_y, 150e-6);
+  // The fit's loader reads it as the stepped replay: the constructed marks, a bin per hold.
+  FitConfig config = test::TestConfig({"e"});
+  config.data = {dir.File("s.h5")};
+  std::vector<FitSweep> fitted, heldout;
+  ASSERT_TRUE(LoadFitData(config, &fitted, &heldout, &error)) << error;
+  ASSERT_EQ(fitted.size(), 1u);
+  EXPECT_EQ(fitted[0].rev_start_s, s.revolution_start_s);
+  ASSERT_EQ(fitted[0].bins.size(), pts.size());
+  for (size_t k = 0; k < pts.size(); ++k) {
+    EXPECT_EQ(fitted[0].bins[k].front(), static_cast<int>(k * 116 + 100));
+    EXPECT_EQ(fitted[0].bins[k].size(), 16u);
+  }
 }
 
 // A fit of the import replays the holds (each settling from the previous one, as the stepped
@@ -350,6 +362,8 @@ TEST(System1Cli, ImportsTwoExportsAndRefusesOthers) {
   EXPECT_NE(err.find("give two files, the x probe's then the y probe's (got 1)"), std::string::npos) << err;
   EXPECT_EQ(run(f.x + " " + f.y + " --format csv --clearance 0.1mm --direction up -o " + h5b, &err), 1);
   EXPECT_NE(err.find("--format 'csv': use auto, rubid or system1"), std::string::npos) << err;
+  EXPECT_EQ(run(plain + " --settle-revs 50 --clearance 0.1mm --direction up -o " + h5b, &err), 1);
+  EXPECT_NE(err.find("--settle-revs: only for System 1 waveforms"), std::string::npos) << err;
   EXPECT_FALSE(std::filesystem::exists(h5b));
 }
 

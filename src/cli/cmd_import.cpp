@@ -18,6 +18,7 @@ struct ImportArgs {
   std::vector<std::string> csv;
   std::string format = "auto";
   int settle_revs = 100;
+  bool settle_given = false;  // --settle-revs on the command line (System 1 only)
   std::string out, clearance, direction, name, probe_angles = "0,90", slow_roll = "off";
   double bin_rpm = 10.0, slow_roll_rpm = 0.0;
   int samples_per_rev = 128;
@@ -86,6 +87,8 @@ int RunImport(const ImportArgs& a) {
   o.hold_settle_revs = a.settle_revs;
   bool system1 = false;
   if (!ChooseFormat(a, &system1, &why)) return fail(why);
+  if (!system1 && a.settle_given)
+    return fail("--settle-revs: only for System 1 waveforms (holds); a rubid CSV is one record");
   if (!o.IsValid(&why)) return fail(why);
   const std::string& csv = a.csv.front();
   const std::string name = a.name.empty() ? std::filesystem::path(csv).stem().string() : a.name;
@@ -138,7 +141,7 @@ void RegisterImport(CLI::App& app) {
   cmd->add_option("--format", args->format,
                   "input format: auto (System 1 when the header says so), rubid, system1")
       ->capture_default_str();
-  cmd->add_option("--settle-revs", args->settle_revs,
+  CLI::Option* settle = cmd->add_option("--settle-revs", args->settle_revs,
                   "System 1: unmeasured revolutions at each hold's speed before its record, for "
                   "the fit's replay")
       ->capture_default_str();
@@ -162,7 +165,10 @@ void RegisterImport(CLI::App& app) {
   cmd->add_flag("--no-raw", args->no_raw, "do not store the raw channels");
   cmd->add_flag("--no-despike", args->no_despike,
                 "do not remove probe spikes (Hampel filter, local quadratic of 13 samples, 6 sigma)");
-  cmd->callback([args] { ExitCode() = RunImport(*args); });
+  cmd->callback([args, settle] {
+    args->settle_given = settle->count() > 0;
+    ExitCode() = RunImport(*args);
+  });
 }
 
 }  // namespace rubid::cli
