@@ -110,13 +110,16 @@ if(RUBID_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 # The Python module (python/, docs/python.md): on by default where pybind11 and Python 3 with
-# numpy are found. Debian's /usr/bin/python3 first: it has numpy and h5py (a pyenv one may not).
-if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)
-endif()
-find_package(Python3 COMPONENTS Interpreter Development NumPy QUIET)
-if(Python3_FOUND AND Python3_NumPy_FOUND)
-  find_package(pybind11 CONFIG QUIET)
+# numpy are found, off in a sanitizer build (an ASan module cannot load into a plain python).
+# Debian's /usr/bin/python3 first: it has numpy and h5py (a pyenv one may not).
+if(NOT RUBID_SANITIZE)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development NumPy QUIET)
+  if(Python3_FOUND AND Python3_NumPy_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
 endif()
 if(pybind11_FOUND)
   option(RUBID_PYTHON "Build the Python module (pybind11)" ON)

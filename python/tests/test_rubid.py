@@ -161,6 +161,21 @@ class Fit(unittest.TestCase):
         self.assertEqual(len(left_out) + len(speeds), len(st.reduced["speed_rpm"]))
         self.assertTrue(os.path.exists(os.path.join(out, "fit.h5")))
 
+    def test_toml_text_and_file_give_the_config_file_messages(self):
+        text = 'data = ["%s"]\nlaws = ["piecewise"]\nfree = ["e"]\n[parameters.e]\nvalue = "3 parsecs"\n' % STORE
+        path = os.path.join(tempfile.mkdtemp(prefix="rubid-py-"), "bad.toml")
+        with open(path, "w") as f:
+            f.write(text)
+        with self.assertRaises(rubid.Error) as from_text:
+            rubid.fit(text)
+        with self.assertRaises(rubid.Error) as from_file:
+            rubid.fit(path)
+        self.assertIn("3 parsecs", str(from_text.exception))
+        self.assertIn(path, str(from_file.exception))
+        # The same reason after the name of the source.
+        self.assertEqual(str(from_text.exception).split("3 parsecs", 1)[1],
+                         str(from_file.exception).split("3 parsecs", 1)[1])
+
     def test_fit_refuses_a_bad_config_with_its_message(self):
         with self.assertRaises(rubid.Error) as cm:
             rubid.fit({"data": [STORE], "laws": ["elastic"]})
