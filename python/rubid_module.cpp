@@ -124,7 +124,7 @@ py::dict Simulate(double rpm, int revs, int settle_revs, int samples_per_rev, co
 
 py::dict Sweep_(double from_rpm, double to_rpm, double step_rpm, int settle_revs, int measure_revs,
                 int samples_per_rev, const std::string& law, const py::dict& params,
-                const std::string& start, double rtol) {
+                const std::string& start, double rtol, bool records) {
   Check(from_rpm > 0 && to_rpm > 0 && step_rpm > 0, "from_rpm, to_rpm and step_rpm must be > 0 rpm");
   std::vector<double> speeds;
   const int n = static_cast<int>(std::floor(std::abs(to_rpm - from_rpm) / step_rpm + 1e-9));
@@ -134,7 +134,18 @@ py::dict Sweep_(double from_rpm, double to_rpm, double step_rpm, int settle_revs
       Stepped(m, speeds, Options(settle_revs, measure_revs, samples_per_rev, rtol), start);
   std::vector<Features> f;
   for (const SweepPoint& p : pts) f.push_back(p.features);
-  return FeatureDict(f);
+  py::dict d = FeatureDict(f);
+  if (records) {  // each hold's measured revolutions: speeds x revs x samples, contact frame
+    const py::ssize_t n = static_cast<py::ssize_t>(pts.size()), S = samples_per_rev;
+    py::array_t<double> x({n, static_cast<py::ssize_t>(measure_revs), S}), y({n, static_cast<py::ssize_t>(measure_revs), S});
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      std::copy(pts[k].record.x.begin(), pts[k].record.x.end(), x.mutable_data() + k * measure_revs * S);
+      std::copy(pts[k].record.y.begin(), pts[k].record.y.end(), y.mutable_data() + k * measure_revs * S);
+    }
+    d["x_m"] = x;
+    d["y_m"] = y;
+  }
+  return d;
 }
 
 py::dict Info(const SweepInfo& in) {
@@ -318,8 +329,9 @@ PYBIND11_MODULE(rubid, m) {
   m.def("sweep", &Sweep_, py::arg("from_rpm"), py::arg("to_rpm"), py::arg("step_rpm") = 10.0,
         py::arg("settle_revs") = 100, py::arg("measure_revs") = 48, py::arg("samples_per_rev") = 128,
         py::arg("law") = "piecewise", py::arg("params") = no_params, py::arg("start") = "linear",
-        py::arg("rtol") = 1e-9,
-        "A stepped sweep (as `rubid sweep`): the store's reduced columns, one entry per speed.");
+        py::arg("rtol") = 1e-9, py::arg("records") = false,
+        "A stepped sweep (as `rubid sweep`): the store's reduced columns, one entry per speed; "
+        "records: also x_m, y_m (speeds x measure_revs x samples_per_rev, contact frame).");
   m.def("import_csv", &ImportCsv_, py::arg("files"), py::arg("clearance"), py::arg("direction") = "up",
         py::arg("probe_angles") = std::pair<double, double>{0.0, 90.0}, py::arg("name") = "",
         py::arg("format") = "auto", py::arg("output") = "", py::arg("bin_rpm") = 10.0,

@@ -60,6 +60,9 @@ class Sweep(unittest.TestCase):
         self.assertGreater(jeffcott_pp_m(1600) * 1e6, 1500)
         self.assertLess(s["pp_y_um"][2], 400)
         self.assertEqual(s["n_revs"][0], 12)
+        r = rubid.sweep(1000, 1600, 300, settle_revs=100, measure_revs=12, samples_per_rev=64, records=True)
+        self.assertEqual(r["x_m"].shape, (3, 12, 64))
+        np.testing.assert_allclose(np.ptp(r["y_m"].reshape(3, -1), axis=1) * 1e6, s["pp_y_um"], rtol=0.01)
 
 
 class StoreAndFiles(unittest.TestCase):
