@@ -110,9 +110,10 @@ if(RUBID_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 # The Python module (python/, docs/python.md): on by default where pybind11 and Python 3 with
-# numpy are found, off in a sanitizer build (an ASan module cannot load into a plain python).
+# numpy are found in a top-level build, off in a sanitizer build (an ASan module cannot load
+# into a plain python).
 # Debian's /usr/bin/python3 first: it has numpy and h5py (a pyenv one may not).
-if(NOT RUBID_SANITIZE)
+if(NOT RUBID_SANITIZE AND RUBID_MASTER_PROJECT)
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python3_EXECUTABLE /usr/bin/python3)
   endif()
