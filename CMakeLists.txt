@@ -113,7 +113,7 @@ endif()
 # numpy are found in a top-level build, off in a sanitizer build (an ASan module cannot load
 # into a plain python).
 # Debian's /usr/bin/python3 first: it has numpy and h5py (a pyenv one may not).
-if(NOT RUBID_SANITIZE AND RUBID_MASTER_PROJECT)
+if(NOT RUBID_SANITIZE AND (RUBID_MASTER_PROJECT OR RUBID_PYTHON))
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python3_EXECUTABLE /usr/bin/python3)
   endif()
