@@ -32,10 +32,17 @@ std::string Lower(std::string_view s) {
 
 // A unit as written, micro sign in any encoding (UTF-8 U+00B5 or U+03BC, Latin-1 0xB5) as 'u'.
 std::string NormalUnit(std::string_view s) {
-  std::string out = Lower(Trim(s));
-  for (const char* mu : {"\xC2\xB5", "\xCE\xBC", "\xB5"}) {
-    for (auto at = out.find(mu); at != std::string::npos; at = out.find(mu))
-      out.replace(at, std::char_traits<char>::length(mu), "u");
+  const std::string low = Lower(Trim(s));
+  std::string out;
+  for (std::size_t i = 0; i < low.size(); ++i) {
+    const auto c = static_cast<unsigned char>(low[i]);
+    const auto next = i + 1 < low.size() ? static_cast<unsigned char>(low[i + 1]) : 0;
+    if ((c == 0xC2 && next == 0xB5) || (c == 0xCE && next == 0xBC)) {
+      out.push_back('u');
+      ++i;
+    } else {
+      out.push_back(c == 0xB5 ? 'u' : static_cast<char>(c));
+    }
   }
   return out;
 }
@@ -296,6 +303,40 @@ bool PairRecords(const std::vector<System1Record>& xr, const std::vector<System1
   return true;
 }
 
+// One order-tracked record of all holds on the constructed timeline: hold k is `settle`
+// unmeasured revolutions then its record's, at its speed. The samples are synchronous already:
+// only the rotation from the probe axes into the contact frame (as OrderTrack does).
+TrackedRecord HoldsRecord(const std::vector<System1Record>& xr, const std::vector<System1Record>& yr,
+                          const std::vector<double>& rpm, int settle, const ReduceOptions& ro,
+                          std::vector<double>* start_s, std::vector<std::uint8_t>* used) {
+  const int S = ro.samples_per_rev;
+  const double ax = ro.probe_angle_x_deg * kPi / 180.0, ay = ro.probe_angle_y_deg * kPi / 180.0;
+  const double cx = std::cos(ax), sx = std::sin(ax), cy = std::cos(ay), sy = std::sin(ay);
+  const double det = cx * sy - sx * cy;
+  TrackedRecord tracked;
+  tracked.record.samples_per_rev = S;
+  *start_s = {0.0};
+  used->clear();
+  for (std::size_t k = 0; k < xr.size(); ++k) {
+    const double period = 60.0 / rpm[k];
+    for (int n = 0; n < settle + xr[k].revs; ++n) {
+      start_s->push_back(start_s->back() + period);
+      used->push_back(n >= settle ? 1 : 0);
+    }
+    const int first = static_cast<int>(used->size()) - xr[k].revs;
+    for (int n = 0; n < xr[k].revs; ++n) {
+      for (int j = 0; j < S; ++j) {
+        const double px = xr[k].value_m[n * S + j], py = yr[k].value_m[n * S + j];
+        tracked.record.x.push_back((sy * px - sx * py) / det);
+        tracked.record.y.push_back((cx * py - cy * px) / det);
+      }
+      tracked.record.rpm.push_back(rpm[k]);
+      tracked.rev_index.push_back(first + n);
+    }
+  }
+  return tracked;
+}
+
 }  // namespace
 
 bool ImportSystem1(const std::string& x_path, const std::string& y_path,
@@ -310,39 +351,15 @@ bool ImportSystem1(const std::string& x_path, const std::string& y_path,
   std::vector<double> rpm;
   if (!PairRecords(xr, yr, options.direction, &rpm, error)) return false;
 
-  // One order-tracked record of all holds, on the constructed timeline: hold k is settle
-  // revolutions (unmeasured) then its record's. The samples are synchronous already: only the
-  // rotation from the probe axes into the contact frame (as OrderTrack does).
   const int S = xr.front().samples_per_rev, settle = options.hold_settle_revs;
   ReduceOptions ro = options.reduce;
   ro.samples_per_rev = S;
   ro.bin_rpm = 1e-3;           // one bin per hold: the holds' speeds differ (PairRecords)
   ro.speed_smoothing_revs = 1; // a hold's speed is constant; smoothing would mix holds
   ro.min_revs_per_bin = 1;
-  const double ax = ro.probe_angle_x_deg * kPi / 180.0, ay = ro.probe_angle_y_deg * kPi / 180.0;
-  const double cx = std::cos(ax), sx = std::sin(ax), cy = std::cos(ay), sy = std::sin(ay);
-  const double det = cx * sy - sx * cy;
-  TrackedRecord tracked;
-  tracked.record.samples_per_rev = S;
-  std::vector<double> start_s{0.0};
+  std::vector<double> start_s;
   std::vector<std::uint8_t> used;
-  for (std::size_t k = 0; k < xr.size(); ++k) {
-    const double period = 60.0 / rpm[k];
-    for (int n = 0; n < settle + xr[k].revs; ++n) {
-      start_s.push_back(start_s.back() + period);
-      used.push_back(n >= settle ? 1 : 0);
-    }
-    const int first = static_cast<int>(used.size()) - xr[k].revs;
-    for (int n = 0; n < xr[k].revs; ++n) {
-      for (int j = 0; j < S; ++j) {
-        const double px = xr[k].value_m[n * S + j], py = yr[k].value_m[n * S + j];
-        tracked.record.x.push_back((sy * px - sx * py) / det);
-        tracked.record.y.push_back((cx * py - cy * px) / det);
-      }
-      tracked.record.rpm.push_back(rpm[k]);
-      tracked.rev_index.push_back(first + n);
-    }
-  }
+  const TrackedRecord tracked = HoldsRecord(xr, yr, rpm, settle, ro, &start_s, &used);
   ReducedSweep reduced;
   if (!ReduceTracked(tracked, options.direction, ro, &reduced, &why)) {
     *error = x_path + " and " + y_path + ": " + why;
