@@ -78,6 +78,12 @@ TEST(OutputCli, RefusesWhatCannotBeWrittenThere) {
                "--measure-revs 2 --orbits 1550 -o -");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("--orbits"), std::string::npos) << r.err;
+  // A fit's output is a folder: `-o -` is refused before the fit, and no folder `-` appears.
+  r = Shell(d, "$RUBID fit --data " + std::string(RUBID_SOURCE_DIR) +
+                   "/measurements/rk4_synthetic_d0.1mm.h5 -o -");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("-o -: a fit writes a folder"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "-"));
   EXPECT_TRUE(fs::is_directory(d / "folder"));
 }
 

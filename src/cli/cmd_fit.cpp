@@ -146,6 +146,11 @@ int RunFitCommand(const FitArgs& a) {
   // The output folder, checked before the fit (which can take long) without making it yet: it,
   // or the nearest folder above it that exists, must be a folder we can write in.
   {
+    // `-` means standard output everywhere else; a fit's result is a folder of files.
+    if (a.out == "-") {
+      return fail("-o -: a fit writes a folder (result.json, fit.h5, the report), not a stream; "
+                  "name a folder");
+    }
     std::error_code ec;
     fs::path f = fs::absolute(a.out, ec).lexically_normal();
     while (!f.empty() && !fs::exists(f, ec) && f.has_parent_path() && f.parent_path() != f)

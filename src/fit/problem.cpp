@@ -97,7 +97,7 @@ bool FreeParameters(const FitConfig& config, ContactLaw law, const std::vector<F
     p.log = ParameterIsLog(name, &p.offset);
     p.lower = s.lower;
     p.upper = s.upper;
-    p.periodic = name == "beta";
+    p.periodic = name == "beta" || name == "W_angle";  // angles: a turn on is the same point
     if (s.value) {
       p.start = *s.value;
     } else if (const auto f = FileValue(name, fitted.front())) {
