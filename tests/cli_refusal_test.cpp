@@ -159,7 +159,7 @@ TEST(CliRefusal, Synth) {
 }
 
 // The fit's own contradictions are refused by its config (FitConfig.*, FitCli.*); here the
-// output folder, checked before the fit starts (it used to be made after the fit).
+// output folder, checked before the fit starts (a long fit must not fail at its end).
 TEST(CliRefusal, Fit) {
   const std::string config = std::string(RUBID_SOURCE_DIR) + "/fits/rk4.toml";
   ExpectRefused("fit", {

@@ -1,4 +1,4 @@
-// Identification on records made the way a DAQ records them (issue 14): a TTL keyphasor
+// Identification on records made the way a DAQ records them: a TTL keyphasor
 // sampled with the probes, a start from rest with a dwell, a bearing dead band. The replay at
 // the generating parameters (the independent truth) must follow the record: with the marks
 // rubid estimates as closely as with the exact ones, on the branch the record is on.

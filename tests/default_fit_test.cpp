@@ -34,8 +34,7 @@ TEST(DefaultFit, RecoversTheBundledTruthAndPassesTheGate) {
   std::string check;
   EXPECT_EQ(RunRubid("check " + (dir / "result.json").string() + " --thresholds fits/quality.toml",
                 &check), 0) << check;
-  // No 95 % interval reaches past a bound (the rebound fit's nu, 0.997 +- 0.05 with nu <= 1,
-  // used to end at 1.098).
+  // No 95 % interval reaches past a bound (the rebound fit's nu sits near its bound nu <= 1).
   std::ifstream is(dir / "result.json");
   const auto doc = nlohmann::json::parse(is);
   for (const auto& m : doc["models"]) {

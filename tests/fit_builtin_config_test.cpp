@@ -1,4 +1,4 @@
-// `rubid fit` from any folder (issue 15): the default configuration is built into the program,
+// `rubid fit` from any folder: the default configuration is built into the program,
 // `--print-config` prints it, outside the rubid folder `--data` is fitted with it, and a config's
 // blocks for laws not fitted are noted, not refused. The real binary, run from a temporary folder.
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // Stable under rounding: perturbations far below what a rig can measure — 1e-12 relative on
 // the clearance, on the keyphasor marks, on the measured features — move no estimate by more
-// than a tenth of its standard error (issue 14). A fit whose outcome depends on the last bit
+// than a tenth of its standard error. A fit whose outcome depends on the last bit
 // of its input cannot be trusted to the interval it reports.
 #include <gtest/gtest.h>
 

@@ -1,6 +1,7 @@
 // The real `rubid import` and `rubid info` programs on files in a temporary folder.
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <fstream>
@@ -118,6 +119,47 @@ TEST(ImportCli, ImportsAppendsAndDescribes) {
   EXPECT_NE(r.err.find("a sweep named 'run_up' exists"), std::string::npos) << r.err;
   EXPECT_EQ(std::filesystem::file_size(h5), size);
   EXPECT_EQ(dir.List().size(), 3u);  // two CSV files and the store: no temporaries
+}
+
+// A record arriving on a pipe (a FIFO, standard input, `<(gunzip -c ...)`) is read as a stream:
+// the same store as from the file; only the format cannot be sniffed from a pipe.
+TEST(ImportCli, ReadsARecordFromAPipeOrStandardInput) {
+  TempDir dir;
+  const std::string csv = dir.File("run_up.csv"), fifo = dir.File("pipe.csv");
+  WriteCsv(MakeSynthetic(RunUp()), csv);
+  const std::string args = " --clearance 0.1mm --direction up --name run_up -o ";
+  CliRun r = Rubid(dir, "import " + csv + args + dir.File("file.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  ASSERT_EQ(std::system(("cat " + csv + " > " + fifo + " &").c_str()), 0);  // blocks until read
+  r = Rubid(dir, "import --format rubid " + fifo + args + dir.File("fifo.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("read and reduced in"), std::string::npos) << r.out;
+  r = Rubid(dir, "import --format rubid -" + args + dir.File("stdin.h5") + " < " + csv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<Sweep> file, fifo_store, stdin_store;
+  std::string error;
+  ASSERT_TRUE(ReadStore(dir.File("file.h5"), false, &file, &error)) << error;
+  ASSERT_TRUE(ReadStore(dir.File("fifo.h5"), false, &fifo_store, &error)) << error;
+  ASSERT_TRUE(ReadStore(dir.File("stdin.h5"), false, &stdin_store, &error)) << error;
+  for (const auto* other : {&fifo_store, &stdin_store}) {
+    ASSERT_EQ(other->size(), 1u);
+    const ReducedColumn* a = file[0].reduced.Find("pp_x_um");
+    const ReducedColumn* b = (*other)[0].reduced.Find("pp_x_um");
+    ASSERT_NE(a, nullptr);
+    ASSERT_NE(b, nullptr);
+    EXPECT_EQ(a->values, b->values);
+    EXPECT_EQ(file[0].revolution_start_s, (*other)[0].revolution_start_s);
+  }
+  // Without --format the pipe is refused before it is opened (no writer: opening would block).
+  r = Rubid(dir, "import " + fifo + args + dir.File("auto.h5"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("give --format rubid or --format system1"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.File("auto.h5")));
+  // A folder is not a record.
+  r = Rubid(dir, "import --format rubid " + dir.path().string() + args + dir.File("dir.h5"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
 }
 
 TEST(ImportCli, MissingPulseIsAFindingInTheStore) {

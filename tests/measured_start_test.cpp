@@ -1,4 +1,4 @@
-// The replay starts where the record starts (start_state = "measured", issue #14): records made
+// The replay starts where the record starts (start_state = "measured"): records made
 // by the simulator from rest at 2100 rpm with d = 0.1 mm (the Table 1 rig, piecewise-linear
 // contact Kc = 2000 k, mu = 0.1, e = 36 um) land on the rubbing branch; replayed at the TRUE
 // parameters from the state estimated off their raw samples they match, while the linear

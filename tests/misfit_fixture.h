@@ -1,4 +1,4 @@
-// A result.json whose replay could not follow the data (issue 14), made from
+// A result.json whose replay could not follow the data, made from
 // tests/data/report_result.json: every law misfits, piecewise by a weighted rms of 57.5 and
 // rebound by 58.4, and the misfit sits in the first three bins of the run-down (its start
 // state), the other bins within the noise (+-1 sigma).

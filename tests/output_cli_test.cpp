@@ -1,4 +1,4 @@
-// The rubid program's outputs as a Unix tool's (issue 15): -o - writes standard output (the
+// The rubid program's outputs as a Unix tool's: -o - writes standard output (the
 // messages go to stderr), links are followed, a store can go down a pipe, a file-size limit
 // (ulimit -f) fails the write with a message and keeps the previous file.
 #include <gtest/gtest.h>

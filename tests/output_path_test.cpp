@@ -1,4 +1,4 @@
-// What an output path names survives the write (issue 15): "-" is standard output, a link is
+// What an output path names survives the write: "-" is standard output, a link is
 // followed (chains too) and its target replaced, a FIFO, socket or character device is written in
 // place, a folder is refused, and a write cut short by a file-size limit keeps the old file.
 #include "rubid/util/output_path.h"

@@ -1,4 +1,4 @@
-// rubid fit: identify the contact parameters of each law from measured sweeps (issue 5).
+// rubid fit: identify the contact parameters of each law from measured sweeps.
 #include <glog/logging.h>
 #include <unistd.h>
 

@@ -33,11 +33,23 @@ bool ChooseFormat(const ImportArgs& a, bool* system1, std::string* why) {
     *why = "--format '" + a.format + "': use auto, rubid or system1";
     return false;
   }
+  // A pipe or standard input can be read once: the format is not sniffed from it.
+  std::error_code ec;
+  const auto rereadable = [&ec](const std::string& f) {
+    return std::filesystem::is_regular_file(f, ec);
+  };
+  if (a.format == "auto" && std::filesystem::exists(a.csv.front(), ec) &&
+      !std::filesystem::is_directory(a.csv.front(), ec) && !rereadable(a.csv.front())) {
+    *why = a.csv.front() + ": a pipe or device can be read only once, so its format is not "
+           "detected: give --format rubid or --format system1";
+    return false;
+  }
   std::string not_s1;
   *system1 = a.format == "system1" || (a.format == "auto" && IsSystem1Csv(a.csv.front(), &not_s1));
   if (*system1) {
     if (a.format == "system1") {
       for (const std::string& f : a.csv) {
+        if (!rereadable(f)) continue;  // checked as it is read
         if (!IsSystem1Csv(f, why)) {
           *why = "--format system1: " + *why;
           return false;
@@ -106,8 +118,14 @@ int RunImport(const ImportArgs& a) {
   if (!ok) return fail(why);
   const auto t2 = std::chrono::steady_clock::now();
 
+  // Bytes read: known for files; a pipe's size is not, and the rate is then left out.
   double mb = 0.0;
-  for (const std::string& in : a.csv) mb += std::filesystem::file_size(in) / 1e6;
+  bool sized = true;
+  for (const std::string& in : a.csv) {
+    std::error_code ec;
+    sized = sized && std::filesystem::is_regular_file(in, ec);
+    if (sized) mb += std::filesystem::file_size(in, ec) / 1e6;
+  }
   const double read_s = std::chrono::duration<double>(t1 - t0).count();
   const double write_s = std::chrono::duration<double>(t2 - t1).count();
   // With -o - the store is standard output: the summary goes to stderr.
@@ -115,9 +133,10 @@ int RunImport(const ImportArgs& a) {
   info << csv << (system1 ? " + " + a.csv[1] : "") << ": "
        << (system1 ? std::to_string(sweep.reduced.rows()) + " System 1 records"
                    : std::to_string(sweep.raw ? sweep.raw->size() : 0) + " samples") << ", "
-       << Fixed(mb, 1) << " MB read and reduced in " << Fixed(read_s, 2) << " s ("
-       << Fixed(mb / std::max(read_s, 1e-9), 0) << " MB/s), stored in " << Fixed(write_s, 2)
-       << " s\n";
+       << (sized ? Fixed(mb, 1) + " MB " : std::string()) << "read and reduced in "
+       << Fixed(read_s, 2) << " s"
+       << (sized ? " (" + Fixed(mb / std::max(read_s, 1e-9), 0) + " MB/s)" : std::string())
+       << ", stored in " << Fixed(write_s, 2) << " s\n";
   sweep.raw_samples = sweep.raw ? sweep.raw->size() : 0;
   info << DescribeSweep(sweep, true);
   info << (a.append ? "appended to " : "wrote ") << a.out << SizeNote(a.out) << "\n";
@@ -167,6 +186,8 @@ void RegisterImport(CLI::App& app) {
                 "do not remove probe spikes (Hampel filter, local quadratic of 13 samples, 6 sigma)");
   cmd->callback([args, settle] {
     args->settle_given = settle->count() > 0;
+    for (std::string& f : args->csv)
+      if (f == "-") f = "/dev/stdin";  // `-` reads standard input, as a stream
     ExitCode() = RunImport(*args);
   });
 }

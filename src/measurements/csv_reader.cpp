@@ -139,12 +139,18 @@ bool CsvRecordReader::Open(const std::string& path, const CsvReadOptions& option
     *error = path + ": " + why;
     return false;
   }
+  // A pipe or a device is read as a stream (its size unknown); a folder is not a record.
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) {
     *error = path + ": no such file";
     return false;
   }
-  file_bytes_ = std::filesystem::file_size(path, ec);
+  if (std::filesystem::is_directory(status)) {
+    *error = path + ": is a folder, not a CSV record";
+    return false;
+  }
+  file_bytes_ = std::filesystem::is_regular_file(status) ? std::filesystem::file_size(path, ec) : 0;
   file_.reset(std::fopen(path.c_str(), "rb"));
   if (!file_) {
     *error = path + ": cannot open: " + std::strerror(errno);
@@ -398,7 +404,8 @@ bool ReadRawCsv(const std::string& path, const CsvReadOptions& options, RawRecor
     record->x_m.insert(record->x_m.end(), block.x_m.begin(), block.x_m.end());
     record->y_m.insert(record->y_m.end(), block.y_m.begin(), block.y_m.end());
     ref.insert(ref.end(), block.reference.begin(), block.reference.end());
-    if (record->time_s.size() == block.size() && !done && reader.bytes_consumed() > 0) {
+    if (record->time_s.size() == block.size() && !done && reader.bytes_consumed() > 0 &&
+        reader.file_bytes() > 0) {
       // After the first block, reserve for the whole file (bytes per row so far, +5%) so that
       // growth does not double the memory of a large record.
       const double per_row = static_cast<double>(reader.bytes_consumed()) / reader.rows();

@@ -392,6 +392,11 @@ bool ImportSystem1(const std::string& x_path, const std::string& y_path,
     const double d = std::fabs(rpm[k] - rpm[k - 1]);
     step = k == 1 ? d : std::min(step, d);
   }
+  // Speeds from the X-axis step carry its rounding (49.9998 rpm for 50): 3 significant digits.
+  if (step > 0.0) {
+    const double unit = std::pow(10.0, std::floor(std::log10(step)) - 2);
+    step = std::round(step / unit) * unit;
+  }
   in.bin_rpm = step > 0.0 ? step : options.reduce.bin_rpm;
   in.samples_per_rev = S;
   in.slow_roll = std::string(SlowRollName(ro.slow_roll));

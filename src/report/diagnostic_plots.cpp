@@ -238,7 +238,6 @@ void CascadeFigure(const DiagnosticGroup& g, const std::string& out, PlotFormat 
   s << "set multiplot layout " << rows << "," << cols << " margins 0.09,0.97," << Num(85.0 / height) << ","
     << Num(1 - 60.0 / height) << " spacing 0.09," << Num(120.0 / height) << " title "
     << Q("Full-spectrum cascade, " + g.title) << " font '," << o.font_pt + 2 << "'\n";
-  s << "unset datafile missing\n";  // NaN (an order not on a bin's window) breaks the line
   const CascadeScale c = ScaleOf(g);
   if (g.series.empty()) Plot(s, {}, "no series");
   for (std::size_t i = 0; i < g.series.size(); ++i) CascadePanel(g.series[i], c, i == 0, b);

@@ -108,6 +108,8 @@ std::string Q(const std::string& s) {
   return out + "'";
 }
 
+// NaN is an undefined point to gnuplot: a line breaks there, so a bin without a value shows as a
+// gap, not bridged (no `set datafile missing`, which would join across it).
 std::string Num(double v) {
   if (!std::isfinite(v)) return "NaN";
   char buf[32];
@@ -143,7 +145,6 @@ void ScriptBuilder::Terminal(int w, int h, const std::string& output, PlotFormat
        << "' linewidth 1 background rgb 'white' noenhanced\n";
   }
   s_ << "set output " << Q(output) << "\n"
-     << "set datafile missing 'NaN'\n"
      << "set grid xtics ytics lc rgb '#d9d9d9' lw 1 dt 1\n"
      << "set border lw 1.2\nset tics out nomirror\nset mxtics 2\nset mytics 2\n";
 }
