@@ -3,16 +3,14 @@
 #include <cmath>
 #include <filesystem>
 
-#include "output_internal.h"
 #include "rubid/util/hdf5_lock.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/fit/output.h"
+#include "rubid/measurements/sweep.h"
 #include "rubid/version.h"
 
 namespace rubid {
 namespace {
-
-using namespace output_internal;
 
 struct H5Error : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -73,8 +71,9 @@ void Dataset(hid_t parent, const std::string& name, const std::vector<double>& v
   if (!v.empty()) Check(H5Dwrite(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + name);
 }
 
+// The store's reduced-table columns (measurements/sweep.h), in its order and units.
 void WriteCurves(hid_t g, const std::vector<Features>& bins) {
-  for (const Column& c : Columns()) Dataset(g, c.name, ColumnValues(bins, c));
+  for (const ReducedColumn& c : MakeReducedTable(bins).columns) Dataset(g, c.name, c.values);
 }
 
 // Orbits of every bin, each padded with NaN to the longest (bins x samples), in um.

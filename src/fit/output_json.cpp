@@ -1,12 +1,12 @@
 #include "rubid/fit/output.h"
 
-#include "output_internal.h"
 #include "rubid/util/atomic_write.h"
 
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "rubid/measurements/sweep.h"
 #include "rubid/util/units.h"
 #include "rubid/version.h"
 
@@ -14,16 +14,16 @@ namespace rubid {
 namespace {
 
 using json = nlohmann::ordered_json;
-using namespace output_internal;
 
 json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+// The store's reduced-table columns (measurements/sweep.h); all null when the bins are missing.
 json Curves(const std::vector<Features>& bins, size_t n_bins) {
   json o = json::object();
-  for (const Column& c : Columns()) {
+  for (const ReducedColumn& c : MakeReducedTable(bins).columns) {
     if (bins.size() == n_bins) {
       json a = json::array();
-      for (double v : ColumnValues(bins, c)) a.push_back(Number(v));
+      for (double v : c.values) a.push_back(Number(v));
       o[c.name] = a;
     } else {
       o[c.name] = json(std::vector<std::nullptr_t>(n_bins, nullptr));
