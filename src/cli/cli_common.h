@@ -15,14 +15,12 @@ namespace rubid::cli {
 // The same --set given twice, or a parameter the law does not have, is refused.
 Model ModelFromArgs(const std::string& law, const std::vector<std::string>& sets);
 
-// Applies one NAME=VALUE setting to a model (option names the flag in messages); throws as above.
+// Applies one NAME=VALUE setting to a model (ParseParameterAssignment, rubid/fit/config.h; option
+// names the flag in messages); throws as above.
 void ApplySetting(const std::string& setting, Model* model, const std::string& option = "--set");
 
-// Checks an output path before any work starts: creates its folder when missing and relative
-// (out/sweep.csv), refuses a missing absolute folder, a folder given as the file, a folder that
-// cannot be written and an empty path (std::invalid_argument). "-" (standard output), a device,
-// FIFO or socket is accepted (written in place); a link is checked where it ends
-// (rubid/util/output_path.h).
+// Checks an output path before any work starts (PrepareOutputPath, rubid/util/output_path.h);
+// throws std::invalid_argument naming the option and the path.
 void PrepareOutput(const std::string& path, const std::string& option = "-o");
 
 // Writes a file through a temporary in the same folder (".~NAME.PID"), flushed to disk and

@@ -341,6 +341,72 @@ std::vector<std::string> IgnoreUnusedParameters(FitConfig* c, bool prune_free) {
   return notes;
 }
 
+namespace {
+
+// "Kc, mu" for the piecewise law: the contact parameters a setting may name besides the rig's.
+std::string LawOwnParameters(ContactLaw law) {
+  std::string list;
+  for (const char* name : {"Kc", "Cc", "mu", "nu", "Kh", "hc_alpha"}) {
+    if (LawHasParameter(law, name)) list += (list.empty() ? "" : ", ") + std::string(name);
+  }
+  return list;
+}
+
+std::string ParameterList() {
+  std::string list;
+  for (const std::string& n : ParameterNames()) list += (list.empty() ? "" : " ") + n;
+  return list;
+}
+
+}  // namespace
+
+bool ParseParameterAssignment(const std::string& text, const AssignmentRules& rules,
+                              ParameterAssignment* out, std::string* why) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos) {
+    *why = rules.bounds ? "expected NAME=VALUE (or NAME.lower=VALUE, NAME.upper=VALUE)"
+                        : "expected NAME=VALUE";
+    return false;
+  }
+  ParameterAssignment a;
+  a.name = text.substr(0, eq);
+  const std::string value = text.substr(eq + 1);
+  if (const auto dot = a.name.find('.'); rules.bounds && dot != std::string::npos) {
+    a.field = a.name.substr(dot + 1);
+    a.name = a.name.substr(0, dot);
+  }
+  const std::string law = rules.law ? std::string(LawName(*rules.law)) : "";
+  if (a.name == "rebound_friction") {
+    if (rules.law && *rules.law != ContactLaw::kRebound) {
+      *why = "rebound_friction belongs to the rebound law, not to " + law;
+      return false;
+    }
+    if (value != "0" && value != "1" && value != "true" && value != "false") {
+      *why = "rebound_friction takes 0/1 or true/false";
+      return false;
+    }
+    a.value = value == "1" || value == "true" ? 1.0 : 0.0;
+    *out = a;
+    return true;
+  }
+  if (!Known(a.name)) {
+    *why = "unknown parameter '" + a.name + "' (names: " + ParameterList() + ")";
+    return false;
+  }
+  if (rules.law && !LawHasParameter(*rules.law, a.name)) {
+    *why = "the " + law + " law has no parameter " + a.name + " (its contact parameters: " +
+           LawOwnParameters(*rules.law) + "; choose the law with --law)";
+    return false;
+  }
+  if (a.field != "value" && a.field != "lower" && a.field != "upper") {
+    *why = "unknown field '" + a.field + "' (value, lower, upper)";
+    return false;
+  }
+  if (!ParseParameterValue(a.name, value, rules.k, &a.value, why)) return false;
+  *out = a;
+  return true;
+}
+
 bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
   if (!o.data.empty()) c->data = o.data;
   if (!o.laws.empty()) {
@@ -378,51 +444,29 @@ bool ApplyOverrides(const FitOverrides& o, FitConfig* c, std::string* error) {
     if (s.rfind("k=", 0) == 0) sets.insert(sets.begin(), s); else sets.push_back(s);
   }
   for (const std::string& s : sets) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos) {
-      *error = "--set '" + s + "': expected NAME=VALUE (or NAME.lower=VALUE, NAME.upper=VALUE)";
-      return false;
-    }
-    std::string name = s.substr(0, eq), field = "value";
-    const std::string text = s.substr(eq + 1);
-    if (const auto dot = name.find('.'); dot != std::string::npos) {
-      field = name.substr(dot + 1);
-      name = name.substr(0, dot);
-    }
-    if (name == "rebound_friction") {
-      if (text != "0" && text != "1" && text != "true" && text != "false") {
-        *error = "--set '" + s + "': rebound_friction takes true/false";
-        return false;
-      }
-      c->rebound_friction = text == "1" || text == "true";
-      continue;
-    }
-    if (!Known(name)) {
-      *error = "--set '" + s + "': unknown parameter '" + name +
-               "' (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)";
-      return false;
-    }
-    if (field != "value" && field != "lower" && field != "upper") {
-      *error = "--set '" + s + "': unknown field '" + field + "' (value, lower, upper)";
-      return false;
-    }
+    AssignmentRules rules;
+    rules.bounds = true;
     const auto kit = c->parameters.find("k");
-    const double k = kit != c->parameters.end() && kit->second.value ? *kit->second.value : Model{}.k;
-    double v;
+    if (kit != c->parameters.end() && kit->second.value) rules.k = *kit->second.value;
+    ParameterAssignment a;
     std::string why;
-    if (!ParseParameterValue(name, text, k, &v, &why)) {
+    if (!ParseParameterAssignment(s, rules, &a, &why)) {
       *error = "--set '" + s + "': " + why;
       return false;
     }
-    ParameterSetting& p = c->parameters[name];
+    if (a.name == "rebound_friction") {
+      c->rebound_friction = a.value != 0.0;
+      continue;
+    }
+    ParameterSetting& p = c->parameters[a.name];
     p.in_config = false;  // the command line's now, checked against the laws as given
-    if (field == "value") {
-      p.value = v;
+    if (a.field == "value") {
+      p.value = a.value;
       p.value_given = true;
-    } else if (field == "lower") {
-      p.lower = v;
+    } else if (a.field == "lower") {
+      p.lower = a.value;
     } else {
-      p.upper = v;
+      p.upper = a.value;
     }
   }
   return true;

@@ -117,6 +117,36 @@ bool ResolveOutput(const std::string& path, OutputTarget* t, std::string* error)
   return true;
 }
 
+bool PrepareOutputPath(const std::string& path, std::string* error) {
+  OutputTarget out;
+  if (!ResolveOutput(path, &out, error)) return false;
+  if (out.kind == OutputKind::kDescriptor) return true;
+  auto fail = [&](const std::string& why) {
+    if (error) *error = path + ": " + why;
+    return false;
+  };
+  if (out.kind == OutputKind::kStream) {
+    if (::access(out.path.c_str(), W_OK) != 0) return fail(std::string("cannot write: ") + std::strerror(errno));
+    return true;
+  }
+  // The folder of the file a link ends at is the one written in.
+  const fs::path target(out.path);
+  std::error_code ec;
+  const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  if (!fs::exists(folder, ec)) {
+    // A relative folder is made (as `-o out/sweep.csv`); a missing absolute one is more likely a
+    // typo or a disk that is not mounted, and writing there could fill the wrong file system.
+    if (folder.is_absolute()) return fail("the folder " + folder.string() + " does not exist (create it first)");
+    fs::create_directories(folder, ec);
+    if (ec) return fail("cannot create the folder " + folder.string() + ": " + ec.message());
+  }
+  if (!fs::is_directory(folder, ec)) return fail(folder.string() + " is not a folder");
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) {
+    return fail("cannot write in the folder " + folder.string() + ": " + std::strerror(errno));
+  }
+  return true;
+}
+
 int OpenStreamOutput(const OutputTarget& t, std::string* error) {
   if (t.kind == OutputKind::kDescriptor) {
     std::cout.flush();  // whatever the program printed before comes first

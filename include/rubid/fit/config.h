@@ -158,6 +158,24 @@ bool LoadFitConfig(const std::string& path, FitConfig* config, std::string* erro
 bool ParseFitConfig(const std::string& text, const std::string& name, FitConfig* config,
                     std::string* error);
 
+// One parameter setting as the command line gives it (--set, --vary, FitOverrides::sets):
+// NAME=VALUE with units ("36um", "1.5deg", "2000k": a multiple of the shaft stiffness k) and,
+// where bounds are allowed, NAME.lower=VALUE and NAME.upper=VALUE; rebound_friction=0/1/true/false.
+struct ParameterAssignment {
+  std::string name;             // a ParameterNames() entry, or "rebound_friction"
+  std::string field = "value";  // "value", "lower", "upper"
+  double value = 0.0;           // SI; rebound_friction: 1 (with friction) or 0
+};
+struct AssignmentRules {
+  bool bounds = false;            // NAME.lower / NAME.upper accepted
+  std::optional<ContactLaw> law;  // refuse a parameter (and rebound_friction) this law lacks
+  double k = Model{}.k;           // N/m, for values given as multiples of k
+};
+// False with why (not naming the setting: the caller names its flag and the text) on a text
+// without '=', an unknown parameter or field, a parameter the law lacks, or a bad value.
+bool ParseParameterAssignment(const std::string& text, const AssignmentRules& rules,
+                              ParameterAssignment* out, std::string* why);
+
 // Command-line overrides of `rubid fit` (empty = keep the config's). With --laws but no --free,
 // the config's free list keeps the parameters the new laws have, and the config's values are
 // no longer checked against the laws (they were meant for its own laws); --set values are.

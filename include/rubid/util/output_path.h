@@ -30,6 +30,13 @@ struct OutputTarget {
 // through a link), a block device, a chain of links that loops or is over 40 long.
 bool ResolveOutput(const std::string& path, OutputTarget* target, std::string* error);
 
+// Checks an output path before any work starts: creates its folder when missing and relative
+// (out/sweep.csv), refuses a missing absolute folder, a folder given as the file, a folder that
+// cannot be written and an empty path (false, error starting with the path). "-" (standard
+// output), a device, FIFO or socket is accepted (written in place); a link is checked where it
+// ends.
+bool PrepareOutputPath(const std::string& path, std::string* error);
+
 // A descriptor open for writing a stream target (kDescriptor: its own, not to be closed; a
 // socket is connected to). -1 with error naming the path when it cannot be opened.
 int OpenStreamOutput(const OutputTarget& target, std::string* error);
