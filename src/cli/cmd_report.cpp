@@ -8,7 +8,6 @@
 #include "commands.h"
 #include "rubid/rank/result_file.h"
 #include "rubid/report/report.h"
-#include "rubid/util/atomic_write.h"
 
 namespace rubid::cli {
 
@@ -59,15 +58,10 @@ void RegisterReport(CLI::App& app) {
     options.plots.gnuplot = o->gnuplot;
     FitSummary summary;
     if (!ReadFitSummary(o->result, &summary, &error)) throw std::runtime_error(error);
-    if (rank_by->count() > 0) summary.ranked_by = rank.criterion;  // also with --no-rank-update
+    if (rank_by->count() > 0) summary.ranked_by = std::string(CriterionName(rank.criterion));  // also with --no-rank-update
     if (within->count() + far->count() > 0) {  // the thresholds decide which bins are diagnosed
       summary.within_noise_rms = rank.within_noise_rms;
       summary.far_rms = rank.far_rms;
-      std::string text;
-      if (!ReadWholeFile(o->result, &text, &error) ||
-          !MisfitFromResultJson(text, o->result, rank.misfit, rank.within_noise_rms, &summary.misfit, &error)) {
-        throw std::runtime_error(error);
-      }
     }
     std::filesystem::path dir = std::filesystem::path(o->result).parent_path();
     if (dir.empty()) dir = ".";

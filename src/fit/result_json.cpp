@@ -1,10 +1,12 @@
-#include "rubid/fit/output.h"
+// The writer of result.json (docs/result-schema.md).
+#include "rubid/fit/result_json.h"
 
+#include "result_json_internal.h"
+#include "rubid/fit/output.h"
 #include "rubid/util/atomic_write.h"
 
 #include <cmath>
 #include <filesystem>
-#include <nlohmann/json.hpp>
 
 #include "rubid/measurements/sweep.h"
 #include "rubid/util/units.h"
@@ -13,7 +15,7 @@
 namespace rubid {
 namespace {
 
-using json = nlohmann::ordered_json;
+using json = result_internal::json;
 
 json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
@@ -381,7 +383,9 @@ json SweepJson(const FitSweep& s, bool heldout) {
 
 std::string SettingsJson(const FitConfig& config) { return SettingsObject(config).dump(2); }
 
-std::string ResultJson(const FitRun& run) {
+namespace result_internal {
+
+json ResultDocument(const FitRun& run) {
   json r;
   r["format"] = "rubid-fit-result";
   r["format_version"] = 1;
@@ -410,8 +414,12 @@ std::string ResultJson(const FitRun& run) {
   for (const LawFit& f : run.laws) models.push_back(ModelJson(run, f));
   r["models"] = models;
   r["wall_s"] = run.wall_s;
-  return r.dump(1);
+  return r;
 }
+
+}  // namespace result_internal
+
+std::string ResultJson(const FitRun& run) { return result_internal::ResultDocument(run).dump(1); }
 
 bool WriteResultJson(const std::string& path, const FitRun& run, std::string* error) {
   return WriteFileAtomic(path, ResultJson(run) + "\n", error);

@@ -1,19 +1,19 @@
-#include "rubid/report/fit_summary.h"
-
+// The reader of result.json (docs/result-schema.md, "Reading result.json").
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "result_json_internal.h"
+#include "rubid/fit/result_json.h"
 #include "rubid/util/atomic_write.h"
 
 namespace rubid {
 namespace {
 
-using json = nlohmann::ordered_json;
+using json = result_internal::json;
 
-// Thrown with the field path; caught once in ParseFitSummary, which adds the source.
+// Thrown with the field path; caught once in ReadResultDocument, which adds the source.
 struct FieldError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
@@ -39,9 +39,10 @@ std::optional<double> OptNumber(const json& obj, const char* key, const std::str
   return Number(obj, key, where);
 }
 
-int Integer(const json& obj, const char* key, const std::string& where, int fallback) {
+int Integer(const json& obj, const char* key, const std::string& where, std::optional<int> fallback) {
   const json* v = Get(obj, key);
-  if (!v) return fallback;
+  if (!v && !fallback) Fail(where, std::string("\"") + key + "\" missing");
+  if (!v) return *fallback;
   if (!v->is_number_integer()) Fail(where + "." + key, "not an integer");
   return v->get<int>();
 }
@@ -83,9 +84,19 @@ std::vector<double> Numbers(const json& obj, const char* key, const std::string&
   return out;
 }
 
+// Every array of an object, by key, in file order (the other values are not columns).
+NamedColumns Columns(const json& obj, const std::string& where) {
+  NamedColumns out;
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    if (it.value().is_array()) out.push_back({it.key(), Numbers(obj, it.key().c_str(), where)});
+  }
+  return out;
+}
+
 SpeedCurve ReadCurve(const json& c, const std::string& where, const std::string& sweep) {
   if (!c.is_object()) Fail(where, "expected an object");
   SpeedCurve curve;
+  curve.columns = Columns(c, where);
   curve.sweep = String(c, "sweep", where, sweep);
   curve.speed_rpm = Numbers(c, "speed_rpm", where);
   curve.pp_x_um = Numbers(c, "pp_x_um", where);
@@ -152,6 +163,11 @@ SweepSummary ReadSweep(const json& s, const std::string& where) {
   sw.heldout = Bool(s, "heldout", where, false);
   sw.clearance_m = Number(s, "clearance_m", where);
   sw.noise_m = OptNumber(s, "noise_m", where);
+  if (const json* rig = Get(s, "rig")) {
+    if (!rig->is_object()) Fail(where + ".rig", "expected an object");
+    sw.rig_m_kg = OptNumber(*rig, "m_kg", where + ".rig");
+    sw.rig_k_N_per_m = OptNumber(*rig, "k_N_per_m", where + ".rig");
+  }
   if (const json* m = Get(s, "measured")) sw.measured = ReadCurve(*m, where + ".measured", sw.name);
   sw.measured.sweep = sw.name;
   const auto& speeds = sw.measured.speed_rpm;
@@ -224,7 +240,7 @@ StartsSummary ReadStarts(const json& m, const std::string& where) {
   s.total = static_cast<int>(starts->size());
   for (const json& st : *starts) {
     if (!st.is_object()) continue;
-    // Tolerant of either a status string or a converged flag, as the schema settles.
+    // The status string, else the converged and failed flags (files with only those).
     const std::string status = st.contains("status") && st["status"].is_string()
                                    ? st["status"].get<std::string>() : "";
     const bool failed = status == "failed" || (st.contains("failed") && st["failed"] == true);
@@ -241,15 +257,18 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
   LawSummary law;
   law.law = String(m, "law", where0, "", true);
   const std::string where = where0 + " (" + law.law + ")";
-  law.fitted = Bool(m, "fitted", where, !(m.contains("cost") && m["cost"].is_null()));
+  // A null cost is the writer's mark of a law whose every start failed.
+  law.fitted = Bool(m, "fitted", where, true) && !(m.contains("cost") && m["cost"].is_null());
   law.message = String(m, "message", where, "");
   if (law.fitted) {
     law.cost = Number(m, "cost", where);
-    law.n_residuals = Integer(m, "n_residuals", where, 0);
+    law.n_residuals = Integer(m, "n_residuals", where, std::nullopt);
+    law.n_parameters = Integer(m, "n_parameters", where, std::nullopt);
     law.rms = OptNumber(m, "rms", where)
-                  .value_or(law.n_residuals > 0 ? std::sqrt(2 * law.cost / law.n_residuals) : 0.0);
+                  .value_or(law.n_residuals > 0 && law.cost >= 0 ? std::sqrt(2 * law.cost / law.n_residuals) : 0.0);
+  } else {
+    law.n_parameters = Integer(m, "n_parameters", where, 0);
   }
-  law.n_parameters = Integer(m, "n_parameters", where, 0);
   law.heldout_rms = OptNumber(m, "heldout_rms", where);
   law.model_error_penalty = OptNumber(m, "model_error_penalty", where).value_or(0.0);
   law.converged = Bool(m, "converged", where, law.fitted);
@@ -277,6 +296,13 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
           if (!it.value().is_number()) continue;  // null: the feature could not be computed
           sm.feature_rms.push_back({it.key(), it.value().get<double>()});
         }
+      }
+      if (const json* res = Get(sj, "residuals")) {
+        if (!res->is_object()) Fail(w + ".residuals", "expected {COLUMN: [...]}");
+        for (auto it = res->begin(); it != res->end(); ++it) {
+          if (!it.value().is_array()) Fail(w + ".residuals." + it.key(), "not an array");
+        }
+        sm.residuals = Columns(*res, w + ".residuals");
       }
       law.sweep_misfits.push_back(sm);
     }
@@ -367,6 +393,25 @@ void Flatten(const json& v, const std::string& prefix,
   out->push_back({prefix, ScalarText(v)});
 }
 
+// settings.features: {NAME: {"sigma": number or "auto", "floor", "weight"}}; other shapes are
+// left to the flattened settings.
+std::vector<FeatureSettingSummary> ReadFeatureSettings(const json& settings) {
+  std::vector<FeatureSettingSummary> out;
+  const json* fs = Get(settings, "features");
+  if (!fs || !fs->is_object()) return out;
+  for (auto it = fs->begin(); it != fs->end(); ++it) {
+    if (!it.value().is_object()) continue;
+    const std::string w = "settings.features." + it.key();
+    FeatureSettingSummary f;
+    f.name = it.key();
+    if (const json* sigma = Get(it.value(), "sigma"); sigma && sigma->is_number()) f.sigma = sigma->get<double>();
+    f.floor = OptNumber(it.value(), "floor", w).value_or(0.0);
+    f.weight = OptNumber(it.value(), "weight", w).value_or(1.0);
+    out.push_back(f);
+  }
+  return out;
+}
+
 }  // namespace
 
 const ReportedParameter* LawSummary::Find(const std::string& name) const {
@@ -387,34 +432,52 @@ const SpeedCurve* LawSummary::CurveFor(const std::string& sweep) const {
   return nullptr;
 }
 
-const LawSummary* FitSummary::Find(const std::string& law) const {
+const LawSummary* FitResult::Find(const std::string& law) const {
   for (const auto& l : laws)
     if (l.law == law) return &l;
   return nullptr;
 }
 
-bool FitSummary::AnySynthetic() const {
+bool FitResult::AnySynthetic() const {
   for (const auto& s : sweeps)
     if (s.synthetic) return true;
   return false;
 }
 
-bool ParseFitSummary(const std::string& json_text, const std::string& source, FitSummary* result,
-                    std::string* error) {
-  json doc;
-  try {
-    doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    if (error) *error = source + ": not valid JSON: " + e.what();
-    return false;
-  }
+std::string LawSummary::Exclusion() const {
+  if (!fitted) return "no successful start (cost is null)" + (message.empty() ? "" : ": " + message);
+  if (const std::string bad = FailedSweep(); !bad.empty())
+    return "the replay at the best parameters failed on sweep " + bad;
+  return "";
+}
+
+const SweepSummary* FitResult::FindSweep(const std::string& name) const {
+  for (const auto& s : sweeps)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+const std::vector<double>* FindColumn(const NamedColumns& columns, const std::string& name) {
+  for (const auto& [n, values] : columns)
+    if (n == name) return &values;
+  return nullptr;
+}
+
+namespace result_internal {
+
+bool ReadResultDocument(const json& doc, const std::string& source, FitResult* result,
+                        std::string* error) {
   try {
     if (!doc.is_object()) Fail("top level", "expected a JSON object");
-    FitSummary r;
+    FitResult r;
     r.source = source;
     r.rubid_version = String(doc, "rubid_version", "top level", "unknown");
-    if (const json* s = Get(doc, "settings")) Flatten(*s, "", &r.settings);
-    else if (const json* c = Get(doc, "config")) Flatten(*c, "", &r.settings);
+    if (const json* s = Get(doc, "settings")) {
+      Flatten(*s, "", &r.settings);
+      r.features = ReadFeatureSettings(*s);
+    } else if (const json* c = Get(doc, "config")) {
+      Flatten(*c, "", &r.settings);
+    }
     if (const json* sweeps = Array(doc, "sweeps", "top level")) {
       for (std::size_t i = 0; i < sweeps->size(); ++i) {
         r.sweeps.push_back(ReadSweep((*sweeps)[i], "sweeps[" + std::to_string(i) + "]"));
@@ -425,19 +488,11 @@ bool ParseFitSummary(const std::string& json_text, const std::string& source, Fi
     for (std::size_t i = 0; i < models->size(); ++i) {
       r.laws.push_back(ReadLaw((*models)[i], "models[" + std::to_string(i) + "]"));
     }
-    const std::string by = String(doc, "ranked_by", "top level", "rms");
-    if (!ParseCriterion(by, &r.ranked_by)) {
-      Fail("ranked_by", "'" + by + "' is not one of rms, heldout_rms, aic, aicc, bic");
-    }
+    r.ranked_by = String(doc, "ranked_by", "top level", "rms");
     if (const json* q = Get(doc, "fit_quality")) {
       if (!q->is_object()) Fail("fit_quality", "expected an object");
-      r.within_noise_rms = OptNumber(*q, "within_noise_rms", "fit_quality").value_or(r.within_noise_rms);
-      r.far_rms = OptNumber(*q, "far_rms", "fit_quality").value_or(r.far_rms);
-    }
-    std::string why;
-    if (!MisfitFromResultJson(json_text, source, MisfitOptions{}, r.within_noise_rms, &r.misfit, &why)) {
-      if (error) *error = why;
-      return false;
+      r.within_noise_rms = OptNumber(*q, "within_noise_rms", "fit_quality");
+      r.far_rms = OptNumber(*q, "far_rms", "fit_quality");
     }
     *result = std::move(r);
   } catch (const FieldError& e) {
@@ -450,40 +505,52 @@ bool ParseFitSummary(const std::string& json_text, const std::string& source, Fi
   return true;
 }
 
-bool ReadFitSummary(const std::string& path, FitSummary* result, std::string* error) {
-  std::string text;
-  if (!ReadWholeFile(path, &text, error)) return false;
-  return ParseFitSummary(text, path, result, error);
-}
-
-bool RankFitSummary(const FitSummary& result, Ranking* ranking, std::string* error) {
-  std::vector<RankInput> fits;
-  std::string excluded;
-  for (const LawSummary& l : result.laws) {
-    const std::string bad = l.FailedSweep();
-    if (!l.fitted) excluded += " " + l.law + " (no successful start)";
-    else if (!bad.empty()) excluded += " " + l.law + " (the replay at the best parameters failed on sweep " + bad + ")";
-    else fits.push_back({l.law, l.cost, l.n_residuals, l.n_parameters, l.rms, l.heldout_rms, l.converged,
-                         l.model_error_penalty});
-  }
-  RankOptions options;
-  options.criterion = result.ranked_by;
-  options.within_noise_rms = result.within_noise_rms;
-  options.far_rms = result.far_rms;
-  if (fits.empty() && !excluded.empty()) {
-    *ranking = Ranking{};
-    ranking->criterion = options.criterion;
-    ranking->verdict = "no law could be ranked:" + excluded;
-    return true;
-  }
-  std::string why;
-  if (!RankLaws(fits, options, ranking, &why)) {
-    if (error) *error = result.source + ": cannot rank the laws: " + why;
+bool ParseDocument(const std::string& json_text, const std::string& source, json* doc,
+                   std::string* error) {
+  try {
+    *doc = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    if (error) *error = source + ": not valid JSON: " + e.what();
     return false;
   }
-  for (const RankEntry& e : ranking->entries)
-    for (const MisfitAnalysis& a : result.misfit)
-      if (a.law == e.law) ranking->misfit.push_back(a);
+  return true;
+}
+
+}  // namespace result_internal
+
+bool ParseFitResult(const std::string& json_text, const std::string& source, FitResult* result,
+                    std::string* error) {
+  json doc;
+  return result_internal::ParseDocument(json_text, source, &doc, error) &&
+         result_internal::ReadResultDocument(doc, source, result, error);
+}
+
+bool ReadFitResult(const std::string& path, FitResult* result, std::string* error) {
+  std::string text;
+  if (!ReadWholeFile(path, &text, error)) return false;
+  return ParseFitResult(text, path, result, error);
+}
+
+bool FitResultFromRun(const FitRun& run, FitResult* result, std::string* error) {
+  return result_internal::ReadResultDocument(result_internal::ResultDocument(run),
+                                             "the fit in memory", result, error);
+}
+
+bool SetResultSections(const std::string& json_text, const std::string& source,
+                       const std::vector<std::pair<std::string, std::string>>& sections,
+                       std::string* updated, std::string* error) {
+  json doc;
+  if (!result_internal::ParseDocument(json_text, source, &doc, error)) return false;
+  if (!doc.is_object()) {
+    if (error) *error = source + ": top level: expected a JSON object";
+    return false;
+  }
+  for (const auto& [name, value] : sections) {
+    json v;
+    if (!result_internal::ParseDocument(value, source + ": section " + name, &v, error)) return false;
+    doc[name] = std::move(v);
+  }
+  *updated = doc.dump(2) + "\n";
   return true;
 }
 

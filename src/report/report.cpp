@@ -306,4 +306,11 @@ bool WriteReportForResultFile(const std::string& result_json, const ReportOption
   return WriteReport(result, dir.string(), options, files, error);
 }
 
+bool WriteReportForRun(const FitRun& run, const std::string& out_dir, const ReportOptions& options,
+                       ReportFiles* files, std::string* error) {
+  FitSummary result;
+  if (!FitSummaryFromRun(run, (fs::path(out_dir) / "result.json").string(), &result, error)) return false;
+  return WriteReport(result, out_dir, options, files, error);
+}
+
 }  // namespace rubid

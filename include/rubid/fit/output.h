@@ -9,6 +9,7 @@
 #include "rubid/fit/config.h"
 #include "rubid/fit/fit.h"
 #include "rubid/fit/fit_data.h"
+#include "rubid/fit/result_json.h"
 
 namespace rubid {
 
@@ -21,12 +22,7 @@ struct FitRun {
   double wall_s = 0.0;
 };
 
-// The run as result.json text (pretty-printed).
-std::string ResultJson(const FitRun& run);
-// The resolved settings as JSON text (the "settings" object of result.json).
-std::string SettingsJson(const FitConfig& config);
-
-bool WriteResultJson(const std::string& path, const FitRun& run, std::string* error);
+// result.json: ResultJson, WriteResultJson and its reader (rubid/fit/result_json.h).
 bool WriteFitH5(const std::string& path, const FitRun& run, std::string* error);
 
 // What the report's diagnostic plots read back from fit.h5: per sweep the measured and each

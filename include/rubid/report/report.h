@@ -42,8 +42,13 @@ std::string InlineSvg(const std::string& svg, const std::string& id_prefix);
 bool WriteReport(const FitSummary& result, const std::string& out_dir, const ReportOptions& options,
                  ReportFiles* files, std::string* error);
 
-// Reads result.json and writes the report beside it, without refitting.
+// Reads result.json and writes the report beside it, without refitting: ReadFitSummary, then
+// WriteReport.
 bool WriteReportForResultFile(const std::string& result_json, const ReportOptions& options,
                               ReportFiles* files, std::string* error);
+// The report of a run in memory, into out_dir: what WriteReportForResultFile writes from the
+// run's out_dir/result.json once it is written and ranked with the default options.
+bool WriteReportForRun(const FitRun& run, const std::string& out_dir, const ReportOptions& options,
+                       ReportFiles* files, std::string* error);
 
 }  // namespace rubid
