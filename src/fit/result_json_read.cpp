@@ -252,6 +252,32 @@ StartsSummary ReadStarts(const json& m, const std::string& where) {
   return s;
 }
 
+// One law's fit of one sweep (models[].sweeps[]).
+SweepMisfit ReadSweepMisfit(const json& sj, const std::string& w) {
+  if (!sj.is_object()) Fail(w, "expected an object");
+  SweepMisfit sm;
+  sm.sweep = String(sj, "name", w, "", true);
+  sm.heldout = Bool(sj, "heldout", w, false);
+  sm.ok = Bool(sj, "ok", w, true);
+  sm.message = String(sj, "message", w, "");
+  sm.rms = OptNumber(sj, "rms", w);
+  if (const json* fr = Get(sj, "feature_rms")) {
+    if (!fr->is_object()) Fail(w + ".feature_rms", "expected {COLUMN: value}");
+    for (auto it = fr->begin(); it != fr->end(); ++it) {
+      if (!it.value().is_number()) continue;  // null: the feature could not be computed
+      sm.feature_rms.push_back({it.key(), it.value().get<double>()});
+    }
+  }
+  if (const json* res = Get(sj, "residuals")) {
+    if (!res->is_object()) Fail(w + ".residuals", "expected {COLUMN: [...]}");
+    for (auto it = res->begin(); it != res->end(); ++it) {
+      if (!it.value().is_array()) Fail(w + ".residuals." + it.key(), "not an array");
+    }
+    sm.residuals = Columns(*res, w + ".residuals");
+  }
+  return sm;
+}
+
 LawSummary ReadLaw(const json& m, const std::string& where0) {
   if (!m.is_object()) Fail(where0, "expected an object");
   LawSummary law;
@@ -282,29 +308,7 @@ LawSummary ReadLaw(const json& m, const std::string& where0) {
   if (const json* sweeps = Array(m, "sweeps", where)) {
     for (std::size_t i = 0; i < sweeps->size(); ++i) {
       const std::string w = where + ".sweeps[" + std::to_string(i) + "]";
-      const json& sj = (*sweeps)[i];
-      if (!sj.is_object()) Fail(w, "expected an object");
-      SweepMisfit sm;
-      sm.sweep = String(sj, "name", w, "", true);
-      sm.heldout = Bool(sj, "heldout", w, false);
-      sm.ok = Bool(sj, "ok", w, true);
-      sm.message = String(sj, "message", w, "");
-      sm.rms = OptNumber(sj, "rms", w);
-      if (const json* fr = Get(sj, "feature_rms")) {
-        if (!fr->is_object()) Fail(w + ".feature_rms", "expected {COLUMN: value}");
-        for (auto it = fr->begin(); it != fr->end(); ++it) {
-          if (!it.value().is_number()) continue;  // null: the feature could not be computed
-          sm.feature_rms.push_back({it.key(), it.value().get<double>()});
-        }
-      }
-      if (const json* res = Get(sj, "residuals")) {
-        if (!res->is_object()) Fail(w + ".residuals", "expected {COLUMN: [...]}");
-        for (auto it = res->begin(); it != res->end(); ++it) {
-          if (!it.value().is_array()) Fail(w + ".residuals." + it.key(), "not an array");
-        }
-        sm.residuals = Columns(*res, w + ".residuals");
-      }
-      law.sweep_misfits.push_back(sm);
+      law.sweep_misfits.push_back(ReadSweepMisfit((*sweeps)[i], w));
     }
   }
   if (const json* curves = Array(m, "curves", where)) {
