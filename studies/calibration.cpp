@@ -28,7 +28,7 @@
 #include "rubid/fit/run.h"
 #include "rubid/measurements/import.h"
 #include "rubid/measurements/store.h"
-#include "rubid/measurements/synth.h"
+#include "rubid/simulate/synth.h"
 #include "rubid/rank/rank.h"
 #include "rubid/util/units.h"
 

@@ -9,7 +9,7 @@
 #include <random>
 #include <set>
 
-#include "rubid/measurements/synth.h"
+#include "rubid/simulate/synth.h"
 
 namespace rubid {
 namespace {

@@ -11,7 +11,7 @@
 #include "rubid/fit/fit.h"
 #include "rubid/fit/fit_data.h"
 #include "rubid/fit/forward.h"
-#include "rubid/simulate/speed_profile.h"
+#include "rubid/model/speed_profile.h"
 #include "rubid/util/units.h"
 
 namespace rubid::test {

@@ -13,7 +13,7 @@
 #include "rubid/fit/fit_data.h"
 #include "rubid/measurements/raw_record.h"
 #include "rubid/simulate/simulate.h"
-#include "rubid/simulate/speed_profile.h"
+#include "rubid/model/speed_profile.h"
 #include "rubid/util/units.h"
 
 namespace rubid::test {

@@ -1,5 +1,5 @@
 // Speed profiles: angle, speed and their inverse, for constant, ramp, table and keyphasor marks.
-#include "rubid/simulate/speed_profile.h"
+#include "rubid/model/speed_profile.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // rubid synth: simulated record -> CSV -> import -> store, against a direct simulation.
-#include "rubid/measurements/synth.h"
+#include "rubid/simulate/synth.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>

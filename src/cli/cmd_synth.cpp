@@ -13,7 +13,7 @@
 #include "measurement_args.h"
 #include "rubid/measurements/import.h"
 #include "rubid/measurements/store.h"
-#include "rubid/measurements/synth.h"
+#include "rubid/simulate/synth.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/output_path.h"
 #include "rubid/util/units.h"

@@ -13,7 +13,7 @@
 #include "rubid/fit/fit_data.h"
 #include "rubid/model/model.h"
 #include "rubid/simulate/simulate.h"
-#include "rubid/simulate/state.h"
+#include "rubid/model/state.h"
 #include "rubid/simulate/sweep.h"
 
 namespace rubid {

@@ -11,8 +11,8 @@
 #include "rubid/model/contact/rebound.h"
 #include "rubid/model/model.h"
 #include "rubid/model/scalar.h"
-#include "rubid/simulate/speed_profile.h"
-#include "rubid/simulate/state.h"
+#include "rubid/model/speed_profile.h"
+#include "rubid/model/state.h"
 
 namespace rubid {
 

@@ -10,7 +10,7 @@
 #include <complex>
 
 #include "rubid/model/model.h"
-#include "rubid/simulate/state.h"
+#include "rubid/model/state.h"
 
 namespace rubid {
 

@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "rubid/model/model.h"
-#include "rubid/simulate/speed_profile.h"
-#include "rubid/simulate/state.h"
+#include "rubid/model/speed_profile.h"
+#include "rubid/model/state.h"
 
 namespace rubid {
 

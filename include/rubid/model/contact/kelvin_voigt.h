@@ -4,7 +4,7 @@
 #pragma once
 
 #include "rubid/model/model.h"
-#include "rubid/simulate/state.h"
+#include "rubid/model/state.h"
 
 namespace rubid::contact {
 

@@ -3,7 +3,7 @@
 #pragma once
 
 #include "rubid/model/model.h"
-#include "rubid/simulate/state.h"
+#include "rubid/model/state.h"
 
 namespace rubid::contact {
 

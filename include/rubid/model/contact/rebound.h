@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "rubid/model/model.h"
-#include "rubid/simulate/state.h"
+#include "rubid/model/state.h"
 
 namespace rubid::contact {
 

@@ -1,4 +1,4 @@
-#include "rubid/simulate/speed_profile.h"
+#include "rubid/model/speed_profile.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "rubid/measurements/synth.h"
+#include "rubid/simulate/synth.h"
 #include "rubid/util/format.h"
 
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <random>
 #include <algorithm>
 
-#include "rubid/simulate/speed_profile.h"
+#include "rubid/model/speed_profile.h"
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/units.h"
