@@ -70,7 +70,8 @@ target_include_directories(rubid PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(rubid PRIVATE ${HDF5_INCLUDE_DIRS})
+# src/ holds the internals (fit/cost.h, ...): seen by the library, its tests and benchmarks only.
+target_include_directories(rubid PRIVATE ${HDF5_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(rubid
   PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
   PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json toml11::toml11)

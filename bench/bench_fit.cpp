@@ -21,7 +21,7 @@
 
 #include "bench_common.h"
 #include "rubid/fit/config.h"
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/fit/fit.h"
 #include "rubid/fit/load.h"
 #include "rubid/measurements/store.h"

@@ -8,7 +8,7 @@ foreach(src ${RUBID_TESTS})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE rubid::rubid GTest::gtest GTest::gtest_main
                         nlohmann_json::nlohmann_json toml11::toml11)
-  target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_include_directories(${name} PRIVATE ${HDF5_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE ${HDF5_C_LIBRARIES})
   target_compile_definitions(${name} PRIVATE
     RUBID_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -12,7 +12,7 @@
 #include "rubid/fit/config.h"
 #include "rubid/fit/fit.h"
 #include "rubid/fit/problem.h"
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/util/units.h"
 
 namespace rubid {

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "rubid/fit/config.h"
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/fit/load.h"
 #include "rubid/fit/problem.h"
 

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "fit_test_support.h"
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/fit/problem.h"
 
 namespace rubid {

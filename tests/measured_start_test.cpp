@@ -10,7 +10,7 @@
 
 #include "fit_test_support.h"
 #include "raw_record_support.h"
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/fit/load.h"
 #include "rubid/simulate/sweep.h"
 

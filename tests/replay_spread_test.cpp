@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "fit_test_support.h"
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/fit/problem.h"
 
 namespace rubid {

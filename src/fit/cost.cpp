@@ -1,4 +1,4 @@
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 
 #include <ceres/dynamic_numeric_diff_cost_function.h>
 

@@ -6,8 +6,8 @@
 
 #include <algorithm>
 
-#include "rubid/fit/cost.h"
-#include "rubid/fit/forward_impl.h"
+#include "fit/cost.h"
+#include "fit/forward_impl.h"
 
 namespace rubid {
 

@@ -1,4 +1,4 @@
-#include "rubid/fit/forward_impl.h"
+#include "fit/forward_impl.h"
 
 #include <algorithm>
 

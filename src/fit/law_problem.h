@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/fit/fit.h"
 
 namespace rubid::internal {

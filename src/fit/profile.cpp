@@ -7,7 +7,7 @@
 #include <cmath>
 #include <memory>
 
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "parallel_for.h"
 
 namespace rubid {

@@ -1,4 +1,5 @@
 #include "rubid/simulate/sweep.h"
+#include "rubid/simulate/sweep_impl.h"
 
 #include <cmath>
 
@@ -54,6 +55,11 @@ SimulationStatus ContinuousSweep(const Model& model, const SpeedProfile& profile
 template SimulationStatus SteppedSweep<double>(const Model&, const std::vector<double>&,
                                                const SweepOptions&, Phase*,
                                                std::vector<SweepPoint>*, SimulationStats*);
+template SimulationStatus SampleRevolutions<double>(const Model&, const SpeedProfile&,
+                                                    const IntegratorOptions&, Phase*, int, int, int,
+                                                    SynchronousRecord*, SimulationStats*);
+template SimulationStatus Settle<double>(const Model&, double, StartState, int,
+                                         const IntegratorOptions&, Phase*, SimulationStats*);
 template SimulationStatus Replay<double>(const Model&, const RevolutionBins&, StartState, int,
                                          const SweepOptions&, std::vector<SweepPoint>*,
                                          SimulationStats*);

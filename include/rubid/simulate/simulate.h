@@ -79,4 +79,13 @@ State LinearSteadyState(const Model& model, double omega, double theta);
 // Its pk-pk amplitude in x (= y), m.
 double LinearSteadyPkPk(const Model& model, double omega);
 
+// The library ships the double instantiations (src/simulate/simulate.cpp); other scalars
+// (ceres::Jet) include rubid/simulate/simulate_impl.h.
+extern template SimulationStatus Advance<double>(const Model&, const SpeedProfile&,
+                                                 const IntegratorOptions&, Phase*, double,
+                                                 const std::vector<double>&,
+                                                 std::vector<SampleT<double>>*, SimulationStats*);
+extern template Mode ConsistentMode<double>(const Model&, const SpeedProfile&, double,
+                                            const State&);
+
 }  // namespace rubid

@@ -90,6 +90,19 @@ SimulationStatus ContinuousSweep(const Model& model, const SpeedProfile& profile
                                  StartState start, int settle_revs, const SweepOptions& options,
                                  std::vector<SweepPoint>* points, SimulationStats* stats = nullptr);
 
-}  // namespace rubid
+// The library ships the double instantiations (src/simulate/sweep.cpp); a file that needs another
+// scalar (ceres::Jet, the fit's derivatives) includes rubid/simulate/sweep_impl.h.
+extern template SimulationStatus SampleRevolutions<double>(const Model&, const SpeedProfile&,
+                                                           const IntegratorOptions&, Phase*, int,
+                                                           int, int, SynchronousRecord*,
+                                                           SimulationStats*);
+extern template SimulationStatus SteppedSweep<double>(const Model&, const std::vector<double>&,
+                                                      const SweepOptions&, Phase*,
+                                                      std::vector<SweepPoint>*, SimulationStats*);
+extern template SimulationStatus Settle<double>(const Model&, double, StartState, int,
+                                                const IntegratorOptions&, Phase*, SimulationStats*);
+extern template SimulationStatus Replay<double>(const Model&, const RevolutionBins&, StartState,
+                                                int, const SweepOptions&,
+                                                std::vector<SweepPoint>*, SimulationStats*);
 
-#include "rubid/simulate/sweep_impl.h"
+}  // namespace rubid
