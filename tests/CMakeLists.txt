@@ -46,3 +46,11 @@ endif()
 add_test(NAME Browser.ReportAndPlotScreenshots
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/browser_screenshot.sh $<TARGET_FILE:rubid_cli>)
 set_tests_properties(Browser.ReportAndPlotScreenshots PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The include graph follows the pipeline stages and the public headers do not reach the
+# integrator or the internals (tests/include_graph.py).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME Layout.IncludesFollowThePipeline
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/include_graph.py ${PROJECT_SOURCE_DIR})
+endif()

@@ -14,6 +14,7 @@
 #include "fit/cost.h"
 #include "rubid/fit/load.h"
 #include "rubid/fit/problem.h"
+#include "rubid/util/units.h"
 
 namespace rubid {
 namespace {
