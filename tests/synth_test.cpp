@@ -12,6 +12,7 @@
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/store.h"
 #include "rubid/simulate/sweep.h"
+#include "rubid/util/units.h"
 
 namespace rubid {
 namespace {
