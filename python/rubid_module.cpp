@@ -16,13 +16,14 @@
 #include "rubid/fit/config.h"
 #include "rubid/fit/output.h"
 #include "rubid/fit/run.h"
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 #include "rubid/measurements/store.h"
-#include "rubid/measurements/system1.h"
+#include "rubid/features/system1.h"
 #include "rubid/model/model.h"
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/units.h"
 #include "rubid/version.h"
+#include "rubid/features/feature_table.h"
 
 namespace py = pybind11;
 

@@ -26,7 +26,7 @@
 #include <thread>
 
 #include "rubid/fit/run.h"
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 #include "rubid/measurements/store.h"
 #include "rubid/simulate/synth.h"
 #include "rubid/rank/rank.h"

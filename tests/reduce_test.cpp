@@ -1,4 +1,5 @@
-#include "rubid/measurements/reduce.h"
+#include "rubid/features/reduce.h"
+#include "rubid/features/feature_table.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,5 @@
 #include "rubid/measurements/store.h"
+#include "rubid/features/feature_table.h"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>

@@ -13,6 +13,7 @@
 #include "rubid/measurements/store.h"
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/units.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 namespace {

@@ -16,9 +16,10 @@
 #include "rubid/fit/fit.h"
 #include "rubid/fit/load.h"
 #include "rubid/measurements/store.h"
-#include "rubid/measurements/system1.h"
+#include "rubid/features/system1.h"
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/units.h"
+#include "rubid/features/feature_table.h"
 #include "fit_test_support.h"
 
 namespace rubid {

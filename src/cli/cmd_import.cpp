@@ -7,9 +7,9 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "measurement_args.h"
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 #include "rubid/measurements/store.h"
-#include "rubid/measurements/system1.h"
+#include "rubid/features/system1.h"
 
 namespace rubid::cli {
 namespace {

@@ -12,7 +12,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
-#include "rubid/measurements/reduce.h"
+#include "rubid/features/reduce.h"
 #include "rubid/measurements/store.h"
 #include "rubid/rank/rank.h"
 #include "rubid/report/diagnostic_plots.h"

@@ -15,6 +15,7 @@
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/output_path.h"
 #include "rubid/util/units.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid::cli {
 namespace {

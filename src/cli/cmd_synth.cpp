@@ -11,7 +11,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "measurement_args.h"
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 #include "rubid/measurements/store.h"
 #include "rubid/simulate/synth.h"
 #include "rubid/util/atomic_write.h"

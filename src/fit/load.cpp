@@ -9,11 +9,12 @@
 
 #include "rubid/fit/forward.h"
 #include "rubid/measurements/keyphasor.h"
-#include "rubid/measurements/reduce.h"
+#include "rubid/features/reduce.h"
 #include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/state_estimate.h"
 #include "rubid/measurements/store.h"
 #include "rubid/util/units.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 

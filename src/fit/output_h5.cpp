@@ -8,6 +8,7 @@
 #include "rubid/fit/output.h"
 #include "rubid/measurements/sweep.h"
 #include "rubid/version.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 namespace {

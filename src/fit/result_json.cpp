@@ -11,6 +11,7 @@
 #include "rubid/measurements/sweep.h"
 #include "rubid/util/units.h"
 #include "rubid/version.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 namespace {

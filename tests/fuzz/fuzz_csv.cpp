@@ -7,7 +7,7 @@
 
 #include "fuzz_support.h"
 #include "rubid/measurements/csv_reader.h"
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 
 namespace rubid::fuzz {
 

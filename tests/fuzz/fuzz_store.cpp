@@ -16,6 +16,7 @@
 
 #include "fuzz_support.h"
 #include "rubid/measurements/store.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid::fuzz {
 

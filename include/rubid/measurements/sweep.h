@@ -10,8 +10,6 @@
 #include <variant>
 #include <vector>
 
-#include "rubid/features/features.h"
-#include "rubid/features/full_spectrum.h"
 #include "rubid/measurements/raw_record.h"
 
 namespace rubid {
@@ -36,19 +34,11 @@ struct ReducedTable {
   const ReducedColumn* Find(std::string_view name) const;
 };
 
-// The table of a sweep, in sweep order: speed_rpm, n_revs, pp_x_um, pp_y_um, mean_x_um,
-// mean_y_um, amp_1x_x_um, phase_1x_x_deg, amp_1x_y_um, phase_1x_y_deg, amp_2x_x_um, amp_2x_y_um,
-// amp_3x_x_um, amp_3x_y_um, amp_half_x_um, amp_half_y_um, amp_third_x_um, amp_third_y_um, period.
-// Phases are unwrapped along the sweep (they may leave [0, 360)).
-ReducedTable MakeReducedTable(const std::vector<Features>& bins);
 // Adds the columns first_rev and bin_revs: each bin is the revolutions
 // [first_rev, first_rev + bin_revs) of the sweep's revolutions/start_s (a reduction from raw).
 void AddRevolutionSpans(const std::vector<int>& first_rev, const std::vector<int>& bin_revs,
                         ReducedTable* table);
-// Back to features (SI, phases wrapped into [0, 360)). Fails naming a missing column.
-bool FeaturesFromTable(const ReducedTable& table, std::vector<Features>* bins, std::string* error);
-
-// The full spectrum of every bin (full_spectrum.h), as the store holds it: one line of
+// The full spectrum of every bin (features/full_spectrum.h), as the store holds it: one line of
 // forward/reverse amplitudes per row of the reduced table, in sweep order.
 struct FullSpectrumTable {
   std::vector<double> order;     // signed orders, X (reverse < 0 < forward)
@@ -58,9 +48,6 @@ struct FullSpectrumTable {
   std::size_t rows() const { return order.empty() ? 0 : amp_pp_um.size() / order.size(); }
   double At(std::size_t row, std::size_t k) const { return amp_pp_um[row * order.size() + k]; }
 };
-// The table of spectra computed per bin (all on one order grid), amplitudes to um.
-FullSpectrumTable MakeFullSpectrumTable(const std::vector<FullSpectrum>& bins);
-
 // A metadata attribute whose name carries its unit (noise_m, sample_rate_Hz, Kc_N_per_m).
 struct NamedValue {
   std::string name;

@@ -1,9 +1,10 @@
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 
 #include <cmath>
 #include <filesystem>
 
 #include "rubid/measurements/store.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 

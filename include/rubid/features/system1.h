@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 #include "rubid/measurements/sweep.h"
 
 namespace rubid {

@@ -7,7 +7,7 @@
 #include "rubid/measurements/csv_reader.h"
 #include "rubid/measurements/despike.h"
 #include "rubid/measurements/keyphasor.h"
-#include "rubid/measurements/reduce.h"
+#include "rubid/features/reduce.h"
 #include "rubid/measurements/shaft_angle.h"
 #include "rubid/measurements/sweep.h"
 

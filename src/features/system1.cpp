@@ -1,4 +1,4 @@
-#include "rubid/measurements/system1.h"
+#include "rubid/features/system1.h"
 
 #include <algorithm>
 #include <charconv>
@@ -9,10 +9,11 @@
 #include <sstream>
 
 #include "rubid/measurements/csv_reader.h"
-#include "rubid/measurements/reduce.h"
+#include "rubid/features/reduce.h"
 #include "rubid/measurements/store.h"
 #include "rubid/util/format.h"
 #include "rubid/util/units.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 namespace {

@@ -1,4 +1,4 @@
-#include "rubid/measurements/reduce.h"
+#include "rubid/features/reduce.h"
 #include "rubid/util/format.h"
 
 #include <gsl/gsl_interp.h>
@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "rubid/util/units.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 namespace {
