@@ -26,9 +26,9 @@
 #include <thread>
 
 #include "rubid/fit/run.h"
-#include "rubid/measurements/import.h"
+#include "rubid/features/import.h"
 #include "rubid/measurements/store.h"
-#include "rubid/measurements/synth.h"
+#include "rubid/simulate/synth.h"
 #include "rubid/rank/rank.h"
 #include "rubid/util/units.h"
 

@@ -11,9 +11,10 @@
 #include <sstream>
 
 #include "rubid/fit/config.h"
-#include "rubid/fit/cost.h"
+#include "fit/cost.h"
 #include "rubid/fit/load.h"
 #include "rubid/fit/problem.h"
+#include "rubid/util/units.h"
 
 namespace rubid {
 namespace {

@@ -1,5 +1,5 @@
 // rubid synth: simulated record -> CSV -> import -> store, against a direct simulation.
-#include "rubid/measurements/synth.h"
+#include "rubid/simulate/synth.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -12,6 +12,8 @@
 #include "rubid/measurements/keyphasor.h"
 #include "rubid/measurements/store.h"
 #include "rubid/simulate/sweep.h"
+#include "rubid/util/units.h"
+#include "rubid/features/feature_table.h"
 
 namespace rubid {
 namespace {
