@@ -5,7 +5,7 @@
    util -> measurements -> features -> model -> simulate -> fit -> rank -> report -> cli.
 2. No header under include/ includes an internal (a header of src/).
 3. No public header that is not itself an implementation (*_impl.h) reaches the integrator
-   (rubid/simulate/simulate_impl.h) through its includes: the library ships the double
+   (rubid/simulate/integrator_impl.h) through its includes: the library ships the double
    instantiations, and only files that need another scalar parse the integrator.
 
 Usage: include_graph.py SOURCE_DIR. Prints every violation; exit 1 if any.
@@ -64,8 +64,8 @@ def main(root):
 
     for f in sorted(graph):
         if f.startswith("include/") and not f.endswith("_impl.h") and \
-                reaches(f, "rubid/simulate/simulate_impl.h", set()):
-            bad.append(f"{f}: reaches rubid/simulate/simulate_impl.h (the integrator) through its includes")
+                reaches(f, "rubid/simulate/integrator_impl.h", set()):
+            bad.append(f"{f}: reaches rubid/simulate/integrator_impl.h (the integrator) through its includes")
     for b in bad:
         print(b)
     print(f"{len(files)} files, {sum(map(len, graph.values()))} includes, {len(bad)} violations")

@@ -8,7 +8,7 @@
 
 #include "rubid/simulate/dopri5.h"
 #include "rubid/simulate/events.h"
-#include "rubid/simulate/speed_profile.h"
+#include "rubid/model/speed_profile.h"
 #include "rubid/util/units.h"
 
 namespace rubid {
