@@ -425,6 +425,12 @@ TEST_F(Report, CliRanksAndRebuilds) {
   const int st3 = std::system(far.c_str());
   EXPECT_NE(WEXITSTATUS(st3), 0);
   EXPECT_NE(Slurp(dir_ / "err3.txt").find("--far-rms"), std::string::npos);
+  // The fit's folder names its result.json.
+  const std::string folder = std::string(RUBID_CLI) + " report '" + dir_.string() + "' > '" +
+                             (dir_ / "out4.txt").string() + "' 2>&1";
+  const int st4 = std::system(folder.c_str());
+  EXPECT_EQ(WEXITSTATUS(st4), 0) << Slurp(dir_ / "out4.txt");
+  EXPECT_NE(Slurp(dir_ / "out4.txt").find("report.html"), std::string::npos);
   // A missing result: an error naming it, non-zero exit.
   const std::string bad = std::string(RUBID_CLI) + " report '" + (dir_ / "nope.json").string() +
                           "' 2> '" + (dir_ / "err2.txt").string() + "'";

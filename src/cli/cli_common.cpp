@@ -1,5 +1,6 @@
 #include "cli_common.h"
 
+#include <filesystem>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -62,6 +63,12 @@ void AtomicWrite(const std::string& path, const std::function<void(std::ostream&
 bool IsStdout(const std::string& path) {
   OutputTarget t;
   return ResolveOutput(path, &t, nullptr) && t.kind == OutputKind::kDescriptor && t.fd == 1;
+}
+
+std::string ResultJsonPath(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::is_directory(path, ec) ? (std::filesystem::path(path) / "result.json").string()
+                                                 : path;
 }
 
 std::string Num(double v) {

@@ -30,6 +30,8 @@ void AtomicWrite(const std::string& path, const std::function<void(std::ostream&
 
 // "-", /dev/stdout: the output goes to standard output, so the command's messages go to stderr.
 bool IsStdout(const std::string& path);
+// A fit's folder stands for its result.json (`rubid report out/` as `rubid report out/result.json`).
+std::string ResultJsonPath(const std::string& path);
 
 // A number as the user would write it back in a message ("1e-09", "1600", "nan").
 std::string Num(double v);

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <memory>
 
+#include "cli_common.h"
 #include "commands.h"
 #include "rubid/report/fit_summary.h"
 #include "rubid/report/quality.h"
@@ -20,11 +21,12 @@ void RegisterCheck(CLI::App& app) {
     bool quiet = false;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("result", o->result, "The fit's result.json")->required();
+  cmd->add_option("result", o->result, "The fit's result.json, or its folder")->required();
   cmd->add_option("--thresholds", o->thresholds, "Thresholds (TOML; docs/quality-gate.md)")
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", o->quiet, "Print the failed thresholds only");
   cmd->callback([o]() {
+    o->result = ResultJsonPath(o->result);
     std::string error;
     QualityThresholds thresholds;
     FitSummary result;

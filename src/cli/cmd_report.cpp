@@ -5,6 +5,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "cli_common.h"
 #include "commands.h"
 #include "rubid/rank/result_file.h"
 #include "rubid/report/report.h"
@@ -23,7 +24,7 @@ void RegisterReport(CLI::App& app) {
     bool no_rank_update = false;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("result", o->result, "The fit's result.json (the report goes beside it)")
+  cmd->add_option("result", o->result, "The fit's result.json, or its folder (the report goes beside it)")
       ->required();
   cmd->add_option("--gnuplot", o->gnuplot, "gnuplot program (draws the figures)")->capture_default_str();
   auto* rank_by = cmd->add_option("--rank-by", o->rank_by,
@@ -38,6 +39,7 @@ void RegisterReport(CLI::App& app) {
   cmd->add_flag("--no-rank-update", o->no_rank_update,
                 "Leave result.json as it is (rank in memory only)");
   cmd->callback([o, rank_by, within, far]() {
+    o->result = ResultJsonPath(o->result);
     RankOptions rank;
     if (!ParseCriterion(o->rank_by, &rank.criterion)) {
       throw std::invalid_argument("--rank-by '" + o->rank_by + "': expected rms, heldout_rms, aic, aicc or bic");

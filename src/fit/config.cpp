@@ -97,155 +97,191 @@ bool Known(const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
 }
 
-}  // namespace
-
-bool FitConfig::IsValid(std::string* why) const {
-  auto bad = [&](const std::string& m) {
-    if (why) *why = (source.empty() ? std::string() : source + ": ") + m;
-    return false;
-  };
-  if (data.empty()) return bad("no data: give measurement files (data = [...] or --data)");
-  if (laws.empty()) return bad("no contact law to fit (laws = [...] or --laws)");
-  for (size_t i = 0; i < laws.size(); ++i) {
+// The checks of FitConfig::IsValid, one group each; each returns the problem ("" if none).
+std::string CheckLaws(const FitConfig& c) {
+  if (c.data.empty()) return "no data: give measurement files (data = [...] or --data)";
+  if (c.laws.empty()) return "no contact law to fit (laws = [...] or --laws)";
+  for (size_t i = 0; i < c.laws.size(); ++i) {
     for (size_t j = 0; j < i; ++j) {
-      if (laws[i] == laws[j]) return bad("law '" + std::string(LawName(laws[i])) + "' listed twice");
+      if (c.laws[i] == c.laws[j]) return "law '" + std::string(LawName(c.laws[i])) + "' listed twice";
     }
   }
-  // Free parameters: known, not twice, and acting in at least one law.
+  return "";
+}
+
+// Free parameters: known, not twice, acting in at least one law; each law has 1-12 of them.
+std::string CheckFreeParameters(const FitConfig& c) {
   std::set<std::string> seen;
-  for (const std::string& n : free) {
+  for (const std::string& n : c.free) {
     if (!Known(n)) {
-      return bad("free parameter '" + n + "' is unknown (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)");
+      return "free parameter '" + n + "' is unknown (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)";
     }
-    if (!seen.insert(n).second) return bad("free parameter '" + n + "' listed twice");
+    if (!seen.insert(n).second) return "free parameter '" + n + "' listed twice";
     bool used = false;
-    for (ContactLaw l : laws) used = used || LawUsesParameter(*this, l, n);
+    for (ContactLaw l : c.laws) used = used || LawUsesParameter(c, l, n);
     if (!used) {
-      if (n == "mu" && std::find(laws.begin(), laws.end(), ContactLaw::kRebound) != laws.end()) {
-        return bad("free parameter 'mu': the rebound law has friction only with "
-                   "rebound_friction = true, and no other law (" + LawList(laws) + ") is fitted");
+      if (n == "mu" && std::find(c.laws.begin(), c.laws.end(), ContactLaw::kRebound) != c.laws.end()) {
+        return "free parameter 'mu': the rebound law has friction only with "
+               "rebound_friction = true, and no other law (" + LawList(c.laws) + ") is fitted";
       }
-      return bad("free parameter '" + n + "': none of the laws (" + LawList(laws) + ") has it");
+      return "free parameter '" + n + "': none of the laws (" + LawList(c.laws) + ") has it";
     }
   }
-  for (ContactLaw l : laws) {
+  for (ContactLaw l : c.laws) {
     int n = 0;
-    for (const std::string& f : free) n += LawUsesParameter(*this, l, f);
-    if (n == 0) return bad("law '" + std::string(LawName(l)) + "' has no free parameter");
-    if (n > 12) return bad("law '" + std::string(LawName(l)) + "': more than 12 free parameters");
+    for (const std::string& f : c.free) n += LawUsesParameter(c, l, f);
+    if (n == 0) return "law '" + std::string(LawName(l)) + "' has no free parameter";
+    if (n > 12) return "law '" + std::string(LawName(l)) + "': more than 12 free parameters";
   }
-  // Parameter settings: fixed values only for parameters some law has; consistent bounds.
-  for (const auto& [name, p] : parameters) {
-    if (!Known(name)) return bad("parameters." + name + ": unknown parameter");
-    const bool is_free = seen.count(name) > 0;
+  return "";
+}
+
+// Bounds and start value of a free parameter: a non-empty interval, positive in log scale,
+// the physical ranges of mu and nu.
+std::string CheckFreeBounds(const std::string& name, const ParameterSetting& p) {
+  if (!(std::isfinite(p.lower) && std::isfinite(p.upper) && p.lower < p.upper)) {
+    return "parameters." + name + ": bounds [" + FormatG(p.lower) + ", " + FormatG(p.upper) +
+           "] " + std::string(ParameterUnit(name)) + " are empty (need lower < upper)";
+  }
+  double offset;
+  if (ParameterIsLog(name, &offset) && !(p.lower + offset > 0)) {
+    return "parameters." + name + ": fitted in log scale, so the lower bound must be > " +
+           FormatG(offset > 0 ? -offset : 0.0) + " " + std::string(ParameterUnit(name)) +
+           ", not " + FormatG(p.lower);
+  }
+  if ((name == "mu" || name == "nu") && p.lower < 0) {
+    return "parameters." + name + ": lower bound " + FormatG(p.lower) + " is negative";
+  }
+  if (name == "nu" && p.upper > 1) {
+    return "parameters.nu: upper bound " + FormatG(p.upper) + " exceeds 1 (restitution)";
+  }
+  if (p.value && (*p.value < p.lower || *p.value > p.upper)) {
+    return "parameters." + name + ": start value " + FormatG(*p.value) + " " +
+           std::string(ParameterUnit(name)) + " lies outside its bounds [" + FormatG(p.lower) +
+           ", " + FormatG(p.upper) + "]";
+  }
+  return "";
+}
+
+// Parameter settings: fixed values only for parameters some law has; consistent bounds.
+std::string CheckParameterSettings(const FitConfig& c) {
+  const std::set<std::string> free(c.free.begin(), c.free.end());
+  for (const auto& [name, p] : c.parameters) {
+    if (!Known(name)) return "parameters." + name + ": unknown parameter";
+    const bool is_free = free.count(name) > 0;
     if (p.value_given && !is_free) {
       bool used = false;
-      for (ContactLaw l : laws) used = used || LawHasParameter(l, name);
+      for (ContactLaw l : c.laws) used = used || LawHasParameter(l, name);
       if (!used) {
-        return bad("fixed parameter '" + name + "' is set, but none of the laws (" +
-                   LawList(laws) + ") has it");
+        return "fixed parameter '" + name + "' is set, but none of the laws (" +
+               LawList(c.laws) + ") has it";
       }
     }
-    if (p.value && !std::isfinite(*p.value)) return bad("parameters." + name + ": value is not finite");
+    if (p.value && !std::isfinite(*p.value)) return "parameters." + name + ": value is not finite";
     if (!is_free) continue;
-    if (!(std::isfinite(p.lower) && std::isfinite(p.upper) && p.lower < p.upper)) {
-      return bad("parameters." + name + ": bounds [" + FormatG(p.lower) + ", " + FormatG(p.upper) +
-                 "] " + std::string(ParameterUnit(name)) + " are empty (need lower < upper)");
-    }
-    double offset;
-    if (ParameterIsLog(name, &offset) && !(p.lower + offset > 0)) {
-      return bad("parameters." + name + ": fitted in log scale, so the lower bound must be > " +
-                 FormatG(offset > 0 ? -offset : 0.0) + " " + std::string(ParameterUnit(name)) +
-                 ", not " + FormatG(p.lower));
-    }
-    if ((name == "mu" || name == "nu") && p.lower < 0) {
-      return bad("parameters." + name + ": lower bound " + FormatG(p.lower) + " is negative");
-    }
-    if (name == "nu" && p.upper > 1) {
-      return bad("parameters.nu: upper bound " + FormatG(p.upper) + " exceeds 1 (restitution)");
-    }
-    if (p.value && (*p.value < p.lower || *p.value > p.upper)) {
-      return bad("parameters." + name + ": start value " + FormatG(*p.value) + " " +
-                 std::string(ParameterUnit(name)) + " lies outside its bounds [" + FormatG(p.lower) +
-                 ", " + FormatG(p.upper) + "]");
-    }
+    if (std::string w = CheckFreeBounds(name, p); !w.empty()) return w;
   }
-  // Sweeps: the held-out ones are never fitted.
+  return "";
+}
+
+// Sweeps: none twice, and the held-out ones are never fitted.
+std::string CheckSweeps(const FitConfig& c) {
   std::set<std::string> fit_names;
-  for (const std::string& s : sweeps) {
-    if (!fit_names.insert(s).second) return bad("sweep '" + s + "' listed twice in sweeps");
+  for (const std::string& s : c.sweeps) {
+    if (!fit_names.insert(s).second) return "sweep '" + s + "' listed twice in sweeps";
   }
   std::set<std::string> held;
-  for (const std::string& s : heldout) {
-    if (!held.insert(s).second) return bad("sweep '" + s + "' listed twice in heldout");
-    if (fit_names.count(s)) {
-      return bad("sweep '" + s + "' is both fitted (sweeps) and held out (heldout)");
-    }
+  for (const std::string& s : c.heldout) {
+    if (!held.insert(s).second) return "sweep '" + s + "' listed twice in heldout";
+    if (fit_names.count(s)) return "sweep '" + s + "' is both fitted (sweeps) and held out (heldout)";
   }
-  if (features.empty()) return bad("no residual features");
+  return "";
+}
+
+std::string CheckFeatures(const FitConfig& c) {
+  if (c.features.empty()) return "no residual features";
   std::set<std::string> fnames;
-  for (const FeatureSetting& f : features) {
+  for (const FeatureSetting& f : c.features) {
     FeatureId id;
-    if (!FindFeature(f.name, &id)) return bad("features." + f.name + ": unknown feature");
-    if (!fnames.insert(f.name).second) return bad("features." + f.name + ": listed twice");
+    if (!FindFeature(f.name, &id)) return "features." + f.name + ": unknown feature";
+    if (!fnames.insert(f.name).second) return "features." + f.name + ": listed twice";
     if (!(f.weight > 0 && std::isfinite(f.weight))) {
-      return bad("features." + f.name + ": weight must be > 0, not " + FormatG(f.weight));
+      return "features." + f.name + ": weight must be > 0, not " + FormatG(f.weight);
     }
     if (!f.sigma_auto && !(f.sigma > 0 && std::isfinite(f.sigma))) {
-      return bad("features." + f.name + ": sigma must be > 0 or \"auto\"");
+      return "features." + f.name + ": sigma must be > 0 or \"auto\"";
     }
-    if (!(f.floor >= 0 && std::isfinite(f.floor))) return bad("features." + f.name + ": floor must be >= 0");
+    if (!(f.floor >= 0 && std::isfinite(f.floor))) return "features." + f.name + ": floor must be >= 0";
   }
-  if (!(loss_scale > 0 && std::isfinite(loss_scale))) return bad("loss_scale must be > 0");
-  if (std::string w; !bins.IsValid(&w)) return bad(w);
-  if (starts < 1) return bad("starts must be >= 1");
-  if (threads < 1) return bad("threads must be >= 1");
-  if (screen_points < 0) return bad("screen_points must be >= 0 (0: off)");
-  if (orbit_revs < 0) return bad("orbit_revs must be >= 0");
-  if (noise_bias_draws < 1) return bad("noise_bias_draws must be >= 1");
-  if (replay_spread_draws < 0) return bad("replay_spread_draws must be >= 0 (0: off)");
-  if (!(replay_spread_perturbation > 0 && replay_spread_perturbation < 1e-3)) {
-    return bad("replay_spread_perturbation must be in (0, 1e-3)");
+  return "";
+}
+
+// The scalar settings of the fit and of its solver.
+std::string CheckSettings(const FitConfig& c) {
+  if (!(c.loss_scale > 0 && std::isfinite(c.loss_scale))) return "loss_scale must be > 0";
+  if (std::string w; !c.bins.IsValid(&w)) return w;
+  if (c.starts < 1) return "starts must be >= 1";
+  if (c.threads < 1) return "threads must be >= 1";
+  if (c.screen_points < 0) return "screen_points must be >= 0 (0: off)";
+  if (c.orbit_revs < 0) return "orbit_revs must be >= 0";
+  if (c.noise_bias_draws < 1) return "noise_bias_draws must be >= 1";
+  if (c.replay_spread_draws < 0) return "replay_spread_draws must be >= 0 (0: off)";
+  if (!(c.replay_spread_perturbation > 0 && c.replay_spread_perturbation < 1e-3)) {
+    return "replay_spread_perturbation must be in (0, 1e-3)";
   }
-  if (!(irregular_scatter >= 0)) return bad("irregular_scatter must be >= 0 (0: off)");
-  if (speed_smoothing_revs < 1) return bad("binning.speed_smoothing_revs must be >= 1");
-  if (min_revs_per_bin < 1) return bad("binning.min_revs_per_bin must be >= 1");
-  if (solver.max_iterations < 0) return bad("solver.max_iterations must be >= 0");
-  if (solver.start_iterations < 0) return bad("solver.start_iterations must be >= 0 (0: off)");
-  if (solver.contact_scan_points < 0 || solver.contact_scan_points == 1) {
-    return bad("solver.contact_scan_points must be 0 (off) or >= 2");
+  if (!(c.irregular_scatter >= 0)) return "irregular_scatter must be >= 0 (0: off)";
+  if (c.speed_smoothing_revs < 1) return "binning.speed_smoothing_revs must be >= 1";
+  if (c.min_revs_per_bin < 1) return "binning.min_revs_per_bin must be >= 1";
+  const auto& s = c.solver;
+  if (s.max_iterations < 0) return "solver.max_iterations must be >= 0";
+  if (s.start_iterations < 0) return "solver.start_iterations must be >= 0 (0: off)";
+  if (s.contact_scan_points < 0 || s.contact_scan_points == 1) {
+    return "solver.contact_scan_points must be 0 (off) or >= 2";
   }
-  if (!(solver.contact_scan_margin >= 0.0)) return bad("solver.contact_scan_margin must be >= 0");
-  if (solver.contact_scan_restarts < 0) return bad("solver.contact_scan_restarts must be >= 0");
-  if (!(solver.function_tolerance > 0 && solver.gradient_tolerance > 0 &&
-        solver.parameter_tolerance > 0 && solver.initial_trust_region_radius > 0)) {
-    return bad("solver tolerances and initial_trust_region_radius must be > 0");
+  if (!(s.contact_scan_margin >= 0.0)) return "solver.contact_scan_margin must be >= 0";
+  if (s.contact_scan_restarts < 0) return "solver.contact_scan_restarts must be >= 0";
+  if (!(s.function_tolerance > 0 && s.gradient_tolerance > 0 && s.parameter_tolerance > 0 &&
+        s.initial_trust_region_radius > 0)) {
+    return "solver tolerances and initial_trust_region_radius must be > 0";
   }
-  const UncertaintySettings& u = uncertainty;
+  return "";
+}
+
+std::string CheckUncertainty(const UncertaintySettings& u) {
   if (!(u.max_relative_stderr > 0 && u.null_space_tolerance > 0 && u.null_space_tolerance < 1 &&
         u.null_space_share > 0 && u.null_space_share < 1 && u.bound_tolerance >= 0 &&
         u.bound_tolerance < 0.5)) {
-    return bad("uncertainty: max_relative_stderr > 0, null_space_tolerance and null_space_share "
-               "in (0, 1), bound_tolerance in [0, 0.5)");
+    return "uncertainty: max_relative_stderr > 0, null_space_tolerance and null_space_share "
+           "in (0, 1), bound_tolerance in [0, 0.5)";
   }
   if (!(u.profile_threshold > 0) || u.profile_max_steps < 1 || u.profile_max_iterations < 1 ||
       u.profile_refine < 0) {
-    return bad("uncertainty: profile_threshold > 0, profile_max_steps and profile_max_iterations >= 1, "
-               "profile_refine >= 0");
+    return "uncertainty: profile_threshold > 0, profile_max_steps and profile_max_iterations >= 1, "
+           "profile_refine >= 0";
   }
-  if (u.profile_restarts < 0) return bad("uncertainty: profile_restarts >= 0 (0: never)");
-  if (u.profile_scan < 0) return bad("uncertainty: profile_scan >= 0 (0: none)");
-  if (!(u.max_rms > 0)) return bad("uncertainty: max_rms > 0");
+  if (u.profile_restarts < 0) return "uncertainty: profile_restarts >= 0 (0: never)";
+  if (u.profile_scan < 0) return "uncertainty: profile_scan >= 0 (0: none)";
+  if (!(u.max_rms > 0)) return "uncertainty: max_rms > 0";
+  // A profiled parameter that is not free (e.g. --free e on a config profiling Kc) is skipped.
   for (const std::string& n : u.profile) {
-    // A profiled parameter that is not free (e.g. --free e on a config profiling Kc) is skipped.
-    const auto& names = ParameterNames();
-    if (std::find(names.begin(), names.end(), n) == names.end()) {
-      return bad("uncertainty.profile: unknown parameter '" + n + "'");
-    }
+    if (!Known(n)) return "uncertainty.profile: unknown parameter '" + n + "'";
   }
+  return "";
+}
+
+}  // namespace
+
+bool FitConfig::IsValid(std::string* why) const {
   std::string w;
-  if (!forward.IsValid(&w)) return bad("simulation: " + w);
-  return true;
+  for (auto check : {CheckLaws, CheckFreeParameters, CheckParameterSettings, CheckSweeps,
+                     CheckFeatures, CheckSettings}) {
+    if (w = check(*this); !w.empty()) break;
+  }
+  if (w.empty()) w = CheckUncertainty(uncertainty);
+  if (w.empty() && !forward.IsValid(&w)) w = "simulation: " + w;
+  if (w.empty()) return true;
+  if (why) *why = (source.empty() ? std::string() : source + ": ") + w;
+  return false;
 }
 
 namespace {

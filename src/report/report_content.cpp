@@ -266,6 +266,133 @@ double ShaftK(const LawSummary& l) {
   return k && k->value > 0 ? k->value : Model().k;
 }
 
+// One parameter's row: value, error and interval to the decimal place the error allows; an
+// undetermined parameter says so instead of a number; the profile interval where one was computed.
+std::vector<std::string> ParameterRow(const ReportedParameter& p, double k, bool any_profile,
+                                      bool* undetermined) {
+  const UserUnit u = UserUnitFor(p.name, k, p.unit);
+  std::string value = FormatUser(u, p.value), se = "—", ci = "—";
+  std::string note = p.free ? p.reason : FixedNote(p.reason);
+  if (p.std_error) {
+    const double e = *p.std_error;
+    value = FormatUserAt(u, p.value, e);
+    se = "±" + FormatUserAt(u, e, e);
+    if (p.ci95) ci = "[" + FormatUserAt(u, p.ci95->first, e) + ", " + FormatUserAt(u, p.ci95->second, e) + "]";
+  } else if (p.ci95) {
+    ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
+  }
+  if (p.ci95 && p.ci95_clipped) ci += " (cut at a bound)";
+  *undetermined = p.free && !p.identifiable;
+  if (*undetermined) {
+    note = (p.reason.empty() ? "the data do not determine it" : p.reason) +
+           " (the fit stopped at " + value + "; not an estimate)";
+    value = "not determined";
+    se = ci = "—";
+  }
+  if (p.name == "Kc" && u.suffix == "k") {
+    const std::string n = "k = " + Sig(k * 1e-3) + " N/mm";
+    note = note.empty() ? n : note + "; " + n;
+  }
+  std::vector<std::string> row{p.name, value, se, ci, u.label, p.free ? "fitted" : "fixed",
+                               p.free ? (p.identifiable ? "yes" : "NO") : "—", note};
+  if (!any_profile) return row;
+  std::string pci = "—";
+  if (p.profile && !p.profile->ok) {
+    pci = "failed";
+  } else if (p.profile) {
+    const std::optional<double> e = p.std_error;
+    auto end = [&](const std::optional<double>& v) {
+      return v ? (e ? FormatUserAt(u, *v, *e) : FormatUser(u, *v)) : std::string("open");
+    };
+    pci = "[" + end(p.profile->lower) + ", " + end(p.profile->upper) + "]";
+  }
+  if (p.profile && !p.profile->message.empty()) {
+    std::string& n = row.back();
+    n += (n.empty() ? "" : "; ") + std::string("profile: ") + p.profile->message;
+    if (p.profile->best_value) n += ", lowest at " + FormatUser(u, *p.profile->best_value) +
+                                      (u.suffix.empty() && u.label != "-" ? " " + u.label : "");
+  }
+  row.insert(row.begin() + 4, pci);
+  return row;
+}
+
+// A law's parameters, fitted first (file order), then the fixed ones; a profile-likelihood
+// column only where the fit profiled something (uncertainty.profile).
+Table ParameterTable(const LawSummary& l) {
+  const double k = ShaftK(l);
+  Table t;
+  t.header = {"parameter", "value", "± std. error", "95 % interval", "unit", "status",
+              "identifiable", "note"};
+  t.numeric = {false, true, true, true, false, false, false, false};
+  bool any_profile = false;
+  for (const ReportedParameter& p : l.parameters) any_profile = any_profile || p.profile.has_value();
+  if (any_profile) {
+    t.header.insert(t.header.begin() + 4, "profile 95 %");
+    t.numeric.insert(t.numeric.begin() + 4, true);
+  }
+  for (bool free : {true, false}) {
+    for (const ReportedParameter& p : l.parameters) {
+      if (p.free != free) continue;
+      bool undetermined = false;
+      t.rows.push_back(ParameterRow(p, k, any_profile, &undetermined));
+      t.flagged_rows.push_back(undetermined);
+    }
+  }
+  return t;
+}
+
+// Cost, rms, counts and how the starts ended.
+std::string FitStats(const LawSummary& l) {
+  std::string stats = "cost " + Sig(l.cost, 4) + ", rms " + Sig(l.rms) +
+                      (l.heldout_rms ? ", held-out rms " + Sig(*l.heldout_rms) : "") + ", " +
+                      std::to_string(l.n_residuals) + " residuals, " +
+                      std::to_string(l.n_parameters) + " free parameters";
+  if (l.starts.total > 0) {
+    const int unconverged = l.starts.total - l.starts.converged - l.starts.failed;
+    stats += "; " + std::to_string(l.starts.total) + (l.starts.total == 1 ? " start: " : " starts: ") +
+             std::to_string(l.starts.converged) + " converged, " +
+             (unconverged ? std::to_string(unconverged) + " stopped unconverged, " : "") +
+             std::to_string(l.starts.failed) + " failed";
+  }
+  return stats + (l.converged ? "." : "; the best start did NOT converge.");
+}
+
+// The singular values of the weighted Jacobian and the correlation matrix, with a warning
+// where two parameters correlate by more than 0.95.
+void ConditioningBlocks(const LawSummary& l, std::vector<Block>* blocks) {
+  if (!l.singular_values.empty()) {
+    std::string sv = "Singular values of the weighted Jacobian:";
+    for (double v : l.singular_values) sv += " " + Sig(v);
+    const double ratio = l.singular_values.back() / l.singular_values.front();
+    if (l.singular_values.front() > 0) sv += " (smallest/largest " + Sig(ratio) + ")";
+    blocks->push_back(Paragraph(sv + "."));
+  }
+  if (l.correlation.empty()) return;
+  Table c;
+  c.header.push_back("correlation");
+  for (const auto& n : l.correlation_names) c.header.push_back(n);
+  c.numeric.assign(c.header.size(), true);
+  c.numeric[0] = false;
+  bool strong = false;
+  for (std::size_t i = 0; i < l.correlation.size(); ++i) {
+    std::vector<std::string> row{l.correlation_names[i]};
+    for (std::size_t j = 0; j < l.correlation[i].size(); ++j) {
+      const double v = l.correlation[i][j];
+      char buf[16];
+      std::snprintf(buf, sizeof buf, "%+.2f", v);
+      row.push_back(std::isfinite(v) ? buf : "—");
+      if (i != j && std::abs(v) > 0.95) strong = true;
+    }
+    c.rows.push_back(row);
+  }
+  blocks->push_back(TableBlock(std::move(c)));
+  if (strong) {
+    blocks->push_back(Paragraph("Some parameters correlate by more than 0.95: the data "
+                                "constrain their combination better than each one.",
+                                Block::kWarning));
+  }
+}
+
 Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
   Section s{"Parameters", {}};
   s.blocks.push_back(Paragraph(
@@ -280,122 +407,14 @@ Section ParameterSection(const FitSummary& r, const Ranking& ranking) {
     int rank = 0;
     for (const RankEntry& e : ranking.entries)
       if (e.law == l->law) rank = e.rank;
-    const double k = ShaftK(*l);
     s.blocks.push_back(Paragraph(l->law + (rank ? " (rank " + std::to_string(rank) + ")"
                                            : l->fitted ? " (not ranked)" : " (not fitted)"),
                                  Block::kHeading));
-    Table t;
-    t.header = {"parameter", "value", "± std. error", "95 % interval", "unit", "status",
-                "identifiable", "note"};
-    t.numeric = {false, true, true, true, false, false, false, false};
-    // A profile-likelihood column only where the fit profiled something (uncertainty.profile).
-    bool any_profile = false;
-    for (const ReportedParameter& p : l->parameters) any_profile = any_profile || p.profile.has_value();
-    if (any_profile) {
-      t.header.insert(t.header.begin() + 4, "profile 95 %");
-      t.numeric.insert(t.numeric.begin() + 4, true);
-    }
-    // Fitted parameters first (file order), then the fixed ones.
-    std::vector<const ReportedParameter*> params;
-    for (const ReportedParameter& p : l->parameters)
-      if (p.free) params.push_back(&p);
-    for (const ReportedParameter& p : l->parameters)
-      if (!p.free) params.push_back(&p);
-    for (const ReportedParameter* pp : params) {
-      const ReportedParameter& p = *pp;
-      const UserUnit u = UserUnitFor(p.name, k, p.unit);
-      std::string value = FormatUser(u, p.value), se = "—", ci = "—";
-      std::string note = p.free ? p.reason : FixedNote(p.reason);
-      if (p.std_error) {
-        // Value, error and interval to the decimal place the error allows.
-        const double e = *p.std_error;
-        value = FormatUserAt(u, p.value, e);
-        se = "±" + FormatUserAt(u, e, e);
-        if (p.ci95) ci = "[" + FormatUserAt(u, p.ci95->first, e) + ", " + FormatUserAt(u, p.ci95->second, e) + "]";
-      } else if (p.ci95) {
-        ci = "[" + FormatUser(u, p.ci95->first) + ", " + FormatUser(u, p.ci95->second) + "]";
-      }
-      if (p.ci95 && p.ci95_clipped) ci += " (cut at a bound)";
-      const bool undetermined = p.free && !p.identifiable;
-      if (undetermined) {
-        note = (p.reason.empty() ? "the data do not determine it" : p.reason) +
-               " (the fit stopped at " + value + "; not an estimate)";
-        value = "not determined";
-        se = ci = "—";
-      }
-      if (p.name == "Kc" && u.suffix == "k") {
-        const std::string n = "k = " + Sig(k * 1e-3) + " N/mm";
-        note = note.empty() ? n : note + "; " + n;
-      }
-      t.rows.push_back({p.name, value, se, ci, u.label, p.free ? "fitted" : "fixed",
-                        p.free ? (p.identifiable ? "yes" : "NO") : "—", note});
-      if (any_profile) {
-        std::string pci = "—";
-        if (p.profile && !p.profile->ok) {
-          pci = "failed";
-        } else if (p.profile) {
-          const std::optional<double> e = p.std_error;
-          auto end = [&](const std::optional<double>& v) {
-            return v ? (e ? FormatUserAt(u, *v, *e) : FormatUser(u, *v)) : std::string("open");
-          };
-          pci = "[" + end(p.profile->lower) + ", " + end(p.profile->upper) + "]";
-        }
-        if (p.profile && !p.profile->message.empty()) {
-          std::string& n = t.rows.back().back();
-          n += (n.empty() ? "" : "; ") + std::string("profile: ") + p.profile->message;
-          if (p.profile->best_value) n += ", lowest at " + FormatUser(u, *p.profile->best_value) +
-                                            (u.suffix.empty() && u.label != "-" ? " " + u.label : "");
-        }
-        t.rows.back().insert(t.rows.back().begin() + 4, pci);
-      }
-      t.flagged_rows.push_back(undetermined);
-    }
+    Table t = ParameterTable(*l);
     if (t.rows.empty()) s.blocks.push_back(Paragraph("result.json lists no parameters for this law."));
     else s.blocks.push_back(TableBlock(std::move(t)));
-    std::string stats = "cost " + Sig(l->cost, 4) + ", rms " + Sig(l->rms) +
-                        (l->heldout_rms ? ", held-out rms " + Sig(*l->heldout_rms) : "") + ", " +
-                        std::to_string(l->n_residuals) + " residuals, " +
-                        std::to_string(l->n_parameters) + " free parameters";
-    if (l->starts.total > 0) {
-      const int unconverged = l->starts.total - l->starts.converged - l->starts.failed;
-      stats += "; " + std::to_string(l->starts.total) + (l->starts.total == 1 ? " start: " : " starts: ") +
-               std::to_string(l->starts.converged) + " converged, " +
-               (unconverged ? std::to_string(unconverged) + " stopped unconverged, " : "") +
-               std::to_string(l->starts.failed) + " failed";
-    }
-    s.blocks.push_back(Paragraph(stats + (l->converged ? "." : "; the best start did NOT converge.")));
-    if (!l->singular_values.empty()) {
-      std::string sv = "Singular values of the weighted Jacobian:";
-      for (double v : l->singular_values) sv += " " + Sig(v);
-      const double ratio = l->singular_values.back() / l->singular_values.front();
-      if (l->singular_values.front() > 0) sv += " (smallest/largest " + Sig(ratio) + ")";
-      s.blocks.push_back(Paragraph(sv + "."));
-    }
-    if (!l->correlation.empty()) {
-      Table c;
-      c.header.push_back("correlation");
-      for (const auto& n : l->correlation_names) c.header.push_back(n);
-      c.numeric.assign(c.header.size(), true);
-      c.numeric[0] = false;
-      bool strong = false;
-      for (std::size_t i = 0; i < l->correlation.size(); ++i) {
-        std::vector<std::string> row{l->correlation_names[i]};
-        for (std::size_t j = 0; j < l->correlation[i].size(); ++j) {
-          const double v = l->correlation[i][j];
-          char buf[16];
-          std::snprintf(buf, sizeof buf, "%+.2f", v);
-          row.push_back(std::isfinite(v) ? buf : "—");
-          if (i != j && std::abs(v) > 0.95) strong = true;
-        }
-        c.rows.push_back(row);
-      }
-      s.blocks.push_back(TableBlock(std::move(c)));
-      if (strong) {
-        s.blocks.push_back(Paragraph("Some parameters correlate by more than 0.95: the data "
-                                     "constrain their combination better than each one.",
-                                     Block::kWarning));
-      }
-    }
+    s.blocks.push_back(Paragraph(FitStats(*l)));
+    ConditioningBlocks(*l, &s.blocks);
   }
   return s;
 }
