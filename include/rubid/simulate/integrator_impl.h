@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <sstream>
 #include <string_view>
 #include <string>
@@ -87,7 +88,9 @@ struct IntegratorWorkspace {
   // there starts on that chunk, so asking again would fail again.
   bool proof_ended_short = false;
   long zero_time_events = 0;  // events handled in a row without time advancing
-  std::vector<CachedFlow> flows;  // one per mode seen
+  // One per mode seen; a deque, so that the pointers into it (continued, a step's flow) stay
+  // valid however many modes a run meets.
+  std::deque<CachedFlow> flows;
   // The flow whose last accepted step (of length continued_tau) ended at the current state.
   LinearFlow* continued = nullptr;
   double continued_tau = 0;
@@ -237,7 +240,6 @@ void EventLocatedIntegrator<T, Sink>::Start(const PhaseT<T>& phase) {
   // Samples from t_start on, with a rounding allowance (a sample requested exactly at the start).
   ws_.next_sample = std::lower_bound(sample_times_.begin(), sample_times_.end(),
                                      t_start - 1e-13 * std::max(1.0, std::abs(t_start)));
-  ws_.flows.reserve(8);  // LinearFlow pointers into it (continued) must stay valid
   UpdateRate();
 }
 
