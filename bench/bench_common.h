@@ -9,6 +9,7 @@
 
 #include "baselines/baseline.h"
 #include "rubid/simulate/sweep.h"
+#include "rubid/util/units.h"
 
 namespace rubid::bench {
 
