@@ -14,26 +14,14 @@
 #include "rubid/util/format.h"
 #include "rubid/util/units.h"
 #include "rubid/features/feature_table.h"
+#include "rubid/util/text.h"
 
 namespace rubid {
 namespace {
 
-std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
-  return s;
-}
-
-std::string Lower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
 // A unit as written, micro sign in any encoding (UTF-8 U+00B5 or U+03BC, Latin-1 0xB5) as 'u'.
 std::string NormalUnit(std::string_view s) {
-  const std::string low = Lower(Trim(s));
+  const std::string low = Lower(TrimField(s));
   std::string out;
   for (std::size_t i = 0; i < low.size(); ++i) {
     const auto c = static_cast<unsigned char>(low[i]);
@@ -67,7 +55,7 @@ std::string Shown(std::string_view s) {
 }
 
 bool Number(std::string_view s, double* v) {
-  s = Trim(s);
+  s = TrimField(s);
   if (!s.empty() && s.front() == '+') s.remove_prefix(1);
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), *v);
   return ec == std::errc() && ptr == s.data() + s.size() && std::isfinite(*v);
@@ -92,11 +80,11 @@ bool ReadLines(const std::string& path, std::vector<std::string>* lines, std::st
 // "key,value" -> key and value (trimmed, unquoted); no comma: the whole line is the key.
 std::pair<std::string, std::string> KeyValue(std::string_view line) {
   const auto comma = line.find(',');
-  if (comma == std::string_view::npos) return {Lower(Trim(line)), ""};
-  return {Lower(Trim(line.substr(0, comma))), std::string(Trim(line.substr(comma + 1)))};
+  if (comma == std::string_view::npos) return {Lower(TrimField(line)), ""};
+  return {Lower(TrimField(line.substr(0, comma))), std::string(TrimField(line.substr(comma + 1)))};
 }
 
-bool IsBlank(std::string_view s) { return Trim(s).empty(); }
+bool IsBlank(std::string_view s) { return TrimField(s).empty(); }
 
 struct Header {  // a record's key lines, with their line numbers for messages
   std::string value;

@@ -1,4 +1,5 @@
 #include "rubid/measurements/csv_reader.h"
+#include "rubid/util/text.h"
 
 #include <algorithm>
 #include <charconv>
@@ -9,19 +10,6 @@
 
 namespace rubid {
 namespace {
-
-std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
-  return s;
-}
-
-std::string Lower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
 
 // Whether the bytes are well-formed UTF-8 (then a message may show them as they are).
 bool IsUtf8(std::string_view s) {
@@ -75,7 +63,7 @@ void Split(std::string_view line, char sep, std::vector<std::string_view>* cells
 
 // Parses a numeric cell; on failure says why (without the location, which the caller adds).
 bool ParseNumber(std::string_view cell, double* value, std::string* why) {
-  std::string_view s = Trim(cell);
+  std::string_view s = TrimField(cell);
   if (s.empty()) {
     *why = "empty cell";
     return false;
@@ -166,7 +154,7 @@ bool CsvRecordReader::Open(const std::string& path, const CsvReadOptions& option
       return false;
     }
     if (line_ == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);  // UTF-8 BOM
-    const std::string_view t = Trim(line);
+    const std::string_view t = TrimField(line);
     if (t.empty() || t.front() == '#') continue;
     return ParseHeader(line, error);
   }
@@ -239,7 +227,7 @@ bool CsvRecordReader::ParseHeader(std::string_view line, std::string* error) {
   int speed_column = -1, keyphasor_column = -1;
   const std::string where = Where() + ": header: ";
   for (int i = 0; i < layout_.columns; ++i) {
-    const std::string name(Trim(cells_[i]));
+    const std::string name(TrimField(cells_[i]));
     layout_.names.push_back(name);
     const std::string low = Lower(name);
     const std::string col = "column " + std::to_string(i + 1) + " '" + Shown(name) + "'";
@@ -379,7 +367,7 @@ bool CsvRecordReader::Next(RawBlock* block, bool* done, std::string* error) {
       }
       return true;
     }
-    const std::string_view t = Trim(line);
+    const std::string_view t = TrimField(line);
     if (t.empty() || t.front() == '#') continue;
     if (!ParseRow(line, block, error)) return false;
   }
