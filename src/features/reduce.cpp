@@ -301,6 +301,18 @@ bool ReduceRecord(const RawRecord& raw, const Revolutions& revs, SweepDirection 
   return true;
 }
 
+bool OrderTrackStored(const Sweep& sweep, const RawRecord& raw, Revolutions* revs,
+                      TrackedRecord* tracked, std::string* error) {
+  revs->start_s = sweep.angle_start_s.empty() ? sweep.revolution_start_s : sweep.angle_start_s;
+  revs->used = sweep.revolution_used;
+  ReduceOptions ro;
+  ro.samples_per_rev = sweep.info.samples_per_rev > 0 ? sweep.info.samples_per_rev : 128;
+  ro.probe_angle_x_deg = sweep.info.probe_angle_x_deg;
+  ro.probe_angle_y_deg = sweep.info.probe_angle_y_deg;
+  std::vector<std::string> notes;
+  return OrderTrack(raw, *revs, ro, tracked, &notes, error);
+}
+
 bool FullSpectrumFromRaw(const Sweep& sweep, FullSpectrumTable* table, std::string* error) {
   const std::string where = "sweep '" + sweep.info.name + "': full spectrum from the raw channels: ";
   const ReducedColumn* first = sweep.reduced.Find("first_rev");
@@ -314,15 +326,8 @@ bool FullSpectrumFromRaw(const Sweep& sweep, FullSpectrumTable* table, std::stri
     return false;
   }
   Revolutions revs;
-  revs.start_s = sweep.angle_start_s.empty() ? sweep.revolution_start_s : sweep.angle_start_s;
-  revs.used = sweep.revolution_used;
-  ReduceOptions ro;
-  ro.samples_per_rev = sweep.info.samples_per_rev > 0 ? sweep.info.samples_per_rev : 128;
-  ro.probe_angle_x_deg = sweep.info.probe_angle_x_deg;
-  ro.probe_angle_y_deg = sweep.info.probe_angle_y_deg;
   TrackedRecord tracked;
-  std::vector<std::string> notes;
-  if (!OrderTrack(*sweep.raw, revs, ro, &tracked, &notes, error)) {
+  if (!OrderTrackStored(sweep, *sweep.raw, &revs, &tracked, error)) {
     *error = where + *error;
     return false;
   }

@@ -109,15 +109,8 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
   RawRecord raw;
   if (!ReadRaw(file, sweep.info.name, &raw, error)) return false;
   Revolutions revs;  // the marks the reduction resampled with
-  revs.start_s = sweep.angle_start_s.empty() ? sweep.revolution_start_s : sweep.angle_start_s;
-  revs.used = sweep.revolution_used;
-  ReduceOptions ro;
-  ro.samples_per_rev = sweep.info.samples_per_rev > 0 ? sweep.info.samples_per_rev : 128;
-  ro.probe_angle_x_deg = sweep.info.probe_angle_x_deg;
-  ro.probe_angle_y_deg = sweep.info.probe_angle_y_deg;
   TrackedRecord tracked;
-  std::vector<std::string> notes;
-  if (!OrderTrack(raw, revs, ro, &tracked, &notes, error)) return false;
+  if (!OrderTrackStored(sweep, raw, &revs, &tracked, error)) return false;
   const int S = tracked.record.samples_per_rev;
   const bool compute_spectra = out->measured_spectra.empty();  // a store from before it
   std::vector<int> where(out->rev_start_s.size(), -1);  // revolution -> tracked index
@@ -141,7 +134,7 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
                                   ? InitialState{}
                                   : RunoutAtFirstMark(tracked, where, *out, slow_roll);
   std::string why;
-  if (!EstimateInitialState(raw, ro.probe_angle_x_deg, ro.probe_angle_y_deg,
+  if (!EstimateInitialState(raw, sweep.info.probe_angle_x_deg, sweep.info.probe_angle_y_deg,
                             config.forward.marks == MarkSource::kLocalQuadratic
                                 ? config.forward.smooth_marks_revs
                                 : 0,  // the replay's own marks (SimulateSweep)

@@ -81,6 +81,11 @@ bool ReduceTracked(const TrackedRecord& tracked, SweepDirection direction,
 bool ReduceRecord(const RawRecord& raw, const Revolutions& revs, SweepDirection direction,
                   const ReduceOptions& options, ReducedSweep* out, std::string* error);
 
+// Order-tracks a stored sweep's raw channels as its import did: with its marks (the estimated
+// ones where stored), samples per revolution and probe angles; *revs gets those marks.
+bool OrderTrackStored(const Sweep& sweep, const RawRecord& raw, Revolutions* revs,
+                      TrackedRecord* tracked, std::string* error);
+
 // The full spectrum of each bin of a stored sweep that lacks one (a store written before it),
 // from its raw channels (sweep.raw loaded): order-tracked with the store's marks, each bin the
 // revolutions [first_rev, first_rev + bin_revs) of its reduced table, as the import computes it.
