@@ -40,9 +40,10 @@ State StartOf(const Scenario& s) {
 }
 
 SimulationStatus RubidSweep(const Scenario& s, double rtol, std::vector<Features>* out,
-                            SimulationStats* stats, bool closed_form) {
+                            SimulationStats* stats, bool closed_form, bool exact_peaks) {
   SweepOptions o;
   o.integrator.closed_form = closed_form;
+  o.exact_peaks = exact_peaks;
   o.settle_revs = s.settle_revs;
   o.measure_revs = s.measure_revs;
   o.samples_per_rev = s.samples_per_rev;

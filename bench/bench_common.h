@@ -36,9 +36,11 @@ Scenario SweepScenario(double db_m, bool full);
 // Where every sweep starts: the linear (Jeffcott) steady state at the first speed, theta = 0.
 State StartOf(const Scenario& s);
 
-// rubid's stepped sweep of a scenario (SteppedSweep from StartOf), features per speed.
+// rubid's stepped sweep of a scenario (SteppedSweep from StartOf), features per speed. pk-pk from
+// the samples, as the baselines give it (like with like); exact_peaks: the true extremes.
 SimulationStatus RubidSweep(const Scenario& s, double rtol, std::vector<Features>* out,
-                            SimulationStats* stats = nullptr, bool closed_form = true);
+                            SimulationStats* stats = nullptr, bool closed_form = true,
+                            bool exact_peaks = false);
 
 // A reference: rubid at rtol 1e-12, and which of its points to trust. Where a sweep has passed a
 // chaotic hold, or sits near the boundary of two attractors' basins, pk-pk depends on rounding

@@ -26,12 +26,14 @@ void SetCounters(benchmark::State& state, const Scenario& s, long steps, long rh
   state.counters["events_per_rev"] = events / revs;
 }
 
-void BM_SweepRubid(benchmark::State& state, Scenario s) {
+// exact_peaks: the same sweep with pk-pk from the trajectory's extremes (its cost; pp_err then
+// compares it with the sampled reference, so it is the sampling's own error).
+void BM_SweepRubid(benchmark::State& state, Scenario s, bool exact_peaks) {
   const Reference& ref = ReferenceSweep(s);
   std::vector<Features> got;
   SimulationStats stats;
   for (auto _ : state) {
-    const SimulationStatus st = RubidSweep(s, kRubidRtol, &got, &stats);
+    const SimulationStatus st = RubidSweep(s, kRubidRtol, &got, &stats, true, exact_peaks);
     if (!st.ok) {
       state.SkipWithError(st.message.c_str());
       return;
@@ -74,10 +76,13 @@ void RegisterSweepBenchmarks(bool full) {
     if (f && !full) continue;
     for (double db : {0.0, 30e-6}) {
       const Scenario s = SweepScenario(db, f);
-      auto* b = benchmark::RegisterBenchmark(("Sweep/" + s.name + "/rubid").c_str(),
-                                             BM_SweepRubid, s);
-      b->Unit(benchmark::kMillisecond);
-      if (f) b->Iterations(1)->Repetitions(1);
+      for (bool exact : {false, true}) {
+        auto* b = benchmark::RegisterBenchmark(
+            ("Sweep/" + s.name + (exact ? "/rubid_exact_peaks" : "/rubid")).c_str(),
+            BM_SweepRubid, s, exact);
+        b->Unit(benchmark::kMillisecond);
+        if (f) b->Iterations(1)->Repetitions(1);
+      }
       for (const auto& cfg : Baselines()) {
         auto* bb = benchmark::RegisterBenchmark(("Sweep/" + s.name + "/" + cfg.name).c_str(),
                                                 BM_SweepBaseline, s, cfg.name);

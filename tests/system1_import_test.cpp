@@ -36,6 +36,7 @@ std::vector<SweepPoint> SteppedTruth(const Model& truth, const std::vector<doubl
   so.measure_revs = 16;
   so.samples_per_rev = 128;
   so.keep_records = true;
+  so.exact_peaks = false;  // the files hold these samples: their pk-pk is the samples'
   Phase phase;
   SimulationStatus st = Settle(truth, speeds.front(), StartState::kLinear, 0, so.integrator, &phase);
   std::vector<SweepPoint> pts;

@@ -32,6 +32,7 @@ struct SweepArgs {
   std::vector<double> orbits;
   double rtol = 1e-9;
   bool numeric_only = false;
+  bool sampled_peaks = false;
   bool step_given = false;  // --step on the command line (contradicts --ramp)
   int threads = 2;
   std::string out;
@@ -101,6 +102,7 @@ SweepOptions MakeOptions(const SweepArgs& a) {
   o.bin_rpm = a.bin;
   o.integrator.rtol = a.rtol;
   o.integrator.closed_form = !a.numeric_only;
+  o.exact_peaks = !a.sampled_peaks;
   // A store gets each point's full spectrum, computed from its samples.
   o.keep_records = !a.orbits.empty() || IsStorePath(a.out);
   return o;
@@ -365,6 +367,9 @@ void RegisterSweep(CLI::App& app) {
   cmd->add_flag("--numeric-only", a->numeric_only,
                 "Integrate every phase with Dormand-Prince, not the closed form of linear phases "
                 "(a cross-check; slower)");
+  cmd->add_flag("--sampled-peaks", a->sampled_peaks,
+                "pk-pk from the samples alone, as a DAQ at --samples-per-rev sees it (default: the "
+                "trajectory's true extremes between the samples)");
   cmd->add_option("--threads", a->threads, "Sweeps of a family run in parallel threads")->capture_default_str();
   cmd->add_option("-o,--output", a->out,
                   "Output: CSV (columns direction,speed_rpm,pp_x_um,pp_y_um,...) or, ending in "

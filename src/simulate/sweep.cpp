@@ -57,7 +57,7 @@ template SimulationStatus SteppedSweep<double>(const Model&, const std::vector<d
                                                std::vector<SweepPoint>*, SimulationStats*);
 template SimulationStatus SampleRevolutions<double>(const Model&, const SpeedProfile&,
                                                     const IntegratorOptions&, Phase*, int, int, int,
-                                                    SynchronousRecord*, SimulationStats*);
+                                                    SynchronousRecord*, SimulationStats*, Extrema*);
 template SimulationStatus Settle<double>(const Model&, double, StartState, int,
                                          const IntegratorOptions&, Phase*, SimulationStats*);
 template SimulationStatus Replay<double>(const Model&, const RevolutionBins&, StartState, int,

@@ -613,12 +613,15 @@ void EventLocatedIntegrator<T, Sink>::StepToEvent(const StepAttempt<T>& step, co
   const StateT<T> fe = Derivative(model_, ws_.mode, Kinematics(profile_, te), se);
   ++ws_.stats.rhs;
   const double tev = ValueOf(te);
-  if (samples_ && ws_.next_sample != sample_times_.end() && *ws_.next_sample <= tev) {
+  if (samples_) {
     // Interpolate toward the pre-event state at the fixed time value(t_e) (weights are plain).
     const T lag = te - T(tev);
     const StateT<T> sf{se.x - fe.x * lag, se.y - fe.y * lag, se.vx - fe.vx * lag,
                        se.vy - fe.vy * lag};
-    EmitSamples(tev, ws_.t, ws_.s, ws_.f, T(tev), sf, fe, step.flow);
+    if (ws_.next_sample != sample_times_.end() && *ws_.next_sample <= tev) {
+      EmitSamples(tev, ws_.t, ws_.s, ws_.f, T(tev), sf, fe, step.flow);
+    }
+    samples_->Span(tev - step.t0, step.omega, ws_.s, ws_.f, sf, fe, step.flow);
   }
   ws_.t = te;
   ws_.s = se;
@@ -676,7 +679,10 @@ void EventLocatedIntegrator<T, Sink>::AcceptStep(const StepAttempt<T>& step) {
   T t1 = ws_.t + step.h;
   if (step.lands) SetValue(&t1, step.t_stop);  // land exactly on the knot or the end
   const double t1v = ValueOf(t1);
-  if (samples_) EmitSamples(t1v, ws_.t, ws_.s, ws_.f, t1, step.end.s1, step.end.f1, step.flow);
+  if (samples_) {
+    EmitSamples(t1v, ws_.t, ws_.s, ws_.f, t1, step.end.s1, step.end.f1, step.flow);
+    samples_->Span(step.h, step.omega, ws_.s, ws_.f, step.end.s1, step.end.f1, step.flow);
+  }
   ws_.t = t1;
   ws_.s = step.end.s1;
   ws_.f = step.end.f1;

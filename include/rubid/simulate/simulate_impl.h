@@ -4,9 +4,11 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "rubid/model/scalar.h"
+#include "rubid/simulate/extrema.h"
 #include "rubid/simulate/integrator_impl.h"
 #include "rubid/simulate/linear_flow.h"
 #include "rubid/simulate/simulate.h"
@@ -28,16 +30,26 @@ struct SampleList {
       out->push_back({t[j], profile->Theta(t[j]), z[0], z[1], z[2], z[3]});
     });
   }
+  void Span(double, double, const StateT<T>&, const StateT<T>&, const StateT<T>&,
+            const StateT<T>&, const LinearFlow*) {}
 };
 // SampleRevolutions(): the positions only, straight into a record's x and y, sized beforehand
 // (no SampleT records built and copied out: a slow sweep puts many samples per step).
-// n counts the samples put, also any past the capacity (then not stored).
+// n counts the samples put, also any past the capacity (then not stored). With `extrema`
+// (double only) every accepted step also goes there, for the trajectory's true extremes.
 template <typename T>
 struct PositionList {
   T* x;
   T* y;
   std::size_t capacity;
   std::size_t n = 0;
+  Extrema* extrema = nullptr;
+  void Span(double h, double omega, const StateT<T>& sa, const StateT<T>& fa,
+            const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact) {
+    if constexpr (std::is_same_v<T, double>) {
+      if (extrema) extrema->AddStep(h, omega, sa, fa, sb, fb, exact);
+    }
+  }
   void Put(double, const T& xs, const T& ys, const T&, const T&) {
     if (n < capacity) {
       x[n] = xs;

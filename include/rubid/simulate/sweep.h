@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "rubid/features/features.h"
+#include "rubid/simulate/extrema.h"
 #include "rubid/simulate/simulate.h"
 
 namespace rubid {
@@ -26,6 +27,9 @@ struct SweepOptions {
     return f;
   }();
   bool keep_records = false;  // keep each point's synchronous samples (for orbits)
+  // pk-pk (pp_x, pp_y) from the trajectory's true extremes between the samples (double sweeps),
+  // independent of samples_per_rev; false: from the samples, as a measured record's.
+  bool exact_peaks = true;
   // Called after each speed (stepped) or bin (continuous) with the count done and the total.
   std::function<void(int done, int total)> progress;
   bool IsValid(std::string* why) const;
@@ -46,12 +50,13 @@ enum class StartState { kRest, kLinear, kMeasured };
 
 // Samples revolutions [first, first + count) of a profile whose keyphasor marks sit at
 // theta = 2 pi n, S samples each at theta = 2 pi (n + j / S). Advances the phase to the end of
-// the last revolution. rpm per revolution from its duration.
+// the last revolution. rpm per revolution from its duration. With `extrema` (double only), also
+// the trajectory's true extremes over those revolutions, between the samples too.
 template <typename T>
 SimulationStatus SampleRevolutions(const ModelT<T>& model, const SpeedProfile& profile,
                                    const IntegratorOptions& options, PhaseT<T>* phase, int first,
                                    int count, int samples_per_rev, SynchronousRecordT<T>* record,
-                                   SimulationStats* stats = nullptr);
+                                   SimulationStats* stats = nullptr, Extrema* extrema = nullptr);
 
 // Stepped sweep over the speeds in the order given (rpm). The phase carries the state in and out,
 // so `both` is an up-sweep continued by a down-sweep from its top.
@@ -95,7 +100,7 @@ SimulationStatus ContinuousSweep(const Model& model, const SpeedProfile& profile
 extern template SimulationStatus SampleRevolutions<double>(const Model&, const SpeedProfile&,
                                                            const IntegratorOptions&, Phase*, int,
                                                            int, int, SynchronousRecord*,
-                                                           SimulationStats*);
+                                                           SimulationStats*, Extrema*);
 extern template SimulationStatus SteppedSweep<double>(const Model&, const std::vector<double>&,
                                                       const SweepOptions&, Phase*,
                                                       std::vector<SweepPoint>*, SimulationStats*);

@@ -2,16 +2,36 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include "rubid/simulate/simulate_impl.h"
 
 namespace rubid {
+namespace detail {
+
+// Exact peaks are a double sweep's: derivatives (a fit) compare samples with samples.
+template <typename T>
+bool PeaksWanted(const SweepOptions& options) {
+  return std::is_same_v<T, double> && options.exact_peaks;
+}
+
+template <typename T>
+void SetExactPeaks(const Extrema& peaks, FeaturesT<T>* f) {
+  if constexpr (std::is_same_v<T, double>) {
+    if (peaks.steps > 0) {
+      f->pp_x = peaks.pp_x();
+      f->pp_y = peaks.pp_y();
+    }
+  }
+}
+
+}  // namespace detail
 
 template <typename T>
 SimulationStatus SampleRevolutions(const ModelT<T>& model, const SpeedProfile& profile,
                                    const IntegratorOptions& options, PhaseT<T>* phase, int first,
                                    int count, int spr, SynchronousRecordT<T>* record,
-                                   SimulationStats* stats) {
+                                   SimulationStats* stats, Extrema* extrema) {
   // Scratch kept per thread: a fit samples every bin of every replay, and fresh buffers came
   // back from the kernel as page faults (9 % of a Jacobian replay, perf). The positions go
   // straight into the record, whose buffers the caller may reuse too.
@@ -25,6 +45,7 @@ SimulationStatus SampleRevolutions(const ModelT<T>& model, const SpeedProfile& p
   record->x.resize(times.size());
   record->y.resize(times.size());
   detail::PositionList<T> positions{record->x.data(), record->y.data(), times.size()};
+  positions.extrema = extrema;
   const double t_end = profile.TimeAtAngle(2 * kPi * (first + count));
   SimulationStatus st =
       detail::AdvanceTo(model, profile, options, phase, t_end, times, &positions, stats);
@@ -86,11 +107,14 @@ SimulationStatus SteppedSweep(const ModelT<T>& model, const std::vector<double>&
     st = Advance(model, profile, options.integrator, phase, options.settle_revs * 60.0 / rpm,
                  none, no_samples, stats);
     if (!st.ok) return st;
+    Extrema peaks;
     st = SampleRevolutions(model, profile, options.integrator, phase, options.settle_revs,
-                           options.measure_revs, options.samples_per_rev, &record, stats);
+                           options.measure_revs, options.samples_per_rev, &record, stats,
+                           detail::PeaksWanted<T>(options) ? &peaks : nullptr);
     if (!st.ok) return st;
     SweepPointT<T> point;
     point.features = ExtractFeatures(record, options.features);
+    if (detail::PeaksWanted<T>(options)) detail::SetExactPeaks(peaks, &point.features);
     if (options.keep_records) point.record = record;
     points->push_back(std::move(point));
     if (options.progress) options.progress(++done, static_cast<int>(speeds_rpm.size()));
@@ -120,12 +144,15 @@ SimulationStatus RunBins(const ModelT<T>& model, const SpeedProfile& profile,
                    profile.TimeAtAngle(2 * kPi * bins.first[b]), none, no_samples, stats);
       if (!st.ok) return st;
     }
+    Extrema peaks;
     st = SampleRevolutions(model, profile, options.integrator, &phase, bins.first[b],
-                           bins.count[b], options.samples_per_rev, &record, stats);
+                           bins.count[b], options.samples_per_rev, &record, stats,
+                           detail::PeaksWanted<T>(options) ? &peaks : nullptr);
     if (!st.ok) return st;
     done = bins.first[b] + bins.count[b];
     SweepPointT<T> point;
     point.features = ExtractFeatures(record, options.features);
+    if (detail::PeaksWanted<T>(options)) detail::SetExactPeaks(peaks, &point.features);
     if (options.keep_records) point.record = record;
     points->push_back(std::move(point));
     if (options.progress) options.progress(static_cast<int>(b) + 1, static_cast<int>(bins.first.size()));
