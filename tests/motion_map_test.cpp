@@ -7,8 +7,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "rubid/util/units.h"
 
@@ -261,28 +259,5 @@ TEST(MotionMap, RefusesBadOptions) {
   EXPECT_NE(why.find("d = "), std::string::npos) << why;
 }
 
-double Env(const char* n, double d) { const char* v = std::getenv(n); return v ? std::atof(v) : d; }
-TEST(MotionMap, DISABLED_Explore) {
-  MotionMapOptions o;
-  o.sweep.settle_revs = Env("SETTLE", 100);
-  o.sweep.measure_revs = Env("MEASURE", 48);
-  o.from_rpm = Env("FROM", 1300);
-  o.to_rpm = Env("TO", 1700);
-  o.step_rpm = Env("STEP", 25);
-  o.parameter = "e";
-  o.param_from = Env("E", 36e-6);
-  o.param_count = 1;
-  o.lle_revs = Env("LLE", 200);
-  Model m;
-  m.d = Env("D", 1e-4);
-  const MotionMap map = Compute(m, o);
-  for (size_t s = 0; s < map.speeds_rpm.size(); ++s) {
-    for (const MotionCell* c : {&map.Up(0, s), &map.Down(0, s)}) {
-      printf("%s %7.1f %-15s n=%d pp %8.2f %8.2f lle %9.5f ev %ld %s\n", c == &map.Up(0, s) ? "up" : "dn",
-             c->speed_rpm, MotionName(c->motion, c->period).c_str(), c->period, c->pp_x * 1e6,
-             c->pp_y * 1e6, c->lle_per_rev, c->contact_events, c->message.c_str());
-    }
-  }
-}
 }  // namespace
 }  // namespace rubid

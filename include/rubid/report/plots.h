@@ -19,7 +19,7 @@ struct PlotOptions {
   bool IsValid(std::string* why) const;
 };
 
-enum class PlotKind { kPkPk, kResiduals, kOrbit, kBode, kPolar, kCascade, kCentreline };
+enum class PlotKind { kPkPk, kResiduals, kOrbit, kBode, kPolar, kCascade, kCentreline, kMotionMap };
 
 // gnuplot's svg terminal, or pngcairo (raster, for pages that take no SVG).
 enum class PlotFormat { kSvg, kPng };

@@ -1,0 +1,85 @@
+#include "rubid/bifurcation/motion_map_store.h"
+
+#include <hdf5.h>
+
+#include <mutex>
+#include <vector>
+
+#include "measurements/hdf5_io.h"
+#include "rubid/util/atomic_write.h"
+#include "rubid/util/hdf5_lock.h"
+
+namespace rubid {
+namespace {
+
+// A [rows][cols] dataset of doubles (2-D, as a reader indexes the map).
+void Write2D(hid_t parent, const std::string& name, const std::vector<double>& v, size_t rows,
+             size_t cols) {
+  const hsize_t dims[2] = {rows, cols};
+  h5::Handle space(H5Screate_simple(2, dims, nullptr), H5Sclose);
+  if (!space.valid()) h5::Fail("dataspace for " + name);
+  h5::Handle set(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT,
+                            H5P_DEFAULT, H5P_DEFAULT),
+                 H5Dclose);
+  if (!set.valid() || H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    h5::Fail("write " + name);
+}
+
+void WriteDirection(hid_t file, const std::string& name, const std::vector<MotionCell>& cells,
+                    size_t rows, size_t cols) {
+  h5::Handle g = h5::CreateGroup(file, name);
+  std::vector<double> period, ppx, ppy, lle;
+  std::vector<std::string> motion, message;
+  for (const MotionCell& c : cells) {
+    period.push_back(c.period);
+    ppx.push_back(c.pp_x * 1e6);
+    ppy.push_back(c.pp_y * 1e6);
+    lle.push_back(c.lle_per_rev);
+    motion.push_back(MotionName(c.motion, c.period));
+    message.push_back(c.message);
+  }
+  Write2D(g.get(), "period_revs", period, rows, cols);
+  Write2D(g.get(), "pp_x_um", ppx, rows, cols);
+  Write2D(g.get(), "pp_y_um", ppy, rows, cols);
+  Write2D(g.get(), "lle_per_rev", lle, rows, cols);
+  // Strings flattened row-major (HDF5 string helpers are 1-D); attribute "shape" gives the grid.
+  h5::WriteStrings(g.get(), "motion", motion);
+  h5::WriteStrings(g.get(), "message", message);
+  h5::WriteAttr(g.get(), "shape", std::vector<double>{double(rows), double(cols)});
+}
+
+}  // namespace
+
+bool WriteMotionMapH5(const std::string& path, const MotionMap& map, const Model& model,
+                      std::string* error) {
+  TemporaryFile temporary(path);
+  if (!temporary.Ready(error)) return false;
+  std::lock_guard<std::recursive_mutex> lock(Hdf5Lock());
+  h5::Silence();
+  try {
+    {
+      h5::Handle f(H5Fcreate(temporary.path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+      if (!f.valid()) h5::Fail("create " + temporary.path());
+      h5::WriteAttr(f.get(), "format", std::string("rubid-motion-map"));
+      h5::WriteAttr(f.get(), "format_version", 1);
+      h5::WriteAttr(f.get(), "law", std::string(LawName(model.law)));
+      h5::WriteAttr(f.get(), "parameter", map.parameter);
+      std::string unit(ParameterUnit(map.parameter));
+      h5::WriteAttr(f.get(), "parameter_unit", unit);
+      for (char& ch : unit) {
+        if (ch == '/' || ch == '.' || ch == '^') ch = '_';
+      }
+      h5::WriteDoubles(f.get(), "speed_rpm", map.speeds_rpm, {});
+      h5::WriteDoubles(f.get(), map.parameter + "_" + (unit == "-" ? "1" : unit), map.values, {});
+      WriteDirection(f.get(), "up", map.up, map.values.size(), map.speeds_rpm.size());
+      WriteDirection(f.get(), "down", map.down, map.values.size(), map.speeds_rpm.size());
+      f.Close("close " + path);
+    }
+  } catch (const h5::H5Failure& e) {
+    if (error) *error = path + ": " + e.what();
+    return false;
+  }
+  return temporary.Commit(error);
+}
+
+}  // namespace rubid
