@@ -215,6 +215,30 @@ TEST(MotionMap, SameMapWithOneAndTwoThreads) {
   }
 }
 
+// Stopping a clearly chaotic or clearly contracting estimate early changes no class: d = 0.1 mm
+// and 0.15 mm below the critical speed, where chaotic (+0.28 and more) and period-n cells lie.
+TEST(MotionMap, EarlyStopOfTheExponentKeepsEveryClass) {
+  MotionMapOptions o = Small();
+  o.from_rpm = 1400;
+  o.to_rpm = 1560;
+  o.step_rpm = 20;
+  o.parameter = "d";
+  o.param_from = 0.05e-3;
+  o.param_to = 0.15e-3;
+  o.param_count = 3;
+  const MotionMap early = Compute(Model{}, o);
+  o.lle_early_revs = 0;
+  const MotionMap full = Compute(Model{}, o);
+  int chaotic = 0;
+  for (size_t i = 0; i < full.up.size(); ++i) {
+    for (auto dir : {&MotionMap::up, &MotionMap::down}) {
+      EXPECT_EQ((early.*dir)[i].motion, (full.*dir)[i].motion) << (full.*dir)[i].speed_rpm;
+      chaotic += (full.*dir)[i].motion == MotionType::kChaotic;
+    }
+  }
+  EXPECT_GT(chaotic, 0);  // the early stop was exercised
+}
+
 // A cell whose simulation fails (a step budget too small for rubbing) is a failed cell with the
 // integrator's message, the rest of its direction "not run"; cells before it are computed.
 TEST(MotionMap, FailingSimulationIsAFailedCellNotACrash) {

@@ -69,8 +69,14 @@ void Classify(const Model& model, const MotionMapOptions& o, Phase phase, Motion
     st = SectionMapJacobian(model, cell->speed_rpm, cell->period, o.sweep.integrator, &phase, &j);
     cell->lle_per_rev = st.ok ? std::log(LargestAbsEigenvalue(j)) / cell->period : NAN;
   } else {
+    // Clearly chaotic (+0.2 and more measured) or clearly contracting cells need no 200
+    // revolutions to be told apart from the +-0.02 band.
+    LyapunovEarlyStop stop;
+    stop.min_revs = o.lle_early_revs;
+    stop.below = -o.lle_early_factor * o.quasi_lle_per_rev;
+    stop.above = o.lle_early_factor * o.chaotic_lle_per_rev;
     st = LargestLyapunovPerRev(model, cell->speed_rpm, o.lle_revs, o.lle_transient_revs,
-                               o.sweep.integrator, &phase, &cell->lle_per_rev);
+                               o.sweep.integrator, &phase, &cell->lle_per_rev, stop);
     if (!st.ok) cell->lle_per_rev = NAN;
   }
   if (!rubbing) {
@@ -160,6 +166,8 @@ bool MotionMapOptions::IsValid(std::string* why) const {
     return Refuse(why, "lle_transient_revs must be in [0, lle_revs)");
   if (!(chaotic_lle_per_rev > 0) || !(quasi_lle_per_rev > 0) || quasi_lle_per_rev > chaotic_lle_per_rev)
     return Refuse(why, "thresholds must be > 0, with quasi_lle_per_rev <= chaotic_lle_per_rev");
+  if (lle_early_revs < 0) return Refuse(why, "lle_early_revs must be >= 0");
+  if (!(lle_early_factor >= 1)) return Refuse(why, "lle_early_factor must be >= 1");
   if (threads < 1) return Refuse(why, "threads must be >= 1");
   return sweep.IsValid(why);
 }
@@ -251,13 +259,15 @@ SimulationStatus SectionMapJacobian(const Model& model, double rpm, int n, const
 }
 
 SimulationStatus LargestLyapunovPerRev(const Model& model, double rpm, int revs, int transient_revs,
-                                       const IntegratorOptions& options, Phase* phase, double* lle) {
+                                       const IntegratorOptions& options, Phase* phase, double* lle,
+                                       const LyapunovEarlyStop& stop) {
   // Velocities as lengths (v / omega): the exponent does not depend on the norm, a finite
   // average does, and this one weighs position and velocity alike.
   const double w = RpmToRadPerSec(rpm);
   const Eigen::Vector4d scale(1.0, 1.0, 1.0 / w, 1.0 / w);
   Eigen::Vector4d u = Eigen::Vector4d::Constant(0.5);
   double sum = 0.0;
+  *lle = NAN;
   for (int r = 0; r < revs; ++r) {
     Eigen::Matrix4d j;
     const SimulationStatus st = SectionMapJacobian(model, rpm, 1, options, phase, &j);
@@ -266,9 +276,12 @@ SimulationStatus LargestLyapunovPerRev(const Model& model, double rpm, int revs,
     const double grow = u.norm();
     if (!(grow > 0 && std::isfinite(grow))) return {false, "tangent vector vanished or overflowed"};
     u /= grow;
-    if (r >= transient_revs) sum += std::log(grow);
+    if (r < transient_revs) continue;
+    sum += std::log(grow);
+    const int averaged = r + 1 - transient_revs;
+    *lle = sum / averaged;
+    if (stop.min_revs > 0 && averaged >= stop.min_revs && (*lle < stop.below || *lle > stop.above)) break;
   }
-  *lle = sum / (revs - transient_revs);
   return {};
 }
 

@@ -36,6 +36,10 @@ struct MotionMapOptions {
   int lle_transient_revs = 20;   // of those, the first ones let the tangent vector align (not averaged)
   double chaotic_lle_per_rev = 0.02;  // LLE above this (1/rev, natural log): chaotic
   double quasi_lle_per_rev = 0.02;    // |LLE| within this: quasi-periodic
+  // The estimate stops early, after this many averaged revolutions, once it lies beyond
+  // lle_early_factor times the thresholds (clearly chaotic or clearly contracting); 0: never.
+  int lle_early_revs = 50;
+  double lle_early_factor = 5.0;  // -
   int threads = 1;  // worker threads over the columns; results do not depend on it
   bool IsValid(std::string* why) const;
 };
@@ -94,10 +98,18 @@ bool ComputeMotionMap(const Model& model, const MotionMapOptions& options, Motio
 // is advanced n revolutions (its mode and state carried, t back to 0).
 SimulationStatus SectionMapJacobian(const Model& model, double rpm, int n, const IntegratorOptions& options,
                                     Phase* phase, Eigen::Matrix4d* jacobian);
+// When a Lyapunov estimate may stop before its revolutions: after min_revs averaged ones, as
+// soon as the running mean lies outside [below, above] (1/rev).
+struct LyapunovEarlyStop {
+  int min_revs = 0;  // 0: never stop early
+  double below = 0.0, above = 0.0;
+};
+
 // Largest Lyapunov exponent, 1/rev: a tangent vector (velocities scaled by 1/omega) carried
 // through revs revolutions, renormalized every revolution, the logs of the first transient_revs
-// dropped. Advances the phase revs revolutions.
+// dropped. Advances the phase by the revolutions run.
 SimulationStatus LargestLyapunovPerRev(const Model& model, double rpm, int revs, int transient_revs,
-                                       const IntegratorOptions& options, Phase* phase, double* lle);
+                                       const IntegratorOptions& options, Phase* phase, double* lle,
+                                       const LyapunovEarlyStop& stop = {});
 
 }  // namespace rubid
