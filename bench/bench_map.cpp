@@ -62,7 +62,7 @@ void BM_MotionMap(benchmark::State& state, int speeds, int values, double db) {
 // The same holds as plain stepped sweeps, one thread: the baseline of the ratio.
 void BM_MapSweepsOnly(benchmark::State& state, int speeds, int values, double db) {
   const MotionMapOptions o = IssueMap(speeds, values);
-  const std::vector<double> up = MapSpeeds(o);
+  const std::vector<double> up = MapSweptValues(o);
   std::vector<double> both = up;
   both.insert(both.end(), up.rbegin(), up.rend());
   for (auto _ : state) {

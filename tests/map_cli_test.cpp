@@ -73,6 +73,30 @@ TEST(MapCli, RowsAreTheSteppedSweepsOfEachColumn) {
   }
 }
 
+// Two parameters: K_c stepped at a fixed speed, the CSV with both parameter columns.
+TEST(MapCli, TwoParameterMapAtAFixedSpeed) {
+  const fs::path d = TempDir("two");
+  ShellRun r = Rubid(d, "map --sweep Kc --sweep-from 1000k --sweep-to 3000k --sweep-step 1000k "
+                        "--speed 1800 --param d --param-from 0.1mm --param-to 0.2mm --param-count 2 "
+                        "--measure-revs 24 -o m.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = Rows(Slurp(d / "m.csv"));
+  ASSERT_EQ(rows.size(), 1u + 2 * 2 * 3);
+  EXPECT_EQ(rows[0][0], "speed_rpm");
+  EXPECT_EQ(rows[0][1], "Kc_xk");
+  EXPECT_EQ(rows[0][2], "d_um");
+  EXPECT_EQ(rows[1][0], "1800");
+  EXPECT_EQ(rows[1][1], "1000");
+  EXPECT_EQ(rows[1][2], "100");
+  r = Rubid(d, "map --sweep Kc --sweep-from 1000k --sweep-to 3000k --sweep-step 1000k --from 1500 -o n.csv");
+  EXPECT_NE(r.code, 0);
+  EXPECT_TRUE(Contains(r.err, "the speed is fixed")) << r.err;
+  r = Rubid(d, "map --sweep Kc --sweep-from 1000k --sweep-to 3000k -o n.csv");
+  EXPECT_NE(r.code, 0);
+  EXPECT_TRUE(Contains(r.err, "--sweep-step")) << r.err;
+  EXPECT_FALSE(fs::exists(d / "n.csv"));
+}
+
 TEST(MapCli, SameBytesWithOneOrTwoThreads) {
   const fs::path d = TempDir("threads");
   ASSERT_EQ(Rubid(d, std::string(kMap) + " --threads 1 -o one.csv").code, 0);

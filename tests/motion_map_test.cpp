@@ -40,12 +40,12 @@ TEST(MotionMap, CellsAgreeWithTheSteppedSweepsTheyCameFrom) {
   o.param_count = 2;
   const MotionMap map = Compute(Model{}, o);
   ASSERT_EQ(map.values.size(), 2u);
-  const size_t ns = map.speeds_rpm.size();
+  const size_t ns = map.swept_values.size();
   for (size_t v = 0; v < map.values.size(); ++v) {
     Model m;
     m.d = map.values[v];
-    std::vector<double> speeds = map.speeds_rpm;
-    speeds.insert(speeds.end(), map.speeds_rpm.rbegin(), map.speeds_rpm.rend());
+    std::vector<double> speeds = map.swept_values;
+    speeds.insert(speeds.end(), map.swept_values.rbegin(), map.swept_values.rend());
     Phase ph;
     ASSERT_TRUE(Settle(m, speeds.front(), StartState::kRest, 0, o.sweep.integrator, &ph).ok);
     std::vector<SweepPoint> pts;
@@ -83,8 +83,8 @@ TEST(MotionMap, LinearRegimeIsNoContactWithTheJeffcottAmplitude) {
   const Model m;
   const MotionMap map = Compute(m, o);
   for (size_t v = 0; v < map.values.size(); ++v) {
-    for (size_t s = 0; s < map.speeds_rpm.size(); ++s) {
-      const double rpm = map.speeds_rpm[s];
+    for (size_t s = 0; s < map.swept_values.size(); ++s) {
+      const double rpm = map.swept_values[s];
       const double pp = LinearSteadyPkPk(m, RpmToRadPerSec(rpm));
       const double lle = -m.c / (2 * m.m) * 60.0 / rpm;
       for (const MotionCell* c : {&map.Up(v, s), &map.Down(v, s)}) {
@@ -93,6 +93,69 @@ TEST(MotionMap, LinearRegimeIsNoContactWithTheJeffcottAmplitude) {
         EXPECT_NEAR(c->pp_x / pp, 1.0, 1e-6) << rpm;
         EXPECT_NEAR(c->pp_y / pp, 1.0, 1e-6) << rpm;
         EXPECT_NEAR(c->lle_per_rev, lle, 1e-6 * std::abs(lle)) << rpm;
+      }
+    }
+  }
+}
+
+// A map of two parameters: K_c stepped at a fixed 1800 rpm (d = 0.1 mm, rubbing), the phase
+// carried from hold to hold as a stepped sweep carries it in speed — the same pk-pk bit for bit
+// as SteppedSweep hold by hold with the model changed between them.
+TEST(MotionMap, TwoParameterCellsAgreeWithTheSteppedParameterSweep) {
+  MotionMapOptions o = Small();
+  o.swept = "Kc";
+  o.swept_from = 1000 * 35000.0;
+  o.swept_to = 3000 * 35000.0;
+  o.swept_step = 1000 * 35000.0;
+  o.fixed_rpm = 1800;
+  o.parameter = "mu";
+  o.param_from = 0.1;
+  o.param_count = 1;
+  const MotionMap map = Compute(Model{}, o);
+  ASSERT_EQ(map.swept_values.size(), 3u);
+  Model m;
+  m.Kc = map.swept_values[0];
+  Phase ph;
+  ASSERT_TRUE(Settle(m, 1800, StartState::kRest, 0, o.sweep.integrator, &ph).ok);
+  std::vector<size_t> order = {0, 1, 2, 2, 1, 0};
+  for (size_t k = 0; k < order.size(); ++k) {
+    m.Kc = map.swept_values[order[k]];
+    std::vector<SweepPoint> pts;
+    ASSERT_TRUE(SteppedSweep(m, {1800.0}, o.sweep, &ph, &pts).ok);
+    const MotionCell& c = k < 3 ? map.Up(0, order[k]) : map.Down(0, order[k]);
+    EXPECT_EQ(c.pp_x, pts[0].features.pp_x) << k;
+    EXPECT_EQ(c.pp_y, pts[0].features.pp_y) << k;
+    EXPECT_EQ(c.speed_rpm, 1800.0);
+    EXPECT_EQ(c.motion, MotionType::kPeriodic) << k;  // d = 0.1 mm rubs at 1800 rpm (Fig. 7)
+  }
+}
+
+// Two parameters in the linear regime: e stepped at 1500 rpm far from the stop; pk-pk is the
+// Jeffcott amplitude, proportional to e.
+TEST(MotionMap, TwoParameterLinearRegimeIsTheJeffcottAmplitude) {
+  MotionMapOptions o;
+  o.sweep.settle_revs = 200;
+  o.sweep.measure_revs = 12;
+  o.swept = "e";
+  o.swept_from = 20e-6;
+  o.swept_to = 60e-6;
+  o.swept_step = 10e-6;
+  o.fixed_rpm = 1500;
+  o.parameter = "d";
+  o.param_from = 3e-3;
+  o.param_to = 4e-3;
+  o.param_count = 2;
+  const MotionMap map = Compute(Model{}, o);
+  ASSERT_EQ(map.swept_values.size(), 5u);
+  for (size_t v = 0; v < map.values.size(); ++v) {
+    for (size_t s = 0; s < map.swept_values.size(); ++s) {
+      Model m;
+      m.e = map.swept_values[s];
+      const double pp = LinearSteadyPkPk(m, RpmToRadPerSec(1500));
+      for (const MotionCell* c : {&map.Up(v, s), &map.Down(v, s)}) {
+        EXPECT_EQ(c->motion, MotionType::kNoContact) << m.e;
+        EXPECT_NEAR(c->pp_x / pp, 1.0, 1e-6) << m.e;
+        EXPECT_NEAR(c->pp_y / pp, 1.0, 1e-6) << m.e;
       }
     }
   }
@@ -116,7 +179,7 @@ TEST(MotionMap, PaperLargeUnbalanceCaseAlongAnUpSweep) {
   Model m;
   m.d = 0.1e-3;
   const MotionMap map = Compute(m, o);
-  for (size_t s = 0; s < map.speeds_rpm.size(); ++s) {
+  for (size_t s = 0; s < map.swept_values.size(); ++s) {
     const MotionCell& c = map.Up(0, s);
     const double rpm = c.speed_rpm;
     if (rpm <= 1525) {
@@ -253,7 +316,7 @@ TEST(MotionMap, FailingSimulationIsAFailedCellNotACrash) {
   o.sweep.integrator.closed_form_step_revs = 0.5 / 10;
   const MotionMap map = Compute(Model{}, o);
   bool failed = false;
-  for (size_t s = 0; s < map.speeds_rpm.size(); ++s) {
+  for (size_t s = 0; s < map.swept_values.size(); ++s) {
     const MotionCell& c = map.Up(0, s);
     if (!failed && c.motion == MotionType::kFailed) {
       failed = true;
@@ -281,6 +344,13 @@ TEST(MotionMap, RefusesBadOptions) {
   o.param_from = -1e-3;  // a negative clearance
   EXPECT_FALSE(ComputeMotionMap(Model{}, o, &map, &why));
   EXPECT_NE(why.find("d = "), std::string::npos) << why;
+  o = MotionMapOptions{};
+  o.swept = "d";  // the same as the parameter axis
+  o.swept_from = 0.1e-3;
+  o.swept_to = 0.2e-3;
+  o.swept_step = 0.05e-3;
+  EXPECT_FALSE(ComputeMotionMap(Model{}, o, &map, &why));
+  EXPECT_NE(why.find("both"), std::string::npos) << why;
 }
 
 }  // namespace

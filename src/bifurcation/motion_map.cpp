@@ -95,68 +95,107 @@ void Classify(const Model& model, const MotionMapOptions& o, Phase phase, Motion
   }
 }
 
-// One direction of a column: cells[i] for speeds[i] in sweep order. After a failure the rest of
-// the direction is not run (its start state is gone). Returns whether every hold ran.
-bool RunDirection(const Model& model, const MotionMapOptions& o, const std::vector<double>& speeds,
-                  Phase* phase, std::vector<MotionCell*>& cells) {
-  for (size_t i = 0; i < speeds.size(); ++i) {
+// The model and speed of a column's hold at row i of the swept axis.
+struct Hold {
+  Model model;
+  double rpm;
+};
+Hold HoldAt(const Model& column, const MotionMapOptions& o, const MotionMap& map, size_t i) {
+  if (map.SweptIsSpeed()) return {column, map.swept_values[i]};
+  Hold h{column, map.fixed_rpm};
+  *FindParameter(h.model, o.swept) = map.swept_values[i];
+  return h;
+}
+
+std::string RowText(const MotionMap& map, size_t i) {
+  return map.SweptIsSpeed() ? FormatG(map.swept_values[i]) + " rpm"
+                            : map.swept + " = " + FormatG(map.swept_values[i]);
+}
+
+// One direction of a column: cells[k] for rows[k] in sweep order, the phase carried from hold to
+// hold (a stepped sweep in speed or in the swept parameter). After a failure the rest of the
+// direction is not run (its start state is gone). Returns whether every hold ran.
+bool RunDirection(const Model& column, const MotionMapOptions& o, const MotionMap& map,
+                  const std::vector<size_t>& rows, Phase* phase, std::vector<MotionCell*>& cells) {
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const Hold h = HoldAt(column, o, map, rows[k]);
     SweepPoint point;
-    MotionCell& cell = *cells[i];
+    MotionCell& cell = *cells[k];
     cell = MotionCell{};
-    cell.speed_rpm = speeds[i];
+    cell.speed_rpm = h.rpm;
     SimulationStatus st;
     try {
-      st = RunHold(model, speeds[i], o.sweep, phase, &point, &cell);
+      st = RunHold(h.model, h.rpm, o.sweep, phase, &point, &cell);
     } catch (const std::exception& e) {
       st = {false, e.what()};
     }
     if (!st.ok) {
       cell.motion = MotionType::kFailed;
       cell.message = st.message;
-      for (size_t k = i + 1; k < speeds.size(); ++k) {
-        *cells[k] = MotionCell{};
-        cells[k]->speed_rpm = speeds[k];
-        cells[k]->message = "not run: this direction's sweep failed at " + FormatG(speeds[i]) + " rpm";
+      for (size_t j = k + 1; j < rows.size(); ++j) {
+        *cells[j] = MotionCell{};
+        cells[j]->speed_rpm = HoldAt(column, o, map, rows[j]).rpm;
+        cells[j]->message = "not run: this direction's sweep failed at " + RowText(map, rows[k]);
       }
       return false;
     }
-    Classify(model, o, *phase, &cell);
+    Classify(h.model, o, *phase, &cell);
   }
   return true;
 }
 
-// A column: the up sweep from rest at the lowest speed, then the down sweep from the top's
+// A column: the up sweep from rest at the lowest row, then the down sweep from the top's
 // settled state (from rest at the top if the up sweep failed).
 void RunColumn(const Model& base, const MotionMapOptions& o, size_t index, MotionMap* map) {
-  Model model = base;
-  *FindParameter(model, o.parameter) = map->values[index];
-  const size_t ns = map->speeds_rpm.size();
+  Model column = base;
+  *FindParameter(column, o.parameter) = map->values[index];
+  const size_t ns = map->swept_values.size();
   std::vector<MotionCell*> up, down;
-  for (size_t s = 0; s < ns; ++s) up.push_back(&map->up[index * ns + s]);
-  for (size_t s = ns; s-- > 0;) down.push_back(&map->down[index * ns + s]);
-  std::vector<double> rev(map->speeds_rpm.rbegin(), map->speeds_rpm.rend());
+  std::vector<size_t> rows_up, rows_down;
+  for (size_t s = 0; s < ns; ++s) {
+    up.push_back(&map->up[index * ns + s]);
+    rows_up.push_back(s);
+  }
+  for (size_t s = ns; s-- > 0;) {
+    down.push_back(&map->down[index * ns + s]);
+    rows_down.push_back(s);
+  }
   Phase phase;
-  SimulationStatus st = Settle(model, map->speeds_rpm.front(), StartState::kRest, 0, o.sweep.integrator, &phase);
-  bool ok = st.ok && RunDirection(model, o, map->speeds_rpm, &phase, up);
+  const Hold first = HoldAt(column, o, *map, 0);
+  SimulationStatus st = Settle(first.model, first.rpm, StartState::kRest, 0, o.sweep.integrator, &phase);
+  bool ok = st.ok && RunDirection(column, o, *map, rows_up, &phase, up);
   if (!st.ok) {
     for (MotionCell* c : up) c->message = st.message;
   }
   if (!ok) {
+    const Hold top = HoldAt(column, o, *map, ns - 1);
     phase = Phase{};
-    st = Settle(model, rev.front(), StartState::kRest, 0, o.sweep.integrator, &phase);
+    st = Settle(top.model, top.rpm, StartState::kRest, 0, o.sweep.integrator, &phase);
   }
-  RunDirection(model, o, rev, &phase, down);
+  RunDirection(column, o, *map, rows_down, &phase, down);
 }
 
 }  // namespace
 
 bool MotionMapOptions::IsValid(std::string* why) const {
-  if (!(std::isfinite(from_rpm) && from_rpm > 0)) return Refuse(why, "from_rpm must be a finite speed > 0 rpm");
-  if (!(std::isfinite(to_rpm) && to_rpm >= from_rpm)) return Refuse(why, "to_rpm must be finite and >= from_rpm");
-  if (!(std::isfinite(step_rpm) && step_rpm > 0)) return Refuse(why, "step_rpm must be > 0 rpm");
-  if ((to_rpm - from_rpm) / step_rpm > 1e5) return Refuse(why, "more than 100000 speeds");
-  if (parameter.empty() || std::find(ParameterNames().begin(), ParameterNames().end(), parameter) ==
-                               ParameterNames().end())
+  auto known = [](const std::string& name) {
+    return std::find(ParameterNames().begin(), ParameterNames().end(), name) != ParameterNames().end();
+  };
+  if (swept == "speed") {
+    if (!(std::isfinite(from_rpm) && from_rpm > 0)) return Refuse(why, "from_rpm must be a finite speed > 0 rpm");
+    if (!(std::isfinite(to_rpm) && to_rpm >= from_rpm)) return Refuse(why, "to_rpm must be finite and >= from_rpm");
+    if (!(std::isfinite(step_rpm) && step_rpm > 0)) return Refuse(why, "step_rpm must be > 0 rpm");
+    if ((to_rpm - from_rpm) / step_rpm > 1e5) return Refuse(why, "more than 100000 speeds");
+  } else {
+    if (!known(swept)) return Refuse(why, "swept '" + swept + "' is neither speed nor a model parameter");
+    if (swept == parameter) return Refuse(why, "swept and parameter are both '" + swept + "'");
+    if (!(std::isfinite(swept_from) && std::isfinite(swept_to) && swept_to >= swept_from))
+      return Refuse(why, "swept_from, swept_to must be finite, swept_to >= swept_from");
+    if (!(std::isfinite(swept_step) && swept_step > 0)) return Refuse(why, "swept_step must be > 0");
+    if ((swept_to - swept_from) / swept_step > 1e5) return Refuse(why, "more than 100000 swept values");
+    if (!(std::isfinite(fixed_rpm) && fixed_rpm > 0)) return Refuse(why, "fixed_rpm must be a finite speed > 0 rpm");
+  }
+  if (parameter.empty() || !known(parameter))
     return Refuse(why, "parameter '" + parameter + "' is not a model parameter");
   if (!(std::isfinite(param_from) && std::isfinite(param_to)))
     return Refuse(why, "param_from and param_to must be finite");
@@ -189,10 +228,13 @@ std::string MotionName(MotionType type, int period) {
   return std::string(MotionCategory(type));
 }
 
-std::vector<double> MapSpeeds(const MotionMapOptions& o) {
+std::vector<double> MapSweptValues(const MotionMapOptions& o) {
+  const bool speed = o.swept == "speed";
+  const double from = speed ? o.from_rpm : o.swept_from, to = speed ? o.to_rpm : o.swept_to;
+  const double step = speed ? o.step_rpm : o.swept_step;
   std::vector<double> v;
-  const long n = static_cast<long>(std::floor((o.to_rpm - o.from_rpm) / o.step_rpm + 1e-9));
-  for (long i = 0; i <= n; ++i) v.push_back(o.from_rpm + o.step_rpm * static_cast<double>(i));
+  const long n = static_cast<long>(std::floor((to - from) / step + 1e-9));
+  for (long i = 0; i <= n; ++i) v.push_back(from + step * static_cast<double>(i));
   return v;
 }
 
@@ -212,14 +254,21 @@ bool ComputeMotionMap(const Model& model, const MotionMapOptions& options, Motio
   if (!model.IsValid(&model_why)) return Refuse(why, model_why);
   MotionMap out;
   out.parameter = options.parameter;
-  out.speeds_rpm = MapSpeeds(options);
+  out.swept = options.swept;
+  out.swept_values = MapSweptValues(options);
   out.values = MapValues(options);
+  out.fixed_rpm = out.SweptIsSpeed() ? 0.0 : options.fixed_rpm;
   for (double v : out.values) {
     Model m = model;
     *FindParameter(m, options.parameter) = v;
     if (!m.IsValid(&model_why)) return Refuse(why, options.parameter + " = " + FormatG(v) + ": " + model_why);
+    if (out.SweptIsSpeed()) continue;
+    for (double r : {out.swept_values.front(), out.swept_values.back()}) {
+      *FindParameter(m, options.swept) = r;
+      if (!m.IsValid(&model_why)) return Refuse(why, options.swept + " = " + FormatG(r) + ": " + model_why);
+    }
   }
-  out.up.resize(out.values.size() * out.speeds_rpm.size());
+  out.up.resize(out.values.size() * out.swept_values.size());
   out.down.resize(out.up.size());
   // Columns are independent and each writes only its own cells: any thread count, same map.
   std::atomic<size_t> next{0};

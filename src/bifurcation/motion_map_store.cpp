@@ -25,6 +25,15 @@ void Write2D(hid_t parent, const std::string& name, const std::vector<double>& v
     h5::Fail("write " + name);
 }
 
+// "d_m", "Kc_N_m", "mu_1": a parameter's dataset name with its SI unit.
+std::string SiColumn(const std::string& name) {
+  std::string unit(ParameterUnit(name));
+  for (char& ch : unit) {
+    if (ch == '/' || ch == '.' || ch == '^') ch = '_';
+  }
+  return name + "_" + (unit == "-" ? "1" : unit);
+}
+
 void WriteDirection(hid_t file, const std::string& name, const std::vector<MotionCell>& cells,
                     size_t rows, size_t cols) {
   h5::Handle g = h5::CreateGroup(file, name);
@@ -64,15 +73,18 @@ bool WriteMotionMapH5(const std::string& path, const MotionMap& map, const Model
       h5::WriteAttr(f.get(), "format_version", 1);
       h5::WriteAttr(f.get(), "law", std::string(LawName(model.law)));
       h5::WriteAttr(f.get(), "parameter", map.parameter);
-      std::string unit(ParameterUnit(map.parameter));
-      h5::WriteAttr(f.get(), "parameter_unit", unit);
-      for (char& ch : unit) {
-        if (ch == '/' || ch == '.' || ch == '^') ch = '_';
+      h5::WriteAttr(f.get(), "parameter_unit", std::string(ParameterUnit(map.parameter)));
+      h5::WriteAttr(f.get(), "swept", map.swept);
+      if (map.SweptIsSpeed()) {
+        h5::WriteDoubles(f.get(), "speed_rpm", map.swept_values, {});
+      } else {
+        h5::WriteAttr(f.get(), "swept_unit", std::string(ParameterUnit(map.swept)));
+        h5::WriteAttr(f.get(), "speed_rpm", map.fixed_rpm);
+        h5::WriteDoubles(f.get(), SiColumn(map.swept), map.swept_values, {});
       }
-      h5::WriteDoubles(f.get(), "speed_rpm", map.speeds_rpm, {});
-      h5::WriteDoubles(f.get(), map.parameter + "_" + (unit == "-" ? "1" : unit), map.values, {});
-      WriteDirection(f.get(), "up", map.up, map.values.size(), map.speeds_rpm.size());
-      WriteDirection(f.get(), "down", map.down, map.values.size(), map.speeds_rpm.size());
+      h5::WriteDoubles(f.get(), SiColumn(map.parameter), map.values, {});
+      WriteDirection(f.get(), "up", map.up, map.values.size(), map.swept_values.size());
+      WriteDirection(f.get(), "down", map.down, map.values.size(), map.swept_values.size());
       f.Close("close " + path);
     }
   } catch (const h5::H5Failure& e) {

@@ -26,24 +26,27 @@ double HalfSpacing(const std::vector<double>& v, double scale) {
 }
 
 // One panel: a filled box per cell, coloured by its class on a stepped palette.
-void Panel(const MotionMap& map, bool up, const UserUnit& unit, ScriptBuilder* b) {
+void Panel(const MotionMap& map, bool up, const UserUnit& x_unit, const UserUnit& unit,
+           ScriptBuilder* b) {
   std::vector<std::vector<double>> cols(3);
   for (size_t v = 0; v < map.values.size(); ++v) {
-    for (size_t s = 0; s < map.speeds_rpm.size(); ++s) {
-      cols[0].push_back(map.speeds_rpm[s]);
+    for (size_t s = 0; s < map.swept_values.size(); ++s) {
+      cols[0].push_back(map.swept_values[s] * x_unit.per_si);
       cols[1].push_back(map.values[v] * unit.per_si);
       cols[2].push_back(MotionColourClass(up ? map.Up(v, s) : map.Down(v, s)));
     }
   }
   const std::string data = b->Data(cols);
-  const double dx = HalfSpacing(map.speeds_rpm, 1.0), dy = HalfSpacing(map.values, unit.per_si);
+  const double dx = HalfSpacing(map.swept_values, x_unit.per_si);
+  const double dy = HalfSpacing(map.values, unit.per_si);
   auto& s = b->s();
   s << "set title " << Q(up ? "up from rest" : "down from the top") << "\n"
-    << "set xrange [" << map.speeds_rpm.front() - dx << ":" << map.speeds_rpm.back() + dx << "]\n"
+    << "set xrange [" << report_internal::Num(map.swept_values.front() * x_unit.per_si - dx) << ":"
+    << report_internal::Num(map.swept_values.back() * x_unit.per_si + dx) << "]\n"
     << "set yrange [" << report_internal::Num(map.values.front() * unit.per_si - dy) << ":"
     << report_internal::Num(map.values.back() * unit.per_si + dy) << "]\n"
     // Boxes 1 % wider than the grid, so that no hairline of background shows between cells.
-    << "plot " << Q(data) << " using 1:2:(" << 1.01 * dx << "):(" << report_internal::Num(1.01 * dy)
+    << "plot " << Q(data) << " using 1:2:(" << report_internal::Num(1.01 * dx) << "):(" << report_internal::Num(1.01 * dy)
     << "):3 with boxxyerror fs solid 1.0 noborder lc palette notitle\n";
 }
 
@@ -61,11 +64,12 @@ int MotionColourClass(const MotionCell& c) {
   return 7;
 }
 
-bool DrawMotionMap(const MotionMap& map, const UserUnit& unit, const std::string& title,
+bool DrawMotionMap(const MotionMap& map, const UserUnit& swept_unit, const UserUnit& unit,
+                   const std::string& title,
                    const PlotOptions& options, PlotFormat format, PlotFile* figure,
                    std::string* error) {
   if (!options.IsValid(error)) return false;
-  if (map.speeds_rpm.empty() || map.values.empty()) {
+  if (map.swept_values.empty() || map.values.empty()) {
     if (error) *error = "the motion map is empty";
     return false;
   }
@@ -87,13 +91,14 @@ bool DrawMotionMap(const MotionMap& map, const UserUnit& unit, const std::string
   }
   s << ")\nset cbrange [-0.5:7.5]\nset cbtics (";
   for (int k = 0; k < 8; ++k) s << (k ? ", " : "") << Q(kNames[k]) << " " << k;
-  s << ")\nset cbtics scale 0\nunset grid\nset xlabel 'speed, rpm'\n"
+  s << ")\nset cbtics scale 0\nunset grid\n"
+    << "set xlabel " << Q(map.SweptIsSpeed() ? "speed, rpm" : map.swept + ", " + swept_unit.label) << "\n"
     << "set ylabel " << Q(map.parameter + ", " + unit.label) << "\n"
     << "set multiplot layout 1,2 title " << Q(title) << "\n"
     << "unset colorbox\n";
-  Panel(map, true, unit, &b);
+  Panel(map, true, swept_unit, unit, &b);
   s << "set colorbox\nset rmargin 16\n";
-  Panel(map, false, unit, &b);
+  Panel(map, false, swept_unit, unit, &b);
   s << "unset multiplot\nunset output\n";
   if (!b.failed().empty()) {
     if (error) *error = "writing gnuplot data: " + b.failed();

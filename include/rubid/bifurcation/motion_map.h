@@ -22,9 +22,14 @@
 namespace rubid {
 
 struct MotionMapOptions {
+  // The stepped axis: "speed" (from_rpm..to_rpm), or a model parameter stepped from swept_from
+  // to swept_to at the constant speed fixed_rpm (a map of two parameters).
+  std::string swept = "speed";
   double from_rpm = 1200;  // lowest speed, rpm
   double to_rpm = 2000;    // highest speed, rpm
   double step_rpm = 10;    // speed step, rpm (the last speed is the last whole step <= to_rpm)
+  double swept_from = 0.0, swept_to = 0.0, swept_step = 0.0;  // swept parameter: SI, ascending
+  double fixed_rpm = 1600;  // swept parameter: the speed of every hold, rpm
   std::string parameter = "d";  // model parameter of the other axis (FindParameter names)
   double param_from = 0.05e-3;  // first value, SI (the parameter's unit, ParameterUnit)
   double param_to = 0.5e-3;     // last value, SI
@@ -74,16 +79,20 @@ struct MotionCell {
 
 struct MotionMap {
   std::string parameter;            // the second axis' parameter name
-  std::vector<double> speeds_rpm;   // ascending
+  std::string swept = "speed";      // the stepped axis: "speed" or a parameter name
+  std::vector<double> swept_values;  // the stepped axis, ascending: speeds (rpm) or the swept parameter (SI)
   std::vector<double> values;       // parameter values, SI
-  // Cells [value index * speeds + speed index], ascending speed in both directions.
+  double fixed_rpm = 0.0;           // swept parameter: the speed of every hold, rpm
+  // Cells [value index * swept + swept index], ascending along the swept axis in both directions.
   std::vector<MotionCell> up, down;
-  const MotionCell& Up(size_t value, size_t speed) const { return up[value * speeds_rpm.size() + speed]; }
-  const MotionCell& Down(size_t value, size_t speed) const { return down[value * speeds_rpm.size() + speed]; }
+  bool SweptIsSpeed() const { return swept == "speed"; }
+  const MotionCell& Up(size_t value, size_t row) const { return up[value * swept_values.size() + row]; }
+  const MotionCell& Down(size_t value, size_t row) const { return down[value * swept_values.size() + row]; }
 };
 
-// The grid's speeds and parameter values as MotionMapOptions defines them.
-std::vector<double> MapSpeeds(const MotionMapOptions& options);
+// The grid's stepped axis (speeds, rpm, or the swept parameter's values, SI) and parameter
+// values as MotionMapOptions defines them.
+std::vector<double> MapSweptValues(const MotionMapOptions& options);
 std::vector<double> MapValues(const MotionMapOptions& options);
 
 // Computes the map. False (why says it) only for invalid options or model; a simulation that

@@ -8,8 +8,9 @@
 
 namespace rubid {
 
-// Layout (format "rubid-motion-map" 1): /speed_rpm (speeds), /<parameter>_<SI unit> (values,
-// SI), attributes parameter, parameter_unit (SI), law; groups /up and /down with motion
+// Layout (format "rubid-motion-map" 1): the stepped axis /speed_rpm, or /<swept>_<SI unit> with
+// attributes swept_unit and speed_rpm (the fixed speed); /<parameter>_<SI unit> (values, SI);
+// attributes parameter, parameter_unit (SI), swept ("speed" or the parameter), law; groups /up and /down with motion
 // (strings: MotionName), period_revs, pp_x_um, pp_y_um, lle_per_rev, message (strings, "" unless
 // failed), each [values][speeds]. Written through a temporary and renamed (atomic_write.h);
 // false with error naming the path on failure.

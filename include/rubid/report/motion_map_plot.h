@@ -1,5 +1,5 @@
 // The motion map as a colour map of motion type (the paper's Fig. 7-9 read as a bifurcation
-// picture): speed across, the parameter up, the up sweep and the down sweep side by side, so
+// picture): speed (or a swept parameter) across, the parameter up, the up sweep and the down sweep side by side, so
 // that where they differ the rotor has two attractors (hysteresis).
 #pragma once
 
@@ -15,9 +15,11 @@ namespace rubid {
 // 4 quasi-periodic, 5 chaotic, 6 not settled, 7 failed.
 int MotionColourClass(const MotionCell& cell);
 
-// Draws the map (SVG, or PNG bytes for PlotFormat::kPng) into figure->svg; unit gives the
-// parameter axis (UserUnitFor). Fails when gnuplot is missing or fails (its message included).
-bool DrawMotionMap(const MotionMap& map, const UserUnit& unit, const std::string& title,
+// Draws the map (SVG, or PNG bytes for PlotFormat::kPng) into figure->svg; swept_unit and unit
+// give the stepped axis (ignored for speed, drawn in rpm) and the parameter axis (UserUnitFor).
+// Fails when gnuplot is missing or fails (its message included).
+bool DrawMotionMap(const MotionMap& map, const UserUnit& swept_unit, const UserUnit& unit,
+                   const std::string& title,
                    const PlotOptions& options, PlotFormat format, PlotFile* figure,
                    std::string* error);
 
