@@ -87,7 +87,8 @@ MotionMapOptions MakeOptions(const MapArgs& a, const Model& model) {
   if (!(std::isfinite(a.from) && a.from > 0)) refuse("--from " + Num(a.from) + ": must be a finite speed > 0 rpm");
   if (!(std::isfinite(a.to) && a.to > 0)) refuse("--to " + Num(a.to) + ": must be a finite speed > 0 rpm");
   if (!(std::isfinite(a.step) && a.step > 0)) refuse("--step " + Num(a.step) + ": must be > 0 rpm");
-  if (FindParameter(const_cast<Model&>(model), a.param) == nullptr)
+  Model probe = model;  // FindParameter wants a model it may point into
+  if (FindParameter(probe, a.param) == nullptr)
     refuse("--param " + a.param + ": not a model parameter (m, c, k, e, beta, db, d, Rs, Kc, mu, nu, Kh, hc_alpha, Cc, W, W_angle)");
   if (!LawHasParameter(model.law, a.param))
     refuse("--param " + a.param + ": the " + std::string(LawName(model.law)) + " law has no such parameter");
@@ -98,7 +99,7 @@ MotionMapOptions MakeOptions(const MapArgs& a, const Model& model) {
   o.parameter = a.param;
   std::string why;
   if (a.sweep != "speed") {
-    if (FindParameter(const_cast<Model&>(model), a.sweep) == nullptr)
+    if (FindParameter(probe, a.sweep) == nullptr)
       refuse("--sweep " + a.sweep + ": neither speed nor a model parameter");
     if (!LawHasParameter(model.law, a.sweep))
       refuse("--sweep " + a.sweep + ": the " + std::string(LawName(model.law)) + " law has no such parameter");
