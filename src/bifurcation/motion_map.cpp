@@ -6,7 +6,6 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
-#include <mutex>
 #include <thread>
 
 #include "rubid/simulate/simulate_impl.h"
