@@ -98,6 +98,43 @@ TEST(MotionMap, LinearRegimeIsNoContactWithTheJeffcottAmplitude) {
   }
 }
 
+// A dead band makes events every revolution but no contact with the stop: with a 1 N static
+// load the orbit's centre sits off the bearing centre and at 1000 rpm the orbit leaves and
+// re-enters the 30 um clearance every turn (about two events a revolution, checked below). Far
+// from the stop every cell is still no contact; the same model at d = 0.1 mm rubs at 1800 rpm.
+TEST(MotionMap, DeadBandEventsAreNotContact) {
+  MotionMapOptions o = Small();
+  o.from_rpm = 1000;
+  o.to_rpm = 1800;
+  o.step_rpm = 400;
+  o.parameter = "d";
+  o.param_from = 0.1e-3;
+  o.param_to = 3e-3;
+  o.param_count = 2;
+  Model m;
+  m.db = 30e-6;
+  m.W = 1.0;
+  m.W_angle = -kPi / 2;
+  const MotionMap map = Compute(m, o);
+  {  // the premise: dead-band events in the far column's holds
+    Model far = m;
+    far.d = 3e-3;
+    Phase ph;
+    ASSERT_TRUE(Settle(far, 1000, StartState::kRest, 0, o.sweep.integrator, &ph).ok);
+    std::vector<SweepPoint> pts;
+    SimulationStats stats;
+    ASSERT_TRUE(SteppedSweep(far, {1000.0}, o.sweep, &ph, &pts, &stats).ok);
+    EXPECT_GT(stats.events, o.sweep.settle_revs + o.sweep.measure_revs) << "no dead-band events";
+  }
+  for (size_t s = 0; s < map.swept_values.size(); ++s) {
+    EXPECT_EQ(map.Up(1, s).motion, MotionType::kNoContact) << map.swept_values[s];
+    EXPECT_EQ(map.Down(1, s).motion, MotionType::kNoContact) << map.swept_values[s];
+    EXPECT_EQ(map.Up(1, s).contact_events, 0);
+  }
+  EXPECT_GT(map.Up(0, 2).contact_events, 0);
+  EXPECT_NE(map.Up(0, 2).motion, MotionType::kNoContact);
+}
+
 // A map of two parameters: K_c stepped at a fixed 1800 rpm (d = 0.1 mm, rubbing), the phase
 // carried from hold to hold as a stepped sweep carries it in speed — the same pk-pk bit for bit
 // as SteppedSweep hold by hold with the model changed between them.
