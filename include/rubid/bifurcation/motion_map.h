@@ -1,5 +1,5 @@
-// The motion map: a grid of speed x one model parameter, each cell classified by the motion a
-// stepped sweep settles on there — no contact, period n, quasi-periodic or chaotic — with its
+// The motion map: a grid of speed (or a second parameter at a fixed speed) x one model
+// parameter, each cell classified by the motion a stepped sweep settles on there — no contact, period n, quasi-periodic or chaotic — with its
 // pk-pk, as in the paper's Fig. 7-9 read as a bifurcation picture. Every column (one parameter
 // value) is swept up from rest at the lowest speed and then down from the top's settled state,
 // so that where two attractors coexist the two directions show different cells (the hysteresis).
@@ -50,7 +50,8 @@ struct MotionMapOptions {
 };
 
 enum class MotionType {
-  kNoContact,      // no contact event in the measured revolutions (period 1, or n with a dead band)
+  kNoContact,      // no contact event in the measured revolutions (period 1; with a dead band
+                   // possibly another period, in `period`)
   kPeriodic,       // rubbing, the section repeats with period n
   kQuasiPeriodic,  // section does not repeat, LLE about 0
   kChaotic,        // LLE > chaotic_lle_per_rev
