@@ -1,8 +1,9 @@
 // The motion map: a grid of speed (or a second parameter at a fixed speed) x one model
-// parameter, each cell classified by the motion a stepped sweep settles on there — no contact, period n, quasi-periodic or chaotic — with its
-// pk-pk, as in the paper's Fig. 7-9 read as a bifurcation picture. Every column (one parameter
-// value) is swept up from rest at the lowest speed and then down from the top's settled state,
-// so that where two attractors coexist the two directions show different cells (the hysteresis).
+// parameter, each cell classified by the motion a stepped sweep settles on there — no contact,
+// period n, quasi-periodic or chaotic — with its pk-pk, as in the paper's Fig. 7-9 read as a
+// bifurcation picture. Every column (one parameter value) is swept up from rest at the lowest
+// speed and then down from the top's settled state, so that where two attractors coexist the
+// two directions show different cells (the hysteresis).
 //
 // Classification (docs/map.md): the keyphasor (Poincare) section of the measured revolutions
 // repeats with period n to FeatureOptions::period_tolerance -> period n (no contact when no
