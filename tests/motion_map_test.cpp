@@ -236,7 +236,8 @@ TEST(MotionMap, PaperLargeUnbalanceCaseAlongAnUpSweep) {
 // revolutions equals log of the largest |Floquet multiplier| of the one-revolution map. The
 // finite average of a complex pair's rotating tangent vector is off by at most
 // log(condition of the eigenbasis) / revolutions, and here both pairs share the modulus
-// exp(-c T / 2m) (no contact damping), so the vector never aligns: measured 6e-4 off; 2e-3 allowed.
+// exp(-c T / 2m) (y does not depend on x, docs/map.md), so the vector never aligns: measured
+// 6e-4 off; 2e-3 allowed.
 TEST(MotionMap, LyapunovExponentOfAStableOrbitIsItsFloquetMultiplier) {
   Model m;
   m.d = 0.1e-3;
