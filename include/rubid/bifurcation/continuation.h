@@ -1,0 +1,85 @@
+// Pseudo-arclength continuation of periodic orbits in speed: the branch of period-n orbits as a
+// curve in (orbit state, speed), followed through folds onto its unstable part and back, with
+// its bifurcations detected and located (fold, period doubling, Neimark-Sacker, grazing).
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rubid/bifurcation/periodic_orbit.h"
+#include "rubid/features/features.h"
+
+namespace rubid {
+
+enum class BifurcationKind {
+  kNone,
+  kFold,            // a real multiplier through +1: the branch turns back in speed (a jump)
+  kPeriodDoubling,  // a real multiplier through -1: a period-2n orbit branches off
+  kNeimarkSacker,   // a complex pair through |z| = 1: a quasi-periodic (torus) motion branches off
+  kGrazing,         // the number of contacts per period changes (a contact appears or vanishes)
+};
+// "", "fold", "period-doubling", "neimark-sacker", "grazing".
+std::string_view BifurcationName(BifurcationKind kind);
+
+struct ContinuationOptions {
+  PeriodicOrbitOptions orbit;  // Newton and integrator; period_revs is set per branch by its seed
+  // Arclength is measured with positions and velocities / omega_0 in um (omega_0 the branch's
+  // first speed) and the speed in rpm, so that 1 um of orbit weighs as 1 rpm of speed.
+  double initial_step = 5.0;   // arclength of the first step, (um, rpm)
+  double min_step = 1e-3;      // the branch ends (with a message) when a step this short fails
+  double max_step = 25.0;      // longest step, (um, rpm)
+  int max_points = 2000;       // computed points per branch (bifurcation points not counted)
+  int max_corrector_iterations = 10;  // Newton iterations of one corrector
+  // A corrector step is refused when it moves the point more than this fraction of the step
+  // away from the prediction, or the tangent turns by more than acos(min_tangent_cosine).
+  double max_correction = 0.5;        // -
+  double min_tangent_cosine = 0.8;    // -
+  double speed_difference_rpm = 0.01; // central difference in speed for dP/d(omega), rpm
+  double locate_rpm = 0.1;     // bifurcations are located to this in speed, rpm
+  bool detect_grazing = true;  // mark where the contacts per period change
+  int settle_revs = 300;       // the seeding stepped sweeps: revolutions from rest at the first speed
+  double sweep_step_rpm = 10.0;  // the seeding sweeps' speed step, rpm
+  int sweep_settle_revs = 100;   // and their settling revolutions at each further speed
+  int samples_per_rev = 128;   // one sampled period per point for its features
+  bool IsValid(std::string* why) const;
+};
+
+struct BranchPoint {
+  PeriodicOrbit orbit;           // speed, state at theta = 0, monodromy, multipliers, stability
+  Features features;             // of one sampled period: pk-pk, 1X amplitude and phase (SI)
+  double speed_tangent = 0.0;    // d(rpm)/d(arclength): its sign is the branch's direction in speed
+  BifurcationKind bifurcation = BifurcationKind::kNone;
+};
+
+struct Branch {
+  int id = 0;                    // 1, 2, ... in the order traced
+  int period_revs = 1;
+  std::vector<BranchPoint> points;  // in arclength order
+  std::string end;               // why the branch ends ("left the range at 2000 rpm", ...)
+};
+
+struct BranchSet {
+  bool ok = false;
+  std::string message;           // when !ok: why no branch could be traced
+  std::vector<Branch> branches;
+  std::vector<std::string> notes;  // seeds that gave no branch or joined one already traced
+};
+
+// Follows the branch through a converged orbit from its speed in the direction of increasing
+// (direction = +1) or decreasing (-1) speed, until it leaves [lo_rpm, hi_rpm] (its last point then
+// on the boundary), closes on itself, or a step below min_step fails. Never throws on a failed
+// simulation: the branch ends there with a message.
+Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direction, double lo_rpm,
+                      double hi_rpm, const ContinuationOptions& options);
+
+// Every branch a stepped sweep lands on: an up-sweep from rest at the low end and a down-sweep
+// from rest at the high end (settle_revs at the first speed, then sweep_step_rpm steps), each
+// speed's settled motion (its period read from it) a seed unless it lies on a branch already
+// traced. Each seed is followed both ways across the range: through the folds, the unstable
+// branches that join the stable ones come with it. Pieces that meet at a grazing corner (a stiff
+// contact begins: the branch turns by nearly a right angle) are joined into one branch.
+BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
+                        const ContinuationOptions& options);
+
+}  // namespace rubid

@@ -1,0 +1,622 @@
+#include "rubid/bifurcation/continuation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <functional>
+
+#include "rubid/simulate/sweep.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+namespace {
+
+using Vec5 = Eigen::Matrix<double, 5, 1>;
+using Mat45 = Eigen::Matrix<double, 4, 5>;
+using Mat5 = Eigen::Matrix<double, 5, 5>;
+
+// The continuation's coordinates u = (x, y, x'/w0, y'/w0 in um; speed in rpm).
+struct Frame {
+  const Model& model;
+  const ContinuationOptions& o;
+  PeriodicOrbitOptions orbit;  // with the branch's period
+  double w0;                   // rad/s
+  Eigen::Vector4d S() const { return {1e6, 1e6, 1e6 / w0, 1e6 / w0}; }
+  State ToState(const Vec5& u) const {
+    return {u[0] * 1e-6, u[1] * 1e-6, u[2] * 1e-6 * w0, u[3] * 1e-6 * w0};
+  }
+  Vec5 ToU(const State& s, double rpm) const {
+    Vec5 u;
+    u << s.x * 1e6, s.y * 1e6, s.vx * 1e6 / w0, s.vy * 1e6 / w0, rpm;
+    return u;
+  }
+};
+
+// A solved point of the extended system: on the branch, with its Jacobian and tangent.
+struct Point {
+  Vec5 u = Vec5::Zero();
+  Vec5 tangent = Vec5::Zero();
+  Mat45 A = Mat45::Zero();  // [S (M - I) S^-1, S dP/d(rpm)]
+  PeriodicOrbit orbit;
+  int iterations = 0;
+};
+
+Eigen::Vector4d Vec(const State& s) { return {s.x, s.y, s.vx, s.vy}; }
+
+// G(u) = S (P^n(x) - x) and its Jacobian; dP/d(rpm) by a central difference in speed.
+bool Evaluate(const Frame& f, const Vec5& u, Eigen::Vector4d* G, Point* p, std::string* why) {
+  const State x = f.ToState(u);
+  const double rpm = u[4];
+  if (!(rpm > 2 * f.o.speed_difference_rpm)) {
+    *why = "the branch reached speed " + std::to_string(rpm) + " rpm";
+    return false;
+  }
+  const ReturnMap m = EvaluateReturnMap(f.model, rpm, x, f.orbit, true);
+  const double h = f.o.speed_difference_rpm;
+  const ReturnMap up = m.ok ? EvaluateReturnMap(f.model, rpm + h, x, f.orbit, false) : m;
+  const ReturnMap dn = up.ok ? EvaluateReturnMap(f.model, rpm - h, x, f.orbit, false) : up;
+  if (!dn.ok) {
+    *why = dn.message;
+    return false;
+  }
+  const Eigen::Vector4d S = f.S();
+  *G = S.cwiseProduct(Vec(m.image) - Vec(x));
+  p->A.leftCols<4>() = S.asDiagonal() * (m.monodromy - Eigen::Matrix4d::Identity()) *
+                       S.cwiseInverse().asDiagonal();
+  p->A.col(4) = S.cwiseProduct(Vec(up.image) - Vec(dn.image)) / (2 * h);
+  p->u = u;
+  p->orbit.speed_rpm = rpm;
+  p->orbit.period_revs = f.orbit.period_revs;
+  p->orbit.state = x;
+  p->orbit.monodromy = m.monodromy;
+  p->orbit.contacts_per_period = m.contacts;
+  p->orbit.residual_m = (Vec(m.image) - Vec(x)).cwiseProduct(Eigen::Vector4d(1, 1, 1 / f.w0, 1 / f.w0))
+                            .cwiseAbs().maxCoeff();
+  return G->allFinite() && p->A.allFinite();
+}
+
+// The unit null vector of A, on the side of prev.
+Vec5 Tangent(const Mat45& A, const Vec5& prev) {
+  Mat5 J;
+  J.topRows<4>() = A;
+  J.row(4) = prev.transpose();
+  Vec5 rhs = Vec5::Zero();
+  rhs[4] = 1;
+  const Vec5 t = J.fullPivLu().solve(rhs);
+  return t / t.norm();
+}
+
+double RadiusUm(const Vec5& u) {
+  return std::max({std::hypot(u[0], u[2]), std::hypot(u[1], u[3]), 1.0});
+}
+
+// Newton on [G(u); t.(u - pred)] = 0 from the prediction: the point on the branch in the
+// hyperplane through pred normal to t (Keller's pseudo-arclength condition).
+// other_contacts (if given): set when an iterate has another contact count than `contacts`.
+bool Correct(const Frame& f, const Vec5& pred, const Vec5& t, Point* out, std::string* why,
+             int contacts = -1, bool* other_contacts = nullptr) {
+  Vec5 u = pred;
+  for (int it = 0; it <= f.o.max_corrector_iterations; ++it) {
+    Eigen::Vector4d G;
+    Point p;
+    if (!Evaluate(f, u, &G, &p, why)) return false;
+    if (other_contacts && p.orbit.contacts_per_period != contacts) *other_contacts = true;
+    const double tol = f.orbit.newton_tolerance * RadiusUm(u);
+    if (G.cwiseAbs().maxCoeff() <= tol && it > 0) {
+      p.tangent = Tangent(p.A, t);
+      p.iterations = it;
+      p.orbit.converged = true;
+      p.orbit.iterations = it;
+      SetFloquet(f.orbit, &p.orbit);
+      *out = p;
+      return p.tangent.allFinite();
+    }
+    Mat5 J;
+    J.topRows<4>() = p.A;
+    J.row(4) = t.transpose();
+    Vec5 H;
+    H.head<4>() = G;
+    H[4] = t.dot(u - pred);
+    const Vec5 du = J.fullPivLu().solve(-H);
+    if (!du.allFinite()) {
+      *why = "singular corrector at " + std::to_string(u[4]) + " rpm";
+      return false;
+    }
+    u += du;
+  }
+  *why = "the corrector did not converge near " + std::to_string(pred[4]) + " rpm";
+  return false;
+}
+
+// Test functions whose zeros are the bifurcations (Kuznetsov, ch. 10): the tangent's speed
+// component (fold), det(M + I) (period doubling) and the bialternate product
+// prod_{i<j} (mu_i mu_j - 1) (Neimark-Sacker: a pair with mu_i mu_j = 1).
+double FoldTest(const Point& p) { return p.tangent[4]; }
+double PeriodDoublingTest(const Point& p) {
+  return (p.orbit.monodromy + Eigen::Matrix4d::Identity()).determinant();
+}
+double NeimarkSackerTest(const Point& p) {
+  std::complex<double> prod = 1.0;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = i + 1; j < 4; ++j) prod *= p.orbit.multipliers[i] * p.orbit.multipliers[j] - 1.0;
+  }
+  return prod.real();
+}
+
+struct Crossing {
+  BifurcationKind kind;
+  double sigma;
+  Point point;
+};
+
+// The zero of a test function between prev (sigma = 0) and the point at sigma = ds along prev's
+// tangent: regula falsi (Illinois) for a continuous g, bisection for a discrete one, until the
+// bracket is shorter than locate_rpm / 2 (|t| = 1: the speed moves less than that over it).
+bool Locate(const Frame& f, const Point& prev, double ds, double g0, double g1,
+            const std::function<double(const Point&)>& g, bool discrete, Crossing* out) {
+  double a = 0, b = ds, ga = g0, gb = g1;
+  int side = 0;
+  for (int it = 0; it < 60 && b - a > 0.5 * f.o.locate_rpm; ++it) {
+    double s = discrete ? 0.5 * (a + b) : b - gb * (b - a) / (gb - ga);
+    s = std::clamp(s, a + 0.02 * (b - a), b - 0.02 * (b - a));
+    Point p;
+    std::string why;
+    if (!Correct(f, prev.u + s * prev.tangent, prev.tangent, &p, &why)) return false;
+    const double gs = g(p);
+    if ((gs > 0) == (ga > 0)) {
+      a = s;
+      ga = gs;
+      if (side == -1) gb *= 0.5;
+      side = -1;
+    } else {
+      b = s;
+      gb = gs;
+      if (side == 1) ga *= 0.5;
+      side = 1;
+    }
+  }
+  out->sigma = 0.5 * (a + b);
+  std::string why;
+  return Correct(f, prev.u + out->sigma * prev.tangent, prev.tangent, &out->point, &why);
+}
+
+// Every bifurcation between two consecutive points, located, by increasing arclength.
+std::vector<Crossing> FindCrossings(const Frame& f, const Point& prev, const Point& next,
+                                    double ds) {
+  std::vector<Crossing> found;
+  auto test = [&](BifurcationKind kind, const std::function<double(const Point&)>& g,
+                  bool discrete) {
+    const double g0 = g(prev), g1 = g(next);
+    if ((g0 > 0) == (g1 > 0)) return;
+    Crossing c{kind, 0.0, {}};
+    if (Locate(f, prev, ds, g0, g1, g, discrete, &c)) found.push_back(c);
+  };
+  test(BifurcationKind::kFold, FoldTest, false);
+  test(BifurcationKind::kPeriodDoubling, PeriodDoublingTest, false);
+  test(BifurcationKind::kNeimarkSacker, NeimarkSackerTest, false);
+  if (f.o.detect_grazing && prev.orbit.contacts_per_period != next.orbit.contacts_per_period) {
+    const int c0 = prev.orbit.contacts_per_period;
+    test(BifurcationKind::kGrazing,
+         [c0](const Point& p) { return p.orbit.contacts_per_period == c0 ? -1.0 : 1.0; }, true);
+  }
+  // A bialternate zero from a real pair mu, 1/mu (a neutral saddle) is no Neimark-Sacker.
+  found.erase(std::remove_if(found.begin(), found.end(), [](const Crossing& c) {
+                if (c.kind != BifurcationKind::kNeimarkSacker) return false;
+                for (const auto& m : c.point.orbit.multipliers) {
+                  if (std::abs(m.imag()) > 1e-9 && std::abs(std::abs(m) - 1) < 1e-2) return false;
+                }
+                return true;
+              }), found.end());
+  std::sort(found.begin(), found.end(),
+            [](const Crossing& a, const Crossing& b) { return a.sigma < b.sigma; });
+  return found;
+}
+
+BranchPoint ToBranchPoint(const Point& p, BifurcationKind kind) {
+  BranchPoint b;
+  b.orbit = p.orbit;
+  b.speed_tangent = p.tangent[4];
+  b.bifurcation = kind;
+  return b;
+}
+
+// The first point: the start orbit with its Jacobian and its tangent toward `direction`.
+bool StartPoint(const Frame& f, const PeriodicOrbit& start, int direction, Point* p,
+                std::string* why) {
+  Eigen::Vector4d G;
+  const Vec5 u = f.ToU(start.state, start.speed_rpm);
+  if (!Evaluate(f, u, &G, p, why)) return false;
+  Vec5 e = Vec5::Zero();
+  e[4] = direction;
+  p->tangent = Tangent(p->A, e);
+  p->orbit = start;
+  return p->tangent.allFinite();
+}
+
+// The branch's end on a boundary of the speed range: the orbit at exactly that speed, from the
+// state interpolated between the points either side.
+bool ClipToBoundary(const Frame& f, const Point& in, const Point& out, double boundary, Point* p) {
+  const double s = (boundary - in.u[4]) / (out.u[4] - in.u[4]);
+  const Vec5 guess = in.u + s * (out.u - in.u);
+  const PeriodicOrbit orb = FindPeriodicOrbit(f.model, boundary, f.ToState(guess), f.orbit);
+  if (!orb.converged) return false;
+  std::string why;
+  if (!StartPoint(f, orb, in.tangent[4] > 0 ? 1 : -1, p, &why)) return false;
+  p->tangent = Tangent(p->A, in.tangent);
+  return true;
+}
+
+// One sampled period of each point: its pk-pk and 1X (features.h), as a stepped sweep reads them.
+void AddFeatures(const Model& model, const ContinuationOptions& o, Branch* b) {
+  for (BranchPoint& p : b->points) {
+    const SpeedProfile hold = SpeedProfile::Constant(p.orbit.speed_rpm);
+    Phase ph;
+    ph.s = p.orbit.state;
+    ph.mode = ConsistentMode(model, hold, 0.0, ph.s);
+    SynchronousRecord rec;
+    if (SampleRevolutions(model, hold, o.orbit.integrator, &ph, 0, p.orbit.period_revs,
+                          o.samples_per_rev, &rec).ok) {
+      p.features = ExtractFeatures(rec, FeatureOptions{});
+    }
+  }
+}
+
+}  // namespace
+
+std::string_view BifurcationName(BifurcationKind kind) {
+  switch (kind) {
+    case BifurcationKind::kNone: return "";
+    case BifurcationKind::kFold: return "fold";
+    case BifurcationKind::kPeriodDoubling: return "period-doubling";
+    case BifurcationKind::kNeimarkSacker: return "neimark-sacker";
+    case BifurcationKind::kGrazing: return "grazing";
+  }
+  return "";
+}
+
+bool ContinuationOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(min_step > 0 && initial_step >= min_step && max_step >= initial_step))
+    return fail("steps must satisfy 0 < min_step <= initial_step <= max_step");
+  if (max_points < 2) return fail("max_points must be >= 2");
+  if (max_corrector_iterations < 1) return fail("max_corrector_iterations must be >= 1");
+  if (!(speed_difference_rpm > 0)) return fail("speed_difference_rpm must be > 0");
+  if (!(locate_rpm > 0)) return fail("locate_rpm must be > 0");
+  if (settle_revs < 0 || sweep_settle_revs < 0) return fail("settle_revs must be >= 0");
+  if (!(sweep_step_rpm > 0)) return fail("sweep_step_rpm must be > 0");
+  if (samples_per_rev < 8) return fail("samples_per_rev must be >= 8");
+  return orbit.IsValid(why);
+}
+
+Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direction, double lo_rpm,
+                      double hi_rpm, const ContinuationOptions& options) {
+  Branch branch;
+  branch.period_revs = start.period_revs;
+  Frame f{model, options, options.orbit, RpmToRadPerSec(start.speed_rpm)};
+  f.orbit.period_revs = start.period_revs;
+  Point cur;
+  std::string why;
+  if (!start.converged || !StartPoint(f, start, direction, &cur, &why)) {
+    branch.end = "no start: " + (start.converged ? why : start.message);
+    return branch;
+  }
+  branch.points.push_back(ToBranchPoint(cur, BifurcationKind::kNone));
+  const Vec5 first = cur.u;
+  double ds = options.initial_step;
+  bool corner = false;  // a failed step met another contact count: a grazing corner ahead
+  for (int n = 0; n < options.max_points; ++n) {
+    Point next;
+    const Vec5 pred = cur.u + ds * cur.tangent;
+    why.clear();
+    bool other = false;
+    const bool ok = Correct(f, pred, cur.tangent, &next, &why, cur.orbit.contacts_per_period, &other) &&
+                    (next.u - pred).norm() <= options.max_correction * ds &&
+                    next.tangent.dot(cur.tangent) >= options.min_tangent_cosine;
+    if (!ok) {
+      corner = corner || other;
+      ds *= 0.5;
+      if (ds < options.min_step) {
+        const std::string at = std::to_string(cur.u[4]) + " rpm";
+        if (corner) {
+          // The branch turns by nearly a right angle where a stiff contact begins (or ends):
+          // it ends here, and TraceBranches joins it to the piece that starts on the other side.
+          branch.points.back().bifurcation = BifurcationKind::kGrazing;
+          branch.end = "a grazing corner at " + at;
+        } else {
+          branch.end = "a step below the minimum failed near " + at + (why.empty() ? "" : ": " + why);
+        }
+        break;
+      }
+      continue;
+    }
+    corner = false;
+    const double boundary = next.u[4] > hi_rpm ? hi_rpm : next.u[4] < lo_rpm ? lo_rpm : 0.0;
+    bool grazing = false;
+    for (Crossing& c : FindCrossings(f, cur, next, ds)) {
+      grazing = grazing || c.kind == BifurcationKind::kGrazing;
+      if (c.point.u[4] >= lo_rpm && c.point.u[4] <= hi_rpm)
+        branch.points.push_back(ToBranchPoint(c.point, c.kind));
+    }
+    // Across a corner the grazing cannot always be located: the point before it is marked.
+    if (options.detect_grazing && !grazing &&
+        cur.orbit.contacts_per_period != next.orbit.contacts_per_period &&
+        branch.points.back().bifurcation == BifurcationKind::kNone)
+      branch.points.back().bifurcation = BifurcationKind::kGrazing;
+    if (boundary != 0.0) {
+      Point edge;
+      if (ClipToBoundary(f, cur, next, boundary, &edge))
+        branch.points.push_back(ToBranchPoint(edge, BifurcationKind::kNone));
+      branch.end = "left the range at " + std::to_string(boundary) + " rpm";
+      break;
+    }
+    branch.points.push_back(ToBranchPoint(next, BifurcationKind::kNone));
+    if (n > 4 && (next.u - first).norm() < ds) {
+      branch.end = "closed on itself (an isola)";
+      break;
+    }
+    cur = next;
+    if (next.iterations <= 2) ds = std::min(1.5 * ds, options.max_step);
+    if (next.iterations >= 5) ds *= 0.7;
+  }
+  if (branch.end.empty()) branch.end = "max_points reached";
+  AddFeatures(model, options, &branch);
+  return branch;
+}
+
+namespace {
+
+// A settled point of a seeding sweep: the state at a keyphasor mark and the motion's period.
+struct SweepState {
+  double rpm = 0.0;
+  State s;
+  int period = 0;  // 0: not periodic (no seed)
+};
+
+// A stepped sweep from rest at its first speed (settle_revs there), carrying the state from
+// speed to speed as SteppedSweep does, keeping each speed's settled state.
+bool SeedSweep(const Model& model, const std::vector<double>& speeds, const ContinuationOptions& o,
+               std::vector<SweepState>* out, std::string* why) {
+  Phase ph;
+  SimulationStatus st = Settle(model, speeds.front(), StartState::kRest, o.settle_revs,
+                               o.orbit.integrator, &ph);
+  SweepOptions so;
+  so.settle_revs = o.sweep_settle_revs;
+  so.measure_revs = 24;
+  so.samples_per_rev = o.samples_per_rev;
+  so.integrator = o.orbit.integrator;
+  so.features.period_tolerance = 1e-4;
+  for (size_t i = 0; st.ok && i < speeds.size(); ++i) {
+    std::vector<SweepPoint> pts;
+    st = SteppedSweep(model, {speeds[i]}, so, &ph, &pts);
+    if (st.ok) out->push_back({speeds[i], ph.s, pts.front().features.period});
+  }
+  if (!st.ok) *why = st.message;
+  return st.ok;
+}
+
+double Radius(const State& s, double w) {
+  return std::max({std::hypot(s.x, s.vx / w), std::hypot(s.y, s.vy / w), 1e-6});
+}
+
+// |a - b| with velocities / omega, m.
+double Distance(const State& a, const State& b, double w) {
+  return Eigen::Vector4d(a.x - b.x, a.y - b.y, (a.vx - b.vx) / w, (a.vy - b.vy) / w)
+      .cwiseAbs().maxCoeff();
+}
+
+// The branch already traced that an orbit lies on, or 0: on a segment that straddles its speed,
+// the orbit there (Newton from the interpolated state) is the same orbit.
+int OnTracedBranch(const Model& model, const std::vector<Branch>& branches,
+                   const PeriodicOrbit& orb, const PeriodicOrbitOptions& po) {
+  const double w = RpmToRadPerSec(orb.speed_rpm);
+  const double r = Radius(orb.state, w);
+  for (const Branch& b : branches) {
+    if (b.period_revs != orb.period_revs) continue;
+    for (size_t i = 0; i + 1 < b.points.size(); ++i) {
+      const PeriodicOrbit& p = b.points[i].orbit;
+      const PeriodicOrbit& q = b.points[i + 1].orbit;
+      if ((p.speed_rpm - orb.speed_rpm) * (q.speed_rpm - orb.speed_rpm) > 0) continue;
+      const double s = q.speed_rpm == p.speed_rpm ? 0.0
+                           : (orb.speed_rpm - p.speed_rpm) / (q.speed_rpm - p.speed_rpm);
+      const State g{p.state.x + s * (q.state.x - p.state.x), p.state.y + s * (q.state.y - p.state.y),
+                    p.state.vx + s * (q.state.vx - p.state.vx), p.state.vy + s * (q.state.vy - p.state.vy)};
+      if (Distance(g, orb.state, w) > 0.05 * r) continue;
+      const PeriodicOrbit there = FindPeriodicOrbit(model, orb.speed_rpm, g, po);
+      if (there.converged && Distance(there.state, orb.state, w) < 1e-5 * r) return b.id;
+    }
+  }
+  return 0;
+}
+
+// The piece of branch through a seed: followed both ways in speed (only inward at a range end)
+// and put in one arclength order.
+Branch TracePiece(const Model& model, const PeriodicOrbit& seed, double lo, double hi,
+                  const ContinuationOptions& o) {
+  Branch down, up;
+  if (seed.speed_rpm > lo) down = ContinueBranch(model, seed, -1, lo, hi, o);
+  if (seed.speed_rpm < hi) up = ContinueBranch(model, seed, +1, lo, hi, o);
+  Branch piece;
+  piece.period_revs = seed.period_revs;
+  piece.points.assign(down.points.rbegin(), down.points.rend());
+  for (BranchPoint& p : piece.points) p.speed_tangent = -p.speed_tangent;
+  if (!piece.points.empty() && !up.points.empty()) piece.points.pop_back();  // the seed twice
+  piece.points.insert(piece.points.end(), up.points.begin(), up.points.end());
+  piece.end = (down.end.empty() ? "" : "down: " + down.end) +
+              (down.end.empty() || up.end.empty() ? "" : "; ") + (up.end.empty() ? "" : "up: " + up.end);
+  return piece;
+}
+
+// Whether an orbit lies on a branch: within tol of the state interpolated in speed on a
+// segment that straddles its speed (velocities / omega).
+bool NearBranch(const PeriodicOrbit& orb, const Branch& b, double tol) {
+  const double w = RpmToRadPerSec(orb.speed_rpm);
+  for (size_t i = 0; i + 1 < b.points.size(); ++i) {
+    const PeriodicOrbit& p = b.points[i].orbit;
+    const PeriodicOrbit& q = b.points[i + 1].orbit;
+    if ((p.speed_rpm - orb.speed_rpm) * (q.speed_rpm - orb.speed_rpm) > 0) continue;
+    const double s = q.speed_rpm == p.speed_rpm ? 0.0
+                         : (orb.speed_rpm - p.speed_rpm) / (q.speed_rpm - p.speed_rpm);
+    const State g{p.state.x + s * (q.state.x - p.state.x), p.state.y + s * (q.state.y - p.state.y),
+                  p.state.vx + s * (q.state.vx - p.state.vx), p.state.vy + s * (q.state.vy - p.state.vy)};
+    if (Distance(g, orb.state, w) <= tol * Radius(orb.state, w)) return true;
+  }
+  return false;
+}
+
+// A piece traced first may end at a corner that a later piece crossed: then it is part of that
+// piece (its ends and middle on it), and dropped.
+void DropContainedPieces(std::vector<Branch>* pieces) {
+  for (size_t i = 0; i < pieces->size(); ++i) {
+    const Branch& a = (*pieces)[i];
+    for (size_t j = 0; j < pieces->size(); ++j) {
+      const Branch& b = (*pieces)[j];
+      if (i == j || a.period_revs != b.period_revs || b.points.size() < a.points.size()) continue;
+      const auto& pts = a.points;
+      if (NearBranch(pts.front().orbit, b, 1e-2) && NearBranch(pts[pts.size() / 2].orbit, b, 1e-2) &&
+          NearBranch(pts.back().orbit, b, 1e-2)) {
+        pieces->erase(pieces->begin() + i);
+        --i;
+        break;
+      }
+    }
+  }
+}
+
+// Pieces that end on the same grazing orbit (each stopped at the corner from its side) are one
+// branch: joined there, the junction a fold where the branch turns back in speed.
+bool JoinAtCorner(std::vector<Branch>* pieces) {
+  for (size_t i = 0; i < pieces->size(); ++i) {
+    for (size_t j = 0; j < pieces->size(); ++j) {
+      Branch& a = (*pieces)[i];
+      Branch& b = (*pieces)[j];
+      if (i == j || a.period_revs != b.period_revs || a.points.size() < 2 || b.points.size() < 2)
+        continue;
+      for (int flip_a = 0; flip_a < 2; ++flip_a) {
+        for (int flip_b = 0; flip_b < 2; ++flip_b) {
+          const BranchPoint& ea = flip_a ? a.points.front() : a.points.back();
+          const BranchPoint& eb = flip_b ? b.points.back() : b.points.front();
+          const double w = RpmToRadPerSec(ea.orbit.speed_rpm);
+          if (ea.bifurcation != BifurcationKind::kGrazing || eb.bifurcation != BifurcationKind::kGrazing ||
+              std::abs(ea.orbit.speed_rpm - eb.orbit.speed_rpm) > 0.1 ||
+              Distance(ea.orbit.state, eb.orbit.state, w) > 1e-3 * Radius(ea.orbit.state, w) + 0.5e-6)
+            continue;
+          auto reverse = [](Branch* x) {
+            std::reverse(x->points.begin(), x->points.end());
+            for (BranchPoint& p : x->points) p.speed_tangent = -p.speed_tangent;
+          };
+          if (flip_a) reverse(&a);
+          if (flip_b) reverse(&b);
+          const auto& pa = a.points[a.points.size() - 2].orbit;
+          const double before = a.points.back().orbit.speed_rpm - pa.speed_rpm;
+          const double after = b.points[1].orbit.speed_rpm - b.points[0].orbit.speed_rpm;
+          if (before * after < 0) a.points.back().bifurcation = BifurcationKind::kFold;
+          b.points.front().bifurcation = BifurcationKind::kNone;
+          a.points.insert(a.points.end(), b.points.begin() + 1, b.points.end());
+          a.end += "; joined at " + std::to_string(b.points.front().orbit.speed_rpm) + " rpm";
+          pieces->erase(pieces->begin() + j);
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+// The orbit on the far side of a grazing corner where a piece ended: Newton at a speed just
+// beside the corner from its state pushed into (or out of) contact, accepted when its contact
+// count differs and it lies on no piece yet.
+bool CrossCorner(const Model& model, const BranchPoint& end, const std::vector<Branch>& pieces,
+                 const ContinuationOptions& o, PeriodicOrbit* out) {
+  PeriodicOrbitOptions po = o.orbit;
+  po.period_revs = end.orbit.period_revs;
+  for (double dr : {0.1, -0.1, 1.0, -1.0}) {
+    for (double push : {1e-3, 1e-2, -1e-3}) {
+      State g = end.orbit.state;
+      g.x *= 1 + push;
+      g.y *= 1 + push;
+      g.vx *= 1 + push;
+      g.vy *= 1 + push;
+      const PeriodicOrbit orb = FindPeriodicOrbit(model, end.orbit.speed_rpm + dr, g, po);
+      if (!orb.converged || orb.contacts_per_period == end.orbit.contacts_per_period) continue;
+      bool known = false;
+      for (const Branch& b : pieces) known = known || NearBranch(orb, b, 1e-3);
+      if (!known) {
+        *out = orb;
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+// Pieces from the far side of every corner that ends a piece, until none is new.
+void TraceAcrossCorners(const Model& model, double lo, double hi, const ContinuationOptions& o,
+                        std::vector<Branch>* pieces) {
+  for (size_t i = 0; i < pieces->size() && pieces->size() < 16; ++i) {
+    for (int side = 0; side < 2; ++side) {
+      const Branch& b = (*pieces)[i];
+      const BranchPoint& e = side ? b.points.back() : b.points.front();
+      PeriodicOrbit orb;
+      if (e.bifurcation != BifurcationKind::kGrazing || !CrossCorner(model, e, *pieces, o, &orb))
+        continue;
+      Branch piece = TracePiece(model, orb, lo, hi, o);
+      if (!piece.points.empty()) pieces->push_back(std::move(piece));
+    }
+  }
+}
+
+}  // namespace
+
+BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
+                        const ContinuationOptions& options) {
+  BranchSet set;
+  std::string why;
+  if (!options.IsValid(&why) || !model.IsValid(&why)) {
+    set.message = why;
+    return set;
+  }
+  const double lo = std::min(from_rpm, to_rpm), hi = std::max(from_rpm, to_rpm);
+  std::vector<double> up;
+  for (int i = 0; lo + i * options.sweep_step_rpm < hi - 1e-9; ++i) up.push_back(lo + i * options.sweep_step_rpm);
+  up.push_back(hi);
+  std::vector<double> down(up.rbegin(), up.rend());
+  std::vector<SweepState> seeds;
+  for (const std::vector<double>* speeds : {&up, &down}) {
+    if (!SeedSweep(model, *speeds, options, &seeds, &why))
+      set.notes.push_back("a seeding sweep from " + std::to_string(speeds->front()) + " rpm failed: " + why);
+  }
+  std::vector<Branch> pieces;
+  for (const SweepState& sw : seeds) {
+    const std::string at = std::to_string(sw.rpm) + " rpm";
+    if (sw.period == 0) {
+      set.notes.push_back("the sweep's motion at " + at + " is not periodic: no branch from it");
+      continue;
+    }
+    PeriodicOrbitOptions po = options.orbit;
+    po.period_revs = sw.period;
+    const PeriodicOrbit orb = FindPeriodicOrbit(model, sw.rpm, sw.s, po);
+    if (!orb.converged) {
+      set.notes.push_back("no period-" + std::to_string(sw.period) + " orbit from the sweep at " + at +
+                          ": " + orb.message);
+      continue;
+    }
+    if (OnTracedBranch(model, pieces, orb, po)) continue;
+    Branch b = TracePiece(model, orb, lo, hi, options);
+    b.id = static_cast<int>(pieces.size()) + 1;
+    if (!b.points.empty()) pieces.push_back(std::move(b));
+  }
+  TraceAcrossCorners(model, lo, hi, options, &pieces);
+  DropContainedPieces(&pieces);
+  while (JoinAtCorner(&pieces)) {
+  }
+  for (size_t i = 0; i < pieces.size(); ++i) pieces[i].id = static_cast<int>(i) + 1;
+  set.branches = std::move(pieces);
+  set.ok = !set.branches.empty();
+  if (!set.ok) set.message = set.notes.empty() ? "no branch" : set.notes.front();
+  return set;
+}
+
+}  // namespace rubid

@@ -1,0 +1,195 @@
+// Continuation in speed: the linear rotor's branch (Jeffcott multipliers, no bifurcation), stable
+// points against stepped sweeps, and the paper's d = 0.5 mm case, whose folds bracket the jumps
+// of stepped sweeps up from rest and down from the top with an unstable branch between them.
+#include "rubid/bifurcation/continuation.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+
+#include "rubid/simulate/sweep.h"
+
+namespace rubid {
+namespace {
+
+TEST(Continuation, LinearRotorBranchHasJeffcottMultipliersAndNoBifurcation) {
+  Model m;
+  m.d = 5e-3;  // contact far away
+  const BranchSet set = TraceBranches(m, 1200, 2000, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  ASSERT_EQ(set.branches.size(), 1u);
+  const Branch& b = set.branches[0];
+  EXPECT_NEAR(b.points.front().orbit.speed_rpm, 1200, 1e-9);
+  EXPECT_NEAR(b.points.back().orbit.speed_rpm, 2000, 1e-9);
+  const std::complex<double> disc = std::sqrt(std::complex<double>(m.c * m.c - 4 * m.m * m.k));
+  const std::complex<double> s1 = (-m.c + disc) / (2 * m.m), s2 = (-m.c - disc) / (2 * m.m);
+  for (const BranchPoint& p : b.points) {
+    EXPECT_EQ(p.bifurcation, BifurcationKind::kNone) << p.orbit.speed_rpm << " rpm";
+    EXPECT_TRUE(p.orbit.stable);
+    EXPECT_EQ(p.orbit.contacts_per_period, 0);
+    EXPECT_GT(p.speed_tangent, 0);  // no fold: the speed only increases
+    const double T = 60.0 / p.orbit.speed_rpm;
+    for (int i = 0; i < 4; ++i) {
+      const std::complex<double> mu = p.orbit.multipliers[i];
+      const double err = std::min(std::abs(mu - std::exp(s1 * T)), std::abs(mu - std::exp(s2 * T)));
+      EXPECT_LT(err, 1e-10) << p.orbit.speed_rpm << " rpm: " << mu;
+    }
+    // The branch is the Jeffcott response: pk-pk 2 m e w^2 / |k - m w^2 + i c w|.
+    EXPECT_NEAR(p.features.amp_1x_x, LinearSteadyPkPk(m, 2 * 3.141592653589793 * p.orbit.speed_rpm / 60),
+                1e-8 * p.features.amp_1x_x);  // Newton converges to 1e-9 of the orbit
+  }
+}
+
+// Stable points well away from any bifurcation (and with every multiplier well inside the unit
+// circle, so that the sweep's settling reaches 1e-6) of the branches through a speed range.
+std::vector<const BranchPoint*> SettlingPoints(const Branch& b) {
+  std::vector<const BranchPoint*> out;
+  for (const BranchPoint& p : b.points) {
+    bool near = false;
+    for (const BranchPoint& q : b.points) {
+      near = near || (q.bifurcation != BifurcationKind::kNone &&
+                      std::abs(q.orbit.speed_rpm - p.orbit.speed_rpm) < 10);
+    }
+    if (p.orbit.stable && p.orbit.max_abs_multiplier < 0.95 && !near) out.push_back(&p);
+  }
+  return out;
+}
+
+// pk-pk of stepped sweeps (settling 400 revolutions at each speed) over the given speeds.
+std::vector<double> SweepPkPk(const Model& m, std::vector<double> speeds, bool up) {
+  std::sort(speeds.begin(), speeds.end());
+  if (!up) std::reverse(speeds.begin(), speeds.end());
+  Phase ph;
+  EXPECT_TRUE(Settle(m, speeds.front(), StartState::kRest, 400, IntegratorOptions{}, &ph).ok);
+  SweepOptions so;
+  so.settle_revs = 400;
+  so.measure_revs = 6;
+  std::vector<SweepPoint> pts;
+  EXPECT_TRUE(SteppedSweep(m, speeds, so, &ph, &pts).ok);
+  std::vector<double> pp;
+  for (const SweepPoint& p : pts) pp.push_back(std::max(p.features.pp_x, p.features.pp_y));
+  if (!up) std::reverse(pp.begin(), pp.end());
+  return pp;  // in increasing speed
+}
+
+TEST(Continuation, StablePointsEqualSteppedSweeps) {
+  Model m;
+  m.d = 5e-4;  // the paper's 0.5 mm: a contact branch, a linear one above it, unstable between
+  const BranchSet set = TraceBranches(m, 1200, 2000, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  // The up-sweep from rest at 1200 rpm rides branch 1, the down-sweep from rest at 2000 rpm the
+  // branch through 2000 rpm that no contact touches.
+  int checked = 0;
+  for (const Branch& b : set.branches) {
+    const std::vector<const BranchPoint*> pts = SettlingPoints(b);
+    if (pts.empty()) continue;
+    std::vector<double> speeds;
+    for (const BranchPoint* p : pts) speeds.push_back(p->orbit.speed_rpm);
+    const std::vector<double> up = SweepPkPk(m, speeds, true), down = SweepPkPk(m, speeds, false);
+    std::vector<const BranchPoint*> sorted = pts;
+    std::sort(sorted.begin(), sorted.end(), [](auto* a, auto* c) { return a->orbit.speed_rpm < c->orbit.speed_rpm; });
+    for (size_t i = 0; i < sorted.size(); ++i) {
+      const double pp = std::max(sorted[i]->features.pp_x, sorted[i]->features.pp_y);
+      const double err = std::min(std::abs(up[i] - pp), std::abs(down[i] - pp)) / pp;
+      EXPECT_LT(err, 1e-6) << "branch " << b.id << " at " << sorted[i]->orbit.speed_rpm
+                           << " rpm: " << pp * 1e6 << " um, sweeps " << up[i] * 1e6 << " / "
+                           << down[i] * 1e6 << " um";
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 50);
+}
+
+// The last speed before a stepped sweep's pk-pk jumps by more than a quarter (in sweep order).
+double JumpSpeed(const std::vector<SweepPoint>& pts) {
+  for (size_t i = 0; i + 1 < pts.size(); ++i) {
+    const double a = pts[i].features.pp_x, b = pts[i + 1].features.pp_x;
+    if (std::abs(a - b) > 0.25 * std::max(a, b)) return pts[i].features.speed_rpm;
+  }
+  return NAN;
+}
+
+// The last speed before a stepped sweep's orbit stops being a circle (the isotropic rotor's
+// orbit without contact, pk-pk x = y): where a sweep on the no-contact branch jumps onto the
+// contact branch.
+double ContactSpeed(const std::vector<SweepPoint>& pts) {
+  for (size_t i = 0; i + 1 < pts.size(); ++i) {
+    const Features& f = pts[i + 1].features;
+    if (std::abs(f.pp_x - f.pp_y) > 1e-3 * f.pp_x) return pts[i].features.speed_rpm;
+  }
+  return NAN;
+}
+
+TEST(Continuation, PaperCaseFoldsBracketTheJumpsOfSteppedSweeps) {
+  Model m;
+  m.d = 5e-4;
+  const double lo = 1200, hi = 2800, step = 10;
+  const BranchSet set = TraceBranches(m, lo, hi, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  // One branch: from 1200 rpm up the contact branch to its fold, back along the unstable branch
+  // to where it grazes the linear branch (a fold at a corner), and up the linear branch.
+  ASSERT_EQ(set.branches.size(), 1u);
+  const Branch& b = set.branches[0];
+  std::vector<size_t> folds;
+  for (size_t i = 0; i < b.points.size(); ++i) {
+    if (b.points[i].bifurcation == BifurcationKind::kFold) folds.push_back(i);
+  }
+  ASSERT_EQ(folds.size(), 2u);
+  const BranchPoint& upper = b.points[folds[0]];
+  const BranchPoint& lower = b.points[folds[1]];
+  ASSERT_GT(upper.orbit.speed_rpm, lower.orbit.speed_rpm);
+  // The smooth fold: a real multiplier at +1 and the branch vertical in speed.
+  EXPECT_LT(std::abs(upper.speed_tangent), 1e-3);
+  double nearest = 1e9;
+  for (const auto& mu : upper.orbit.multipliers) nearest = std::min(nearest, std::abs(mu - 1.0));
+  EXPECT_LT(nearest, 1e-2);
+  // Between the folds every point is unstable; before the first and after the second, the
+  // branch's points with no bifurcation nearby are stable.
+  for (size_t i = folds[0] + 1; i < folds[1]; ++i) EXPECT_FALSE(b.points[i].orbit.stable) << b.points[i].orbit.speed_rpm;
+  EXPECT_TRUE(b.points.back().orbit.stable);
+  EXPECT_GT(folds[1] - folds[0], 10u);
+
+  std::vector<double> speeds;
+  for (double s = lo; s <= hi + 1e-9; s += step) speeds.push_back(s);
+  SweepOptions so;
+  so.settle_revs = 100;
+  so.measure_revs = 12;
+  Phase ph;
+  ASSERT_TRUE(Settle(m, lo, StartState::kRest, 300, so.integrator, &ph).ok);
+  std::vector<SweepPoint> up, down;
+  ASSERT_TRUE(SteppedSweep(m, speeds, so, &ph, &up).ok);
+  std::reverse(speeds.begin(), speeds.end());
+  ASSERT_TRUE(Settle(m, hi, StartState::kRest, 300, so.integrator, &ph).ok);
+  ASSERT_TRUE(SteppedSweep(m, speeds, so, &ph, &down).ok);
+  const double jump_up = JumpSpeed(up), jump_down = ContactSpeed(down);
+  // The up-sweep holds the upper branch up to its fold and jumps down within a step of it (the
+  // first speed past the fold may still hold: the motion lingers near a fold for many
+  // revolutions); the down-sweep holds the linear branch down to the lower fold, where the
+  // orbit grazes, and jumps up onto the contact branch in the next step.
+  EXPECT_LE(std::abs(jump_up - upper.orbit.speed_rpm), step);
+  EXPECT_GE(jump_down, lower.orbit.speed_rpm - 0.1);
+  EXPECT_LE(jump_down - step, lower.orbit.speed_rpm + 0.1);
+  // Located to 0.1 rpm: 0.2 rpm past the upper fold no orbit is left near it.
+  PeriodicOrbitOptions po;
+  const PeriodicOrbit past = FindPeriodicOrbit(m, upper.orbit.speed_rpm + 0.2, upper.orbit.state, po);
+  if (past.converged) {
+    EXPECT_GT(std::abs(past.state.y - upper.orbit.state.y) + std::abs(past.state.x - upper.orbit.state.x),
+              0.1 * m.d);
+  }
+  const PeriodicOrbit before = FindPeriodicOrbit(m, upper.orbit.speed_rpm - 0.2, upper.orbit.state, po);
+  EXPECT_TRUE(before.converged) << before.message;
+}
+
+TEST(Continuation, FailingSimulationEndsTheSetWithAMessage) {
+  Model m;
+  ContinuationOptions o;
+  o.orbit.integrator.max_steps_per_rev = 1;
+  const BranchSet set = TraceBranches(m, 1200, 2000, o);
+  EXPECT_FALSE(set.ok);
+  EXPECT_FALSE(set.message.empty());
+}
+
+}  // namespace
+}  // namespace rubid
