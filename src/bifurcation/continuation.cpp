@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <functional>
 
 #include "rubid/simulate/sweep.h"
@@ -43,12 +44,19 @@ struct Point {
 
 Eigen::Vector4d Vec(const State& s) { return {s.x, s.y, s.vx, s.vy}; }
 
+// A speed in a message: "1648.3 rpm".
+std::string Rpm(double rpm) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f rpm", rpm);
+  return buf;
+}
+
 // G(u) = S (P^n(x) - x) and its Jacobian; dP/d(rpm) by a central difference in speed.
 bool Evaluate(const Frame& f, const Vec5& u, Eigen::Vector4d* G, Point* p, std::string* why) {
   const State x = f.ToState(u);
   const double rpm = u[4];
   if (!(rpm > 2 * f.o.speed_difference_rpm)) {
-    *why = "the branch reached speed " + std::to_string(rpm) + " rpm";
+    *why = "the branch reached speed " + Rpm(rpm);
     return false;
   }
   const ReturnMap m = EvaluateReturnMap(f.model, rpm, x, f.orbit, true);
@@ -119,12 +127,12 @@ bool Correct(const Frame& f, const Vec5& pred, const Vec5& t, Point* out, std::s
     H[4] = t.dot(u - pred);
     const Vec5 du = J.fullPivLu().solve(-H);
     if (!du.allFinite()) {
-      *why = "singular corrector at " + std::to_string(u[4]) + " rpm";
+      *why = "singular corrector at " + Rpm(u[4]);
       return false;
     }
     u += du;
   }
-  *why = "the corrector did not converge near " + std::to_string(pred[4]) + " rpm";
+  *why = "the corrector did not converge near " + Rpm(pred[4]);
   return false;
 }
 
@@ -319,7 +327,7 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
       corner = corner || other;
       ds *= 0.5;
       if (ds < options.min_step) {
-        const std::string at = std::to_string(cur.u[4]) + " rpm";
+        const std::string at = Rpm(cur.u[4]);
         if (corner) {
           // The branch turns by nearly a right angle where a stiff contact begins (or ends):
           // it ends here, and TraceBranches joins it to the piece that starts on the other side.
@@ -349,7 +357,7 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
       Point edge;
       if (ClipToBoundary(f, cur, next, boundary, &edge))
         branch.points.push_back(ToBranchPoint(edge, BifurcationKind::kNone));
-      branch.end = "left the range at " + std::to_string(boundary) + " rpm";
+      branch.end = "left the range at " + Rpm(boundary);
       break;
     }
     branch.points.push_back(ToBranchPoint(next, BifurcationKind::kNone));
@@ -515,7 +523,7 @@ bool JoinAtCorner(std::vector<Branch>* pieces) {
           if (before * after < 0) a.points.back().bifurcation = BifurcationKind::kFold;
           b.points.front().bifurcation = BifurcationKind::kNone;
           a.points.insert(a.points.end(), b.points.begin() + 1, b.points.end());
-          a.end += "; joined at " + std::to_string(b.points.front().orbit.speed_rpm) + " rpm";
+          a.end += "; joined at " + Rpm(b.points.front().orbit.speed_rpm);
           pieces->erase(pieces->begin() + j);
           return true;
         }
@@ -586,11 +594,11 @@ BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
   std::vector<SweepState> seeds;
   for (const std::vector<double>* speeds : {&up, &down}) {
     if (!SeedSweep(model, *speeds, options, &seeds, &why))
-      set.notes.push_back("a seeding sweep from " + std::to_string(speeds->front()) + " rpm failed: " + why);
+      set.notes.push_back("a seeding sweep from " + Rpm(speeds->front()) + " failed: " + why);
   }
   std::vector<Branch> pieces;
   for (const SweepState& sw : seeds) {
-    const std::string at = std::to_string(sw.rpm) + " rpm";
+    const std::string at = Rpm(sw.rpm);
     if (sw.period == 0) {
       set.notes.push_back("the sweep's motion at " + at + " is not periodic: no branch from it");
       continue;

@@ -1,0 +1,113 @@
+// rubid branch end to end: the CSV a user reads, the HDF5 file with the multipliers, and refusals
+// of bad input with no output left behind.
+#include <hdf5.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <filesystem>
+#include <sstream>
+
+#include "cli_test_support.h"
+#include "rubid/bifurcation/branch_output.h"
+
+namespace rubid {
+namespace {
+
+using test::RunIn;
+using test::TempDir;
+
+std::vector<std::vector<std::string>> ReadCsv(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::stringstream ss(text);
+  for (std::string line; std::getline(ss, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    if (!line.empty() && line.back() == ',') cells.push_back("");
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+std::vector<double> ReadDataset(hid_t file, const std::string& name) {
+  const hid_t d = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+  EXPECT_GE(d, 0) << name;
+  const hid_t space = H5Dget_space(d);
+  std::vector<double> v(H5Sget_simple_extent_npoints(space));
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(space);
+  H5Dclose(d);
+  return v;
+}
+
+TEST(BranchCli, PaperCaseCsvShowsTheBranchesAndTheirBifurcations) {
+  const auto dir = TempDir("rubid_branch_", "csv");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set d=0.5mm --from 1200 --to 2000 -o b.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = ReadCsv(test::Slurp(dir / "b.csv"));
+  ASSERT_GT(rows.size(), 50u);
+  std::string header;
+  for (size_t i = 0; i < rows[0].size(); ++i) header += (i ? "," : "") + rows[0][i];
+  EXPECT_EQ(header, kBranchCsvHeader);
+  int folds = 0, unstable = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 13u) << i;
+    const double speed = std::stod(rows[i][1]), ppx = std::stod(rows[i][2]), ppy = std::stod(rows[i][3]);
+    EXPECT_GE(speed, 1200 - 1e-6);
+    EXPECT_LE(speed, 2000 + 1e-6);
+    // Without contact the isotropic rotor's orbit is a circle.
+    if (rows[i][9] == "0") EXPECT_NEAR(ppx, ppy, 1e-6 * ppx) << speed << " rpm";
+    const bool stable = rows[i][10] == "1";
+    EXPECT_EQ(stable, std::stod(rows[i][11]) <= 1 + 1e-6) << speed << " rpm";
+    unstable += !stable;
+    if (rows[i][12] == "fold") {
+      ++folds;
+      EXPECT_NEAR(speed, 1648.3, 1.0);  // where the linear branch grazes the 0.5 mm stop
+    }
+  }
+  EXPECT_EQ(folds, 1);
+  EXPECT_GT(unstable, 10);
+  EXPECT_NE(r.err.find("branch 2"), std::string::npos) << r.err;
+}
+
+TEST(BranchCli, H5HoldsTheMultipliersOfEveryRow) {
+  const auto dir = TempDir("rubid_branch_", "h5");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) +
+                                " branch --set d=0.5mm --from 1500 --to 1700 -o b.h5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const hid_t f = H5Fopen((dir / "b.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const auto speed = ReadDataset(f, "branch_1/speed_rpm");
+  const auto re = ReadDataset(f, "branch_1/multipliers_re");
+  const auto im = ReadDataset(f, "branch_1/multipliers_im");
+  const auto max_mu = ReadDataset(f, "branch_1/max_abs_multiplier");
+  H5Fclose(f);
+  ASSERT_GT(speed.size(), 10u);
+  ASSERT_EQ(re.size(), 4 * speed.size());
+  ASSERT_EQ(im.size(), 4 * speed.size());
+  for (size_t i = 0; i < speed.size(); ++i) {
+    double m = 0;
+    for (int j = 0; j < 4; ++j) m = std::max(m, std::abs(std::complex<double>(re[4 * i + j], im[4 * i + j])));
+    EXPECT_NEAR(m, max_mu[i], 1e-12) << speed[i] << " rpm";
+  }
+}
+
+TEST(BranchCli, RefusesBadInputAndWritesNothing) {
+  const auto dir = TempDir("rubid_branch_", "bad");
+  const std::string cli(RUBID_CLI);
+  for (const std::string& args : {std::string(" branch --from 0 -o b.csv"),
+                                  std::string(" branch --from 1500 --to 1500 -o b.csv"),
+                                  std::string(" branch --set bogus=1 -o b.csv"),
+                                  std::string(" branch --sweep-step -5 -o b.csv")}) {
+    const auto r = RunIn(dir, cli + args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_NE(r.err.find("error"), std::string::npos) << args << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "b.csv")) << args;
+  }
+  const auto r = RunIn(dir, cli + " branch --sweep-step -5 -o b.csv");
+  EXPECT_NE(r.err.find("--sweep-step"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace rubid
