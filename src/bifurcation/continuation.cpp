@@ -228,6 +228,15 @@ BranchPoint ToBranchPoint(const Point& p, BifurcationKind kind) {
   return b;
 }
 
+// Whether a new point is back on the branch's earlier part (not its last few points): the
+// branch closed on itself (an isola) or a corner sent it back along itself.
+bool Revisits(const std::vector<Vec5>& visited, const Vec5& u, double ds) {
+  for (size_t k = 0; k + 5 < visited.size(); ++k) {
+    if ((visited[k] - u).norm() < 0.5 * ds) return true;
+  }
+  return false;
+}
+
 // The first point: the start orbit with its Jacobian and its tangent toward `direction`.
 bool StartPoint(const Frame& f, const PeriodicOrbit& start, int direction, Point* p,
                 std::string* why) {
@@ -312,8 +321,9 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
     return branch;
   }
   branch.points.push_back(ToBranchPoint(cur, BifurcationKind::kNone));
-  const Vec5 first = cur.u;
+  std::vector<Vec5> visited = {cur.u};
   double ds = options.initial_step;
+  int stalled = 0;      // consecutive steps below 100 min_step
   bool corner = false;  // a failed step met another contact count: a grazing corner ahead
   for (int n = 0; n < options.max_points; ++n) {
     Point next;
@@ -361,13 +371,23 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
       break;
     }
     branch.points.push_back(ToBranchPoint(next, BifurcationKind::kNone));
-    if (n > 4 && (next.u - first).norm() < ds) {
-      branch.end = "closed on itself (an isola)";
+    if (Revisits(visited, next.u, ds)) {
+      branch.end = "closed on itself near " + Rpm(next.u[4]);
       break;
     }
+    visited.push_back(next.u);
     cur = next;
-    if (next.iterations <= 2) ds = std::min(1.5 * ds, options.max_step);
-    if (next.iterations >= 5) ds *= 0.7;
+    // Near a corner the steps stay tiny: a branch that crawls there for long ends (a grazing
+    // sliding along the stop can hold the continuation for thousands of steps).
+    stalled = ds < 100 * options.min_step ? stalled + 1 : 0;
+    if (stalled > 100) {
+      branch.end = "stalled near " + Rpm(next.u[4]);
+      if (branch.points.back().bifurcation == BifurcationKind::kNone)
+        branch.points.back().bifurcation = BifurcationKind::kGrazing;
+      break;
+    }
+    if (next.iterations <= 3) ds = std::min(1.5 * ds, options.max_step);
+    if (next.iterations >= 6) ds *= 0.7;
   }
   if (branch.end.empty()) branch.end = "max_points reached";
   AddFeatures(model, options, &branch);
