@@ -2,6 +2,8 @@
 // the tight-tolerance references (cached), the pk-pk error measure and the baselines' settings.
 #pragma once
 
+#include <benchmark/benchmark.h>
+
 #include <functional>
 #include <memory>
 #include <string>
@@ -93,6 +95,11 @@ const std::string& AgreementError(const std::string& baseline, double db_m);
 // Benchmark registration (bench_simulate.cpp, bench_sweep.cpp); full: also the 10-rpm sweeps.
 void RegisterSimulateBenchmarks();
 void RegisterSweepBenchmarks(bool full);
+// Continuation (bench_branch.cpp): one branch and the whole picture against a stepped sweep.
+void RegisterBranchBenchmarks();
+// Their table: CPU seconds of one branch, the whole picture and the stepped sweep, the ratio
+// sweep / picture, and issue 18's goals (< 1 s at db = 0, < 5 s with a dead band).
+void PrintBranchTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs);
 // The fit's benchmarks (bench_fit.cpp), with --rubid_fit.
 void RegisterFitBenchmarks();
 

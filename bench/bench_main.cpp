@@ -81,7 +81,8 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
       std::printf("ERROR %s: %s\n", name.c_str(), r.error_message.c_str());
       continue;
     }
-    if (name.rfind("Scale/", 0) == 0 || name.rfind("Fit/", 0) == 0) continue;
+    if (name.rfind("Scale/", 0) == 0 || name.rfind("Fit/", 0) == 0 || name.rfind("Branch/", 0) == 0)
+      continue;
     const std::string group = name.substr(0, name.rfind('/'));
     if (!groups.count(group)) order.push_back(group);
     groups[group].push_back(&r);
@@ -248,10 +249,12 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 2;
   RegisterSimulateBenchmarks();
   RegisterSweepBenchmarks(full);
+  RegisterBranchBenchmarks();
   if (fit) RegisterFitBenchmarks();
   CollectingReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   const int errors = reporter.runs().empty() ? 0 : PrintTable(reporter.runs());
+  PrintBranchTable(reporter.runs());
   benchmark::Shutdown();
   return errors > 0 ? 1 : 0;
 }
