@@ -308,6 +308,50 @@ bool ContinuationOptions::IsValid(std::string* why) const {
   return orbit.IsValid(why);
 }
 
+namespace {
+
+// One pseudo-arclength step of length ds from cur: predictor along the tangent, corrector,
+// refused when the correction or the turn of the tangent is too large. other: an iterate met
+// another contact count than cur's.
+bool TryStep(const Frame& f, const Point& cur, double ds, Point* next, bool* other,
+             std::string* why) {
+  const Vec5 pred = cur.u + ds * cur.tangent;
+  why->clear();
+  return Correct(f, pred, cur.tangent, next, why, cur.orbit.contacts_per_period, other) &&
+         (next->u - pred).norm() <= f.o.max_correction * ds &&
+         next->tangent.dot(cur.tangent) >= f.o.min_tangent_cosine;
+}
+
+// The bifurcations between cur and next, located, into the branch (those inside the range).
+void AddCrossings(const Frame& f, const Point& cur, const Point& next, double ds, double lo,
+                  double hi, Branch* branch) {
+  bool grazing = false;
+  for (Crossing& c : FindCrossings(f, cur, next, ds)) {
+    grazing = grazing || c.kind == BifurcationKind::kGrazing;
+    if (c.point.u[4] >= lo && c.point.u[4] <= hi) branch->points.push_back(ToBranchPoint(c.point, c.kind));
+  }
+  // Across a corner the grazing cannot always be located: the point before it is marked.
+  if (f.o.detect_grazing && !grazing &&
+      cur.orbit.contacts_per_period != next.orbit.contacts_per_period &&
+      branch->points.back().bifurcation == BifurcationKind::kNone)
+    branch->points.back().bifurcation = BifurcationKind::kGrazing;
+}
+
+// Why a branch ends where the step fell below min_step. At a corner (a stiff contact begins or
+// ends: the branch turns by nearly a right angle) its last point is marked grazing, and
+// TraceBranches joins it to the piece that starts on the other side.
+void EndAtFailedStep(const Point& cur, bool corner, const std::string& why, Branch* branch) {
+  const std::string at = Rpm(cur.u[4]);
+  if (corner) {
+    branch->points.back().bifurcation = BifurcationKind::kGrazing;
+    branch->end = "a grazing corner at " + at;
+  } else {
+    branch->end = "a step below the minimum failed near " + at + (why.empty() ? "" : ": " + why);
+  }
+}
+
+}  // namespace
+
 Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direction, double lo_rpm,
                       double hi_rpm, const ContinuationOptions& options) {
   Branch branch;
@@ -324,46 +368,20 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
   std::vector<Vec5> visited = {cur.u};
   double ds = options.initial_step;
   int stalled = 0;      // consecutive steps below 100 min_step
-  bool corner = false;  // a failed step met another contact count: a grazing corner ahead
-  for (int n = 0; n < options.max_points; ++n) {
+  bool corner = false;  // a failed step since the last success met another contact count
+  for (int n = 0; n < options.max_points && branch.end.empty(); ++n) {
     Point next;
-    const Vec5 pred = cur.u + ds * cur.tangent;
-    why.clear();
     bool other = false;
-    const bool ok = Correct(f, pred, cur.tangent, &next, &why, cur.orbit.contacts_per_period, &other) &&
-                    (next.u - pred).norm() <= options.max_correction * ds &&
-                    next.tangent.dot(cur.tangent) >= options.min_tangent_cosine;
-    if (!ok) {
+    if (!TryStep(f, cur, ds, &next, &other, &why)) {
       corner = corner || other;
       ds *= 0.5;
-      if (ds < options.min_step) {
-        const std::string at = Rpm(cur.u[4]);
-        if (corner) {
-          // The branch turns by nearly a right angle where a stiff contact begins (or ends):
-          // it ends here, and TraceBranches joins it to the piece that starts on the other side.
-          branch.points.back().bifurcation = BifurcationKind::kGrazing;
-          branch.end = "a grazing corner at " + at;
-        } else {
-          branch.end = "a step below the minimum failed near " + at + (why.empty() ? "" : ": " + why);
-        }
-        break;
-      }
+      if (ds < options.min_step) EndAtFailedStep(cur, corner, why, &branch);
       continue;
     }
     corner = false;
-    const double boundary = next.u[4] > hi_rpm ? hi_rpm : next.u[4] < lo_rpm ? lo_rpm : 0.0;
-    bool grazing = false;
-    for (Crossing& c : FindCrossings(f, cur, next, ds)) {
-      grazing = grazing || c.kind == BifurcationKind::kGrazing;
-      if (c.point.u[4] >= lo_rpm && c.point.u[4] <= hi_rpm)
-        branch.points.push_back(ToBranchPoint(c.point, c.kind));
-    }
-    // Across a corner the grazing cannot always be located: the point before it is marked.
-    if (options.detect_grazing && !grazing &&
-        cur.orbit.contacts_per_period != next.orbit.contacts_per_period &&
-        branch.points.back().bifurcation == BifurcationKind::kNone)
-      branch.points.back().bifurcation = BifurcationKind::kGrazing;
-    if (boundary != 0.0) {
+    AddCrossings(f, cur, next, ds, lo_rpm, hi_rpm, &branch);
+    if (next.u[4] > hi_rpm || next.u[4] < lo_rpm) {
+      const double boundary = next.u[4] > hi_rpm ? hi_rpm : lo_rpm;
       Point edge;
       if (ClipToBoundary(f, cur, next, boundary, &edge))
         branch.points.push_back(ToBranchPoint(edge, BifurcationKind::kNone));
@@ -371,21 +389,18 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
       break;
     }
     branch.points.push_back(ToBranchPoint(next, BifurcationKind::kNone));
+    // Near a corner the steps can stay tiny: a branch that crawls there for long ends (a
+    // grazing sliding along the stop held it for thousands of steps).
+    stalled = ds < 100 * options.min_step ? stalled + 1 : 0;
     if (Revisits(visited, next.u, ds)) {
       branch.end = "closed on itself near " + Rpm(next.u[4]);
-      break;
-    }
-    visited.push_back(next.u);
-    cur = next;
-    // Near a corner the steps stay tiny: a branch that crawls there for long ends (a grazing
-    // sliding along the stop can hold the continuation for thousands of steps).
-    stalled = ds < 100 * options.min_step ? stalled + 1 : 0;
-    if (stalled > 100) {
+    } else if (stalled > 100) {
       branch.end = "stalled near " + Rpm(next.u[4]);
       if (branch.points.back().bifurcation == BifurcationKind::kNone)
         branch.points.back().bifurcation = BifurcationKind::kGrazing;
-      break;
     }
+    visited.push_back(next.u);
+    cur = next;
     if (next.iterations <= 3) ds = std::min(1.5 * ds, options.max_step);
     if (next.iterations >= 6) ds *= 0.7;
   }
