@@ -8,6 +8,7 @@
 #include <complex>
 #include <vector>
 
+#include "rubid/simulate/events.h"
 #include "rubid/simulate/sweep.h"
 
 namespace rubid {
@@ -88,6 +89,29 @@ TEST(PeriodicOrbit, MonodromyMatchesFiniteDifferencesThroughImpacts) {
   m.law = ContactLaw::kRebound;
   m.nu = 0.5;
   ExpectMonodromyMatchesFiniteDifferences(m, 1500, 300);
+}
+
+TEST(PeriodicOrbit, MonodromyMatchesFiniteDifferencesThroughSticking) {
+  Model m;
+  m.law = ContactLaw::kRebound;
+  m.W = 3.0;  // a static load toward the stop (+y): impacts chatter down and the rotor sticks
+  m.W_angle = 3.141592653589793 / 2;
+  const double rpm = 1400;
+  const PeriodicOrbit orb = FindPeriodicOrbit(m, rpm, SettledState(m, rpm, 300), PeriodicOrbitOptions{});
+  ASSERT_TRUE(orb.converged) << orb.message;
+  IntegratorOptions io;
+  io.record_events = true;
+  SimulationStats stats;
+  Phase ph;
+  ph.s = orb.state;
+  const SpeedProfile hold = SpeedProfile::Constant(rpm);
+  ph.mode = ConsistentMode(m, hold, 0.0, ph.s);
+  ASSERT_TRUE(Advance(m, hold, io, &ph, 60.0 / rpm, {},
+                      static_cast<std::vector<SampleT<double>>*>(nullptr), &stats).ok);
+  int releases = 0;
+  for (const auto& e : stats.log) releases += e.kind == static_cast<int>(EventKind::kRelease);
+  ASSERT_GT(releases, 0) << "the orbit should stick to the stop and be released";
+  ExpectMonodromyMatchesFiniteDifferences(m, rpm, 300);
 }
 
 TEST(PeriodicOrbit, MonodromyMatchesFiniteDifferencesThroughTheDeadBand) {
