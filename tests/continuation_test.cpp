@@ -182,6 +182,39 @@ TEST(Continuation, PaperCaseFoldsBracketTheJumpsOfSteppedSweeps) {
   EXPECT_TRUE(before.converged) << before.message;
 }
 
+TEST(Continuation, PeriodDoublingEndsThePeriodOneMotionOfSteppedSweeps) {
+  Model m;  // d = 0.1 mm, e = 60 um: the case, period 1 only from about 1580 rpm
+  m.e = 60e-6;
+  const double lo = 1500, hi = 1700;
+  const BranchSet set = TraceBranches(m, lo, hi, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  const BranchPoint* pd = nullptr;
+  for (const Branch& b : set.branches) {
+    for (const BranchPoint& p : b.points) {
+      if (b.period_revs == 1 && p.bifurcation == BifurcationKind::kPeriodDoubling) pd = &p;
+    }
+  }
+  ASSERT_NE(pd, nullptr);
+  double nearest = 1e9;
+  for (const auto& mu : pd->orbit.multipliers) nearest = std::min(nearest, std::abs(mu + 1.0));
+  EXPECT_LT(nearest, 1e-2);  // a multiplier at -1
+  // A stepped sweep down from rest at 2000 rpm repeats every revolution down to the period
+  // doubling and no longer below it (from rest at 1700 rpm it would land on a period-3 motion).
+  std::vector<double> speeds;
+  for (double s = 2000; s >= lo - 1e-9; s -= 5) speeds.push_back(s);
+  Phase ph;
+  ASSERT_TRUE(Settle(m, 2000, StartState::kRest, 300, IntegratorOptions{}, &ph).ok);
+  std::vector<SweepPoint> pts;
+  ASSERT_TRUE(SteppedSweep(m, speeds, SweepOptions{}, &ph, &pts).ok);
+  double last_period_one = NAN;
+  for (const SweepPoint& p : pts) {
+    if (p.features.period != 1) break;
+    last_period_one = p.features.speed_rpm;
+  }
+  EXPECT_GT(last_period_one, pd->orbit.speed_rpm);
+  EXPECT_LT(last_period_one - 5, pd->orbit.speed_rpm);
+}
+
 TEST(Continuation, FailingSimulationEndsTheSetWithAMessage) {
   Model m;
   ContinuationOptions o;

@@ -310,6 +310,42 @@ bool ContinuationOptions::IsValid(std::string* why) const {
 
 namespace {
 
+// The orbit's state after k more revolutions (its cycle's k-th point at the keyphasor section).
+bool Shifted(const Frame& f, const State& x, double rpm, int k, State* out) {
+  PeriodicOrbitOptions one = f.orbit;
+  one.period_revs = k;
+  const ReturnMap r = EvaluateReturnMap(f.model, rpm, x, one, false);
+  *out = r.image;
+  return r.ok;
+}
+
+// A fold of a period-2n branch at a period-n orbit is where it branches off that orbit (its
+// period doubling: a pitchfork of P^2n), no turning point.
+bool AtShorterPeriod(const Frame& f, const Point& p) {
+  const int n = p.orbit.period_revs;
+  const double w = RpmToRadPerSec(p.u[4]);
+  const State& x = p.orbit.state;
+  const double r = std::max({std::hypot(x.x, x.vx / w), std::hypot(x.y, x.vy / w), 1e-6});
+  for (int m = 1; m < n; ++m) {
+    State y;
+    if (n % m != 0 || !Shifted(f, x, p.u[4], m, &y)) continue;
+    const double d = Eigen::Vector4d(y.x - x.x, y.y - x.y, (y.vx - x.vx) / w, (y.vy - x.vy) / w)
+                         .cwiseAbs().maxCoeff();
+    if (d < 1e-2 * r) return true;
+  }
+  return false;
+}
+
+// Whether a period-n branch has come back as its own copy shifted by k revolutions (it passed
+// the period doubling it was born at and continues as the same orbits seen k revolutions on).
+bool RevisitsShifted(const Frame& f, const std::vector<Vec5>& visited, const Point& p, double ds) {
+  for (int k = 1; k < p.orbit.period_revs; ++k) {
+    State y;
+    if (Shifted(f, p.orbit.state, p.u[4], k, &y) && Revisits(visited, f.ToU(y, p.u[4]), ds)) return true;
+  }
+  return false;
+}
+
 // One pseudo-arclength step of length ds from cur: predictor along the tangent, corrector,
 // refused when the correction or the turn of the tangent is too large. other: an iterate met
 // another contact count than cur's.
@@ -328,6 +364,8 @@ void AddCrossings(const Frame& f, const Point& cur, const Point& next, double ds
   bool grazing = false;
   for (Crossing& c : FindCrossings(f, cur, next, ds)) {
     grazing = grazing || c.kind == BifurcationKind::kGrazing;
+    if (c.kind == BifurcationKind::kFold && c.point.orbit.period_revs > 1 && AtShorterPeriod(f, c.point))
+      c.kind = BifurcationKind::kPeriodDoubling;
     if (c.point.u[4] >= lo && c.point.u[4] <= hi) branch->points.push_back(ToBranchPoint(c.point, c.kind));
   }
   // Across a corner the grazing cannot always be located: the point before it is marked.
@@ -394,6 +432,8 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
     stalled = ds < 100 * options.min_step ? stalled + 1 : 0;
     if (Revisits(visited, next.u, ds)) {
       branch.end = "closed on itself near " + Rpm(next.u[4]);
+    } else if (branch.period_revs > 1 && RevisitsShifted(f, visited, next, ds)) {
+      branch.end = "back as its own orbits shifted in revolutions near " + Rpm(next.u[4]);
     } else if (stalled > 100) {
       branch.end = "stalled near " + Rpm(next.u[4]);
       if (branch.points.back().bifurcation == BifurcationKind::kNone)
@@ -472,6 +512,42 @@ int OnTracedBranch(const Model& model, const std::vector<Branch>& branches,
     }
   }
   return 0;
+}
+
+// A period-n orbit is n fixed points of P^n, one per revolution of its cycle: whether one of the
+// others (P^k(x), k = 1..n-1) lies on a branch already traced.
+bool ShiftOnTracedBranch(const Model& model, const std::vector<Branch>& branches,
+                         const PeriodicOrbit& orb, const PeriodicOrbitOptions& po) {
+  PeriodicOrbitOptions one = po;
+  one.period_revs = 1;
+  PeriodicOrbit shifted = orb;
+  for (int k = 1; k < orb.period_revs; ++k) {
+    const ReturnMap r = EvaluateReturnMap(model, orb.speed_rpm, shifted.state, one, false);
+    if (!r.ok) return false;
+    shifted.state = r.image;
+    if (OnTracedBranch(model, branches, shifted, po)) return true;
+  }
+  return false;
+}
+
+// Newton on P^n also converges to an orbit of a period dividing n: the smallest such period,
+// the orbit solved again with it (po->period_revs set to it).
+PeriodicOrbit MinimalPeriod(const Model& model, const PeriodicOrbit& orb, PeriodicOrbitOptions* po) {
+  if (!orb.converged) return orb;
+  const double w = RpmToRadPerSec(orb.speed_rpm);
+  for (int m = 1; m < orb.period_revs; ++m) {
+    if (orb.period_revs % m != 0) continue;
+    PeriodicOrbitOptions pm = *po;
+    pm.period_revs = m;
+    const ReturnMap r = EvaluateReturnMap(model, orb.speed_rpm, orb.state, pm, false);
+    if (!r.ok || Distance(r.image, orb.state, w) > 1e-6 * Radius(orb.state, w)) continue;
+    const PeriodicOrbit again = FindPeriodicOrbit(model, orb.speed_rpm, orb.state, pm);
+    if (again.converged) {
+      *po = pm;
+      return again;
+    }
+  }
+  return orb;
 }
 
 // The piece of branch through a seed: followed both ways in speed (only inward at a range end)
@@ -640,13 +716,13 @@ BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
     }
     PeriodicOrbitOptions po = options.orbit;
     po.period_revs = sw.period;
-    const PeriodicOrbit orb = FindPeriodicOrbit(model, sw.rpm, sw.s, po);
+    const PeriodicOrbit orb = MinimalPeriod(model, FindPeriodicOrbit(model, sw.rpm, sw.s, po), &po);
     if (!orb.converged) {
       set.notes.push_back("no period-" + std::to_string(sw.period) + " orbit from the sweep at " + at +
                           ": " + orb.message);
       continue;
     }
-    if (OnTracedBranch(model, pieces, orb, po)) continue;
+    if (OnTracedBranch(model, pieces, orb, po) || ShiftOnTracedBranch(model, pieces, orb, po)) continue;
     Branch b = TracePiece(model, orb, lo, hi, options);
     b.id = static_cast<int>(pieces.size()) + 1;
     if (!b.points.empty()) pieces.push_back(std::move(b));
