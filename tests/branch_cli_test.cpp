@@ -93,13 +93,43 @@ TEST(BranchCli, H5HoldsTheMultipliersOfEveryRow) {
   }
 }
 
+TEST(BranchCli, ParameterContinuationInContactStiffnessAtFixedSpeed) {
+  const auto dir = TempDir("rubid_branch_", "param");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) +
+                                " branch --set d=0.5mm --param Kc --param-from 100k --param-to 2000k"
+                                " --rpm 2600 -o kc.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = ReadCsv(test::Slurp(dir / "kc.csv"));
+  ASSERT_GT(rows.size(), 20u);
+  EXPECT_EQ(rows[0][1], "Kc_N_m");
+  ASSERT_EQ(rows[0].size(), 14u);
+  int folds = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const double kc = std::stod(rows[i][1]);
+    EXPECT_GE(kc, 100 * 35000.0 * (1 - 1e-12));
+    EXPECT_LE(kc, 2000 * 35000.0 * (1 + 1e-12));
+    EXPECT_EQ(rows[i][2], "2600");
+    // The orbit that never touches the stop does not see K_c.
+    if (rows[i][10] == "0") EXPECT_NEAR(std::stod(rows[i][3]), std::stod(rows[1][3]), 1e-6) << i;
+    folds += rows[i][13] == "fold";
+  }
+  // The rub branch folds where its fold in speed passes 2600 rpm (between 100 k and 2000 k).
+  EXPECT_EQ(folds, 1);
+}
+
 TEST(BranchCli, RefusesBadInputAndWritesNothing) {
   const auto dir = TempDir("rubid_branch_", "bad");
   const std::string cli(RUBID_CLI);
   for (const std::string& args : {std::string(" branch --from 0 -o b.csv"),
                                   std::string(" branch --from 1500 --to 1500 -o b.csv"),
                                   std::string(" branch --set bogus=1 -o b.csv"),
-                                  std::string(" branch --sweep-step -5 -o b.csv")}) {
+                                  std::string(" branch --sweep-step -5 -o b.csv"),
+                                  std::string(" branch --param Kc --param-from 1k -o b.csv"),
+                                  std::string(" branch --param Kc --param-from 1k --param-to 2k -o b.csv"),
+                                  std::string(" branch --param bogus --param-from 1 --param-to 2 --rpm 1600 -o b.csv"),
+                                  std::string(" branch --rpm 1600 -o b.csv"),
+                                  std::string(" branch --param Kc --param-from 1k --param-to 2k --rpm 1600 --from 1300 -o b.csv"),
+                                  std::string(" branch --param Kc --param-from 1k --param-to zz --rpm 1600 -o b.csv")}) {
     const auto r = RunIn(dir, cli + args);
     EXPECT_NE(r.code, 0) << args;
     EXPECT_NE(r.err.find("error"), std::string::npos) << args << ": " << r.err;

@@ -215,6 +215,76 @@ TEST(Continuation, PeriodDoublingEndsThePeriodOneMotionOfSteppedSweeps) {
   EXPECT_LT(last_period_one - 5, pd->orbit.speed_rpm);
 }
 
+// The upper fold (in speed) of the paper case's rub branch.
+double UpperFoldRpm(const Model& m) {
+  const BranchSet set = TraceBranches(m, 1200, 2800, ContinuationOptions{});
+  double fold = NAN;
+  for (const Branch& b : set.branches) {
+    for (const BranchPoint& p : b.points) {
+      if (p.bifurcation == BifurcationKind::kFold && p.orbit.contacts_per_period > 0 &&
+          std::abs(p.speed_tangent) < 1e-2 && !(fold > p.orbit.speed_rpm))
+        fold = p.orbit.speed_rpm;
+    }
+  }
+  return fold;
+}
+
+TEST(Continuation, FoldInContactStiffnessAtFixedSpeedIsTheFoldInSpeed) {
+  Model m;
+  m.d = 5e-4;
+  const double rpm = 2600;  // between the upper folds at K_c = 100 k (2525 rpm) and 2000 k (2729)
+  // The rub orbit at 2600 rpm: the stable contact branch, followed up in speed from 1200 rpm.
+  const BranchSet set = TraceBranches(m, 1200, 2800, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  const Branch& b = set.branches.at(0);
+  PeriodicOrbit rub;
+  for (size_t i = 0; i + 1 < b.points.size() && !rub.converged; ++i) {
+    const PeriodicOrbit& p = b.points[i].orbit;
+    const PeriodicOrbit& q = b.points[i + 1].orbit;
+    if (p.speed_rpm <= rpm && q.speed_rpm > rpm && p.contacts_per_period > 0 && p.stable)
+      rub = FindPeriodicOrbit(m, rpm, p.state, PeriodicOrbitOptions{});
+  }
+  ASSERT_TRUE(rub.converged);
+  const Branch kc = ContinueParameter(m, "Kc", 100 * m.k, 2000 * m.k, rub, -1, ContinuationOptions{});
+  const BranchPoint* fold = nullptr;
+  for (const BranchPoint& p : kc.points) {
+    if (p.bifurcation == BifurcationKind::kFold && !fold) fold = &p;
+  }
+  ASSERT_NE(fold, nullptr) << kc.end;
+  EXPECT_GT(fold->parameter, 100 * m.k);
+  EXPECT_LT(fold->parameter, 2000 * m.k);
+  EXPECT_FALSE(kc.points.back().orbit.stable);  // past the fold: the unstable branch
+  // At that K_c the fold in speed is at 2600 rpm.
+  Model at = m;
+  at.Kc = fold->parameter;
+  EXPECT_NEAR(UpperFoldRpm(at), rpm, 0.2) << "K_c = " << fold->parameter << " N/m";
+}
+
+TEST(Continuation, ClearanceContinuationEndsTheFreeOrbitWhereItReachesTheStop) {
+  Model m;
+  const double rpm = 1800;
+  const BranchSet set = TraceParameterBranches(m, rpm, "d", 0.1e-3, 0.8e-3, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  // The branch without contact does not depend on d and ends where the Jeffcott orbit's
+  // amplitude (half its pk-pk) equals the clearance: below it that orbit would pass the stop.
+  const double amplitude = 0.5 * LinearSteadyPkPk(m, 2 * 3.141592653589793 * rpm / 60);
+  int free_branches = 0;
+  for (const Branch& b : set.branches) {
+    bool free = true;
+    for (const BranchPoint& p : b.points) free = free && p.orbit.contacts_per_period == 0;
+    if (!free) continue;
+    ++free_branches;
+    double lowest = 1;
+    for (const BranchPoint& p : b.points) {
+      lowest = std::min(lowest, p.parameter);
+      EXPECT_NEAR(p.features.amp_1x_x, 2 * amplitude, 1e-8 * amplitude);
+      EXPECT_TRUE(p.orbit.stable);
+    }
+    EXPECT_NEAR(lowest, amplitude, 1e-4 * amplitude);
+  }
+  EXPECT_EQ(free_branches, 1);
+}
+
 TEST(Continuation, FailingSimulationEndsTheSetWithAMessage) {
   Model m;
   ContinuationOptions o;

@@ -15,13 +15,14 @@ namespace {
 
 // A branch's user-facing columns (um, deg), phases unwrapped along it.
 struct Columns {
-  std::vector<double> speed, pp_x, pp_y, a1x, p1x, a1y, p1y, period, contacts, stable, max_mu, code;
+  std::vector<double> parameter, speed, pp_x, pp_y, a1x, p1x, a1y, p1y, period, contacts, stable, max_mu, code;
 };
 
 Columns MakeColumns(const Branch& b) {
   Columns c;
   for (const BranchPoint& p : b.points) {
     const Features& f = p.features;
+    c.parameter.push_back(p.parameter);
     c.speed.push_back(p.orbit.speed_rpm);
     c.pp_x.push_back(f.pp_x * 1e6);
     c.pp_y.push_back(f.pp_y * 1e6);
@@ -94,7 +95,7 @@ void Dataset(hid_t parent, const std::string& name, const std::vector<double>& v
     Check(H5Dwrite(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + name);
 }
 
-void WriteBranchGroup(hid_t file, const Branch& b) {
+void WriteBranchGroup(hid_t file, const Branch& b, bool param) {
   Closer g{Check(H5Gcreate2(file, ("branch_" + std::to_string(b.id)).c_str(), H5P_DEFAULT,
                             H5P_DEFAULT, H5P_DEFAULT), "create group")};
   Attr(g.id, "period_revs", static_cast<double>(b.period_revs));
@@ -107,6 +108,7 @@ void WriteBranchGroup(hid_t file, const Branch& b) {
       {"contacts_per_period", &c.contacts}, {"stable", &c.stable},
       {"max_abs_multiplier", &c.max_mu}, {"bifurcation", &c.code}};
   for (const auto& [name, v] : cols) Dataset(g.id, name, *v);
+  if (param) Dataset(g.id, "parameter_si", c.parameter);
   std::vector<double> re, im, state;
   for (const BranchPoint& p : b.points) {
     for (int i = 0; i < 4; ++i) {
@@ -126,13 +128,28 @@ const char* const kBranchCsvHeader =
     "branch,speed_rpm,pp_x_um,pp_y_um,amp_1x_x_um,phase_1x_x_deg,amp_1x_y_um,phase_1x_y_deg,"
     "period_revs,contacts_per_period,stable,max_abs_multiplier,bifurcation";
 
-void WriteBranchCsv(std::ostream& os, const BranchSet& set) {
-  os << kBranchCsvHeader << '\n';
+std::string ParameterColumn(const std::string& param) {
+  std::string unit(ParameterUnit(param));
+  for (char& ch : unit) {
+    if (ch == '/') ch = '_';
+  }
+  return param + "_" + (unit == "-" ? std::string("1") : unit);
+}
+
+void WriteBranchCsv(std::ostream& os, const BranchSet& set, const std::string& param) {
+  const std::string head = kBranchCsvHeader;
+  if (param.empty()) {
+    os << head << '\n';
+  } else {
+    os << "branch," << ParameterColumn(param) << head.substr(head.find(',')) << '\n';
+  }
   os.precision(10);
   for (const Branch& b : set.branches) {
     const Columns c = MakeColumns(b);
     for (size_t i = 0; i < b.points.size(); ++i) {
-      os << b.id << ',' << c.speed[i] << ',' << c.pp_x[i] << ',' << c.pp_y[i] << ',' << c.a1x[i]
+      os << b.id << ',';
+      if (!param.empty()) os << c.parameter[i] << ',';
+      os << c.speed[i] << ',' << c.pp_x[i] << ',' << c.pp_y[i] << ',' << c.a1x[i]
          << ',' << c.p1x[i] << ',' << c.a1y[i] << ',' << c.p1y[i] << ',' << c.period[i] << ','
          << c.contacts[i] << ',' << c.stable[i] << ',' << c.max_mu[i] << ','
          << BifurcationName(b.points[i].bifurcation) << '\n';
@@ -141,7 +158,7 @@ void WriteBranchCsv(std::ostream& os, const BranchSet& set) {
 }
 
 bool WriteBranchH5(const std::string& path, const BranchSet& set, const Model& model,
-                   double from_rpm, double to_rpm, std::string* error) {
+                   double from, double to, std::string* error, const std::string& param) {
   TemporaryFile temporary(path);
   if (!temporary.Ready(error)) return false;
   const std::string tmp = temporary.path();
@@ -153,13 +170,19 @@ bool WriteBranchH5(const std::string& path, const BranchSet& set, const Model& m
     Attr(f.id, "format_version", 1.0);
     Attr(f.id, "rubid_version", std::string(RUBID_VERSION));
     Attr(f.id, "law", std::string(LawName(model.law)));
-    Attr(f.id, "from_rpm", from_rpm);
-    Attr(f.id, "to_rpm", to_rpm);
+    if (param.empty()) {
+      Attr(f.id, "from_rpm", from);
+      Attr(f.id, "to_rpm", to);
+    } else {
+      Attr(f.id, "parameter", param);
+      Attr(f.id, "from_si", from);
+      Attr(f.id, "to_si", to);
+    }
     Attr(f.id, "bifurcation_codes",
          std::string("0 none, 1 fold, 2 period-doubling, 3 neimark-sacker, 4 grazing"));
     Model m = model;
     for (const std::string& name : ParameterNames()) Attr(f.id, name, *FindParameter(m, name));
-    for (const Branch& b : set.branches) WriteBranchGroup(f.id, b);
+    for (const Branch& b : set.branches) WriteBranchGroup(f.id, b, !param.empty());
     if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) throw H5Error("flush " + tmp);
   } catch (const std::exception& e) {
     *error = path + ": " + e.what();

@@ -16,12 +16,36 @@ using Vec5 = Eigen::Matrix<double, 5, 1>;
 using Mat45 = Eigen::Matrix<double, 4, 5>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
 
-// The continuation's coordinates u = (x, y, x'/w0, y'/w0 in um; speed in rpm).
+// A speed in a message: "1648.3 rpm".
+std::string Rpm(double rpm) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f rpm", rpm);
+  return buf;
+}
+
+// The continuation's coordinates u = (x, y, x'/w0, y'/w0 in um; v), v the speed in rpm or, in a
+// parameter continuation at a fixed speed, the parameter in units of `scale` (SI).
 struct Frame {
   const Model& model;
   const ContinuationOptions& o;
   PeriodicOrbitOptions orbit;  // with the branch's period
   double w0;                   // rad/s
+  std::string param;           // "": v is the speed; else the parameter continued
+  double rpm = 0.0;            // parameter continuation: the fixed speed
+  double scale = 1.0;          // parameter continuation: SI units per unit of v
+  Model ModelAt(double v) const {
+    Model m = model;
+    if (!param.empty()) *FindParameter(m, param) = v * scale;
+    return m;
+  }
+  double RpmAt(double v) const { return param.empty() ? v : rpm; }
+  double Value(double v) const { return param.empty() ? 0.0 : v * scale; }  // BranchPoint::parameter
+  std::string Where(double v) const {
+    if (param.empty()) return Rpm(v);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%s = %.6g", param.c_str(), v * scale);
+    return buf;
+  }
   Eigen::Vector4d S() const { return {1e6, 1e6, 1e6 / w0, 1e6 / w0}; }
   State ToState(const Vec5& u) const {
     return {u[0] * 1e-6, u[1] * 1e-6, u[2] * 1e-6 * w0, u[3] * 1e-6 * w0};
@@ -44,25 +68,22 @@ struct Point {
 
 Eigen::Vector4d Vec(const State& s) { return {s.x, s.y, s.vx, s.vy}; }
 
-// A speed in a message: "1648.3 rpm".
-std::string Rpm(double rpm) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f rpm", rpm);
-  return buf;
-}
-
 // G(u) = S (P^n(x) - x) and its Jacobian; dP/d(rpm) by a central difference in speed.
 bool Evaluate(const Frame& f, const Vec5& u, Eigen::Vector4d* G, Point* p, std::string* why) {
   const State x = f.ToState(u);
-  const double rpm = u[4];
-  if (!(rpm > 2 * f.o.speed_difference_rpm)) {
-    *why = "the branch reached speed " + Rpm(rpm);
+  const double rpm = f.RpmAt(u[4]);
+  const double h = f.o.speed_difference_rpm;  // in units of v
+  const Model model = f.ModelAt(u[4]);
+  if (!(f.RpmAt(u[4] - h) > 0) || !f.ModelAt(u[4] - h).IsValid(why) || !model.IsValid(why) ||
+      !f.ModelAt(u[4] + h).IsValid(why)) {
+    *why = "the branch left the model's range at " + f.Where(u[4]) + ": " + *why;
     return false;
   }
-  const ReturnMap m = EvaluateReturnMap(f.model, rpm, x, f.orbit, true);
-  const double h = f.o.speed_difference_rpm;
-  const ReturnMap up = m.ok ? EvaluateReturnMap(f.model, rpm + h, x, f.orbit, false) : m;
-  const ReturnMap dn = up.ok ? EvaluateReturnMap(f.model, rpm - h, x, f.orbit, false) : up;
+  const ReturnMap m = EvaluateReturnMap(model, rpm, x, f.orbit, true);
+  const ReturnMap up =
+      m.ok ? EvaluateReturnMap(f.ModelAt(u[4] + h), f.RpmAt(u[4] + h), x, f.orbit, false) : m;
+  const ReturnMap dn =
+      up.ok ? EvaluateReturnMap(f.ModelAt(u[4] - h), f.RpmAt(u[4] - h), x, f.orbit, false) : up;
   if (!dn.ok) {
     *why = dn.message;
     return false;
@@ -127,12 +148,12 @@ bool Correct(const Frame& f, const Vec5& pred, const Vec5& t, Point* out, std::s
     H[4] = t.dot(u - pred);
     const Vec5 du = J.fullPivLu().solve(-H);
     if (!du.allFinite()) {
-      *why = "singular corrector at " + Rpm(u[4]);
+      *why = "singular corrector at " + f.Where(u[4]);
       return false;
     }
     u += du;
   }
-  *why = "the corrector did not converge near " + Rpm(pred[4]);
+  *why = "the corrector did not converge near " + f.Where(pred[4]);
   return false;
 }
 
@@ -220,9 +241,10 @@ std::vector<Crossing> FindCrossings(const Frame& f, const Point& prev, const Poi
   return found;
 }
 
-BranchPoint ToBranchPoint(const Point& p, BifurcationKind kind) {
+BranchPoint ToBranchPoint(const Frame& f, const Point& p, BifurcationKind kind) {
   BranchPoint b;
   b.orbit = p.orbit;
+  b.parameter = f.Value(p.u[4]);
   b.speed_tangent = p.tangent[4];
   b.bifurcation = kind;
   return b;
@@ -238,10 +260,10 @@ bool Revisits(const std::vector<Vec5>& visited, const Vec5& u, double ds) {
 }
 
 // The first point: the start orbit with its Jacobian and its tangent toward `direction`.
-bool StartPoint(const Frame& f, const PeriodicOrbit& start, int direction, Point* p,
+bool StartPoint(const Frame& f, const PeriodicOrbit& start, double v, int direction, Point* p,
                 std::string* why) {
   Eigen::Vector4d G;
-  const Vec5 u = f.ToU(start.state, start.speed_rpm);
+  const Vec5 u = f.ToU(start.state, v);
   if (!Evaluate(f, u, &G, p, why)) return false;
   Vec5 e = Vec5::Zero();
   e[4] = direction;
@@ -255,17 +277,20 @@ bool StartPoint(const Frame& f, const PeriodicOrbit& start, int direction, Point
 bool ClipToBoundary(const Frame& f, const Point& in, const Point& out, double boundary, Point* p) {
   const double s = (boundary - in.u[4]) / (out.u[4] - in.u[4]);
   const Vec5 guess = in.u + s * (out.u - in.u);
-  const PeriodicOrbit orb = FindPeriodicOrbit(f.model, boundary, f.ToState(guess), f.orbit);
+  const PeriodicOrbit orb =
+      FindPeriodicOrbit(f.ModelAt(boundary), f.RpmAt(boundary), f.ToState(guess), f.orbit);
   if (!orb.converged) return false;
   std::string why;
-  if (!StartPoint(f, orb, in.tangent[4] > 0 ? 1 : -1, p, &why)) return false;
+  if (!StartPoint(f, orb, boundary, in.tangent[4] > 0 ? 1 : -1, p, &why)) return false;
   p->tangent = Tangent(p->A, in.tangent);
   return true;
 }
 
 // One sampled period of each point: its pk-pk and 1X (features.h), as a stepped sweep reads them.
-void AddFeatures(const Model& model, const ContinuationOptions& o, Branch* b) {
+void AddFeatures(const Frame& f, Branch* b) {
+  const ContinuationOptions& o = f.o;
   for (BranchPoint& p : b->points) {
+    const Model model = f.param.empty() ? f.model : f.ModelAt(p.parameter / f.scale);
     const SpeedProfile hold = SpeedProfile::Constant(p.orbit.speed_rpm);
     Phase ph;
     ph.s = p.orbit.state;
@@ -311,10 +336,10 @@ bool ContinuationOptions::IsValid(std::string* why) const {
 namespace {
 
 // The orbit's state after k more revolutions (its cycle's k-th point at the keyphasor section).
-bool Shifted(const Frame& f, const State& x, double rpm, int k, State* out) {
+bool Shifted(const Frame& f, const State& x, double v, int k, State* out) {
   PeriodicOrbitOptions one = f.orbit;
   one.period_revs = k;
-  const ReturnMap r = EvaluateReturnMap(f.model, rpm, x, one, false);
+  const ReturnMap r = EvaluateReturnMap(f.ModelAt(v), f.RpmAt(v), x, one, false);
   *out = r.image;
   return r.ok;
 }
@@ -323,7 +348,7 @@ bool Shifted(const Frame& f, const State& x, double rpm, int k, State* out) {
 // period doubling: a pitchfork of P^2n), no turning point.
 bool AtShorterPeriod(const Frame& f, const Point& p) {
   const int n = p.orbit.period_revs;
-  const double w = RpmToRadPerSec(p.u[4]);
+  const double w = RpmToRadPerSec(f.RpmAt(p.u[4]));
   const State& x = p.orbit.state;
   const double r = std::max({std::hypot(x.x, x.vx / w), std::hypot(x.y, x.vy / w), 1e-6});
   for (int m = 1; m < n; ++m) {
@@ -366,7 +391,7 @@ void AddCrossings(const Frame& f, const Point& cur, const Point& next, double ds
     grazing = grazing || c.kind == BifurcationKind::kGrazing;
     if (c.kind == BifurcationKind::kFold && c.point.orbit.period_revs > 1 && AtShorterPeriod(f, c.point))
       c.kind = BifurcationKind::kPeriodDoubling;
-    if (c.point.u[4] >= lo && c.point.u[4] <= hi) branch->points.push_back(ToBranchPoint(c.point, c.kind));
+    if (c.point.u[4] >= lo && c.point.u[4] <= hi) branch->points.push_back(ToBranchPoint(f, c.point, c.kind));
   }
   // Across a corner the grazing cannot always be located: the point before it is marked.
   if (f.o.detect_grazing && !grazing &&
@@ -378,8 +403,7 @@ void AddCrossings(const Frame& f, const Point& cur, const Point& next, double ds
 // Why a branch ends where the step fell below min_step. At a corner (a stiff contact begins or
 // ends: the branch turns by nearly a right angle) its last point is marked grazing, and
 // TraceBranches joins it to the piece that starts on the other side.
-void EndAtFailedStep(const Point& cur, bool corner, const std::string& why, Branch* branch) {
-  const std::string at = Rpm(cur.u[4]);
+void EndAtFailedStep(const std::string& at, bool corner, const std::string& why, Branch* branch) {
   if (corner) {
     branch->points.back().bifurcation = BifurcationKind::kGrazing;
     branch->end = "a grazing corner at " + at;
@@ -388,21 +412,21 @@ void EndAtFailedStep(const Point& cur, bool corner, const std::string& why, Bran
   }
 }
 
-}  // namespace
 
-Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direction, double lo_rpm,
-                      double hi_rpm, const ContinuationOptions& options) {
+// The branch through a converged orbit at v_start, toward increasing (direction = +1) or
+// decreasing v, until it leaves [lo, hi], closes on itself, stalls or a step below min_step fails.
+Branch Continue(const Frame& f, const PeriodicOrbit& start, double v_start, int direction,
+                double lo_rpm, double hi_rpm) {
+  const ContinuationOptions& options = f.o;
   Branch branch;
   branch.period_revs = start.period_revs;
-  Frame f{model, options, options.orbit, RpmToRadPerSec(start.speed_rpm)};
-  f.orbit.period_revs = start.period_revs;
   Point cur;
   std::string why;
-  if (!start.converged || !StartPoint(f, start, direction, &cur, &why)) {
+  if (!start.converged || !StartPoint(f, start, v_start, direction, &cur, &why)) {
     branch.end = "no start: " + (start.converged ? why : start.message);
     return branch;
   }
-  branch.points.push_back(ToBranchPoint(cur, BifurcationKind::kNone));
+  branch.points.push_back(ToBranchPoint(f, cur, BifurcationKind::kNone));
   std::vector<Vec5> visited = {cur.u};
   double ds = options.initial_step;
   int stalled = 0;      // consecutive steps below 100 min_step
@@ -413,7 +437,7 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
     if (!TryStep(f, cur, ds, &next, &other, &why)) {
       corner = corner || other;
       ds *= 0.5;
-      if (ds < options.min_step) EndAtFailedStep(cur, corner, why, &branch);
+      if (ds < options.min_step) EndAtFailedStep(f.Where(cur.u[4]), corner, why, &branch);
       continue;
     }
     corner = false;
@@ -422,20 +446,20 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
       const double boundary = next.u[4] > hi_rpm ? hi_rpm : lo_rpm;
       Point edge;
       if (ClipToBoundary(f, cur, next, boundary, &edge))
-        branch.points.push_back(ToBranchPoint(edge, BifurcationKind::kNone));
-      branch.end = "left the range at " + Rpm(boundary);
+        branch.points.push_back(ToBranchPoint(f, edge, BifurcationKind::kNone));
+      branch.end = "left the range at " + f.Where(boundary);
       break;
     }
-    branch.points.push_back(ToBranchPoint(next, BifurcationKind::kNone));
+    branch.points.push_back(ToBranchPoint(f, next, BifurcationKind::kNone));
     // Near a corner the steps can stay tiny: a branch that crawls there for long ends (a
     // grazing sliding along the stop held it for thousands of steps).
     stalled = ds < 100 * options.min_step ? stalled + 1 : 0;
     if (Revisits(visited, next.u, ds)) {
-      branch.end = "closed on itself near " + Rpm(next.u[4]);
+      branch.end = "closed on itself near " + f.Where(next.u[4]);
     } else if (branch.period_revs > 1 && RevisitsShifted(f, visited, next, ds)) {
-      branch.end = "back as its own orbits shifted in revolutions near " + Rpm(next.u[4]);
+      branch.end = "back as its own orbits shifted in revolutions near " + f.Where(next.u[4]);
     } else if (stalled > 100) {
-      branch.end = "stalled near " + Rpm(next.u[4]);
+      branch.end = "stalled near " + f.Where(next.u[4]);
       if (branch.points.back().bifurcation == BifurcationKind::kNone)
         branch.points.back().bifurcation = BifurcationKind::kGrazing;
     }
@@ -445,8 +469,37 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
     if (next.iterations >= 6) ds *= 0.7;
   }
   if (branch.end.empty()) branch.end = "max_points reached";
-  AddFeatures(model, options, &branch);
+  AddFeatures(f, &branch);
   return branch;
+}
+
+}  // namespace
+
+Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direction, double lo_rpm,
+                      double hi_rpm, const ContinuationOptions& options) {
+  Frame f{model, options, options.orbit, RpmToRadPerSec(start.speed_rpm)};
+  f.orbit.period_revs = start.period_revs;
+  return Continue(f, start, start.speed_rpm, direction, lo_rpm, hi_rpm);
+}
+
+Branch ContinueParameter(const Model& model, const std::string& name, double lo, double hi,
+                         const PeriodicOrbit& start, int direction,
+                         const ContinuationOptions& options) {
+  Frame f{model, options, options.orbit, RpmToRadPerSec(start.speed_rpm)};
+  f.orbit.period_revs = start.period_revs;
+  f.param = name;
+  f.rpm = start.speed_rpm;
+  // v spans the range in 1000 units: a step weighs a thousandth of the range as 1 um of orbit.
+  f.scale = std::abs(hi - lo) / 1000.0;
+  Model m = model;
+  const double* value = FindParameter(m, name);
+  if (!value || !(f.scale > 0)) {
+    Branch b;
+    b.end = "no start: unknown parameter '" + name + "' or an empty range";
+    return b;
+  }
+  return Continue(f, start, *value / f.scale, direction, std::min(lo, hi) / f.scale,
+                  std::max(lo, hi) / f.scale);
 }
 
 namespace {
@@ -733,6 +786,84 @@ BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
   }
   for (size_t i = 0; i < pieces.size(); ++i) pieces[i].id = static_cast<int>(i) + 1;
   set.branches = std::move(pieces);
+  set.ok = !set.branches.empty();
+  if (!set.ok) set.message = set.notes.empty() ? "no branch" : set.notes.front();
+  return set;
+}
+
+namespace {
+
+// Whether an orbit at a parameter value lies on a parameter branch (as NearBranch, in the
+// parameter instead of the speed).
+bool NearParameterBranch(const PeriodicOrbit& orb, double value, const Branch& b, double tol) {
+  const double w = RpmToRadPerSec(orb.speed_rpm);
+  for (size_t i = 0; i + 1 < b.points.size(); ++i) {
+    const BranchPoint& p = b.points[i];
+    const BranchPoint& q = b.points[i + 1];
+    if ((p.parameter - value) * (q.parameter - value) > 0 || p.orbit.period_revs != orb.period_revs)
+      continue;
+    const double s = q.parameter == p.parameter ? 0.0 : (value - p.parameter) / (q.parameter - p.parameter);
+    const State& a = p.orbit.state;
+    const State& c = q.orbit.state;
+    const State g{a.x + s * (c.x - a.x), a.y + s * (c.y - a.y), a.vx + s * (c.vx - a.vx),
+                  a.vy + s * (c.vy - a.vy)};
+    if (Distance(g, orb.state, w) <= tol * Radius(orb.state, w)) return true;
+  }
+  return false;
+}
+
+// Seeds of a parameter continuation at one end value: the motion settled from rest at the speed,
+// and the motion a stepped run-up from rest at 0.6 of the speed arrives with.
+std::vector<SweepState> ParameterSeeds(const Model& m, double rpm, const ContinuationOptions& o,
+                                       std::vector<std::string>* notes) {
+  std::vector<SweepState> seeds;
+  std::string why;
+  if (!SeedSweep(m, {rpm}, o, &seeds, &why)) notes->push_back("settling at " + Rpm(rpm) + " failed: " + why);
+  std::vector<double> up;
+  for (double s = 0.6 * rpm; s < rpm - 1e-9; s += o.sweep_step_rpm) up.push_back(s);
+  up.push_back(rpm);
+  std::vector<SweepState> run;
+  if (!SeedSweep(m, up, o, &run, &why)) notes->push_back("a run-up to " + Rpm(rpm) + " failed: " + why);
+  if (!run.empty()) seeds.push_back(run.back());
+  return seeds;
+}
+
+}  // namespace
+
+BranchSet TraceParameterBranches(const Model& model, double rpm, const std::string& name,
+                                 double from, double to, const ContinuationOptions& options) {
+  BranchSet set;
+  std::string why;
+  Model probe = model;
+  if (!FindParameter(probe, name)) {
+    set.message = "unknown parameter '" + name + "'";
+    return set;
+  }
+  if (!options.IsValid(&why) || !model.IsValid(&why)) {
+    set.message = why;
+    return set;
+  }
+  const double lo = std::min(from, to), hi = std::max(from, to);
+  for (const auto& [value, dir] : {std::pair{lo, 1}, std::pair{hi, -1}}) {
+    Model m = model;
+    *FindParameter(m, name) = value;
+    if (!m.IsValid(&why)) {
+      set.notes.push_back(name + " = " + std::to_string(value) + ": " + why);
+      continue;
+    }
+    for (const SweepState& sw : ParameterSeeds(m, rpm, options, &set.notes)) {
+      if (sw.period == 0) continue;
+      PeriodicOrbitOptions po = options.orbit;
+      po.period_revs = sw.period;
+      const PeriodicOrbit orb = MinimalPeriod(m, FindPeriodicOrbit(m, rpm, sw.s, po), &po);
+      bool known = !orb.converged;
+      for (const Branch& b : set.branches) known = known || NearParameterBranch(orb, value, b, 1e-3);
+      if (known) continue;
+      Branch b = ContinueParameter(m, name, lo, hi, orb, dir, options);
+      b.id = static_cast<int>(set.branches.size()) + 1;
+      if (b.points.size() > 1) set.branches.push_back(std::move(b));
+    }
+  }
   set.ok = !set.branches.empty();
   if (!set.ok) set.message = set.notes.empty() ? "no branch" : set.notes.front();
   return set;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
+#include <tuple>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -22,8 +23,26 @@ struct BranchArgs {
   int settle = 300, sweep_settle = 100, spr = 128;
   double max_step = 25;
   double rtol = 1e-10;
+  std::string param, param_from, param_to;  // parameter continuation at --rpm
+  double rpm = 0;
+  bool range_given = false;  // --from or --to on the command line
   std::string out;
 };
+
+// A parameter continuation's range in SI (values with units, as --set takes them).
+std::pair<double, double> ParameterRange(const BranchArgs& a, const Model& model) {
+  auto value = [&](const std::string& v, const std::string& option) {
+    if (v.empty()) throw std::invalid_argument("--param " + a.param + ": " + option + " is required");
+    Model m = model;
+    ApplySetting(a.param + "=" + v, &m, option);
+    return *FindParameter(m, a.param);
+  };
+  const double from = value(a.param_from, "--param-from"), to = value(a.param_to, "--param-to");
+  if (!(from != to))
+    throw std::invalid_argument("--param-from " + a.param_from + " --param-to " + a.param_to +
+                                ": the range is empty");
+  return {from, to};
+}
 
 bool IsH5(const std::string& out) { return out.size() > 3 && out.substr(out.size() - 3) == ".h5"; }
 
@@ -54,27 +73,40 @@ void CheckArgs(const BranchArgs& a) {
   if (a.spr < 8 || a.spr > 4096) refuse("--samples-per-rev " + std::to_string(a.spr) + ": must be in [8, 4096]");
   if (!(std::isfinite(a.max_step) && a.max_step >= 1e-3))
     refuse("--max-step " + Num(a.max_step) + ": must be >= 0.001");
+  if (!a.param.empty()) {
+    Model probe;
+    if (!FindParameter(probe, a.param)) refuse("--param " + a.param + ": not a parameter (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)");
+    if (!(std::isfinite(a.rpm) && a.rpm > 0)) refuse("--param " + a.param + ": give the fixed speed, --rpm > 0");
+    if (a.range_given) refuse("--param " + a.param + ": --from/--to are a speed range; a parameter continuation runs at --rpm");
+    for (const std::string& s : a.sets) {
+      if (s.substr(0, s.find('=')) == a.param)
+        refuse("--param " + a.param + ": also fixed by --set '" + s + "' (continue it or set it, not both)");
+    }
+  } else if (a.rpm != 0 || !a.param_from.empty() || !a.param_to.empty()) {
+    refuse("--rpm, --param-from and --param-to belong to a parameter continuation: give --param NAME");
+  }
   std::string why;
   if (!MakeOptions(a).IsValid(&why)) refuse("--rtol " + Num(a.rtol) + ": " + why);
 }
 
-void Summarise(const BranchSet& set, double seconds) {
+// Where a point sits in a message: its speed, or the parameter's value in a parameter continuation.
+std::string Where(const BranchArgs& a, const BranchPoint& p) {
+  if (a.param.empty()) return Num(std::round(p.orbit.speed_rpm * 10) / 10) + " rpm";
+  const std::string unit(ParameterUnit(a.param));
+  return a.param + " = " + Num(p.parameter) + (unit == "-" ? "" : " " + unit);
+}
+
+void Summarise(const BranchArgs& a, const BranchSet& set, double seconds) {
   for (const std::string& n : set.notes) std::cerr << "rubid branch: note: " << n << "\n";
   for (const Branch& b : set.branches) {
-    double lo = 1e300, hi = 0;
     int unstable = 0;
-    for (const BranchPoint& p : b.points) {
-      lo = std::min(lo, p.orbit.speed_rpm);
-      hi = std::max(hi, p.orbit.speed_rpm);
-      unstable += !p.orbit.stable;
-    }
+    for (const BranchPoint& p : b.points) unstable += !p.orbit.stable;
     std::cerr << "rubid branch: branch " << b.id << " (period " << b.period_revs << "): "
-              << b.points.size() << " points, " << Num(std::round(lo * 10) / 10) << "-"
-              << Num(std::round(hi * 10) / 10) << " rpm, " << unstable << " unstable";
+              << b.points.size() << " points, " << Where(a, b.points.front()) << " to "
+              << Where(a, b.points.back()) << ", " << unstable << " unstable";
     for (const BranchPoint& p : b.points) {
       if (p.bifurcation != BifurcationKind::kNone)
-        std::cerr << "; " << BifurcationName(p.bifurcation) << " at "
-                  << Num(std::round(p.orbit.speed_rpm * 10) / 10) << " rpm";
+        std::cerr << "; " << BifurcationName(p.bifurcation) << " at " << Where(a, p);
     }
     std::cerr << "\n";
   }
@@ -92,8 +124,16 @@ void RegisterBranch(CLI::App& app) {
   auto a = std::make_shared<BranchArgs>();
   cmd->add_option("--law", a->law, "Contact law: piecewise, rebound, hunt-crossley, kelvin-voigt")->capture_default_str();
   cmd->add_option("--set", a->sets, "Model parameter NAME=VALUE with units (d=0.5mm, Kc=2000k)")->take_all();
-  cmd->add_option("--from", a->from, "Low end of the speed range, rpm")->capture_default_str();
-  cmd->add_option("--to", a->to, "High end of the speed range, rpm")->capture_default_str();
+  cmd->add_option("--from", a->from, "Low end of the speed range, rpm")->capture_default_str()
+      ->each([a](const std::string&) { a->range_given = true; });
+  cmd->add_option("--to", a->to, "High end of the speed range, rpm")->capture_default_str()
+      ->each([a](const std::string&) { a->range_given = true; });
+  cmd->add_option("--param", a->param,
+                  "Continue in this model parameter at the fixed speed --rpm instead of in speed "
+                  "(Kc, d, e, mu, nu, db, ...)");
+  cmd->add_option("--param-from", a->param_from, "Parameter continuation: one end, with units (100k, 0.3mm)");
+  cmd->add_option("--param-to", a->param_to, "Parameter continuation: the other end");
+  cmd->add_option("--rpm", a->rpm, "Parameter continuation: the fixed speed, rpm");
   cmd->add_option("--sweep-step", a->sweep_step,
                   "Speed step of the seeding stepped sweeps (up from rest at the low end, down "
                   "from rest at the high end), rpm")->capture_default_str();
@@ -109,17 +149,24 @@ void RegisterBranch(CLI::App& app) {
     CheckArgs(*a);
     const Model model = ModelFromArgs(a->law, a->sets);
     PrepareOutput(a->out);
+    double lo = std::min(a->from, a->to), hi = std::max(a->from, a->to);
+    if (!a->param.empty() && !LawHasParameter(model.law, a->param))
+      throw std::invalid_argument("--param " + a->param + ": the " + std::string(LawName(model.law)) +
+                                  " law has no " + a->param);
+    if (!a->param.empty()) std::tie(lo, hi) = ParameterRange(*a, model);
     const auto t0 = std::chrono::steady_clock::now();
-    const BranchSet set = TraceBranches(model, a->from, a->to, MakeOptions(*a));
+    const BranchSet set = a->param.empty()
+                              ? TraceBranches(model, lo, hi, MakeOptions(*a))
+                              : TraceParameterBranches(model, a->rpm, a->param, lo, hi, MakeOptions(*a));
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!set.ok) throw std::runtime_error("no branch traced: " + set.message);
-    Summarise(set, s);
+    Summarise(*a, set, s);
     if (IsH5(a->out)) {
       std::string error;
-      if (!WriteBranchH5(a->out, set, model, std::min(a->from, a->to), std::max(a->from, a->to), &error))
+      if (!WriteBranchH5(a->out, set, model, std::min(lo, hi), std::max(lo, hi), &error, a->param))
         throw std::runtime_error(error);
     } else {
-      AtomicWrite(a->out, [&](std::ostream& os) { WriteBranchCsv(os, set); });
+      AtomicWrite(a->out, [&](std::ostream& os) { WriteBranchCsv(os, set, a->param); });
     }
     std::cerr << "rubid branch: -> " << a->out << "\n";
   });

@@ -49,6 +49,8 @@ struct BranchPoint {
   PeriodicOrbit orbit;           // speed, state at theta = 0, monodromy, multipliers, stability
   Features features;             // of one sampled period: pk-pk, 1X amplitude and phase (SI)
   double speed_tangent = 0.0;    // d(rpm)/d(arclength): its sign is the branch's direction in speed
+                                 // (parameter continuation: in the parameter, per 1/1000 of the range)
+  double parameter = 0.0;        // parameter continuation: the parameter's value (SI); else 0
   BifurcationKind bifurcation = BifurcationKind::kNone;
 };
 
@@ -73,6 +75,14 @@ struct BranchSet {
 Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direction, double lo_rpm,
                       double hi_rpm, const ContinuationOptions& options);
 
+// The same at a fixed speed (start.speed_rpm) in a model parameter (ParameterNames(), model.h)
+// over [lo, hi] (SI), from the model's value of it, at which start is an orbit. The arclength
+// weighs a thousandth of the range like 1 um of orbit; locate_rpm and speed_difference_rpm
+// apply in those units.
+Branch ContinueParameter(const Model& model, const std::string& name, double lo, double hi,
+                         const PeriodicOrbit& start, int direction,
+                         const ContinuationOptions& options);
+
 // Every branch a stepped sweep lands on: an up-sweep from rest at the low end and a down-sweep
 // from rest at the high end (settle_revs at the first speed, then sweep_step_rpm steps), each
 // speed's settled motion (its period read from it) a seed unless it lies on a branch already
@@ -81,5 +91,13 @@ Branch ContinueBranch(const Model& model, const PeriodicOrbit& start, int direct
 // contact begins: the branch turns by nearly a right angle) are joined into one branch.
 BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
                         const ContinuationOptions& options);
+
+// Parameter continuation at a fixed speed over [from, to] (SI) of a model parameter: the
+// branches through the motion settled from rest at the speed and through the one a stepped
+// run-up from rest at 0.6 of the speed arrives with, at each end of the range, each followed
+// across it (no corner joining: a branch ends at a grazing corner). BranchPoint::parameter
+// holds the value.
+BranchSet TraceParameterBranches(const Model& model, double rpm, const std::string& name,
+                                 double from, double to, const ContinuationOptions& options);
 
 }  // namespace rubid
