@@ -100,10 +100,17 @@ void Summarise(const BranchArgs& a, const BranchSet& set, double seconds) {
   for (const std::string& n : set.notes) std::cerr << "rubid branch: note: " << n << "\n";
   for (const Branch& b : set.branches) {
     int unstable = 0;
-    for (const BranchPoint& p : b.points) unstable += !p.orbit.stable;
+    auto coord = [&a](const BranchPoint& p) { return a.param.empty() ? p.orbit.speed_rpm : p.parameter; };
+    const BranchPoint* lo = &b.points.front();
+    const BranchPoint* hi = lo;
+    for (const BranchPoint& p : b.points) {
+      unstable += !p.orbit.stable;
+      if (coord(p) < coord(*lo)) lo = &p;
+      if (coord(p) > coord(*hi)) hi = &p;
+    }
     std::cerr << "rubid branch: branch " << b.id << " (period " << b.period_revs << "): "
-              << b.points.size() << " points, " << Where(a, b.points.front()) << " to "
-              << Where(a, b.points.back()) << ", " << unstable << " unstable";
+              << b.points.size() << " points, " << Where(a, *lo) << " to " << Where(a, *hi)
+              << ", " << unstable << " unstable";
     for (const BranchPoint& p : b.points) {
       if (p.bifurcation != BifurcationKind::kNone)
         std::cerr << "; " << BifurcationName(p.bifurcation) << " at " << Where(a, p);
