@@ -1,6 +1,7 @@
-// Pseudo-arclength continuation of periodic orbits in speed: the branch of period-n orbits as a
-// curve in (orbit state, speed), followed through folds onto its unstable part and back, with
-// its bifurcations detected and located (fold, period doubling, Neimark-Sacker, grazing).
+// Pseudo-arclength continuation of periodic orbits in speed (or in a model parameter at a fixed
+// speed): the branch of period-n orbits as a curve in (orbit state, speed), followed through
+// folds onto its unstable part and back, with its bifurcations detected and located (fold,
+// period doubling, Neimark-Sacker, grazing).
 #pragma once
 
 #include <string>
