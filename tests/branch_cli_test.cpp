@@ -120,23 +120,32 @@ TEST(BranchCli, ParameterContinuationInContactStiffnessAtFixedSpeed) {
 TEST(BranchCli, RefusesBadInputAndWritesNothing) {
   const auto dir = TempDir("rubid_branch_", "bad");
   const std::string cli(RUBID_CLI);
-  for (const std::string& args : {std::string(" branch --from 0 -o b.csv"),
-                                  std::string(" branch --from 1500 --to 1500 -o b.csv"),
-                                  std::string(" branch --set bogus=1 -o b.csv"),
-                                  std::string(" branch --sweep-step -5 -o b.csv"),
-                                  std::string(" branch --param Kc --param-from 1k -o b.csv"),
-                                  std::string(" branch --param Kc --param-from 1k --param-to 2k -o b.csv"),
-                                  std::string(" branch --param bogus --param-from 1 --param-to 2 --rpm 1600 -o b.csv"),
-                                  std::string(" branch --rpm 1600 -o b.csv"),
-                                  std::string(" branch --param Kc --param-from 1k --param-to 2k --rpm 1600 --from 1300 -o b.csv"),
-                                  std::string(" branch --param Kc --param-from 1k --param-to zz --rpm 1600 -o b.csv")}) {
-    const auto r = RunIn(dir, cli + args);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--from 0", "--from 0: must be a finite speed > 0 rpm"},
+      {"--from 1500 --to 1500", "--from 1500 --to 1500: the range must span at least 1 rpm"},
+      {"--set bogus=1", "unknown parameter 'bogus'"},
+      {"--sweep-step -5", "--sweep-step -5: must be > 0 rpm"},
+      {"--samples-per-rev 4", "--samples-per-rev 4: must be in [8, 4096]"},
+      {"--max-step 0", "--max-step 0: must be >= 0.001"},
+      {"--param Kc --param-from 1k", "--param Kc: give the fixed speed, --rpm > 0"},
+      {"--param Kc --param-to 2k --rpm 1600", "--param Kc: --param-from is required"},
+      {"--param bogus --param-from 1 --param-to 2 --rpm 1600", "--param bogus: not a parameter"},
+      {"--rpm 1600", "belong to a parameter continuation: give --param NAME"},
+      {"--param Kc --param-from 1k --param-to 2k --rpm 1600 --from 1300",
+       "--param Kc: --from/--to are a speed range"},
+      {"--param Kc --param-from 1k --param-to zz --rpm 1600", "--param-to 'Kc=zz'"},
+      {"--param Kc --param-from 1k --param-to 1k --rpm 1600", "the range is empty"},
+      {"--param nu --param-from 0.1 --param-to 0.5 --rpm 1600", "the piecewise law has no nu"},
+      {"--param d --param-from 0 --param-to 1mm --rpm 1600", "--param-from 0: parameter d = 0 is outside"},
+      {"--set d=0.5mm --param d --param-from 0.1mm --param-to 1mm --rpm 1600",
+       "--param d: also fixed by --set 'd=0.5mm'"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto r = RunIn(dir, cli + " branch " + args + " -o b.csv");
     EXPECT_NE(r.code, 0) << args;
-    EXPECT_NE(r.err.find("error"), std::string::npos) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << ": " << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "b.csv")) << args;
   }
-  const auto r = RunIn(dir, cli + " branch --sweep-step -5 -o b.csv");
-  EXPECT_NE(r.err.find("--sweep-step"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -35,6 +35,8 @@ std::pair<double, double> ParameterRange(const BranchArgs& a, const Model& model
     if (v.empty()) throw std::invalid_argument("--param " + a.param + ": " + option + " is required");
     Model m = model;
     ApplySetting(a.param + "=" + v, &m, option);
+    std::string why;
+    if (!m.IsValid(&why)) throw std::invalid_argument(option + " " + v + ": " + why);
     return *FindParameter(m, a.param);
   };
   const double from = value(a.param_from, "--param-from"), to = value(a.param_to, "--param-to");
