@@ -117,6 +117,18 @@ TEST(BranchCli, ParameterContinuationInContactStiffnessAtFixedSpeed) {
   EXPECT_EQ(folds, 1);
 }
 
+TEST(BranchCli, SvgDrawsTheBifurcationDiagram) {
+  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) GTEST_SKIP() << "no gnuplot";
+  const auto dir = TempDir("rubid_branch_", "svg");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) +
+                                " branch --set d=0.5mm --from 1500 --to 1700 -o b.csv --svg b.svg");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string svg = test::Slurp(dir / "b.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("branch 2"), std::string::npos);  // the legend names both branches
+  EXPECT_NE(svg.find("fold"), std::string::npos);
+}
+
 TEST(BranchCli, RefusesBadInputAndWritesNothing) {
   const auto dir = TempDir("rubid_branch_", "bad");
   const std::string cli(RUBID_CLI);

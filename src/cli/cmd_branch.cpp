@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "rubid/bifurcation/branch_output.h"
 #include "rubid/bifurcation/continuation.h"
+#include "rubid/report/branch_plot.h"
 
 namespace rubid::cli {
 namespace {
@@ -25,6 +26,7 @@ struct BranchArgs {
   double rtol = 1e-10;
   std::string param, param_from, param_to;  // parameter continuation at --rpm
   double rpm = 0;
+  std::string svg;           // the bifurcation diagram too
   bool range_given = false;  // --from or --to on the command line
   std::string out;
 };
@@ -151,6 +153,8 @@ void RegisterBranch(CLI::App& app) {
   cmd->add_option("--samples-per-rev", a->spr, "Samples per revolution of each point's sampled period (pk-pk, 1X)")->capture_default_str();
   cmd->add_option("--max-step", a->max_step, "Longest continuation step, in um of orbit and rpm of speed")->capture_default_str();
   cmd->add_option("--rtol", a->rtol, "Integrator relative tolerance")->capture_default_str();
+  cmd->add_option("--svg", a->svg, "Also draw the bifurcation diagram (pk-pk x and y, stable solid, "
+                                   "unstable dashed, bifurcations marked) to this SVG file (gnuplot)");
   cmd->add_option("-o,--output", a->out,
                   "Output: CSV (columns branch,speed_rpm,pp_x_um,...,bifurcation) or, ending in "
                   ".h5, HDF5 with the Floquet multipliers too")->required();
@@ -158,6 +162,11 @@ void RegisterBranch(CLI::App& app) {
     CheckArgs(*a);
     const Model model = ModelFromArgs(a->law, a->sets);
     PrepareOutput(a->out);
+    if (!a->svg.empty()) {
+      PrepareOutput(a->svg, "--svg");
+      std::string gp, why;
+      if (!FindGnuplot(PlotOptions{}.gnuplot, &gp, &why)) throw std::invalid_argument("--svg: " + why);
+    }
     double lo = std::min(a->from, a->to), hi = std::max(a->from, a->to);
     if (!a->param.empty() && !LawHasParameter(model.law, a->param))
       throw std::invalid_argument("--param " + a->param + ": the " + std::string(LawName(model.law)) +
@@ -176,6 +185,13 @@ void RegisterBranch(CLI::App& app) {
         throw std::runtime_error(error);
     } else {
       AtomicWrite(a->out, [&](std::ostream& os) { WriteBranchCsv(os, set, a->param); });
+    }
+    if (!a->svg.empty()) {
+      PlotFile fig;
+      std::string error;
+      if (!PlotBranches(set, a->param, PlotOptions{}, &fig, &error)) throw std::runtime_error("--svg: " + error);
+      AtomicWrite(a->svg, [&](std::ostream& os) { os << fig.svg; });
+      std::cerr << "rubid branch: diagram -> " << a->svg << "\n";
     }
     std::cerr << "rubid branch: -> " << a->out << "\n";
   });

@@ -1,0 +1,136 @@
+#include "rubid/report/branch_plot.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+#include "gnuplot_run.h"
+
+namespace rubid {
+namespace {
+
+using report_internal::Q;
+using report_internal::ScriptBuilder;
+
+// Okabe-Ito, one colour per branch.
+const char* const kColours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000"};
+
+// A branch cut into runs of one stability: stable runs drawn solid, unstable ones dashed, each
+// unstable run reaching one point into its stable neighbours so that the curve has no hole.
+struct Run {
+  bool stable = true;
+  std::vector<double> coord, pp_x, pp_y;  // rpm (or the parameter, SI); um
+};
+
+std::vector<Run> Split(const Branch& b, bool by_param) {
+  std::vector<Run> runs;
+  const size_t n = b.points.size();
+  auto add = [&](Run* r, size_t i) {
+    const BranchPoint& p = b.points[i];
+    r->coord.push_back(by_param ? p.parameter : p.orbit.speed_rpm);
+    r->pp_x.push_back(p.features.pp_x * 1e6);
+    r->pp_y.push_back(p.features.pp_y * 1e6);
+  };
+  for (size_t i = 0; i < n;) {
+    Run r;
+    r.stable = b.points[i].orbit.stable;
+    if (!r.stable && i > 0) add(&r, i - 1);
+    size_t j = i;
+    for (; j < n && b.points[j].orbit.stable == r.stable; ++j) add(&r, j);
+    if (!r.stable && j < n) add(&r, j);
+    runs.push_back(std::move(r));
+    i = j;
+  }
+  return runs;
+}
+
+struct Curve {
+  std::string data;  // file: coord, pp_x, pp_y
+  bool stable;
+  int branch;        // index into the colours
+  bool titled;       // the branch's first curve carries its name
+};
+
+// The plot commands of one panel (column 2: pk-pk x, 3: pk-pk y).
+std::string Panel(const std::vector<Curve>& curves, const std::vector<std::string>& marks, int col) {
+  std::string cmd = "plot ";
+  for (size_t i = 0; i < curves.size(); ++i) {
+    const Curve& c = curves[i];
+    if (i) cmd += ", ";
+    cmd += Q(c.data) + " using 1:" + std::to_string(col) + " with lines " +
+           (c.stable ? "lw 2 dt 1" : "lw 1.5 dt 2") + " lc rgb " + Q(kColours[c.branch % 7]) +
+           (c.titled ? " title " + Q("branch " + std::to_string(c.branch + 1)) : " notitle");
+  }
+  static const char* const kNames[] = {"", "fold", "period doubling", "Neimark-Sacker", "grazing"};
+  static const int kPoints[] = {0, 7, 5, 9, 6};
+  for (int k = 1; k <= 4; ++k) {
+    if (marks[k].empty()) continue;
+    cmd += ", " + Q(marks[k]) + " using 1:" + std::to_string(col) + " with points pt " +
+           std::to_string(kPoints[k]) + " ps 1.3 lc rgb '#000000' title " + Q(kNames[k]);
+  }
+  return cmd + "\n";
+}
+
+}  // namespace
+
+bool PlotBranches(const BranchSet& set, const std::string& param, const PlotOptions& options,
+                  PlotFile* figure, std::string* error) {
+  if (!options.IsValid(error)) return false;
+  if (set.branches.empty()) {
+    if (error) *error = "no branch to draw";
+    return false;
+  }
+  std::string gnuplot;
+  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
+  report_internal::TempDir tmp;
+  if (tmp.path().empty()) {
+    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
+    return false;
+  }
+  const bool by_param = !param.empty();
+  ScriptBuilder b(tmp.path(), options);
+  std::vector<Curve> curves;
+  std::vector<std::vector<double>> mark_cols[5];
+  for (auto& m : mark_cols) m.assign(3, {});
+  for (size_t bi = 0; bi < set.branches.size(); ++bi) {
+    const Branch& br = set.branches[bi];
+    bool first = true;
+    for (const Run& r : Split(br, by_param)) {
+      curves.push_back({b.Data({r.coord, r.pp_x, r.pp_y}), r.stable, static_cast<int>(bi), first});
+      first = false;
+    }
+    for (const BranchPoint& p : br.points) {
+      const int k = static_cast<int>(p.bifurcation);
+      if (k == 0) continue;
+      mark_cols[k][0].push_back(by_param ? p.parameter : p.orbit.speed_rpm);
+      mark_cols[k][1].push_back(p.features.pp_x * 1e6);
+      mark_cols[k][2].push_back(p.features.pp_y * 1e6);
+    }
+  }
+  std::vector<std::string> marks(5);
+  for (int k = 1; k <= 4; ++k) {
+    if (!mark_cols[k][0].empty()) marks[k] = b.Data(mark_cols[k]);
+  }
+  figure->kind = PlotKind::kPkPk;
+  figure->name = "branch.svg";
+  figure->title = "Periodic orbits against " + (by_param ? param : std::string("speed"));
+  figure->caption = "pk-pk of each branch's orbits, stable solid, unstable dashed, bifurcations marked.";
+  const std::string xlabel = by_param ? param + ", " + std::string(ParameterUnit(param)) : "speed, rpm";
+  b.Terminal(options.speed_width_px, options.speed_height_px, figure->name);
+  b.s() << "set encoding utf8\nset multiplot layout 1,2\nset key top right\n"
+        << "set xlabel " << Q(xlabel) << "\nset ylabel 'pk-pk x, µm'\n"
+        << Panel(curves, marks, 2) << "set ylabel 'pk-pk y, µm'\n" << Panel(curves, marks, 3)
+        << "unset multiplot\n";
+  if (!b.failed().empty()) {
+    if (error) *error = "writing gnuplot data: " + b.failed();
+    return false;
+  }
+  std::vector<PlotFile> figures = {*figure};
+  if (!report_internal::RunGnuplot(gnuplot, tmp.path(), b.s().str(), "the bifurcation diagram",
+                                   &figures, error))
+    return false;
+  *figure = figures.front();
+  return true;
+}
+
+}  // namespace rubid
