@@ -139,6 +139,7 @@ TEST(BranchCli, RefusesBadInputAndWritesNothing) {
       {"--sweep-step -5", "--sweep-step -5: must be > 0 rpm"},
       {"--samples-per-rev 4", "--samples-per-rev 4: must be in [8, 4096]"},
       {"--max-step 0", "--max-step 0: must be >= 0.001"},
+      {"--settle-revs 2000000000", "the seeding sweeps would simulate 4.0000203e+09 revolutions"},
       {"--param Kc --param-from 1k", "--param Kc: give the fixed speed, --rpm > 0"},
       {"--param Kc --param-to 2k --rpm 1600", "--param Kc: --param-from is required"},
       {"--param bogus --param-from 1 --param-to 2 --rpm 1600", "--param bogus: not a parameter"},

@@ -75,6 +75,11 @@ void CheckArgs(const BranchArgs& a) {
   if (a.settle < 0) refuse("--settle-revs " + std::to_string(a.settle) + ": must be >= 0");
   if (a.sweep_settle < 0) refuse("--sweep-settle-revs " + std::to_string(a.sweep_settle) + ": must be >= 0");
   if (a.spr < 8 || a.spr > 4096) refuse("--samples-per-rev " + std::to_string(a.spr) + ": must be in [8, 4096]");
+  const double speeds = std::floor(std::abs(a.to - a.from) / a.sweep_step) + 2;
+  const double revs = 2.0 * (a.settle + speeds * (a.sweep_settle + 24.0));
+  if (revs > 1e7)
+    refuse("the seeding sweeps would simulate " + Num(revs) + " revolutions (more than 1e7, hours of "
+           "work): fewer --settle-revs, --sweep-settle-revs or a larger --sweep-step");
   if (!(std::isfinite(a.max_step) && a.max_step >= 1e-3))
     refuse("--max-step " + Num(a.max_step) + ": must be >= 0.001");
   if (!a.param.empty()) {
