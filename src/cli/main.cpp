@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   rubid::cli::RegisterCheck(app);
   rubid::cli::RegisterPlot(app);
   rubid::cli::RegisterMap(app);
+  rubid::cli::RegisterBranch(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
