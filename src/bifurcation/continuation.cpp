@@ -286,7 +286,8 @@ bool ClipToBoundary(const Frame& f, const Point& in, const Point& out, double bo
   return true;
 }
 
-// One sampled period of each point: its pk-pk and 1X (features.h), as a stepped sweep reads them.
+// One sampled period of each point: its 1X (features.h) and its true pk-pk (the trajectory's
+// extremes between the samples), as a stepped sweep gives them.
 void AddFeatures(const Frame& f, Branch* b) {
   const ContinuationOptions& o = f.o;
   for (BranchPoint& p : b->points) {
@@ -296,9 +297,12 @@ void AddFeatures(const Frame& f, Branch* b) {
     ph.s = p.orbit.state;
     ph.mode = ConsistentMode(model, hold, 0.0, ph.s);
     SynchronousRecord rec;
+    Extrema peaks;
     if (SampleRevolutions(model, hold, o.orbit.integrator, &ph, 0, p.orbit.period_revs,
-                          o.samples_per_rev, &rec).ok) {
+                          o.samples_per_rev, &rec, nullptr, &peaks).ok) {
       p.features = ExtractFeatures(rec, FeatureOptions{});
+      p.features.pp_x = peaks.pp_x();
+      p.features.pp_y = peaks.pp_y();
     }
   }
 }
