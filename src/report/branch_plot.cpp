@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "branch_figure.h"
 #include "gnuplot_run.h"
 
 namespace rubid {
@@ -51,9 +52,20 @@ struct Curve {
   bool titled;       // the branch's first curve carries its name
 };
 
-// The plot commands of one panel (column 2: pk-pk x, 3: pk-pk y).
-std::string Panel(const std::vector<Curve>& curves, const std::vector<std::string>& marks, int col) {
+// The plot commands of one panel (column 2: pk-pk x, 3: pk-pk y); measured: files of speed,
+// pk-pk x, pk-pk y with their legend and whether a down sweep (open circles).
+struct Measured {
+  std::string data, label;
+  bool down;
+};
+
+std::string Panel(const std::vector<Curve>& curves, const std::vector<std::string>& marks,
+                  const std::vector<Measured>& measured, int col) {
   std::string cmd = "plot ";
+  for (const Measured& m : measured) {
+    cmd += Q(m.data) + " using 1:" + std::to_string(col) + " with points pt " +
+           (m.down ? "6" : "7") + " ps 0.5 lc rgb '#555555' title " + Q(m.label) + ", ";
+  }
   for (size_t i = 0; i < curves.size(); ++i) {
     const Curve& c = curves[i];
     if (i) cmd += ", ";
@@ -73,6 +85,55 @@ std::string Panel(const std::vector<Curve>& curves, const std::vector<std::strin
 
 }  // namespace
 
+namespace report_internal {
+
+void BranchFigure(const BranchSet& set, const std::string& param,
+                  const std::vector<MeasuredPkPk>& measured, const std::string& title,
+                  const std::string& file, ScriptBuilder* b) {
+  const bool by_param = !param.empty();
+  std::vector<Curve> curves;
+  std::vector<std::vector<double>> mark_cols[5];
+  for (auto& m : mark_cols) m.assign(3, {});
+  for (size_t bi = 0; bi < set.branches.size(); ++bi) {
+    const Branch& br = set.branches[bi];
+    bool first = true;
+    for (const Run& r : Split(br, by_param)) {
+      curves.push_back({b->Data({r.coord, r.pp_x, r.pp_y}), r.stable, static_cast<int>(bi), first});
+      first = false;
+    }
+    for (const BranchPoint& p : br.points) {
+      const int k = static_cast<int>(p.bifurcation);
+      if (k == 0) continue;
+      mark_cols[k][0].push_back(by_param ? p.parameter : p.orbit.speed_rpm);
+      mark_cols[k][1].push_back(p.features.pp_x * 1e6);
+      mark_cols[k][2].push_back(p.features.pp_y * 1e6);
+    }
+  }
+  std::vector<std::string> marks(5);
+  for (int k = 1; k <= 4; ++k) {
+    if (!mark_cols[k][0].empty()) marks[k] = b->Data(mark_cols[k]);
+  }
+  std::vector<Measured> shown;
+  for (const MeasuredPkPk& m : measured) {
+    shown.push_back({b->Data({m.speed_rpm, m.pp_x_um, m.pp_y_um}), m.label, m.down});
+  }
+  const PlotOptions& o = b->options();
+  const std::string xlabel =
+      by_param ? param + ", " + std::string(ParameterUnit(param)) : "speed, rpm";
+  b->Terminal(o.speed_width_px, o.speed_height_px, file);
+  auto& s = b->s();
+  s << "set multiplot layout 1,2";
+  if (!title.empty()) s << " title " << Q(title) << " font '," << o.font_pt + 2 << "'";
+  // One legend for both panels, below them, so that it hides no data.
+  s << "\nset bmargin 8\nset key at screen 0.5, screen 0.015 center bottom horizontal maxrows 2"
+    << " Left reverse samplen 3 width 2 font '," << o.font_pt - 1 << "'\n"
+    << "set xlabel " << Q(xlabel) << "\nset ylabel 'pk-pk x, µm'\n"
+    << Panel(curves, marks, shown, 2) << "unset key\nset ylabel 'pk-pk y, µm'\n"
+    << Panel(curves, marks, shown, 3) << "unset multiplot\nunset bmargin\nset output\n";
+}
+
+}  // namespace report_internal
+
 bool PlotBranches(const BranchSet& set, const std::string& param, const PlotOptions& options,
                   PlotFile* figure, std::string* error) {
   if (!options.IsValid(error)) return false;
@@ -89,38 +150,12 @@ bool PlotBranches(const BranchSet& set, const std::string& param, const PlotOpti
   }
   const bool by_param = !param.empty();
   ScriptBuilder b(tmp.path(), options);
-  std::vector<Curve> curves;
-  std::vector<std::vector<double>> mark_cols[5];
-  for (auto& m : mark_cols) m.assign(3, {});
-  for (size_t bi = 0; bi < set.branches.size(); ++bi) {
-    const Branch& br = set.branches[bi];
-    bool first = true;
-    for (const Run& r : Split(br, by_param)) {
-      curves.push_back({b.Data({r.coord, r.pp_x, r.pp_y}), r.stable, static_cast<int>(bi), first});
-      first = false;
-    }
-    for (const BranchPoint& p : br.points) {
-      const int k = static_cast<int>(p.bifurcation);
-      if (k == 0) continue;
-      mark_cols[k][0].push_back(by_param ? p.parameter : p.orbit.speed_rpm);
-      mark_cols[k][1].push_back(p.features.pp_x * 1e6);
-      mark_cols[k][2].push_back(p.features.pp_y * 1e6);
-    }
-  }
-  std::vector<std::string> marks(5);
-  for (int k = 1; k <= 4; ++k) {
-    if (!mark_cols[k][0].empty()) marks[k] = b.Data(mark_cols[k]);
-  }
   figure->kind = PlotKind::kPkPk;
   figure->name = "branch.svg";
   figure->title = "Periodic orbits against " + (by_param ? param : std::string("speed"));
   figure->caption = "pk-pk of each branch's orbits, stable solid, unstable dashed, bifurcations marked.";
-  const std::string xlabel = by_param ? param + ", " + std::string(ParameterUnit(param)) : "speed, rpm";
-  b.Terminal(options.speed_width_px, options.speed_height_px, figure->name);
-  b.s() << "set encoding utf8\nset multiplot layout 1,2\nset key top right\n"
-        << "set xlabel " << Q(xlabel) << "\nset ylabel 'pk-pk x, µm'\n"
-        << Panel(curves, marks, 2) << "set ylabel 'pk-pk y, µm'\n" << Panel(curves, marks, 3)
-        << "unset multiplot\n";
+  b.s() << "set encoding utf8\n";
+  report_internal::BranchFigure(set, param, {}, "", figure->name, &b);
   if (!b.failed().empty()) {
     if (error) *error = "writing gnuplot data: " + b.failed();
     return false;

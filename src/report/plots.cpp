@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "gnuplot_run.h"
+#include "sweep_groups.h"
 #include "rubid/model/model.h"
 #include "rubid/rank/rank.h"
 #include "rubid/util/atomic_write.h"
@@ -37,6 +38,9 @@ using report_internal::Num;
 using report_internal::Q;
 using report_internal::LawColour;
 using report_internal::ScriptBuilder;
+using report_internal::Group;
+using report_internal::GroupSweeps;
+using report_internal::GroupTitle;
 
 std::string UmText(double metres) { return FormatSignificant(metres * 1e6, 3) + " µm"; }
 
@@ -54,32 +58,6 @@ double FitAt(const SpeedCurve& fit, std::vector<double> SpeedCurve::*channel, do
   return std::nan("");
 }
 
-struct Group {
-  double clearance_m = 0;
-  std::string file;
-  std::vector<const SweepSummary*> sweeps;
-};
-
-std::vector<Group> GroupSweeps(const FitSummary& r) {
-  std::vector<Group> groups;
-  for (const SweepSummary& s : r.sweeps) {
-    auto it = std::find_if(groups.begin(), groups.end(), [&](const Group& g) {
-      return g.file == s.file && std::abs(g.clearance_m - s.clearance_m) < 1e-9;
-    });
-    if (it == groups.end()) {
-      groups.push_back({s.clearance_m, s.file, {}});
-      it = groups.end() - 1;
-    }
-    it->sweeps.push_back(&s);
-  }
-  for (Group& g : groups) {
-    std::stable_sort(g.sweeps.begin(), g.sweeps.end(), [](const SweepSummary* a, const SweepSummary* b) {
-      return (a->direction == "up") > (b->direction == "up");
-    });
-  }
-  return groups;
-}
-
 // The linear critical speed from the first law's m and k (fixed or fitted), when present.
 std::optional<double> CriticalRpm(const FitSummary& r) {
   for (const LawSummary& l : r.laws) {
@@ -92,13 +70,6 @@ std::optional<double> CriticalRpm(const FitSummary& r) {
   return std::nullopt;
 }
 
-std::string GroupTitle(const Group& g) {
-  std::string t = "clearance " + UmText(g.clearance_m) + ":";
-  for (const SweepSummary* s : g.sweeps) {
-    t += " " + s->name + " (" + s->direction + (s->heldout ? ", held out" : "") + ")";
-  }
-  return t;
-}
 
 // Whether a series has a point gnuplot can draw (a series of NaN alone makes it fail).
 bool AnyFinite(const std::vector<double>& x, const std::vector<double>& y) {

@@ -1,5 +1,6 @@
 #include "rubid/report/report.h"
 
+#include "rubid/report/bifurcation_plots.h"
 #include "rubid/report/diagnostic_plots.h"
 
 #include <cctype>
@@ -256,6 +257,7 @@ bool WriteReport(const FitSummary& result, const std::string& out_dir, const Rep
   std::vector<PlotFile> plots;
   if (!MakePlots(result, options.plots, &plots, error)) return false;
   if (!AddDiagnosticPlots(result, ranking, out_dir, options.plots, &plots, error)) return false;
+  if (!AddBifurcationPlots(result, ranking, options.plots, &plots, error)) return false;
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) {
@@ -283,7 +285,7 @@ bool WriteReport(const FitSummary& result, const std::string& out_dir, const Rep
       const bool ours = entry.path().extension() == ".svg" &&
                         (n.rfind("pkpk-", 0) == 0 || n.rfind("residuals-", 0) == 0 || n.rfind("orbit-", 0) == 0 ||
                          n.rfind("bode-", 0) == 0 || n.rfind("polar-", 0) == 0 || n.rfind("cascade-", 0) == 0 ||
-                         n.rfind("centreline-", 0) == 0);
+                         n.rfind("centreline-", 0) == 0 || n.rfind("bifurcation-", 0) == 0);
       if (ours && !names.count(n)) fs::remove(entry.path(), ec);
     }
     written.markdown = (fs::path(out_dir) / "report.md").string();

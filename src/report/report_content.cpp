@@ -493,6 +493,9 @@ Document BuildDocument(const FitSummary& r, const Ranking& ranking, const std::v
   doc.sections.push_back(FigureSection("Polar plots (1X vector)", PlotKind::kPolar, plots, no_h5));
   doc.sections.push_back(FigureSection("Full-spectrum cascades", PlotKind::kCascade, plots, no_h5));
   doc.sections.push_back(FigureSection("Shaft centreline", PlotKind::kCentreline, plots, no_h5));
+  doc.sections.push_back(FigureSection(
+      "Bifurcation diagram (best law)", PlotKind::kBifurcation, plots,
+      "No bifurcation diagram: no law is ranked, or the report was made without it."));
   doc.sections.push_back(SettingsSection(r));
   doc.sections.push_back(ProvenanceSection(r));
   return doc;

@@ -15,11 +15,16 @@ struct PlotOptions {
   int speed_height_px = 480;        // px
   int orbit_px = 640;               // orbit figures are square, px
   int font_pt = 12;                 // text size, pt
+  // The report's bifurcation diagram of the best law per clearance (bifurcation_plots.h): a
+  // continuation over the measured range, ~2 s per clearance with a dead band.
+  bool bifurcation = true;
 
   bool IsValid(std::string* why) const;
 };
 
-enum class PlotKind { kPkPk, kResiduals, kOrbit, kBode, kPolar, kCascade, kCentreline, kMotionMap };
+enum class PlotKind {
+  kPkPk, kResiduals, kOrbit, kBode, kPolar, kCascade, kCentreline, kMotionMap, kBifurcation
+};
 
 // gnuplot's svg terminal, or pngcairo (raster, for pages that take no SVG).
 enum class PlotFormat { kSvg, kPng };
