@@ -35,6 +35,19 @@ Scenario SweepScenario(double db_m, bool full) {
   return s;
 }
 
+Scenario DeadBandScenario(ContactLaw law, double db_m) {
+  Scenario s;
+  s.name = "deadband/" + std::string(LawName(law)) + "/db=" +
+           std::to_string(static_cast<int>(std::lround(db_m * 1e6))) + "um";
+  s.model = SweepModel(db_m);
+  s.model.law = law;
+  s.model.d = 2e-4;
+  s.model.mu = 0.2;
+  s.speeds_rpm = UpDownSpeeds(1200, 2000, 20);
+  s.samples_per_rev = 512;
+  return s;
+}
+
 State StartOf(const Scenario& s) {
   return LinearSteadyState(s.model, RpmToRadPerSec(s.speeds_rpm.front()), 0.0);
 }
@@ -44,6 +57,7 @@ SimulationStatus RubidSweep(const Scenario& s, double rtol, std::vector<Features
   SweepOptions o;
   o.integrator.closed_form = closed_form;
   o.exact_peaks = exact_peaks;
+  if (!closed_form) o.integrator.taylor = false;  // the reference: Dormand-Prince throughout
   o.settle_revs = s.settle_revs;
   o.measure_revs = s.measure_revs;
   o.samples_per_rev = s.samples_per_rev;

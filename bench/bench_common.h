@@ -35,6 +35,10 @@ struct Scenario {
 };
 // The sweep of the issue at db (0 or 30 um); full: by 10 rpm; quick: by 100 rpm.
 Scenario SweepScenario(double db_m, bool full);
+// Issue 17's dead-band sweep: the law (piecewise or rebound) with d = 0.2 mm, mu = 0.2 and a
+// bearing clearance db, 1200 -> 2000 -> 1200 rpm by 20 rpm, 100 + 50 revolutions, 512 samples a
+// revolution. Named "deadband/<law>/db=<um>um".
+Scenario DeadBandScenario(ContactLaw law, double db_m);
 // Where every sweep starts: the linear (Jeffcott) steady state at the first speed, theta = 0.
 State StartOf(const Scenario& s);
 

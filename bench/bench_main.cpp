@@ -8,6 +8,7 @@
 //                        else (no reference), for a profiler: valgrind --tool=callgrind ...
 //                        (with --rubid_full: the full 10-rpm db = 0 sweep; with
 //                        --rubid_repeat=N: N runs and the least CPU time of them)
+//     --rubid_profile_deadband  the same for issue 17's piecewise dead-band sweep at 20 um
 //     --rubid_calibrate  instead of benchmarking: pk-pk error and time of every integrator at
 //                        several tolerances on the quick sweeps (how the baselines' tolerances were chosen)
 #include <benchmark/benchmark.h>
@@ -205,7 +206,7 @@ void Calibrate(bool full) {
 int main(int argc, char** argv) {
   using namespace rubid::bench;
   gsl_set_error_handler_off();  // failures come back as status codes, reported by the baseline
-  bool full = false, calibrate = false, fit = false, profile = false;
+  bool full = false, calibrate = false, fit = false, profile = false, deadband = false;
   int repeat = 1;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
@@ -217,6 +218,8 @@ int main(int argc, char** argv) {
       calibrate = true;
     } else if (std::strcmp(argv[i], "--rubid_profile") == 0) {
       profile = true;
+    } else if (std::strcmp(argv[i], "--rubid_profile_deadband") == 0) {
+      profile = deadband = true;
     } else if (std::strncmp(argv[i], "--rubid_repeat=", 15) == 0) {
       repeat = std::max(1, std::atoi(argv[i] + 15));
     } else {
@@ -235,11 +238,22 @@ int main(int argc, char** argv) {
     bool ok = true;
     for (int k = 0; k < repeat; ++k) {
       const double t0 = CpuSeconds();
-      ok = ok && RubidSweep(SweepScenario(0.0, full), kRubidRtol, &got).ok;
+      const Scenario s = deadband ? DeadBandScenario(rubid::ContactLaw::kPiecewiseLinear, 20e-6)
+                                  : SweepScenario(0.0, full);
+      rubid::SimulationStats stats;
+      ok = ok && RubidSweep(s, kRubidRtol, &got, &stats).ok;
       best = std::min(best, CpuSeconds() - t0);
+      if (k == 0 && repeat > 1) {
+        const double revs = static_cast<double>(s.revolutions());
+        std::printf("per revolution: %.2f steps (%.2f closed form, %.2f Taylor), %.2f rejected, "
+                    "%.1f rhs, %.2f events\n",
+                    stats.steps / revs, stats.closed_form_steps / revs, stats.taylor_steps / revs,
+                    stats.rejected / revs, stats.rhs / revs, stats.events / revs);
+      }
     }
     if (repeat > 1) {
-      std::printf("rubid sweep db=0/%s: least CPU time of %d runs %.4f s\n", full ? "full" : "quick",
+      std::printf("rubid sweep %s: least CPU time of %d runs %.4f s\n",
+                  deadband ? "deadband/piecewise/db=20um" : (full ? "db=0/full" : "db=0/quick"),
                   repeat, best);
     }
     return ok ? 0 : 1;

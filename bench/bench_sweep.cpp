@@ -28,12 +28,13 @@ void SetCounters(benchmark::State& state, const Scenario& s, long steps, long rh
 
 // exact_peaks: the same sweep with pk-pk from the trajectory's extremes (its cost; pp_err then
 // compares it with the sampled reference, so it is the sampling's own error).
-void BM_SweepRubid(benchmark::State& state, Scenario s, bool exact_peaks) {
+void BM_SweepRubid(benchmark::State& state, Scenario s, bool exact_peaks,
+                   double rtol) {
   const Reference& ref = ReferenceSweep(s);
   std::vector<Features> got;
   SimulationStats stats;
   for (auto _ : state) {
-    const SimulationStatus st = RubidSweep(s, kRubidRtol, &got, &stats, true, exact_peaks);
+    const SimulationStatus st = RubidSweep(s, rtol, &got, &stats, true, exact_peaks);
     if (!st.ok) {
       state.SkipWithError(st.message.c_str());
       return;
@@ -79,7 +80,7 @@ void RegisterSweepBenchmarks(bool full) {
       for (bool exact : {false, true}) {
         auto* b = benchmark::RegisterBenchmark(
             ("Sweep/" + s.name + (exact ? "/rubid_exact_peaks" : "/rubid")).c_str(),
-            BM_SweepRubid, s, exact);
+            BM_SweepRubid, s, exact, kRubidRtol);
         b->Unit(benchmark::kMillisecond);
         if (f) b->Iterations(1)->Repetitions(1);
       }
@@ -88,6 +89,26 @@ void RegisterSweepBenchmarks(bool full) {
                                                 BM_SweepBaseline, s, cfg.name);
         bb->Unit(benchmark::kMillisecond);
         if (f) bb->Iterations(1)->Repetitions(1);
+      }
+    }
+  }
+  // Issue 17's dead band: piecewise against the baselines (they know that law only), rebound
+  // against its reference.
+  for (ContactLaw law : {ContactLaw::kPiecewiseLinear, ContactLaw::kRebound}) {
+    for (double db : {20e-6, 50e-6}) {
+      const Scenario s = DeadBandScenario(law, db);
+      auto* b = benchmark::RegisterBenchmark((s.name + "/rubid").c_str(), BM_SweepRubid, s,
+                                             false, kRubidRtol);
+      b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1);
+      // One decade tighter: whether a speed near a basin boundary keeps its attractor.
+      auto* t = benchmark::RegisterBenchmark((s.name + "/rubid_rtol1e-10").c_str(),
+                                             BM_SweepRubid, s, false, 1e-10);
+      t->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1);
+      if (law != ContactLaw::kPiecewiseLinear) continue;
+      for (const char* name : {"gsl_rk8pd", "cvode_adams", "cvode_adams_newton"}) {
+        auto* bb = benchmark::RegisterBenchmark((s.name + "/" + name).c_str(), BM_SweepBaseline,
+                                                s, std::string(name));
+        bb->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1);
       }
     }
   }

@@ -5,6 +5,7 @@
 
 #include "rubid/simulate/dopri5.h"
 #include "rubid/simulate/linear_flow.h"
+#include "rubid/simulate/taylor_flow.h"
 
 namespace rubid {
 namespace {
@@ -88,7 +89,8 @@ void ScanStep(double h, int pieces, At&& at, Extrema* e) {
 }  // namespace
 
 void Extrema::AddStep(double h, double omega, const State& sa, const State& fa, const State& sb,
-                      const State& fb, const LinearFlow* exact) {
+                      const State& fb, const LinearFlow* exact,
+                      const TaylorFlow<double>* series) {
   ++steps;
   if (!(h > 0)) {
     Take(sa.x, &min_x, &max_x);
@@ -104,6 +106,21 @@ void Extrema::AddStep(double h, double omega, const State& sa, const State& fa, 
     ScanStep(h, pieces, [&](double tau) {
       State rate;
       const State z = exact->AtWithRate(tau, &rate);
+      return Point{tau, z.x, z.vx, z.y, z.vy, rate.vx, rate.vy};
+    }, this);
+    return;
+  }
+  if (series) {
+    // A Taylor step (up to 1/8 revolution): its series and the series' rate, in pieces of at
+    // most 1/32 revolution (zeros of x' and y' lie further apart outside contact; a contact
+    // step is shorter than its period).
+    double piece = h / 4;
+    if (omega > 0) piece = std::min(piece, 2 * kPi / omega / 32);
+    const int pieces = static_cast<int>(std::min(1e6, std::max(1.0, std::ceil(h / piece))));
+    ScanStep(h, pieces, [&](double tau) {
+      State rate;
+      const State z = tau == h ? sb : series->At(tau, &rate);
+      if (tau == h) rate = fb;  // the end exactly, as the integrator took it
       return Point{tau, z.x, z.vx, z.y, z.vy, rate.vx, rate.vy};
     }, this);
     return;

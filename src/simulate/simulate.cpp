@@ -1,5 +1,6 @@
 #include "rubid/simulate/simulate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 
@@ -15,9 +16,24 @@ bool IntegratorOptions::IsValid(std::string* why) const {
   if (!(rtol > 1e-15 && rtol < 1e-2)) return bad("rtol must lie in (1e-15, 1e-2)");
   if (!(atol_position > 0) || !(atol_velocity > 0)) return bad("atol must be > 0");
   if (!(max_step_revs > 0 && max_step_revs <= 0.5)) return bad("max_step_revs must lie in (0, 0.5]");
+  if (!(taylor_step_revs > 0 && taylor_step_revs <= 0.5)) {
+    return bad("taylor_step_revs must lie in (0, 0.5]");
+  }
   if (max_steps_per_rev < 10) return bad("max_steps_per_rev must be >= 10");
+  if (taylor_order != 0 && !(taylor_order >= 4 && taylor_order <= 40)) {
+    return bad("taylor_order must be 0 (from rtol) or lie in [4, 40]");
+  }
   if (max_events_per_rev < 2) return bad("max_events_per_rev must be >= 2");
   return true;
+}
+
+int IntegratorOptions::TaylorOrder() const {
+  if (taylor_order != 0) return taylor_order;
+  if (!(rtol > 0 && rtol < 1)) return 12;  // invalid: Run() refuses it before any step
+  // Steps grow as rtol^(-1/order), the cost of one as order^2: least per revolution near
+  // order = ln(1/rtol)/2 (measured: 12 is fastest at rtol 1e-9, docs/performance.md).
+  const int half = static_cast<int>(std::lround(0.275 * std::log(1.0 / rtol)));
+  return std::clamp(2 * half, 8, 24);
 }
 
 const char* EventName(EventKind kind) {

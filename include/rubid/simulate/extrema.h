@@ -10,10 +10,13 @@
 namespace rubid {
 
 class LinearFlow;
+template <typename T>
+class TaylorFlow;
 
 // Running extremes over the steps seen. Each step is smooth between its ends (events end steps),
 // so its extremes are the ends' values and the interior zeros of x' and y': found on the step's
-// own dense output (the closed form where the step had one, else the quintic Hermite of its ends,
+// own dense output (the closed form or the Taylor series where the step had one, else the quintic
+// Hermite of its ends,
 // the interpolant the samples come from) and refined by bisection to the rounding of t.
 struct Extrema {
   double min_x = HUGE_VAL, max_x = -HUGE_VAL;  // m
@@ -25,9 +28,10 @@ struct Extrema {
 
   // A step from (sa, fa) to (sb, fb), h seconds long (fa, fb: the rates, y' and y''), at shaft
   // speed omega (rad/s). `exact`: the step's closed form, started at sa (At(tau) is the state tau
-  // into the step), or null.
+  // into the step), or null. `series`: the step's Taylor series (taylor_flow.h), or null.
   void AddStep(double h, double omega, const State& sa, const State& fa, const State& sb,
-               const State& fb, const LinearFlow* exact);
+               const State& fb, const LinearFlow* exact,
+               const TaylorFlow<double>* series = nullptr);
 };
 
 }  // namespace rubid

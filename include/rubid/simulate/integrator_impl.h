@@ -1,5 +1,6 @@
 // The event-located integrator behind Advance() and SampleRevolutions(): Eq. (1)-(2) in each
-// mode, by Dormand-Prince 5(4) or in closed form (linear_flow.h), exactly across every switching
+// mode, by Dormand-Prince 5(4), in closed form (linear_flow.h) or, outside the dead band at
+// constant speed, by Taylor series (taylor_flow.h), exactly across every switching
 // event (events.h). EventLocatedIntegrator::Run() is a loop over named steps:
 //   handle a pending event -> choose the flow -> propose a step -> prove it event-free ->
 //   take it -> locate an event on it -> step to the event, or accept the whole step.
@@ -21,6 +22,7 @@
 #include "rubid/simulate/events.h"
 #include "rubid/simulate/linear_flow.h"
 #include "rubid/simulate/simulate.h"
+#include "rubid/simulate/taylor_flow.h"
 #include "rubid/util/units.h"
 
 namespace rubid {
@@ -43,6 +45,7 @@ inline void AddStats(const SimulationStats& from, SimulationStats* to) {
   to->events += from.events;
   to->impacts += from.impacts;
   to->closed_form_steps += from.closed_form_steps;
+  to->taylor_steps += from.taylor_steps;
   to->log.insert(to->log.end(), from.log.begin(), from.log.end());
 }
 
@@ -94,6 +97,7 @@ struct IntegratorWorkspace {
   // The flow whose last accepted step (of length continued_tau) ended at the current state.
   LinearFlow* continued = nullptr;
   double continued_tau = 0;
+  TaylorFlow<T> series;  // the Taylor expansion at the current step's start
   std::vector<double>::const_iterator next_sample;
   SimulationStats stats;  // of this call: added to the caller's at the end
 };
@@ -105,7 +109,8 @@ struct StepAttempt {
   double omega = 0;  // shaft speed there, rad/s
   State s0, f0;      // the start's state and rate, in double (the event tests)
   LinearFlow* previous_flow = nullptr;  // the workspace's `continued` when the pass began
-  LinearFlow* flow = nullptr;  // the closed form of this mode and speed; null: Dormand-Prince
+  LinearFlow* flow = nullptr;  // the closed form of this mode and speed; null: numerical
+  bool taylor = false;         // no closed form: the workspace's Taylor series, not Dormand-Prince
   bool continues = false;      // flow picks up where previous_flow's last step ended
   double h_controller = 0;     // the controller's proposal, kept across closed-form steps
   double h = 0;                // this step's length, s
@@ -143,7 +148,8 @@ class EventLocatedIntegrator {
         t_end_(t_end),
         sample_times_(sample_times),
         samples_(samples),
-        stats_out_(stats_out) {}
+        stats_out_(stats_out),
+        taylor_order_(opt.TaylorOrder()) {}
 
   SimulationStatus Run(PhaseT<T>* phase);
 
@@ -154,6 +160,7 @@ class EventLocatedIntegrator {
   bool WithinBudgets(const StepAttempt<T>& step, std::string* why) const;
   bool HandlePendingEvent(const StepAttempt<T>& step, bool* handled);
   void ChooseFlow(StepAttempt<T>* step);
+  void ChooseSeries(StepAttempt<T>* step, bool constant_speed);
   bool ProposeStep(StepAttempt<T>* step) const;
   void ProveEventFree(StepAttempt<T>* step);
   void TakeStep(StepAttempt<T>* step);
@@ -169,6 +176,7 @@ class EventLocatedIntegrator {
   CachedFlow& FlowOf(const Mode& mode);
   bool ReachesStop(const StepAttempt<T>& step, double tau) const;
   double EventFreeSpan(const StepAttempt<T>& step) const;
+  bool SeriesEventFree(const StepAttempt<T>& step) const;
   StateT<T> ExactAt(const StepAttempt<T>& step, double tau) const;
   EventBracket BracketEvent(EventKind kind, const StepAttempt<T>& step, const State& s1,
                             const State& f1, bool* grazing);
@@ -180,7 +188,7 @@ class EventLocatedIntegrator {
   void UpdateRate();
   void EmitSamples(double t_lim, const T& ta, const StateT<T>& sa, const StateT<T>& fa,
                    const T& tb, const StateT<T>& sb, const StateT<T>& fb,
-                   const LinearFlow* exact);
+                   const LinearFlow* exact, const TaylorFlow<T>* series);
 
   const ModelT<T>& model_;
   const Model value_;  // the model's values: event tests, closed-form flows
@@ -190,6 +198,7 @@ class EventLocatedIntegrator {
   const std::vector<double>& sample_times_;
   Sink* const samples_;  // none if null
   SimulationStats* const stats_out_;
+  const int taylor_order_;
   IntegratorWorkspace<T> ws_;
 };
 
@@ -308,12 +317,16 @@ bool EventLocatedIntegrator<T, Sink>::HandlePendingEvent(const StepAttempt<T>& s
 // starts afresh at the current state otherwise.
 template <typename T, typename Sink>
 void EventLocatedIntegrator<T, Sink>::ChooseFlow(StepAttempt<T>* step) {
-  if (!(opt_.closed_form && profile_.Acceleration(step->t0) == 0.0 &&
-        LinearFlow::MatrixIsConstant(model_, ws_.mode))) {
+  const bool constant_speed = profile_.Acceleration(step->t0) == 0.0;
+  if (!(opt_.closed_form && constant_speed && LinearFlow::MatrixIsConstant(model_, ws_.mode))) {
+    ChooseSeries(step, constant_speed);
     return;
   }
   CachedFlow& cached = FlowOf(ws_.mode);
-  if (!cached.ok) return;
+  if (!cached.ok) {
+    ChooseSeries(step, constant_speed);
+    return;
+  }
   const bool new_speed = cached.omega != step->omega;  // a new forcing: no continuation
   if (new_speed) {
     cached.flow.SetSpeed(step->omega);
@@ -326,6 +339,16 @@ void EventLocatedIntegrator<T, Sink>::ChooseFlow(StepAttempt<T>* step) {
   } else {
     step->flow->Start(step->s0, profile_.Theta(step->t0));
   }
+}
+
+// No closed form: outside the dead band at constant speed, the Taylor series from the current
+// state (its order from the options), else Dormand-Prince.
+template <typename T, typename Sink>
+void EventLocatedIntegrator<T, Sink>::ChooseSeries(StepAttempt<T>* step, bool constant_speed) {
+  if (!opt_.taylor || !constant_speed || !TaylorFlow<T>::Applies(value_, ws_.mode)) return;
+  ws_.series.Expand(model_, ws_.mode, profile_.Theta(step->t0), step->omega, ws_.s,
+                    taylor_order_);
+  step->taylor = true;
 }
 
 template <typename T, typename Sink>
@@ -348,8 +371,16 @@ bool EventLocatedIntegrator<T, Sink>::ProposeStep(StepAttempt<T>* step) const {
                                      : opt_.max_step_revs;
   const double hmax = revs_max * 2 * kPi / step->omega;
   step->h_controller = ws_.h > 0 ? ws_.h : 0.05 * hmax;
-  step->h = step->flow ? std::min({step->flow->max_step(), hmax, ws_.grazing_cap})
-                       : std::min(step->h_controller, hmax);
+  if (step->flow) {
+    step->h = std::min({step->flow->max_step(), hmax, ws_.grazing_cap});
+  } else if (step->taylor) {
+    const double hmax_proven = std::max(opt_.max_step_revs, opt_.taylor_step_revs) * 2 * kPi /
+                               step->omega;  // ProveEventFree() cuts to hmax if unproven
+    step->h = std::min({ws_.series.StepFor(opt_.rtol, opt_.atol_position, opt_.atol_velocity),
+                        hmax_proven, ws_.grazing_cap});
+  } else {
+    step->h = std::min(step->h_controller, hmax);
+  }
   step->t_stop = t_end_;
   const auto& knots = profile_.knots();
   const auto knot =
@@ -372,6 +403,18 @@ bool EventLocatedIntegrator<T, Sink>::ReachesStop(const StepAttempt<T>& step, do
 // function is affine in the state, and not while a grazing rejection caps the step.
 template <typename T, typename Sink>
 void EventLocatedIntegrator<T, Sink>::ProveEventFree(StepAttempt<T>* step) {
+  if (step->taylor) {
+    step->proven = SeriesEventFree(*step);
+    const double hmax = opt_.max_step_revs * 2 * kPi / step->omega;
+    if (!step->proven && step->h > hmax) {
+      // The same series, a shorter step: the event search's resolution.
+      step->h = hmax;
+      step->lands = ReachesStop(*step, hmax);
+      if (step->lands) step->h = step->t_stop - step->t0;
+      step->proven = SeriesEventFree(*step);
+    }
+    return;
+  }
   const bool retry_is_futile = ws_.proof_ended_short;
   ws_.proof_ended_short = false;
   if (!step->flow || step->lands || ws_.grazing_cap != HUGE_VAL ||
@@ -388,6 +431,27 @@ void EventLocatedIntegrator<T, Sink>::ProveEventFree(StepAttempt<T>* step) {
     step->h = safe;
     ws_.proof_ended_short = true;
   }
+}
+
+// Whether every active event function stays below its surface over the whole Taylor step, by
+// the bounds of its series (the affine ones and the clearance); false if one has none.
+template <typename T, typename Sink>
+bool EventLocatedIntegrator<T, Sink>::SeriesEventFree(const StepAttempt<T>& step) const {
+  for (EventKind kind : kAllEvents) {
+    if (!EventActive(kind, value_, ws_.mode)) continue;
+    const double margin = kOnSurface * EventScale(kind, value_, step.omega);
+    double bound = 0;
+    if (kind == EventKind::kDeadband) {
+      bound = ws_.series.ClearanceUpperBound(value_.db, step.h);
+    } else {
+      Eigen::Vector4d a;
+      double a0 = 0;
+      if (!EventAffine(kind, value_, ws_.mode, step.omega, &a, &a0)) return false;
+      bound = ws_.series.AffineUpperBound(a.data(), a0, step.h);
+    }
+    if (!(bound < -margin)) return false;
+  }
+  return true;
 }
 
 // How long every active event function provably stays below its surface (up to t_stop), in
@@ -419,6 +483,14 @@ void EventLocatedIntegrator<T, Sink>::TakeStep(StepAttempt<T>* step) {
       step->end.f1 =
           Derivative(model_, ws_.mode, Kinematics(profile_, T(step->t0 + step->h)), step->end.s1);
     }
+    step->end.error = 0.0;
+    step->end.rhs = 1;
+  } else if (step->taylor) {
+    // The rate at the end from the field itself (the next step's k1 and the samples' Hermite
+    // data must be the field's, not the series' derivative).
+    step->end.s1 = ws_.series.At(step->h);
+    step->end.f1 =
+        Derivative(model_, ws_.mode, Kinematics(profile_, step->t0 + step->h), step->end.s1);
     step->end.error = 0.0;
     step->end.rhs = 1;
   } else {
@@ -574,6 +646,10 @@ double EventLocatedIntegrator<T, Sink>::EventAlongStep(EventKind kind, const Ste
     return EventFunction(kind, value_, ws_.mode, Kinematics(profile_, tu),
                          step.flow->At(u * step.h));
   }
+  if (step.taylor) {
+    return EventFunction(kind, value_, ws_.mode, Kinematics(profile_, tu),
+                         ws_.series.ValueAt(u * step.h));
+  }
   StepResult<double> q = DormandPrinceStep(value_, ws_.mode, profile_, step.t0, step.s0, step.f0,
                                            u * step.h, opt_.rtol, opt_.atol_position,
                                            opt_.atol_velocity);
@@ -598,7 +674,7 @@ double EventLocatedIntegrator<T, Sink>::EventOnFlow(EventKind kind, const StepAt
 template <typename T, typename Sink>
 bool EventLocatedIntegrator<T, Sink>::ShrinkForGrazing(const StepAttempt<T>& step) {
   ws_.h = step.h * 0.25;
-  if (step.flow) ws_.grazing_cap = ws_.h;  // the closed form's step is fixed: cap it
+  if (step.flow || step.taylor) ws_.grazing_cap = ws_.h;  // their step is not the controller's
   ++ws_.stats.rejected;
   return !(ws_.h < 1e-13 * std::max(1.0, step.t0));
 }
@@ -618,16 +694,18 @@ void EventLocatedIntegrator<T, Sink>::StepToEvent(const StepAttempt<T>& step, co
     const T lag = te - T(tev);
     const StateT<T> sf{se.x - fe.x * lag, se.y - fe.y * lag, se.vx - fe.vx * lag,
                        se.vy - fe.vy * lag};
+    const TaylorFlow<T>* series = step.taylor ? &ws_.series : nullptr;
     if (ws_.next_sample != sample_times_.end() && *ws_.next_sample <= tev) {
-      EmitSamples(tev, ws_.t, ws_.s, ws_.f, T(tev), sf, fe, step.flow);
+      EmitSamples(tev, ws_.t, ws_.s, ws_.f, T(tev), sf, fe, step.flow, series);
     }
-    samples_->Span(tev - step.t0, step.omega, ws_.s, ws_.f, sf, fe, step.flow);
+    samples_->Span(tev - step.t0, step.omega, ws_.s, ws_.f, sf, fe, step.flow, series);
   }
   ws_.t = te;
   ws_.s = se;
   SwitchMode(hit.kind, tev);
   ++ws_.stats.steps;
   if (step.flow) ++ws_.stats.closed_form_steps;
+  if (step.taylor) ++ws_.stats.taylor_steps;
   UpdateRate();
   // Back to a time without derivatives: the state at the fixed time value(t_e) is
   // s+ - f+ (t_e - value(t_e)), which completes the saltation term -f+ dt_e/dp.
@@ -639,7 +717,7 @@ void EventLocatedIntegrator<T, Sink>::StepToEvent(const StepAttempt<T>& step, co
   if constexpr (!std::is_arithmetic_v<T>) UpdateRate();  // k1 of the next step, shifted
   ws_.zero_time_events = hit.u * step.h > 0 ? 0 : ws_.zero_time_events + 1;
   ws_.grazing_cap = HUGE_VAL;
-  ws_.h = step.h;
+  if (!step.taylor) ws_.h = step.h;
 }
 
 // Steps to the event, then corrects the event time by the implicit function theorem so that
@@ -652,6 +730,10 @@ void EventLocatedIntegrator<T, Sink>::ReachEvent(const StepAttempt<T>& step, con
   if (step.flow) {
     q.s1 = ExactAt(step, hu);
     q.f1 = Derivative(model_, ws_.mode, Kinematics(profile_, T(step.t0 + hu)), q.s1);
+    q.rhs = 1;
+  } else if (step.taylor) {
+    q.s1 = ws_.series.At(hu);
+    q.f1 = Derivative(model_, ws_.mode, Kinematics(profile_, step.t0 + hu), q.s1);
     q.rhs = 1;
   } else {
     q = DormandPrinceStep(model_, ws_.mode, profile_, ws_.t, ws_.s, ws_.f, hu, opt_.rtol,
@@ -680,8 +762,10 @@ void EventLocatedIntegrator<T, Sink>::AcceptStep(const StepAttempt<T>& step) {
   if (step.lands) SetValue(&t1, step.t_stop);  // land exactly on the knot or the end
   const double t1v = ValueOf(t1);
   if (samples_) {
-    EmitSamples(t1v, ws_.t, ws_.s, ws_.f, t1, step.end.s1, step.end.f1, step.flow);
-    samples_->Span(step.h, step.omega, ws_.s, ws_.f, step.end.s1, step.end.f1, step.flow);
+    const TaylorFlow<T>* series = step.taylor ? &ws_.series : nullptr;
+    EmitSamples(t1v, ws_.t, ws_.s, ws_.f, t1, step.end.s1, step.end.f1, step.flow, series);
+    samples_->Span(step.h, step.omega, ws_.s, ws_.f, step.end.s1, step.end.f1, step.flow,
+                   series);
   }
   ws_.t = t1;
   ws_.s = step.end.s1;
@@ -698,6 +782,9 @@ void EventLocatedIntegrator<T, Sink>::AcceptStep(const StepAttempt<T>& step) {
       ws_.continued_tau = step.h;
     }
     ws_.h = step.h_controller;
+  } else if (step.taylor) {
+    ++ws_.stats.taylor_steps;
+    ws_.h = step.h_controller;  // the series chooses its own steps: keep Dormand-Prince's
   } else {
     ws_.h = step.h *
             std::min(5.0, std::max(0.2, 0.9 * std::pow(std::max(step.end.error, 1e-10), -0.2)));
@@ -720,16 +807,30 @@ void EventLocatedIntegrator<T, Sink>::UpdateRate() {
 }
 
 // The samples up to t_lim of the step from (ta, sa, fa) to (tb, sb, fb): from the closed form
-// where there is one (exact between the step's ends), else by quintic Hermite interpolation.
+// or the Taylor series where the step has one, else by quintic Hermite interpolation.
 template <typename T, typename Sink>
 void EventLocatedIntegrator<T, Sink>::EmitSamples(double t_lim, const T& ta, const StateT<T>& sa,
                                                   const StateT<T>& fa, const T& tb,
                                                   const StateT<T>& sb, const StateT<T>& fb,
-                                                  const LinearFlow* exact) {
+                                                  const LinearFlow* exact,
+                                                  const TaylorFlow<T>* series) {
   auto& it = ws_.next_sample;
   auto last = it;
   while (last != sample_times_.end() && *last <= t_lim) ++last;
   if (last == it) return;
+  if (series) {
+    for (; it != last; ++it) {
+      if constexpr (Sink::kPositionsOnly) {
+        T x, y;
+        series->PositionAt(*it - ValueOf(ta), &x, &y);
+        samples_->Put(*it, x, y, x, y);
+      } else {
+        const StateT<T> z = series->At(*it - ValueOf(ta));
+        samples_->Put(*it, z.x, z.y, z.vx, z.vy);
+      }
+    }
+    return;
+  }
   if (exact) {
     if constexpr (std::is_same_v<T, double>) {
       samples_->PutExact(*exact, &*it, static_cast<int>(last - it), ta);

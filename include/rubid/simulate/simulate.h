@@ -26,6 +26,18 @@ struct IntegratorOptions {
   // Closed-form steps only detect events: at most this long, except where the mode's event
   // functions are provably out of reach (LinearFlow::ProvenBelow): then as long as that lasts.
   double closed_form_step_revs = 1.0 / 8;
+  // Constant-speed stretches outside a non-zero dead band (the shaft force k (1 - db/|r|) r is
+  // not linear) propagate by Taylor series (taylor_flow.h) instead of Dormand-Prince: a step of
+  // up to max_step_revs from one expansion, and the state anywhere on it for the samples and the
+  // event functions. false: Dormand-Prince there too.
+  bool taylor = true;
+  // The series' order, 4-40; 0: from rtol, about 0.55 ln(1/rtol) rounded to even (12 at 1e-9,
+  // 16 at 1e-13), where the cost per revolution (order^2 per step) is least.
+  int taylor_order = 0;
+  // Taylor steps that their series proves event-free may be this long, in revolutions (others
+  // keep max_step_revs: the event bracketing's resolution).
+  double taylor_step_revs = 1.0 / 8;
+  int TaylorOrder() const;
   bool IsValid(std::string* why) const;
 };
 
@@ -46,6 +58,7 @@ struct SimulationStats {
   long events = 0;      // switching events handled (contact entry/exit, dead band, slip, stick)
   long impacts = 0;     // rebound impacts
   long closed_form_steps = 0;  // of the accepted steps (events included), those in closed form
+  long taylor_steps = 0;       // of the accepted steps (events included), those by Taylor series
   struct Event {
     double t;          // s
     int kind;          // EventKind, see events.h

@@ -19,6 +19,7 @@ namespace detail {
 // Where AdvanceTo() puts its samples. Advance(): SampleT records, with the shaft angle.
 template <typename T>
 struct SampleList {
+  static constexpr bool kPositionsOnly = false;
   std::vector<SampleT<T>>* out;
   const SpeedProfile* profile;
   void Put(double t, const T& x, const T& y, const T& vx, const T& vy) {
@@ -31,7 +32,7 @@ struct SampleList {
     });
   }
   void Span(double, double, const StateT<T>&, const StateT<T>&, const StateT<T>&,
-            const StateT<T>&, const LinearFlow*) {}
+            const StateT<T>&, const LinearFlow*, const TaylorFlow<T>*) {}
 };
 // SampleRevolutions(): the positions only, straight into a record's x and y, sized beforehand
 // (no SampleT records built and copied out: a slow sweep puts many samples per step).
@@ -39,15 +40,17 @@ struct SampleList {
 // (double only) every accepted step also goes there, for the trajectory's true extremes.
 template <typename T>
 struct PositionList {
+  static constexpr bool kPositionsOnly = true;  // Put() ignores the velocities
   T* x;
   T* y;
   std::size_t capacity;
   std::size_t n = 0;
   Extrema* extrema = nullptr;
   void Span(double h, double omega, const StateT<T>& sa, const StateT<T>& fa,
-            const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact) {
+            const StateT<T>& sb, const StateT<T>& fb, const LinearFlow* exact,
+            const TaylorFlow<T>* series) {
     if constexpr (std::is_same_v<T, double>) {
-      if (extrema) extrema->AddStep(h, omega, sa, fa, sb, fb, exact);
+      if (extrema) extrema->AddStep(h, omega, sa, fa, sb, fb, exact, series);
     }
   }
   void Put(double, const T& xs, const T& ys, const T&, const T&) {

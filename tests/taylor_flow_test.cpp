@@ -1,0 +1,174 @@
+// The Taylor-series flow outside the bearing dead band (taylor_flow.h) and the integrator's use
+// of it: the series against the field it expands, the synchronous circular whirl (an exact
+// solution of the nonlinear equations), Dormand-Prince at a tight tolerance through contacts and
+// dead-band crossings, and Jet derivatives against central differences.
+#include <ceres/jet.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <complex>
+
+#include "rubid/simulate/simulate_impl.h"
+#include "rubid/simulate/taylor_flow.h"
+#include "simulate_test_support.h"
+#include "test_support.h"
+
+namespace rubid {
+namespace {
+
+Model RubbingDeadBand() {
+  Model m;
+  m.db = 50e-6;
+  m.d = 2e-4;
+  m.mu = 0.2;
+  return m;
+}
+
+// The series' derivative is the field along the series: exactly at the start (c_1 is the field),
+// to the truncation error at the end of the step the series chooses.
+TEST(TaylorFlow, SeriesDerivativeIsTheField) {
+  const Model m = RubbingDeadBand();
+  const double omega = RpmToRadPerSec(1500);
+  Mode free_flight, contact;
+  contact.contact = true;
+  contact.slip_sign = -1;
+  const State start[2] = {{-80e-6, 120e-6, 0.02, -0.015}, {10e-6, 2.01e-4, -0.03, 0.004}};
+  const Mode modes[2] = {free_flight, contact};
+  for (int c = 0; c < 2; ++c) {
+    ASSERT_TRUE(TaylorFlow<double>::Applies(m, modes[c]));
+    TaylorFlow<double> series;
+    series.Expand(m, modes[c], 0.7, omega, start[c], 12);
+    const double h = series.StepFor(1e-10, 1e-15, 1e-13);
+    ASSERT_GT(h, 0.0);
+    for (double u : {0.0, 0.5, 1.0}) {
+      State rate;
+      const State z = series.At(u * h, &rate);
+      const State f = Derivative(m, modes[c], KinematicsT<double>{0.7 + omega * u * h, omega, 0.0}, z);
+      const double scale = std::hypot(f.vx, f.vy);
+      const double tol = u == 0.0 ? 1e-14 : 1e-6;
+      EXPECT_NEAR(rate.vx, f.vx, tol * scale) << "mode " << c << " u " << u;
+      EXPECT_NEAR(rate.vy, f.vy, tol * scale) << "mode " << c << " u " << u;
+      EXPECT_NEAR(rate.x, f.x, tol * std::hypot(f.x, f.y));
+    }
+  }
+}
+
+// Without contact the synchronous whirl r = Z e^{i theta} of radius R > db is exact:
+// Z (k (1 - db/R) - m w^2 + i c w) = m e w^2 with |Z| = R (Eq. 1-2 with the clearance). The
+// integrator, on Taylor steps alone, must stay on it.
+TEST(TaylorFlow, StaysOnTheExactCircularWhirl) {
+  Model m;
+  m.db = 20e-6;
+  m.d = 5e-4;
+  const double rpm = 1000, w = RpmToRadPerSec(rpm);
+  auto amplitude = [&](double R) {
+    return std::complex<double>(m.k * (1 - m.db / R) - m.m * w * w, m.c * w);
+  };
+  double lo = m.db * (1 + 1e-12), hi = m.d;  // R |k_eff - m w^2 + i c w| = m e w^2, bisected
+  for (int i = 0; i < 200; ++i) {
+    const double R = 0.5 * (lo + hi);
+    (R * std::abs(amplitude(R)) < m.m * m.e * w * w ? lo : hi) = R;
+  }
+  const double R = 0.5 * (lo + hi);
+  const std::complex<double> Z = m.m * m.e * w * w / amplitude(R);
+  ASSERT_NEAR(std::abs(Z), R, 1e-12 * R);
+  const std::complex<double> v0 = std::complex<double>(0, w) * Z;
+  const State s0{Z.real(), Z.imag(), v0.real(), v0.imag()};
+  const int revs = 20;
+  IntegratorOptions o;
+  const test::Run run = test::RunConstant(m, rpm, s0, revs, 0, 1, o);
+  ASSERT_TRUE(run.status.ok) << run.status.message;
+  EXPECT_EQ(run.stats.taylor_steps, run.stats.steps);
+  EXPECT_EQ(run.stats.events, 0);
+  const std::complex<double> end(run.end.s.x, run.end.s.y);
+  EXPECT_NEAR(std::abs(end - Z), 0.0, 1e-8 * R);  // 20 whole revolutions: back at Z
+}
+
+// A rubbing hold outside the dead band (contacts, slip) and the rebound case that crosses the
+// dead band twice a revolution: the Taylor path at rtol 1e-9 against Dormand-Prince at 1e-13,
+// the same events and pk-pk to 1e-7, in far fewer steps than Dormand-Prince at 1e-9.
+TEST(TaylorFlow, MatchesDormandPrinceThroughContactsAndDeadBand) {
+  Model rebound;
+  rebound.law = ContactLaw::kRebound;
+  rebound.e = 37.8e-6;
+  rebound.db = 10.5e-6;
+  rebound.nu = 0.105;
+  struct Case {
+    Model m;
+    double rpm;
+  } cases[] = {{RubbingDeadBand(), 1500}, {rebound, 1750}};
+  for (const Case& c : cases) {
+    const State s0 = LinearSteadyState(c.m, RpmToRadPerSec(c.rpm), 0.0);
+    IntegratorOptions taylor, dp5, dp5_tight = test::TightOptions();
+    taylor.rtol = dp5.rtol = 1e-9;
+    dp5.taylor = dp5_tight.taylor = false;
+    const auto a = test::RunConstant(c.m, c.rpm, s0, 30, 10, 256, taylor);
+    const auto b = test::RunConstant(c.m, c.rpm, s0, 30, 10, 256, dp5);
+    const auto ref = test::RunConstant(c.m, c.rpm, s0, 30, 10, 256, dp5_tight);
+    ASSERT_TRUE(a.status.ok && b.status.ok && ref.status.ok) << a.status.message;
+    EXPECT_GT(a.stats.taylor_steps, a.stats.steps / 3) << c.rpm;
+    EXPECT_GT(a.stats.events, 20) << c.rpm;
+    EXPECT_EQ(a.stats.events, ref.stats.events) << c.rpm;
+    EXPECT_LT(3 * a.stats.steps, b.stats.steps) << c.rpm;
+    EXPECT_EQ(b.stats.taylor_steps, 0);
+    // pk-pk error against the tight reference: below 1e-6 (issue 17's bound) and not above
+    // Dormand-Prince's at the same rtol (beyond the rounding of a 40-revolution hold).
+    for (int axis = 0; axis < 2; ++axis) {
+      const double pr = test::PkPk(axis == 0 ? ref.x : ref.y);
+      const double ea = std::abs(test::PkPk(axis == 0 ? a.x : a.y) - pr) / pr;
+      const double eb = std::abs(test::PkPk(axis == 0 ? b.x : b.y) - pr) / pr;
+      EXPECT_LT(ea, 1e-6) << c.rpm << " axis " << axis;
+      EXPECT_LE(ea, 2 * eb + 1e-9) << c.rpm << " axis " << axis;
+      std::printf("%g rpm axis %d: pk-pk error Taylor %.2e, Dormand-Prince %.2e; steps %ld, %ld\n",
+                  c.rpm, axis, ea, eb, a.stats.steps, b.stats.steps);
+    }
+  }
+}
+
+// d(end state)/d(db, e, k, d) through dead-band crossings and impacts by the Taylor path in Jet,
+// against central differences of the double path (rel 1e-5) and the Dormand-Prince Jet path.
+TEST(TaylorFlow, JetDerivativesMatchFiniteDifferencesThroughDeadBandEvents) {
+  using Jet = ceres::Jet<double, 4>;
+  Model m;
+  m.law = ContactLaw::kRebound;
+  m.e = 37.8e-6;
+  m.db = 10.5e-6;
+  m.nu = 0.105;
+  const double rpm = 1750, revs = 5;
+  const std::vector<std::string> names = {"db", "e", "k", "d"};
+  ModelT<Jet> jm = CastModel<Jet>(m, [](double v) { return Jet(v); });
+  for (size_t i = 0; i < names.size(); ++i) FindParameter(jm, names[i])->v[i] = 1.0;
+  const State s0 = LinearSteadyState(m, RpmToRadPerSec(rpm), 0.0);
+  IntegratorOptions tight = test::TightOptions(), tight_dp5 = tight;
+  tight_dp5.taylor = false;
+  SimulationStats stats;
+  const StateT<Jet> ad = test::EndState(jm, s0, rpm, revs, tight, &stats);
+  const StateT<Jet> num = test::EndState(jm, s0, rpm, revs, tight_dp5, nullptr);
+  EXPECT_GT(stats.taylor_steps, 0);
+  EXPECT_GE(stats.events, 6) << "the case must cross the dead band and impact";
+  EXPECT_GE(stats.impacts, 2);
+  for (size_t i = 0; i < names.size(); ++i) {
+    const double v0 = *FindParameter(m, names[i]);
+    const double h = 1e-5 * std::abs(v0);
+    Model plus = m, minus = m;
+    *FindParameter(plus, names[i]) = v0 + h;
+    *FindParameter(minus, names[i]) = v0 - h;
+    const State sp = test::EndState(plus, s0, rpm, revs, tight, nullptr);
+    const State sm = test::EndState(minus, s0, rpm, revs, tight, nullptr);
+    const double fd[4] = {(sp.x - sm.x) / (2 * h), (sp.y - sm.y) / (2 * h),
+                          (sp.vx - sm.vx) / (2 * h), (sp.vy - sm.vy) / (2 * h)};
+    const double got[4] = {ad.x.v[i], ad.y.v[i], ad.vx.v[i], ad.vy.v[i]};
+    const double dp5[4] = {num.x.v[i], num.y.v[i], num.vx.v[i], num.vy.v[i]};
+    const double scale = std::max(std::abs(fd[0]), std::abs(fd[1]));
+    const double vscale = std::max(std::abs(fd[2]), std::abs(fd[3]));
+    for (int k = 0; k < 4; ++k) {
+      const double s = k < 2 ? scale : vscale;
+      EXPECT_NEAR(got[k], fd[k], 1e-5 * s) << "d(state " << k << ")/d(" << names[i] << ")";
+      EXPECT_NEAR(got[k], dp5[k], 1e-6 * s) << "d(state " << k << ")/d(" << names[i] << ")";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rubid
