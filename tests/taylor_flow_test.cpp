@@ -10,6 +10,7 @@
 #include <complex>
 
 #include "rubid/simulate/simulate_impl.h"
+#include "rubid/simulate/sweep.h"
 #include "rubid/simulate/taylor_flow.h"
 #include "simulate_test_support.h"
 #include "test_support.h"
@@ -55,13 +56,18 @@ TEST(TaylorFlow, SeriesDerivativeIsTheField) {
 }
 
 // Without contact the synchronous whirl r = Z e^{i theta} of radius R > db is exact:
-// Z (k (1 - db/R) - m w^2 + i c w) = m e w^2 with |Z| = R (Eq. 1-2 with the clearance). The
-// integrator, on Taylor steps alone, must stay on it.
-TEST(TaylorFlow, StaysOnTheExactCircularWhirl) {
+// Z (k (1 - db/R) - m w^2 + i c w) = m e w^2 with |Z| = R (Eq. 1-2 with the clearance).
+struct Whirl {
   Model m;
+  double rpm, R;
+  State s0;  // at theta = 0
+};
+Whirl CircularWhirl(double rpm) {
+  Whirl c{Model{}, rpm, 0, State{}};
+  Model& m = c.m;
   m.db = 20e-6;
   m.d = 5e-4;
-  const double rpm = 1000, w = RpmToRadPerSec(rpm);
+  const double w = RpmToRadPerSec(rpm);
   auto amplitude = [&](double R) {
     return std::complex<double>(m.k * (1 - m.db / R) - m.m * w * w, m.c * w);
   };
@@ -70,19 +76,45 @@ TEST(TaylorFlow, StaysOnTheExactCircularWhirl) {
     const double R = 0.5 * (lo + hi);
     (R * std::abs(amplitude(R)) < m.m * m.e * w * w ? lo : hi) = R;
   }
-  const double R = 0.5 * (lo + hi);
-  const std::complex<double> Z = m.m * m.e * w * w / amplitude(R);
-  ASSERT_NEAR(std::abs(Z), R, 1e-12 * R);
+  c.R = 0.5 * (lo + hi);
+  const std::complex<double> Z = m.m * m.e * w * w / amplitude(c.R);
   const std::complex<double> v0 = std::complex<double>(0, w) * Z;
-  const State s0{Z.real(), Z.imag(), v0.real(), v0.imag()};
-  const int revs = 20;
-  IntegratorOptions o;
-  const test::Run run = test::RunConstant(m, rpm, s0, revs, 0, 1, o);
+  c.s0 = State{Z.real(), Z.imag(), v0.real(), v0.imag()};
+  return c;
+}
+
+// The integrator, on Taylor steps alone, must stay on the whirl.
+TEST(TaylorFlow, StaysOnTheExactCircularWhirl) {
+  const Whirl c = CircularWhirl(1000);
+  ASSERT_NEAR(std::hypot(c.s0.x, c.s0.y), c.R, 1e-12 * c.R);
+  const test::Run run = test::RunConstant(c.m, c.rpm, c.s0, 20, 0, 1, IntegratorOptions{});
   ASSERT_TRUE(run.status.ok) << run.status.message;
   EXPECT_EQ(run.stats.taylor_steps, run.stats.steps);
   EXPECT_EQ(run.stats.events, 0);
-  const std::complex<double> end(run.end.s.x, run.end.s.y);
-  EXPECT_NEAR(std::abs(end - Z), 0.0, 1e-8 * R);  // 20 whole revolutions: back at Z
+  // 20 whole revolutions: back at the start.
+  EXPECT_NEAR(std::hypot(run.end.s.x - c.s0.x, run.end.s.y - c.s0.y), 0.0, 1e-8 * c.R);
+}
+
+// The true extremes (SweepOptions::exact_peaks) found on the Taylor steps' series: pk-pk 2 R in
+// x and y at 8 samples a revolution, where the samples alone miss it.
+TEST(TaylorFlow, ExactPeaksOfTheWhirlAtAnySampling) {
+  for (double rpm : {1000.0, 1400.0}) {
+    const Whirl c = CircularWhirl(rpm);
+    SweepOptions o;
+    o.settle_revs = 0;
+    o.measure_revs = 4;
+    o.samples_per_rev = 8;
+    o.exact_peaks = true;
+    Phase ph;
+    ph.s = c.s0;
+    ph.mode = ConsistentMode(c.m, SpeedProfile::Constant(rpm), 0.0, ph.s);
+    std::vector<SweepPoint> pts;
+    SimulationStats stats;
+    ASSERT_TRUE(SteppedSweep(c.m, {rpm}, o, &ph, &pts, &stats).ok);
+    EXPECT_EQ(stats.taylor_steps, stats.steps);
+    EXPECT_NEAR(pts[0].features.pp_x / (2 * c.R), 1.0, 1e-9) << rpm;
+    EXPECT_NEAR(pts[0].features.pp_y / (2 * c.R), 1.0, 1e-9) << rpm;
+  }
 }
 
 // A rubbing hold outside the dead band (contacts, slip) and the rebound case that crosses the
