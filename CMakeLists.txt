@@ -47,11 +47,23 @@ find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(toml11 REQUIRED)
 find_package(CLI11 REQUIRED)
+# `rubid study` over MPI ranks (docs/studies.md): on by default only where MPI is found (Debian:
+# libopenmpi-dev); without it the study runs on threads.
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  option(RUBID_MPI "Build the MPI engine of rubid study (mpirun/srun)" ON)
+else()
+  option(RUBID_MPI "Build the MPI engine of rubid study (mpirun/srun)" OFF)
+endif()
+if(RUBID_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "RUBID_MPI=ON but no MPI found (Debian: libopenmpi-dev)")
+endif()
 
 # One library, its sources grouped by pipeline stage (model, simulate, features, ...).
 file(GLOB_RECURSE RUBID_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(FILTER RUBID_SOURCES EXCLUDE REGEX "/src/cli/")
+list(FILTER RUBID_SOURCES EXCLUDE REGEX "/src/study/mpi_engine.cpp$")
 # The default fit configuration, fits/rk4.toml, compiled into the library (BuiltinFitConfigText)
 # so that `rubid fit --data STORE` runs from any folder: read here, re-read whenever the file
 # changes (CMAKE_CONFIGURE_DEPENDS), never copied by hand.
@@ -76,6 +88,11 @@ target_link_libraries(rubid
   PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
   PRIVATE GSL::gsl ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json toml11::toml11)
 target_compile_options(rubid PRIVATE -Wall -Wextra)
+if(RUBID_MPI)
+  target_sources(rubid PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/study/mpi_engine.cpp)
+  target_compile_definitions(rubid PRIVATE RUBID_MPI_ENGINE=1)
+  target_link_libraries(rubid PRIVATE MPI::MPI_CXX)
+endif()
 
 file(GLOB RUBID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(rubid_cli ${RUBID_CLI_SOURCES})

@@ -3,7 +3,7 @@
 
 1. A file of stage S includes rubid/<T>/... only for T at or before S in
    util -> measurements -> features -> model -> simulate -> bifurcation -> fit -> rank -> report ->
-   cli.
+   study -> cli.
 2. No header under include/ includes an internal (a header of src/).
 3. No public header that is not itself an implementation (*_impl.h) reaches the integrator
    (rubid/simulate/integrator_impl.h) through its includes: the library ships the double
@@ -15,7 +15,7 @@ import os
 import re
 import sys
 
-STAGES = ["util", "measurements", "features", "model", "simulate", "bifurcation", "fit", "rank", "report", "cli"]
+STAGES = ["util", "measurements", "features", "model", "simulate", "bifurcation", "fit", "rank", "report", "study", "cli"]
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 
 

@@ -14,6 +14,7 @@ void RegisterFit(CLI::App& app);
 void RegisterReport(CLI::App& app);
 void RegisterCheck(CLI::App& app);
 void RegisterPlot(CLI::App& app);
+void RegisterStudy(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   rubid::cli::RegisterReport(app);
   rubid::cli::RegisterCheck(app);
   rubid::cli::RegisterPlot(app);
+  rubid::cli::RegisterStudy(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,64 @@
+// A study: many independent tasks generated from a TOML file (docs/studies.md) — stepped sweeps
+// over a grid or Sobol design of model parameters, or fits of a folder of measurement stores.
+// The task list is ordered and hashed: results go out in task order, and a checkpoint names the
+// task list it belongs to.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rubid/fit/config.h"
+#include "rubid/model/model.h"
+#include "rubid/simulate/sweep.h"
+
+namespace rubid {
+
+enum class StudyKind { kSweep, kFit };
+
+// The speeds of every sweep task: stepped up from from_rpm to to_rpm, then (direction "both")
+// back down from the top, the state carried over (rubid sweep's default).
+struct StudySpeeds {
+  double from_rpm = 1000.0;       // rpm
+  double to_rpm = 2200.0;         // rpm
+  double step_rpm = 50.0;         // rpm
+  std::string direction = "both"; // "up", "down" or "both"
+  std::vector<double> Up() const; // from low to high, rpm
+  bool IsValid(std::string* why) const;
+};
+
+// One task: a sweep of the base model with these parameters set (SI), or a fit of one store.
+struct StudyTask {
+  int index = 0;
+  std::string label;                                // "Kc=500k mu=0.1", or the store's path
+  std::vector<std::pair<std::string, double>> set;  // sweep: parameter name -> value, SI
+  std::string store;                                // fit: the measurement store
+};
+
+struct Study {
+  std::string source;  // the file, for messages
+  StudyKind kind = StudyKind::kSweep;
+  // kind = "sweep"
+  Model base;          // law and fixed settings
+  StudySpeeds speeds;
+  SweepOptions sweep;  // settle_revs, measure_revs, samples_per_rev from the file
+  // kind = "fit": the fit config (data replaced task by task), threads = 1 per task
+  FitConfig fit;
+  std::string fit_config_text;  // what was read, for the hash
+  std::vector<StudyTask> tasks;
+  std::uint64_t hash = 0;  // of the settings and the task list (TaskListHash)
+};
+
+// Reads a study file; errors name the file, the line and the key (or the setting and value).
+bool LoadStudy(const std::string& path, Study* study, std::string* error);
+// The same from text; name stands for the file, relative paths are taken against base_dir.
+bool ParseStudy(const std::string& text, const std::string& name, const std::string& base_dir,
+                Study* study, std::string* error);
+
+// FNV-1a over a canonical text of every setting that changes a task's result and of each task:
+// equal hashes mean the same tasks with the same results (comments and key order do not count).
+std::uint64_t TaskListHash(const Study& study);
+std::string HashHex(std::uint64_t h);
+
+}  // namespace rubid

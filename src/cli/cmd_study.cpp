@@ -1,0 +1,78 @@
+// rubid study: many independent tasks from a TOML file, on threads or over MPI ranks, results
+// in task order in DIR/results.h5 and DIR/results.csv, resumable from DIR/checkpoint.
+#include <glog/logging.h>
+
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "rubid/study/run.h"
+
+namespace rubid::cli {
+namespace {
+
+struct StudyArgs {
+  std::string file, out, engine = "auto";
+  int threads = 2;
+  bool quiet = false;
+};
+
+// Exit codes: 0 every task ok, 1 bad input or a folder/checkpoint problem, 3 some tasks failed.
+int RunStudyCommand(const StudyArgs& a) {
+  auto fail = [](const std::string& msg) {
+    std::cerr << "rubid study: error: " << msg << "\n";
+    return 1;
+  };
+  const bool mpi = a.engine == "mpi" || (a.engine == "auto" && StudyMpiBuilt() && LaunchedByMpi());
+  if (a.engine == "mpi" && !StudyMpiBuilt()) {
+    return fail("--engine mpi: this rubid was built without MPI (configure with -DRUBID_MPI=ON; "
+                "Debian: libopenmpi-dev)");
+  }
+  Study study;
+  std::string why;
+  if (!LoadStudy(a.file, &study, &why)) return fail(why);
+  FLAGS_minloglevel = google::GLOG_FATAL;  // failed fit starts are in the results, not on stderr
+  StudyRunOptions o;
+  o.threads = a.threads;
+  o.progress = a.quiet ? nullptr : &std::cerr;
+  StudyOutcome out;
+  const bool ok = mpi ? RunStudyMpi(study, a.out, o, &out, &why) : RunStudyThreads(study, a.out, o, &out, &why);
+  if (!ok) return fail(why);
+  if (out.results_h5.empty()) return out.failed > 0 ? 3 : 0;  // an MPI worker rank
+  if (out.resumed > 0) {
+    std::cerr << "rubid study: resumed from the checkpoint: " << out.resumed << " of " << out.total
+              << " tasks were done before\n";
+  }
+  std::cerr << "rubid study: " << out.total << " tasks (" << (mpi ? std::to_string(out.ranks) + " ranks" : std::to_string(a.threads) + " threads")
+            << ") -> " << out.results_h5 << ", " << out.results_csv << "\n";
+  if (out.failed > 0) {
+    std::cerr << "rubid study: " << out.failed << " of " << out.total
+              << " tasks failed (their error is in the error column of " << out.results_csv << ")\n";
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void RegisterStudy(CLI::App& app) {
+  auto a = std::make_shared<StudyArgs>();
+  auto* cmd = app.add_subcommand(
+      "study", "Run many independent tasks from a study file (sweeps over a parameter grid or "
+               "Sobol design, fits of a folder of stores) on threads, or over MPI ranks under "
+               "mpirun/srun; results in task order in DIR/results.h5 and DIR/results.csv; a rerun "
+               "resumes from DIR/checkpoint. Exit code 3: some tasks failed (docs/studies.md)");
+  cmd->add_option("study", a->file, "study file (TOML, docs/studies.md)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", a->out, "output folder (results.h5, results.csv, checkpoint)")->required();
+  cmd->add_option("--threads", a->threads,
+                  "worker threads; under MPI, rank 0's compute threads besides its dispatcher "
+                  "(0: dispatch only)")
+      ->capture_default_str()->check(CLI::Range(0, 1024));
+  cmd->add_option("--engine", a->engine,
+                  "auto (MPI when started by mpirun/srun and built with MPI), threads or mpi")
+      ->check(CLI::IsMember({"auto", "threads", "mpi"}))->capture_default_str();
+  cmd->add_flag("-q,--quiet", a->quiet, "no progress lines");
+  cmd->callback([a] { ExitCode() = RunStudyCommand(*a); });
+}
+
+}  // namespace rubid::cli

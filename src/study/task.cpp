@@ -1,0 +1,207 @@
+// One study task: a stepped sweep (up, then down from the top, the state carried over) or a
+// fit of one store; and the exact one-line text form of its result.
+#include "rubid/study/task.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+
+#include "rubid/fit/run.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+namespace {
+
+// "Kc" with unit "N/m" -> "Kc_N_per_m"; a bare parameter keeps its name.
+std::string Column(const std::string& name) {
+  std::string unit(ParameterUnit(name));
+  if (unit.empty() || unit == "-") return name;
+  std::string out = name + "_";
+  for (char c : unit) {
+    if (c == '/') out += "_per_";
+    else if (c == '.' || c == '^') out += '_';
+    else out += c;
+  }
+  return out;
+}
+
+std::string Rpm(double rpm) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", rpm);
+  return buf;
+}
+
+// One leg's features: its peak pk-pk and where, then pk-pk, 1X and period at every speed.
+// Columns are named by the requested speed (the measured one differs in the last digits).
+void AddLeg(const std::string& dir, const std::vector<double>& speeds,
+            const std::vector<SweepPoint>& pts, TaskResult* r) {
+  const double um = 1e6;
+  double peak = -1, at = 0;
+  for (const auto& p : pts) {
+    if (p.features.pp_x > peak) peak = p.features.pp_x, at = speeds[&p - pts.data()];
+  }
+  r->numbers.emplace_back("peak_pp_x_um_" + dir, peak * um);
+  r->numbers.emplace_back("peak_speed_rpm_" + dir, at);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Features& f = pts[i].features;
+    const std::string s = "_" + dir + "_" + Rpm(speeds[i]) + "rpm";
+    r->numbers.emplace_back("pp_x_um" + s, f.pp_x * um);
+    r->numbers.emplace_back("pp_y_um" + s, f.pp_y * um);
+    r->numbers.emplace_back("amp_1x_x_um" + s, f.amp_1x_x * um);
+    r->numbers.emplace_back("period_revs" + s, f.period);
+  }
+}
+
+void RunSweepTask(const Study& s, const StudyTask& t, TaskResult* r) {
+  Model model = s.base;
+  for (const auto& [name, v] : t.set) {
+    *FindParameter(model, name) = v;
+    r->numbers.emplace_back(Column(name), v);
+  }
+  std::string why;
+  if (!model.IsValid(&why)) throw std::runtime_error("invalid model: " + why);
+  const std::vector<double> up = s.speeds.Up();
+  const std::vector<double> down(up.rbegin(), up.rend());
+  std::vector<std::pair<std::string, const std::vector<double>*>> legs;
+  if (s.speeds.direction != "down") legs.emplace_back("up", &up);
+  if (s.speeds.direction != "up") legs.emplace_back("down", &down);
+  Phase phase;
+  SimulationStatus st = Settle(model, legs.front().second->front(), StartState::kRest, 0,
+                               s.sweep.integrator, &phase);
+  if (!st.ok) throw std::runtime_error(st.message);
+  for (const auto& [dir, speeds] : legs) {
+    std::vector<SweepPoint> pts;
+    st = SteppedSweep(model, *speeds, s.sweep, &phase, &pts);
+    if (!st.ok) throw std::runtime_error(dir + " sweep: " + st.message);
+    AddLeg(dir, *speeds, pts, r);
+  }
+}
+
+void RunFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
+  FitConfig config = s.fit;
+  config.data = {t.store};
+  r->strings.emplace_back("store", t.store);
+  std::string why;
+  if (!config.IsValid(&why)) throw std::runtime_error(why);
+  FitRun run;
+  if (!RunFit(config, ProgressFn{}, &run, &why)) throw std::runtime_error(why);
+  for (const LawFit& f : run.laws) {
+    const std::string law(LawName(f.law));
+    r->numbers.emplace_back(law + ".ok", f.ok ? 1.0 : 0.0);
+    r->numbers.emplace_back(law + ".rms", f.rms);
+    r->numbers.emplace_back(law + ".cost", f.cost);
+    r->numbers.emplace_back(law + ".converged", f.converged ? 1.0 : 0.0);
+    for (const ParameterEstimate& p : f.parameters) {
+      if (!p.free) continue;
+      r->numbers.emplace_back(law + "." + Column(p.name), p.value);
+      r->numbers.emplace_back(law + "." + Column(p.name) + ".std_error", p.std_error);
+    }
+    if (!f.ok) r->strings.emplace_back(law + ".message", f.message);
+  }
+}
+
+// Tabs, newlines and backslashes escaped so that a result is one line of tab-separated fields.
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\\') out += "\\\\";
+    else if (c == '\t') out += "\\t";
+    else if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else out += c;
+  }
+  return out;
+}
+
+std::string Unescape(const std::string& s) {
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] != '\\' || i + 1 == s.size()) {
+      out += s[i];
+      continue;
+    }
+    const char c = s[++i];
+    out += c == 't' ? '\t' : c == 'n' ? '\n' : c == 'r' ? '\r' : c;
+  }
+  return out;
+}
+
+}  // namespace
+
+TaskResult RunStudyTask(const Study& study, int index) {
+  TaskResult r;
+  r.index = index;
+  try {
+    if (index < 0 || index >= static_cast<int>(study.tasks.size()))
+      throw std::out_of_range("task " + std::to_string(index) + " out of range");
+    const StudyTask& t = study.tasks[index];
+    if (study.kind == StudyKind::kSweep) RunSweepTask(study, t, &r);
+    else RunFitTask(study, t, &r);
+    r.ok = true;
+  } catch (const std::exception& e) {
+    r.ok = false;
+    r.error = e.what();
+  }
+  return r;
+}
+
+// index, ok|fail, error, N, N x (name, value), M, M x (name, value); doubles as %a.
+std::string SerializeTaskResult(const TaskResult& r) {
+  std::string out = std::to_string(r.index) + "\t" + (r.ok ? "ok" : "fail") + "\t" + Escape(r.error);
+  out += "\t" + std::to_string(r.numbers.size());
+  char buf[40];
+  for (const auto& [n, v] : r.numbers) {
+    std::snprintf(buf, sizeof buf, "%a", v);
+    out += "\t" + Escape(n) + "\t" + buf;
+  }
+  out += "\t" + std::to_string(r.strings.size());
+  for (const auto& [n, v] : r.strings) out += "\t" + Escape(n) + "\t" + Escape(v);
+  return out;
+}
+
+bool ParseTaskResult(const std::string& line, TaskResult* r) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  for (std::string x; std::getline(ss, x, '\t');) f.push_back(x);
+  if (!line.empty() && line.back() == '\t') f.push_back("");
+  size_t i = 0;
+  auto next = [&](std::string* v) {
+    if (i >= f.size()) return false;
+    *v = f[i++];
+    return true;
+  };
+  auto count = [](const std::string& s, long* n) {
+    char* end = nullptr;
+    *n = std::strtol(s.c_str(), &end, 10);
+    return !s.empty() && *end == '\0' && *n >= 0;
+  };
+  TaskResult out;
+  std::string s, st, err;
+  long n = 0;
+  if (!next(&s) || !count(s, &n) || !next(&st) || (st != "ok" && st != "fail") || !next(&err)) return false;
+  out.index = static_cast<int>(n);
+  out.ok = st == "ok";
+  out.error = Unescape(err);
+  if (!next(&s) || !count(s, &n)) return false;
+  for (long k = 0; k < n; ++k) {
+    std::string name, v;
+    if (!next(&name) || !next(&v)) return false;
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0') return false;
+    out.numbers.emplace_back(Unescape(name), x);
+  }
+  if (!next(&s) || !count(s, &n)) return false;
+  for (long k = 0; k < n; ++k) {
+    std::string name, v;
+    if (!next(&name) || !next(&v)) return false;
+    out.strings.emplace_back(Unescape(name), Unescape(v));
+  }
+  if (i != f.size()) return false;
+  *r = std::move(out);
+  return true;
+}
+
+}  // namespace rubid

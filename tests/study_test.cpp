@@ -1,0 +1,268 @@
+// Studies: the task list a study file generates, the exact text of a result, the sweep task
+// against the linear Jeffcott response, and the threads engine's files, failures and checkpoint.
+#include "rubid/study/run.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "cli_test_support.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+namespace {
+
+Study Parse(const std::string& text) {
+  Study s;
+  std::string why;
+  EXPECT_TRUE(ParseStudy(text, "s.toml", ".", &s, &why)) << why;
+  return s;
+}
+
+std::string Refusal(const std::string& text) {
+  Study s;
+  std::string why;
+  EXPECT_FALSE(ParseStudy(text, "s.toml", ".", &s, &why));
+  return why;
+}
+
+const char* kSpeeds = R"(
+[speeds]
+from_rpm = 1000
+to_rpm = 1200
+step_rpm = 100
+direction = "up"
+settle_revs = 20
+measure_revs = 12
+samples_per_rev = 32
+)";
+
+double Number(const TaskResult& r, const std::string& name) {
+  for (const auto& [n, v] : r.numbers) {
+    if (n == name) return v;
+  }
+  ADD_FAILURE() << "no column " << name;
+  return std::nan("");
+}
+
+TEST(Study, GridGeneratesTasksRowMajorWithUnits) {
+  const Study s = Parse(std::string("kind = \"sweep\"\nset = [\"k=40000\"]\n") + kSpeeds + R"(
+[[grid]]
+name = "Kc"
+values = ["500k", "1000k", "2000k"]
+[[grid]]
+name = "e"
+values = ["20um", 4e-5]
+)");
+  ASSERT_EQ(s.tasks.size(), 6u);
+  // The first axis varies slowest; "500k" is 500 x the k set beside it.
+  EXPECT_EQ(s.tasks[1].label, "Kc=500k e=4.0000000000000003e-05");
+  EXPECT_DOUBLE_EQ(s.tasks[0].set[0].second, 500 * 40000.0);
+  EXPECT_DOUBLE_EQ(s.tasks[0].set[1].second, 20e-6);
+  EXPECT_DOUBLE_EQ(s.tasks[5].set[0].second, 2000 * 40000.0);
+  EXPECT_DOUBLE_EQ(s.tasks[5].set[1].second, 40e-6);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(s.tasks[i].index, i);
+  EXPECT_EQ(s.speeds.Up(), (std::vector<double>{1000, 1100, 1200}));
+}
+
+// Sobol's first point is the centre of the unit cube, then the quarter points.
+TEST(Study, SobolDesignFillsTheRanges) {
+  const Study s = Parse(std::string("kind = \"sweep\"\n") + kSpeeds + R"(
+[sobol]
+points = 16
+[[sobol.range]]
+name = "mu"
+lower = 0.0
+upper = 0.4
+[[sobol.range]]
+name = "Kc"
+lower = "100k"
+upper = "10000k"
+log = true
+)");
+  ASSERT_EQ(s.tasks.size(), 16u);
+  const double k = Model{}.k;
+  EXPECT_DOUBLE_EQ(s.tasks[0].set[0].second, 0.2);
+  EXPECT_NEAR(s.tasks[0].set[1].second, 1000 * k, 1e-6 * k);  // geometric midpoint
+  for (const auto& t : s.tasks) {
+    EXPECT_GE(t.set[0].second, 0.0);
+    EXPECT_LE(t.set[0].second, 0.4);
+    EXPECT_GE(t.set[1].second, 100 * k * (1 - 1e-12));
+    EXPECT_LE(t.set[1].second, 10000 * k * (1 + 1e-12));
+  }
+  // A (0, 2)-sequence: every quarter of mu's range holds 4 of the first 16 points.
+  int quarter[4] = {0, 0, 0, 0};
+  for (const auto& t : s.tasks) ++quarter[std::min(3, static_cast<int>(t.set[0].second / 0.1))];
+  for (int q : quarter) EXPECT_EQ(q, 4);
+}
+
+TEST(Study, BadSettingsNameTheFileLineAndKey) {
+  EXPECT_NE(Refusal("kind = \"map\"\n").find("s.toml:1: kind"), std::string::npos);
+  EXPECT_NE(Refusal(std::string("kind = \"sweep\"\n") + kSpeeds + "[[grid]]\nname = \"Kc\"\nvalues = [\"5mm\"]\n")
+                .find("grid.values"), std::string::npos);
+  EXPECT_NE(Refusal("kind = \"sweep\"\n[speeds]\nstep_rpm = -1\n").find("step_rpm"), std::string::npos);
+  EXPECT_NE(Refusal("kind = \"sweep\"\nset = [\"mu=0.1\"]\n[[grid]]\nname = \"mu\"\nvalues = [0.2]\n")
+                .find("both set"), std::string::npos);
+  EXPECT_NE(Refusal("kind = \"sweep\"\nbogus = 1\n").find("bogus"), std::string::npos);
+  EXPECT_NE(Refusal("kind = \"fit\"\ndata = \"/nonexistent/*.h5\"\n").find("no stores"), std::string::npos);
+}
+
+TEST(Study, TaskListHashFollowsTheTasksNotTheComments) {
+  const std::string base = std::string("kind = \"sweep\"\n") + kSpeeds + "[[grid]]\nname = \"mu\"\nvalues = [0.1, 0.2]\n";
+  const std::uint64_t h = Parse(base).hash;
+  EXPECT_EQ(Parse("# a comment\n" + base).hash, h);
+  EXPECT_NE(Parse(base + "[[grid]]\nname = \"e\"\nvalues = [\"20um\"]\n").hash, h);
+  std::string other = base;
+  other.replace(other.find("0.2]"), 3, "0.3");
+  EXPECT_NE(Parse(other).hash, h);
+}
+
+TEST(Study, ResultLineRoundTripsExactly) {
+  TaskResult r;
+  r.index = 7;
+  r.ok = false;
+  r.error = "bad\tthing\nhappened \\ here";
+  r.numbers = {{"a", 0.1}, {"b", std::nan("")}, {"c", -1e-300}, {"d", std::nextafter(1.0, 2.0)}};
+  r.strings = {{"store", "x,y.h5"}, {"empty", ""}};
+  const std::string line = SerializeTaskResult(r);
+  EXPECT_EQ(line.find('\n'), std::string::npos);
+  TaskResult back;
+  ASSERT_TRUE(ParseTaskResult(line, &back));
+  EXPECT_EQ(back.index, 7);
+  EXPECT_FALSE(back.ok);
+  EXPECT_EQ(back.error, r.error);
+  ASSERT_EQ(back.numbers.size(), 4u);
+  EXPECT_EQ(back.numbers[0].second, 0.1);
+  EXPECT_TRUE(std::isnan(back.numbers[1].second));
+  EXPECT_EQ(back.numbers[2].second, -1e-300);
+  EXPECT_EQ(back.numbers[3].second, std::nextafter(1.0, 2.0));
+  EXPECT_EQ(back.strings, r.strings);
+  EXPECT_FALSE(ParseTaskResult(line.substr(0, line.size() - 3), &back));  // a torn line
+}
+
+// Far from the stop (d = 1 mm) the rotor is the linear Jeffcott rotor: pk-pk = 2 e r^2 /
+// sqrt((1 - r^2)^2 + (2 zeta r)^2), r = omega / omega_n, proportional to e.
+TEST(Study, SweepTaskGivesTheJeffcottResponseFarFromTheStop) {
+  const Study s = Parse(R"(kind = "sweep"
+set = ["d=1mm"]
+[speeds]
+from_rpm = 1000
+to_rpm = 1200
+step_rpm = 100
+direction = "up"
+settle_revs = 150
+measure_revs = 12
+samples_per_rev = 64
+[[grid]]
+name = "e"
+values = ["20um", "40um"]
+)");
+  const Model m;
+  const double wn = std::sqrt(m.k / m.m), zeta = m.c / (2 * std::sqrt(m.k * m.m));
+  std::vector<TaskResult> r = {RunStudyTask(s, 0), RunStudyTask(s, 1)};
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_TRUE(r[i].ok) << r[i].error;
+    const double e = i == 0 ? 20e-6 : 40e-6;
+    for (double rpm : {1000.0, 1100.0, 1200.0}) {
+      const double q = RpmToRadPerSec(rpm) / wn;
+      const double pp = 2 * e * q * q / std::hypot(1 - q * q, 2 * zeta * q) * 1e6;
+      EXPECT_NEAR(Number(r[i], "pp_x_um_up_" + std::to_string(static_cast<int>(rpm)) + "rpm"), pp, 0.01 * pp)
+          << rpm;
+    }
+  }
+  EXPECT_NEAR(Number(r[1], "peak_pp_x_um_up") / Number(r[0], "peak_pp_x_um_up"), 2.0, 1e-6);
+  EXPECT_DOUBLE_EQ(Number(r[0], "e_m"), 20e-6);
+}
+
+const char* kMap = R"(kind = "sweep"
+[speeds]
+from_rpm = 1500
+to_rpm = 1700
+step_rpm = 100
+direction = "both"
+settle_revs = 20
+measure_revs = 12
+samples_per_rev = 32
+[[grid]]
+name = "Kc"
+values = ["500k", "2000k"]
+[[grid]]
+name = "mu"
+values = [0.0, 20.0, 0.2]
+)";
+
+StudyOutcome RunIn(const Study& s, const std::filesystem::path& dir, int threads) {
+  StudyRunOptions o;
+  o.threads = threads;
+  StudyOutcome out;
+  std::string why;
+  EXPECT_TRUE(RunStudyThreads(s, dir.string(), o, &out, &why)) << why;
+  return out;
+}
+
+// mu = 20 is outside the model's range: those tasks fail with the reason, the others run.
+TEST(Study, ThreadsWriteTheSameBytesAndRecordFailures) {
+  const Study s = Parse(kMap);
+  const auto dir = test::TempDir("rubid_study_", "threads");
+  const StudyOutcome one = RunIn(s, dir / "one", 1), two = RunIn(s, dir / "two", 3);
+  EXPECT_EQ(one.total, 6);
+  EXPECT_EQ(one.failed, 2);
+  EXPECT_EQ(two.failed, 2);
+  const std::string h5 = test::Slurp(dir / "one" / "results.h5");
+  EXPECT_GT(h5.size(), 1000u);
+  EXPECT_EQ(test::Slurp(dir / "two" / "results.h5"), h5);
+  const std::string csv = test::Slurp(dir / "one" / "results.csv");
+  EXPECT_EQ(test::Slurp(dir / "two" / "results.csv"), csv);
+  std::istringstream lines(csv);
+  std::vector<std::string> rows;
+  for (std::string l; std::getline(lines, l);) rows.push_back(l);
+  ASSERT_EQ(rows.size(), 7u);
+  EXPECT_EQ(rows[2].rfind("1,Kc=500k mu=20,0,\"invalid model: parameter mu = 20", 0), 0u) << rows[2];
+  EXPECT_EQ(rows[1].rfind("0,Kc=500k mu=0,1,,", 0), 0u) << rows[1];
+}
+
+int Lines(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  int n = 0;
+  for (std::string l; std::getline(in, l);) ++n;
+  return n;
+}
+
+// A journal cut after 3 results and a torn fourth line: the rerun runs only the other tasks
+// and ends with the bytes of an uninterrupted run.
+TEST(Study, CheckpointResumesWithoutRedoingFinishedTasks) {
+  const Study s = Parse(kMap);
+  const auto dir = test::TempDir("rubid_study_", "resume");
+  RunIn(s, dir / "whole", 2);
+  const std::string journal = test::Slurp(dir / "whole" / "checkpoint");
+  std::filesystem::create_directories(dir / "cut");
+  size_t at = 0;
+  for (int i = 0; i < 4; ++i) at = journal.find('\n', at) + 1;
+  {
+    std::ofstream(dir / "cut" / "checkpoint", std::ios::binary) << journal.substr(0, at + 25);
+  }
+  const StudyOutcome out = RunIn(s, dir / "cut", 2);
+  EXPECT_EQ(out.resumed, 3);
+  EXPECT_EQ(Lines(dir / "cut" / "checkpoint"), 7);  // header + 6, no task twice
+  EXPECT_EQ(test::Slurp(dir / "cut" / "results.h5"), test::Slurp(dir / "whole" / "results.h5"));
+  EXPECT_EQ(test::Slurp(dir / "cut" / "results.csv"), test::Slurp(dir / "whole" / "results.csv"));
+  // A finished study run again reruns nothing.
+  EXPECT_EQ(RunIn(s, dir / "cut", 2).resumed, 6);
+}
+
+TEST(Study, CheckpointOfAnotherTaskListIsRefused) {
+  const auto dir = test::TempDir("rubid_study_", "changed");
+  RunIn(Parse(kMap), dir, 2);
+  std::string other = kMap;
+  other.replace(other.find("0.2]"), 3, "0.3");
+  StudyOutcome out;
+  std::string why;
+  EXPECT_FALSE(RunStudyThreads(Parse(other), dir.string(), StudyRunOptions{}, &out, &why));
+  EXPECT_NE(why.find("changed since"), std::string::npos) << why;
+  EXPECT_NE(why.find("checkpoint"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace rubid
