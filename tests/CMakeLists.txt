@@ -34,6 +34,15 @@ add_test(NAME OutputPath.PrivateDevNodes
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/private_dev_test.sh $<TARGET_FILE:rubid_cli>)
 set_tests_properties(OutputPath.PrivateDevNodes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
+# rubid study over 3 MPI ranks against one thread (byte-identical results); root may run
+# mpirun only with Open MPI's two consent variables; skipped (77) where mpirun is missing.
+if(RUBID_MPI)
+  add_test(NAME Study.MpiRanksGiveTheBytesOfOneThread
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/study_mpi_test.sh $<TARGET_FILE:rubid_cli>)
+  set_tests_properties(Study.MpiRanksGiveTheBytesOfOneThread PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endif()
+
 # find_package(rubid) in another project, against `cmake --install` of this build.
 if(RUBID_INSTALL AND NOT RUBID_SANITIZE)  # the consumer is built without the sanitizers
   add_test(NAME Library.FindPackageConsumer
