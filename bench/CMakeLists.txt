@@ -7,7 +7,7 @@ find_library(SUNDIALS_CVODE_LIBRARY sundials_cvode REQUIRED)
 find_library(SUNDIALS_NVECSERIAL_LIBRARY sundials_nvecserial REQUIRED)
 
 add_executable(rubid_bench
-  bench_main.cpp bench_common.cpp bench_simulate.cpp bench_sweep.cpp bench_fit.cpp
+  bench_main.cpp bench_common.cpp bench_simulate.cpp bench_sweep.cpp bench_fit.cpp bench_study.cpp
   baselines/rk4.cpp baselines/gsl_rk8pd.cpp baselines/cvode.cpp)
 target_include_directories(rubid_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src
                            ${SUNDIALS_INCLUDE_DIR})

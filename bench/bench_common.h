@@ -97,5 +97,6 @@ void RegisterSimulateBenchmarks();
 void RegisterSweepBenchmarks(bool full);
 // The fit's benchmarks (bench_fit.cpp), with --rubid_fit.
 void RegisterFitBenchmarks();
+void RegisterStudyBenchmarks();
 
 }  // namespace rubid::bench

@@ -81,7 +81,7 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
       std::printf("ERROR %s: %s\n", name.c_str(), r.error_message.c_str());
       continue;
     }
-    if (name.rfind("Scale/", 0) == 0 || name.rfind("Fit/", 0) == 0) continue;
+    if (name.rfind("Scale/", 0) == 0 || name.rfind("Fit/", 0) == 0 || name.rfind("Study/", 0) == 0) continue;
     const std::string group = name.substr(0, name.rfind('/'));
     if (!groups.count(group)) order.push_back(group);
     groups[group].push_back(&r);
@@ -133,6 +133,24 @@ int PrintTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs) {
     const bool wall = name.find("sweeps") != std::string::npos;
     std::printf("  %-40s %10.4g s/iter (%s)  %10.0f revs_per_s\n", name.c_str(), Seconds(r, wall),
                 wall ? "wall" : "cpu", Counter(r, "revs_per_s"));
+  }
+  // A study task's overhead: process CPU time per task (the manual time) against the direct
+  // sweep call; wall time beside it.
+  double direct = 0, direct_wall = 0;
+  for (const auto& r : runs) {
+    if (!r.error_occurred && r.run_name.function_name == "Study/direct_sweep") {
+      direct = Seconds(r, true);
+      direct_wall = Counter(r, "wall_ms") / 1e3;
+    }
+  }
+  for (const auto& r : runs) {
+    const std::string name = r.run_name.function_name;
+    if (r.error_occurred || name.rfind("Study/", 0) != 0 || direct <= 0) continue;
+    if (name == "Study/direct_sweep")
+      std::printf("\nStudy tasks per task: process CPU time and wall time, each against the direct sweep call:\n");
+    const double t = Seconds(r, true), w = Counter(r, "wall_ms") / 1e3;
+    std::printf("  %-24s cpu %8.4g s %+7.2f %%   wall %8.4g s %+7.2f %%\n", name.c_str(), t,
+                100 * (t / direct - 1), w, 100 * (w / direct_wall - 1));
   }
   return errors;
 }
@@ -249,6 +267,7 @@ int main(int argc, char** argv) {
   RegisterSimulateBenchmarks();
   RegisterSweepBenchmarks(full);
   if (fit) RegisterFitBenchmarks();
+  RegisterStudyBenchmarks();
   CollectingReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   const int errors = reporter.runs().empty() ? 0 : PrintTable(reporter.runs());

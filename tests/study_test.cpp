@@ -264,5 +264,19 @@ TEST(Study, CheckpointOfAnotherTaskListIsRefused) {
   EXPECT_NE(why.find("checkpoint"), std::string::npos) << why;
 }
 
+// The example studies of studies/ (docs/studies.md) are valid study files.
+TEST(Study, ExampleStudiesInStudiesFolderParse) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(RUBID_SOURCE_DIR) + "/studies")) {
+    if (e.path().extension() != ".toml") continue;
+    Study s;
+    std::string why;
+    EXPECT_TRUE(LoadStudy(e.path().string(), &s, &why)) << why;
+    EXPECT_GT(s.tasks.size(), 1u) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 4);
+}
+
 }  // namespace
 }  // namespace rubid

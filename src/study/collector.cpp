@@ -113,7 +113,7 @@ bool Collector::Drain(double wait_s, std::string* error) {
   if (!got.empty()) {
     std::string lines;
     for (const auto& r : got) lines += SerializeTaskResult(r) + "\n";
-    if (!WriteAll(fd_, lines) || ::fsync(fd_) != 0) {
+    if (!WriteAll(fd_, lines) || ::fdatasync(fd_) != 0) {
       *error = journal_ + ": cannot append to the checkpoint: " + std::strerror(errno);
       return false;
     }

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <map>
+#include <unordered_map>
 #include <ostream>
 #include <stdexcept>
 
@@ -16,31 +16,38 @@
 namespace rubid {
 namespace {
 
+// The union of the names in order of first appearance, task by task, and the table: one
+// vector per column, a row per task (NaN / "" where a task has no such name). One pass over
+// the entries, with a map from name to column.
 struct Columns {
   std::vector<std::string> numbers, strings;
+  std::vector<std::vector<double>> number_cells;
+  std::vector<std::vector<std::string>> string_cells;
 };
 
-// The union of the names in order of first appearance, task by task.
-Columns Union(const std::vector<TaskResult>& results) {
+Columns Tabulate(const std::vector<TaskResult>& results) {
   Columns c;
-  std::map<std::string, int> seen_n, seen_s;
-  for (const auto& r : results) {
-    for (const auto& [n, v] : r.numbers) {
-      if (seen_n.emplace(n, 0).second) c.numbers.push_back(n);
+  std::unordered_map<std::string, size_t> at_n, at_s;
+  const size_t rows = results.size();
+  for (size_t i = 0; i < rows; ++i) {
+    for (const auto& [n, v] : results[i].numbers) {
+      auto [it, fresh] = at_n.emplace(n, c.numbers.size());
+      if (fresh) {
+        c.numbers.push_back(n);
+        c.number_cells.emplace_back(rows, std::nan(""));
+      }
+      c.number_cells[it->second][i] = v;
     }
-    for (const auto& [n, v] : r.strings) {
-      if (seen_s.emplace(n, 0).second) c.strings.push_back(n);
+    for (const auto& [n, v] : results[i].strings) {
+      auto [it, fresh] = at_s.emplace(n, c.strings.size());
+      if (fresh) {
+        c.strings.push_back(n);
+        c.string_cells.emplace_back(rows);
+      }
+      c.string_cells[it->second][i] = v;
     }
   }
   return c;
-}
-
-template <typename V>
-const V* Find(const std::vector<std::pair<std::string, V>>& v, const std::string& name) {
-  for (const auto& [n, x] : v) {
-    if (n == name) return &x;
-  }
-  return nullptr;
 }
 
 struct H5 {
@@ -108,22 +115,12 @@ void WriteH5(const std::string& path, const Study& study, const std::vector<Task
   WriteDataset(file.id, dcpl.id, "ok", H5T_STD_I8LE, H5T_NATIVE_INT, ok.size(), ok.data());
   WriteStrings(file.id, dcpl.id, "label", label);
   WriteStrings(file.id, dcpl.id, "error", error);
-  for (const auto& c : cols.numbers) {
-    std::vector<double> v;
-    for (const auto& r : rows) {
-      const double* x = Find(r.numbers, c);
-      v.push_back(x ? *x : std::nan(""));
-    }
-    WriteDataset(file.id, dcpl.id, c, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.size(), v.data());
+  for (size_t j = 0; j < cols.numbers.size(); ++j) {
+    const auto& v = cols.number_cells[j];
+    WriteDataset(file.id, dcpl.id, cols.numbers[j], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.size(), v.data());
   }
-  for (const auto& c : cols.strings) {
-    std::vector<std::string> v;
-    for (const auto& r : rows) {
-      const std::string* x = Find(r.strings, c);
-      v.push_back(x ? *x : "");
-    }
-    WriteStrings(file.id, dcpl.id, c, v);
-  }
+  for (size_t j = 0; j < cols.strings.size(); ++j)
+    WriteStrings(file.id, dcpl.id, cols.strings[j], cols.string_cells[j]);
   Check(H5Fclose(file.id) >= 0, path);
   file.id = -1;
 }
@@ -142,23 +139,21 @@ void WriteCsv(std::ostream& os, const Study& study, const std::vector<TaskResult
   for (const auto& c : cols.strings) os << ',' << Cell(c);
   os << '\n';
   char buf[40];
-  for (const auto& r : rows) {
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const TaskResult& r = rows[i];
     os << r.index << ',' << Cell(study.tasks[r.index].label) << ',' << (r.ok ? 1 : 0) << ','
        << Cell(r.error);
-    for (const auto& c : cols.numbers) {
-      const double* x = Find(r.numbers, c);
+    for (const auto& column : cols.number_cells) {
+      const double x = column[i];
       os << ',';
-      if (x && std::isfinite(*x)) {
-        std::snprintf(buf, sizeof buf, "%.10g", *x);
+      if (std::isfinite(x)) {
+        std::snprintf(buf, sizeof buf, "%.10g", x);
         os << buf;
-      } else if (x && !std::isnan(*x)) {
-        os << (*x > 0 ? "inf" : "-inf");
+      } else if (!std::isnan(x)) {
+        os << (x > 0 ? "inf" : "-inf");
       }
     }
-    for (const auto& c : cols.strings) {
-      const std::string* x = Find(r.strings, c);
-      os << ',' << (x ? Cell(*x) : "");
-    }
+    for (const auto& column : cols.string_cells) os << ',' << Cell(column[i]);
     os << '\n';
   }
 }
@@ -168,7 +163,7 @@ void WriteCsv(std::ostream& os, const Study& study, const std::vector<TaskResult
 bool WriteStudyResults(const Study& study, const std::vector<TaskResult>& rows,
                        const std::string& dir, StudyOutcome* outcome, std::string* error) {
   namespace fs = std::filesystem;
-  const Columns cols = Union(rows);
+  const Columns cols = Tabulate(rows);
   outcome->results_h5 = (fs::path(dir) / "results.h5").string();
   outcome->results_csv = (fs::path(dir) / "results.csv").string();
   try {
