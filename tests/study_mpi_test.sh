@@ -45,7 +45,7 @@ done
 # command again resumes from the checkpoint and ends with the bytes of the one-thread run.
 # Hunt-Crossley contact is integrated numerically: ~0.1 s a task, time to kill in the middle.
 sed -e 's/^kind = "sweep"/kind = "sweep"\nlaw = "hunt-crossley"/' -e 's/"Kc"/"Kh"/' \
-    -e 's/"500k", "2000k", "5000k"/"7e10", "3e10", "1e10", "5e9"/' -e 's/step_rpm = 50/step_rpm = 10/' s.toml > hc.toml
+    -e 's/"500k", "2000k", "5000k"/"7e10", "3e10", "1e10", "5e9", "6e10", "4e10", "2e10", "8e9"/' -e 's/step_rpm = 50/step_rpm = 10/' s.toml > hc.toml
 "$RUBID" study hc.toml -o hc_one --threads 1 2> hc_one.err
 mpirun --oversubscribe -np 3 "$RUBID" study hc.toml -o hc_mpi --threads 0 > hc_kill.out 2> hc_kill.err &
 launcher=$!
@@ -65,6 +65,7 @@ done
 if [ -z "$victim" ]; then
   echo "kill: rank 1 not found"; fail=1
 else
+  echo "killing rank 1 (pid $victim) at $n journal lines"
   kill -9 $victim
   wait $launcher
   killed_rc=$?
@@ -74,7 +75,7 @@ else
   mpirun --oversubscribe -np 3 "$RUBID" study hc.toml -o hc_mpi --threads 0 > hc_again.out 2> hc_again.err
   rc=$?
   [ $rc -eq 3 ] || { echo "rerun after kill: exit $rc, expected 3"; cat hc_again.err; fail=1; }
-  grep -q "resumed from the checkpoint: $done_before of 16" hc_again.err ||
+  grep -q "resumed from the checkpoint: $done_before of 32" hc_again.err ||
     { echo "rerun after kill: did not resume $done_before tasks"; cat hc_again.err; fail=1; }
   for f in results.h5 results.csv; do
     cmp hc_one/$f hc_mpi/$f || { echo "rerun after kill: $f differs from one thread"; fail=1; }

@@ -1,12 +1,13 @@
 // The MPI engine (compiled only with RUBID_MPI). Rank 0 dispatches: its main thread answers
 // each worker's request with the next task index (dynamic scheduling) and journals the results
-// it receives; it polls (MPI_Iprobe, then a 100 us sleep) instead of a blocking receive, which
+// it receives; it polls (MPI_Iprobe, then a 1 ms sleep) instead of a blocking receive, which
 // in Open MPI spins a core. Besides, rank 0 computes tasks in options.threads threads from the
 // same counter, so that rank 0's core is not idle; only the main thread calls MPI (FUNNELED).
 #include <mpi.h>
 
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <functional>
 #include <thread>
 
@@ -19,49 +20,89 @@ namespace {
 constexpr int kResultTag = 1;  // worker -> 0: the last result (empty: the first request)
 constexpr int kTaskTag = 2;    // 0 -> worker: the next task index, -1 = stop
 
-// Every rank read the same Study: the task index is all that travels out, the exact text of
-// the result all that travels back.
-void Worker(const Study& study) {
-  std::string out;
-  for (;;) {
-    MPI_Send(out.data(), static_cast<int>(out.size()), MPI_CHAR, 0, kResultTag, MPI_COMM_WORLD);
-    int index = -1;
-    MPI_Recv(&index, 1, MPI_INT, 0, kTaskTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    if (index < 0) return;
-    out = SerializeTaskResult(RunStudyTask(study, index));
+// Waits for a request by MPI_Test and short sleeps: a blocking call in Open MPI spins its core,
+// which on a shared or oversubscribed node takes it from the ranks that compute.
+void WaitPolitely(MPI_Request* request) {
+  for (int done = 0;;) {
+    MPI_Test(request, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
   }
 }
 
-// Rank 0's dispatch loop, until every worker was told to stop.
-bool Dispatch(int workers, const std::function<int()>& take, study_internal::Collector* c,
+// Every rank read the same Study: the task index is all that travels out, the exact text of
+// the result all that travels back. Each message to rank 0 (two empty ones to start, then one
+// per result) gets one reply: the next index, or -1 when none is left. Two requests in flight
+// keep the next index at hand while a task runs, so rank 0 may answer late (it polls every
+// millisecond) without a worker waiting; a worker holds at most two tasks (dynamic scheduling).
+void Worker(const Study& study) {
+  int outstanding = 0;
+  std::deque<int> ready;
+  auto request = [&](const std::string& payload) {
+    MPI_Request r;
+    MPI_Isend(payload.data(), static_cast<int>(payload.size()), MPI_CHAR, 0, kResultTag, MPI_COMM_WORLD, &r);
+    WaitPolitely(&r);
+    ++outstanding;
+  };
+  auto receive = [&] {
+    int index = -1;
+    MPI_Request r;
+    MPI_Irecv(&index, 1, MPI_INT, 0, kTaskTag, MPI_COMM_WORLD, &r);
+    WaitPolitely(&r);
+    --outstanding;
+    if (index >= 0) ready.push_back(index);
+  };
+  request("");
+  request("");
+  for (;;) {
+    if (ready.empty()) {
+      if (outstanding == 0) return;
+      receive();
+      continue;
+    }
+    const int index = ready.front();
+    ready.pop_front();
+    request(SerializeTaskResult(RunStudyTask(study, index)));
+  }
+}
+
+// Rank 0's dispatch loop, until every worker is done: both its first requests answered and
+// every task it was given returned.
+bool Dispatch(int size, const std::function<int()>& take, study_internal::Collector* c,
               std::string* error) {
   bool ok = true;
-  while (workers > 0) {
+  std::vector<int> primes(size, 0), assigned(size, 0);
+  for (int workers = size - 1; workers > 0;) {
     int flag = 0;
     MPI_Status st;
     MPI_Iprobe(MPI_ANY_SOURCE, kResultTag, MPI_COMM_WORLD, &flag, &st);
     if (!flag) {
       if (ok) ok = c->Drain(0, error);
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
       continue;
     }
+    const int src = st.MPI_SOURCE;
     int n = 0;
     MPI_Get_count(&st, MPI_CHAR, &n);
     std::string buf(static_cast<size_t>(n), '\0');
-    MPI_Recv(buf.data(), n, MPI_CHAR, st.MPI_SOURCE, kResultTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    MPI_Recv(buf.data(), n, MPI_CHAR, src, kResultTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
     // The next index goes out first: the worker computes while rank 0 journals.
-    int index = ok ? take() : -1;
-    MPI_Send(&index, 1, MPI_INT, st.MPI_SOURCE, kTaskTag, MPI_COMM_WORLD);
-    if (index < 0) --workers;
-    if (n > 0) {
+    const int index = ok ? take() : -1;
+    MPI_Send(&index, 1, MPI_INT, src, kTaskTag, MPI_COMM_WORLD);
+    if (index >= 0) ++assigned[src];
+    if (n == 0) {
+      ++primes[src];
+    } else {
+      --assigned[src];
       TaskResult r;
       if (!ParseTaskResult(buf, &r)) {
-        *error = "rank " + std::to_string(st.MPI_SOURCE) + " sent a damaged result";
+        *error = "rank " + std::to_string(src) + " sent a damaged result";
         ok = false;
       } else {
         c->Push(std::move(r));
       }
     }
+    if (primes[src] == 2 && assigned[src] == 0) --workers;
   }
   return ok;
 }
@@ -116,7 +157,7 @@ bool RunStudyMpi(const Study& study, const std::string& dir, const StudyRunOptio
         for (int i; (i = take()) >= 0;) collector.Push(RunStudyTask(study, i));
       });
     }
-    ok = Dispatch(size - 1, take, &collector, error);
+    ok = Dispatch(size, take, &collector, error);
     while (ok && !collector.Complete()) ok = collector.Drain(0.2, error);
     for (auto& t : local) t.join();
     if (ok) ok = collector.Finish(outcome, error);
