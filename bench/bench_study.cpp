@@ -167,9 +167,25 @@ void BM_StudyWriteResults(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 
+// What rank 0 does with each result that arrives: parse its line (the journal then writes it).
+void BM_StudyParseResult(benchmark::State& state) {
+  const std::string line = SerializeTaskResult(RunStudyTask(ShortSweepStudy(1), 0));
+  Timer timer(state);
+  for (auto _ : state) {
+    timer.Start();
+    TaskResult r;
+    if (!ParseTaskResult(line, &r)) state.SkipWithError("parse");
+    benchmark::DoNotOptimize(r.numbers.data());
+    timer.Stop();
+  }
+  state.counters["line_bytes"] = static_cast<double>(line.size());
+}
+
 }  // namespace
 
 void RegisterStudyBenchmarks() {
+  benchmark::RegisterBenchmark("Study/parse_result", BM_StudyParseResult)
+      ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(2000);
   benchmark::RegisterBenchmark("Study/journal_append", BM_StudyJournalAppend)
       ->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(256);
   benchmark::RegisterBenchmark("Study/write_results", BM_StudyWriteResults)

@@ -34,9 +34,10 @@ add_test(NAME OutputPath.PrivateDevNodes
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/private_dev_test.sh $<TARGET_FILE:rubid_cli>)
 set_tests_properties(OutputPath.PrivateDevNodes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
-# rubid study over 3 MPI ranks against one thread (byte-identical results); root may run
-# mpirun only with Open MPI's two consent variables; skipped (77) where mpirun is missing.
-if(RUBID_MPI)
+# rubid study over 3 MPI ranks against one thread (byte-identical results), and a killed rank;
+# root may run mpirun only with Open MPI's two consent variables; skipped (77) where mpirun is
+# missing. Not in a sanitizer build: Open MPI's own allocations would trip LeakSanitizer.
+if(RUBID_MPI AND NOT RUBID_SANITIZE)
   add_test(NAME Study.MpiRanksGiveTheBytesOfOneThread
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/study_mpi_test.sh $<TARGET_FILE:rubid_cli>)
   set_tests_properties(Study.MpiRanksGiveTheBytesOfOneThread PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120

@@ -1,8 +1,8 @@
-// What both engines share on the writing side: the checkpoint journal (resume, append with
-// fsync), the results in task order, and the progress line. Compute threads Push results; the
-// one writer thread (the main thread, rank 0's dispatcher) Drains them: one write and one
-// fdatasync (the data and the file size on disk)
-// for whatever has arrived, so no compute thread waits for the disk.
+// What both engines share on the writing side: the checkpoint journal (resume, durable appends),
+// the results in task order, and the progress line. Compute threads Push results; the one
+// writer thread (the main thread, rank 0's dispatcher) Drains them: one write and one fdatasync
+// (the data and the file size on disk) for whatever has arrived, so no compute thread waits
+// for the disk.
 #pragma once
 
 #include <chrono>
