@@ -264,6 +264,59 @@ TEST(Study, CheckpointOfAnotherTaskListIsRefused) {
   EXPECT_NE(why.find("checkpoint"), std::string::npos) << why;
 }
 
+// A record synthesised from a known K_c (noise 0.5 um), imported and fitted: the estimate is
+// near the truth and its interval holds it; the same result on a second run.
+TEST(Study, SyntheticFitRecoversTheTruth) {
+  const auto dir = test::TempDir("rubid_study_", "synthetic");
+  std::ofstream(dir / "quick.toml") << R"(laws = ["piecewise"]
+free = ["Kc", "mu"]
+starts = 1
+screen_points = 0
+noise_bias = false
+[parameters.Kc]
+value = "2000k"
+lower = "200k"
+upper = "20000k"
+[parameters.mu]
+value = 0.1
+lower = 0.0
+upper = 0.6
+[simulation]
+settle_revs = 20
+rtol = 1e-7
+[solver]
+max_iterations = 10
+[uncertainty]
+profile = []
+)";
+  Study s;
+  std::string why;
+  ASSERT_TRUE(ParseStudy(R"(kind = "synthetic-fit"
+law = "piecewise"
+set = ["d=0.1mm"]
+config = "quick.toml"
+seeds = 1
+[synth]
+from_rpm = 1400
+to_rpm = 1800
+rate_rpm_per_s = 100
+noise = "0.5um"
+settle_revs = 20
+[[grid]]
+name = "Kc"
+values = ["1000k"]
+)", "s.toml", dir.string(), &s, &why)) << why;
+  ASSERT_EQ(s.tasks.size(), 1u);
+  EXPECT_EQ(s.tasks[0].label, "Kc=1000k seed=1");
+  const TaskResult r = RunStudyTask(s, 0);
+  ASSERT_TRUE(r.ok) << r.error;
+  const double truth = 1000 * Model{}.k;
+  EXPECT_DOUBLE_EQ(Number(r, "truth.Kc_N_per_m"), truth);
+  EXPECT_NEAR(Number(r, "piecewise.Kc_N_per_m"), truth, 0.05 * truth);
+  EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.covered"), 1.0);
+  EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
+}
+
 // The example studies of studies/ (docs/studies.md) are valid study files.
 TEST(Study, ExampleStudiesInStudiesFolderParse) {
   int n = 0;

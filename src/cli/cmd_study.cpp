@@ -59,7 +59,7 @@ void RegisterStudy(CLI::App& app) {
   auto a = std::make_shared<StudyArgs>();
   auto* cmd = app.add_subcommand(
       "study", "Run many independent tasks from a study file (sweeps over a parameter grid or "
-               "Sobol design, fits of a folder of stores) on threads, or over MPI ranks under "
+               "Sobol design, fits of a folder of stores, synthetic records fitted) on threads, or over MPI ranks under "
                "mpirun/srun; results in task order in DIR/results.h5 and DIR/results.csv; a rerun "
                "resumes from DIR/checkpoint. Exit code 3: some tasks failed (docs/studies.md)");
   cmd->add_option("study", a->file, "study file (TOML, docs/studies.md)")->required()->check(CLI::ExistingFile);

@@ -101,7 +101,8 @@ void WriteH5(const std::string& path, const Study& study, const std::vector<Task
   H5 file{H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id, H5P_DEFAULT), H5Fclose};
   Check(file.id >= 0, path);
   WriteAttr(file.id, "format", "rubid study results 1");
-  WriteAttr(file.id, "kind", study.kind == StudyKind::kSweep ? "sweep" : "fit");
+  WriteAttr(file.id, "kind", study.kind == StudyKind::kSweep ? "sweep"
+                             : study.kind == StudyKind::kFit ? "fit" : "synthetic-fit");
   WriteAttr(file.id, "task_list_hash", HashHex(study.hash));
   std::vector<int> task, ok;
   std::vector<std::string> label, error;

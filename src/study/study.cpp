@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <toml.hpp>
 
+#include "rubid/util/units.h"
+
 namespace rubid {
 namespace {
 
@@ -38,24 +40,39 @@ class Reader {
     const std::string kind = Str(root.at("kind"), "kind");
     if (kind == "sweep") s_->kind = StudyKind::kSweep;
     else if (kind == "fit") s_->kind = StudyKind::kFit;
-    else Fail(root.at("kind"), "kind", "'" + kind + "': expected \"sweep\" or \"fit\"");
+    else if (kind == "synthetic-fit") s_->kind = StudyKind::kSyntheticFit;
+    else Fail(root.at("kind"), "kind", "'" + kind + "': expected \"sweep\", \"fit\" or \"synthetic-fit\"");
+    const bool synthetic = s_->kind == StudyKind::kSyntheticFit;
     for (const auto& [key, v] : root.as_table()) {
       if (key == "kind") continue;
       const bool sweep = s_->kind == StudyKind::kSweep;
-      if (sweep && key == "law") Law(v);
+      const bool truths = sweep || synthetic;  // a design over model parameters
+      const bool fits = !sweep;
+      if (truths && key == "law") Law(v);
       else if (key == "set") sets_ = Strings(v, key), sets_at_ = &v;
       else if (sweep && key == "speeds") Speeds(v);
-      else if (sweep && key == "grid") Grid(v);
-      else if (sweep && key == "sobol") Sobol(v);
-      else if (!sweep && key == "config") config_ = Str(v, key), config_at_ = &v;
-      else if (!sweep && key == "data") data_ = Strings(v, key), data_at_ = &v;
-      else if (!sweep && key == "laws") overrides_.laws = Str(v, key);
-      else if (!sweep && key == "free") overrides_.free = Str(v, key);
-      else if (!sweep && key == "starts") overrides_.starts = Int(v, key);
+      else if (truths && key == "grid") Grid(v);
+      else if (truths && key == "sobol") Sobol(v);
+      else if (synthetic && key == "synth") Synth(v);
+      else if (synthetic && key == "seeds") Seeds(v);
+      else if (fits && key == "config") config_ = Str(v, key), config_at_ = &v;
+      else if (s_->kind == StudyKind::kFit && key == "data") data_ = Strings(v, key), data_at_ = &v;
+      else if (fits && key == "laws") overrides_.laws = Str(v, key);
+      else if (fits && key == "free") overrides_.free = Str(v, key);
+      else if (fits && key == "starts") overrides_.starts = Int(v, key);
       else Fail(v, key, "unknown setting for kind \"" + kind + "\" (see docs/studies.md)");
     }
-    if (s_->kind == StudyKind::kSweep) MakeSweepTasks(root);
-    else MakeFitTasks(root);
+    if (s_->kind == StudyKind::kSweep) {
+      MakeSweepTasks(root);
+    } else if (s_->kind == StudyKind::kFit) {
+      LoadFitConfigPart();
+      MakeFitTasks(root);
+    } else {
+      if (overrides_.laws.empty()) overrides_.laws = std::string(LawName(s_->base.law));
+      MakeSweepTasks(root);
+      LoadFitConfigPart();
+      MakeSyntheticTasks();
+    }
   }
 
  private:
@@ -169,6 +186,73 @@ class Reader {
     if (sobol_.empty() || sobol_.size() > 40) Fail(t, "sobol.range", "give 1 to 40 ranges");
   }
 
+  // The record of each truth, as rubid synth makes it (studies/calibration's DAQ-like defaults).
+  void Synth(const toml::value& t) {
+    if (!t.is_table()) Fail(t, "synth", "expected a table");
+    SynthOptions& o = s_->synth;
+    for (const auto& [key, v] : t.as_table()) {
+      const std::string k = "synth." + key;
+      std::string why;
+      if (key == "from_rpm") o.from_rpm = Num(v, k);
+      else if (key == "to_rpm") o.to_rpm = Num(v, k);
+      else if (key == "rate_rpm_per_s") o.rate_rpm_per_s = Num(v, k);
+      else if (key == "sample_rate_hz") o.sample_rate_hz = Num(v, k);
+      else if (key == "noise") {
+        if (!ParseQuantity(ValueText(v, k), "length", &o.noise_m, &why)) Fail(v, k, why);
+      } else if (key == "dwell_s") o.dwell_s = Num(v, k);
+      else if (key == "settle_revs") o.settle_revs = static_cast<int>(Int(v, k));
+      else if (key == "alternate") {
+        if (!v.is_boolean()) Fail(v, k, "expected true or false");
+        s_->alternate = v.as_boolean();
+      } else if (key == "keyphasor") {
+        const std::string x = Str(v, k);
+        if (x == "notch") o.keyphasor = SynthKeyphasor::kNotch;
+        else if (x == "ttl") o.keyphasor = SynthKeyphasor::kTtl;
+        else Fail(v, k, "'" + x + "': expected notch or ttl");
+      } else if (key == "start") {
+        const std::string x = Str(v, k);
+        if (x == "settled") o.start = SynthStart::kSettled;
+        else if (x == "rest") o.start = SynthStart::kRest;
+        else if (x == "rub") o.start = SynthStart::kRub;
+        else Fail(v, k, "'" + x + "': expected settled, rest or rub");
+      } else Fail(v, k, "unknown setting (from_rpm, to_rpm, rate_rpm_per_s, sample_rate_hz, noise, "
+                        "keyphasor, start, dwell_s, settle_revs, alternate)");
+    }
+    std::string why;
+    SynthOptions check = o;
+    check.model = s_->base;
+    if (!check.IsValid(&why)) Fail(t, "synth", why);
+  }
+
+  // seeds = 30 (seeds 1..30) or an array of seeds.
+  void Seeds(const toml::value& v) {
+    seeds_.clear();
+    if (v.is_integer()) {
+      if (v.as_integer() < 1 || v.as_integer() > 100000) Fail(v, "seeds", "a count in [1, 100000]");
+      for (long i = 1; i <= v.as_integer(); ++i) seeds_.push_back(static_cast<std::uint64_t>(i));
+      return;
+    }
+    if (!v.is_array() || v.as_array().empty()) Fail(v, "seeds", "expected a count or an array of seeds");
+    for (const auto& e : v.as_array()) {
+      if (!e.is_integer() || e.as_integer() < 0) Fail(e, "seeds", "expected integers >= 0");
+      seeds_.push_back(static_cast<std::uint64_t>(e.as_integer()));
+    }
+  }
+
+  // Every truth with every seed, truths slowest.
+  void MakeSyntheticTasks() {
+    std::vector<StudyTask> truths;
+    truths.swap(s_->tasks);
+    for (const auto& t : truths) {
+      for (std::uint64_t seed : seeds_) {
+        StudyTask x = t;
+        x.seed = seed;
+        x.label = (t.label == "base" ? std::string() : t.label + " ") + "seed=" + std::to_string(seed);
+        AddTask(x);
+      }
+    }
+  }
+
   // Fixed settings first (k before the rest: "Kc=2000k" is a multiple of the k given), then
   // the axes' values, parsed against that model.
   void MakeSweepTasks(const toml::value& root) {
@@ -271,8 +355,7 @@ class Reader {
   }
 
   // A folder: its *.h5; otherwise a glob (sorted); a plain path stands for itself.
-  void MakeFitTasks(const toml::value& root) {
-    if (!data_at_) throw std::runtime_error(name_ + ": data: missing (a folder or glob of stores)");
+  void LoadFitConfigPart() {
     std::string why;
     if (config_.empty()) {
       if (!LoadBuiltinFitConfig(&s_->fit, &why)) throw std::runtime_error(why);
@@ -286,11 +369,16 @@ class Reader {
       s_->fit_config_text = ss.str();
       if (!LoadFitConfig(path, &s_->fit, &why)) throw std::runtime_error(why);
     }
-    overrides_.sets = sets_;
+    // A fit study's set = [...] are the config's values; a synthetic one's are the truths.
+    if (s_->kind == StudyKind::kFit) overrides_.sets = sets_;
     if (!ApplyOverrides(overrides_, &s_->fit, &why)) throw std::runtime_error(name_ + ": " + why);
     IgnoreUnusedParameters(&s_->fit, overrides_.free.empty());
     s_->fit.threads = 1;  // the study runs tasks in parallel, each fit on one thread
     s_->fit.data = {};
+  }
+
+  void MakeFitTasks(const toml::value& root) {
+    if (!data_at_) throw std::runtime_error(name_ + ": data: missing (a folder or glob of stores)");
     for (const auto& d : data_) {
       const std::string p = Resolve(d);
       std::vector<std::string> found;
@@ -329,6 +417,7 @@ class Reader {
   const toml::value* config_at_ = nullptr;
   std::vector<std::string> data_;
   const toml::value* data_at_ = nullptr;
+  std::vector<std::uint64_t> seeds_ = {1};
   FitOverrides overrides_;
 };
 
@@ -405,8 +494,8 @@ bool LoadStudy(const std::string& path, Study* study, std::string* error) {
 std::uint64_t TaskListHash(const Study& s) {
   std::uint64_t h = 1469598103934665603ULL;
   Mix(&h, "rubid-study-1");
-  Mix(&h, s.kind == StudyKind::kSweep ? "sweep" : "fit");
-  if (s.kind == StudyKind::kSweep) {
+  Mix(&h, s.kind == StudyKind::kSweep ? "sweep" : s.kind == StudyKind::kFit ? "fit" : "synthetic-fit");
+  if (s.kind != StudyKind::kFit) {
     Mix(&h, std::string(LawName(s.base.law)));
     Mix(&h, s.base.rebound_friction ? "friction" : "no-friction");
     for (const auto& n : ParameterNames()) Mix(&h, n + "=" + Exact(*FindParameter(const_cast<Model&>(s.base), n)));
@@ -414,7 +503,15 @@ std::uint64_t TaskListHash(const Study& s) {
     Mix(&h, s.speeds.direction);
     Mix(&h, std::to_string(s.sweep.settle_revs) + "," + std::to_string(s.sweep.measure_revs) + "," +
                 std::to_string(s.sweep.samples_per_rev) + "," + Exact(s.sweep.integrator.rtol));
-  } else {
+  }
+  if (s.kind == StudyKind::kSyntheticFit) {
+    const SynthOptions& o = s.synth;
+    for (double v : {o.from_rpm, o.to_rpm, o.rate_rpm_per_s, o.sample_rate_hz, o.noise_m, o.dwell_s})
+      Mix(&h, Exact(v));
+    Mix(&h, std::to_string(static_cast<int>(o.keyphasor)) + "," + std::to_string(static_cast<int>(o.start)) +
+                "," + std::to_string(o.settle_revs) + "," + (s.alternate ? "alternate" : "up"));
+  }
+  if (s.kind != StudyKind::kSweep) {
     Mix(&h, s.fit_config_text);
     std::string laws;
     for (auto l : s.fit.laws) laws += std::string(LawName(l)) + ",";
@@ -425,7 +522,7 @@ std::uint64_t TaskListHash(const Study& s) {
     Mix(&h, std::to_string(s.fit.starts));
   }
   for (const auto& t : s.tasks) {
-    Mix(&h, std::to_string(t.index) + ":" + t.label + ":" + t.store);
+    Mix(&h, std::to_string(t.index) + ":" + t.label + ":" + t.store + ":" + std::to_string(t.seed));
     for (const auto& [n, v] : t.set) Mix(&h, n + "=" + Exact(v));
   }
   return h;

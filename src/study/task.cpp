@@ -5,10 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 #include <stdexcept>
 
+#include "rubid/features/import.h"
 #include "rubid/fit/run.h"
+#include "rubid/measurements/store.h"
 #include "rubid/util/units.h"
 
 namespace rubid {
@@ -79,14 +82,9 @@ void RunSweepTask(const Study& s, const StudyTask& t, TaskResult* r) {
   }
 }
 
-void RunFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
-  FitConfig config = s.fit;
-  config.data = {t.store};
-  r->strings.emplace_back("store", t.store);
-  std::string why;
-  if (!config.IsValid(&why)) throw std::runtime_error(why);
-  FitRun run;
-  if (!RunFit(config, ProgressFn{}, &run, &why)) throw std::runtime_error(why);
+// Per law: ok, rms, cost, converged, each free parameter's value and standard error; with a
+// truth, also whether the 95 % interval holds it and whether the fit flags it identifiable.
+void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
   for (const LawFit& f : run.laws) {
     const std::string law(LawName(f.law));
     r->numbers.emplace_back(law + ".ok", f.ok ? 1.0 : 0.0);
@@ -97,9 +95,73 @@ void RunFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
       if (!p.free) continue;
       r->numbers.emplace_back(law + "." + Column(p.name), p.value);
       r->numbers.emplace_back(law + "." + Column(p.name) + ".std_error", p.std_error);
+      if (!truth) continue;
+      Model m = *truth;
+      const double x = *FindParameter(m, p.name);
+      r->numbers.emplace_back(law + "." + Column(p.name) + ".identifiable", p.identifiable ? 1.0 : 0.0);
+      r->numbers.emplace_back(law + "." + Column(p.name) + ".covered",
+                              x >= p.ci_lower && x <= p.ci_upper ? 1.0 : 0.0);
     }
     if (!f.ok) r->strings.emplace_back(law + ".message", f.message);
   }
+}
+
+FitRun FitStore(const Study& s, const std::string& store) {
+  FitConfig config = s.fit;
+  config.data = {store};
+  std::string why;
+  if (!config.IsValid(&why)) throw std::runtime_error(why);
+  FitRun run;
+  if (!RunFit(config, ProgressFn{}, &run, &why)) throw std::runtime_error(why);
+  return run;
+}
+
+void RunFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
+  r->strings.emplace_back("store", t.store);
+  AddFitColumns(FitStore(s, t.store), nullptr, r);
+}
+
+// Removes a file when it goes out of scope.
+struct Scratch {
+  std::string path;
+  ~Scratch() {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+  }
+};
+
+// The truth's record, made as studies/calibration makes it (synthesised, written as the DAQ's
+// CSV, imported) into the temporary folder under a name fixed by the task list and the task
+// (messages that name it are the same wherever the task ran), fitted, removed.
+void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
+  Model truth = s.base;
+  for (const auto& [name, v] : t.set) {
+    *FindParameter(truth, name) = v;
+    r->numbers.emplace_back("truth." + Column(name), v);
+  }
+  r->numbers.emplace_back("seed", static_cast<double>(t.seed));
+  std::string why;
+  if (!truth.IsValid(&why)) throw std::runtime_error("invalid truth: " + why);
+  SynthOptions o = s.synth;
+  o.model = truth;
+  o.seed = t.seed;
+  o.direction = s.alternate && t.index % 2 == 1 ? SweepDirection::kDown : SweepDirection::kUp;
+  RawRecord raw;
+  if (!SynthesizeRecord(o, &raw, nullptr, &why)) throw std::runtime_error("synth: " + why);
+  const std::string base = (std::filesystem::temp_directory_path() /
+                            ("rubid-study-" + HashHex(s.hash) + "-" + std::to_string(t.index))).string();
+  Scratch csv{base + ".csv"}, store{base + ".h5"};
+  if (!WriteRawCsv(raw, csv.path, &why)) throw std::runtime_error(why);
+  ImportOptions io;
+  io.name = "record_" + std::to_string(t.index);
+  io.clearance_m = truth.d;
+  io.direction = o.direction;
+  Sweep sweep;
+  if (!ImportCsv(csv.path, io, &sweep, &why)) throw std::runtime_error("import: " + why);
+  sweep.info.synthetic = true;
+  sweep.info.synthesis = SynthesisAttributes(o);
+  if (!WriteStore(store.path, {sweep}, StoreOptions(), &why)) throw std::runtime_error(why);
+  AddFitColumns(FitStore(s, store.path), &truth, r);
 }
 
 // Tabs, newlines and backslashes escaped so that a result is one line of tab-separated fields.
@@ -138,7 +200,8 @@ TaskResult RunStudyTask(const Study& study, int index) {
       throw std::out_of_range("task " + std::to_string(index) + " out of range");
     const StudyTask& t = study.tasks[index];
     if (study.kind == StudyKind::kSweep) RunSweepTask(study, t, &r);
-    else RunFitTask(study, t, &r);
+    else if (study.kind == StudyKind::kFit) RunFitTask(study, t, &r);
+    else RunSyntheticFitTask(study, t, &r);
     r.ok = true;
   } catch (const std::exception& e) {
     r.ok = false;

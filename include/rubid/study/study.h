@@ -12,10 +12,11 @@
 #include "rubid/fit/config.h"
 #include "rubid/model/model.h"
 #include "rubid/simulate/sweep.h"
+#include "rubid/simulate/synth.h"
 
 namespace rubid {
 
-enum class StudyKind { kSweep, kFit };
+enum class StudyKind { kSweep, kFit, kSyntheticFit };
 
 // The speeds of every sweep task: stepped up from from_rpm to to_rpm, then (direction "both")
 // back down from the top, the state carried over (rubid sweep's default).
@@ -34,6 +35,7 @@ struct StudyTask {
   std::string label;                                // "Kc=500k mu=0.1", or the store's path
   std::vector<std::pair<std::string, double>> set;  // sweep: parameter name -> value, SI
   std::string store;                                // fit: the measurement store
+  std::uint64_t seed = 0;                           // synthetic-fit: the record's noise seed
 };
 
 struct Study {
@@ -43,7 +45,11 @@ struct Study {
   Model base;          // law and fixed settings
   StudySpeeds speeds;
   SweepOptions sweep;  // settle_revs, measure_revs, samples_per_rev from the file
-  // kind = "fit": the fit config (data replaced task by task), threads = 1 per task
+  // kind = "synthetic-fit": truths as a sweep study's (base, grid, Sobol) times seeds, each
+  // record made like this (model and seed set per task), imported and fitted with `fit`
+  SynthOptions synth;
+  bool alternate = true;  // odd tasks record a run-down, even ones a run-up
+  // kind = "fit", "synthetic-fit": the fit config (data replaced task by task), one thread
   FitConfig fit;
   std::string fit_config_text;  // what was read, for the hash
   std::vector<StudyTask> tasks;
