@@ -1,14 +1,16 @@
 #!/bin/sh
 # Scaling of rubid study on this machine (docs/studies.md): the 64 sweeps of
-# studies/scaling_64.toml on 1 and 2 threads, and on 1 and 2 MPI ranks (rank 0 computing on one
+# studies/scaling_64.toml (or another study) on 1 and 2 threads, and on 1 and 2 MPI ranks (rank 0 computing on one
 # thread; with 2 ranks one worker beside it) and 3 ranks (rank 0 dispatching only, 2 workers).
 # Each configuration REPEAT times (default 3), the shortest wall time kept; the load average
 # before each run and the CPU time (user + sys, all processes) are printed (the machine is shared).
-# Usage: bench/study_scaling.sh BUILD_DIR [REPEAT]
+# Usage: bench/study_scaling.sh BUILD_DIR [REPEAT [STUDY]]
+#   STUDY default studies/scaling_64.toml; bench/study_fits_8.toml: 8 fits of synthetic records.
 set -eu
 B=$(cd "$1" && pwd)
 REPEAT=${2:-3}
-S=$(cd "$(dirname "$0")/.." && pwd)/studies/scaling_64.toml
+S=${3:-$(cd "$(dirname "$0")/.." && pwd)/studies/scaling_64.toml}
+S=$(cd "$(dirname "$S")" && pwd)/$(basename "$S")
 T=$(mktemp -d /tmp/rubid_scaling.XXXXXX)
 trap 'rm -rf "$T"' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
