@@ -13,7 +13,7 @@ namespace {
 
 struct StudyArgs {
   std::string file, out, engine = "auto";
-  int threads = 2;
+  int threads = -1;  // not given: 2 on threads, 1 per rank under MPI (one rank per core)
   bool quiet = false;
 };
 
@@ -33,7 +33,7 @@ int RunStudyCommand(const StudyArgs& a) {
   if (!LoadStudy(a.file, &study, &why)) return fail(why);
   FLAGS_minloglevel = google::GLOG_FATAL;  // failed fit starts are in the results, not on stderr
   StudyRunOptions o;
-  o.threads = a.threads;
+  o.threads = a.threads >= 0 ? a.threads : mpi ? 1 : 2;
   o.progress = a.quiet ? nullptr : &std::cerr;
   StudyOutcome out;
   const bool ok = mpi ? RunStudyMpi(study, a.out, o, &out, &why) : RunStudyThreads(study, a.out, o, &out, &why);
@@ -43,7 +43,7 @@ int RunStudyCommand(const StudyArgs& a) {
     std::cerr << "rubid study: resumed from the checkpoint: " << out.resumed << " of " << out.total
               << " tasks were done before\n";
   }
-  std::cerr << "rubid study: " << out.total << " tasks (" << (mpi ? std::to_string(out.ranks) + " ranks" : std::to_string(a.threads) + " threads")
+  std::cerr << "rubid study: " << out.total << " tasks (" << (mpi ? std::to_string(out.ranks) + " ranks" : std::to_string(o.threads) + " threads")
             << ") -> " << out.results_h5 << ", " << out.results_csv << "\n";
   if (out.failed > 0) {
     std::cerr << "rubid study: " << out.failed << " of " << out.total
@@ -65,9 +65,9 @@ void RegisterStudy(CLI::App& app) {
   cmd->add_option("study", a->file, "study file (TOML, docs/studies.md)")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", a->out, "output folder (results.h5, results.csv, checkpoint)")->required();
   cmd->add_option("--threads", a->threads,
-                  "worker threads; under MPI, rank 0's compute threads besides its dispatcher "
-                  "(0: dispatch only)")
-      ->capture_default_str()->check(CLI::Range(0, 1024));
+                  "worker threads (default 2); under MPI, rank 0's compute threads besides its "
+                  "dispatcher (default 1; 0: dispatch only)")
+      ->check(CLI::Range(0, 1024));
   cmd->add_option("--engine", a->engine,
                   "auto (MPI when started by mpirun/srun and built with MPI), threads or mpi")
       ->check(CLI::IsMember({"auto", "threads", "mpi"}))->capture_default_str();
