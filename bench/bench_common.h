@@ -108,5 +108,6 @@ void RegisterBranchBenchmarks();
 void PrintBranchTable(const std::vector<benchmark::BenchmarkReporter::Run>& runs);
 // The fit's benchmarks (bench_fit.cpp), with --rubid_fit.
 void RegisterFitBenchmarks();
+void RegisterStudyBenchmarks();
 
 }  // namespace rubid::bench

@@ -16,6 +16,7 @@ void RegisterCheck(CLI::App& app);
 void RegisterPlot(CLI::App& app);
 void RegisterMap(CLI::App& app);
 void RegisterBranch(CLI::App& app);
+void RegisterStudy(CLI::App& app);
 
 // Exit code of the subcommand that ran (set by the subcommand's callback).
 int& ExitCode();

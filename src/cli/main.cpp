@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   rubid::cli::RegisterPlot(app);
   rubid::cli::RegisterMap(app);
   rubid::cli::RegisterBranch(app);
+  rubid::cli::RegisterStudy(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

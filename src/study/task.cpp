@@ -1,0 +1,270 @@
+// One study task: a stepped sweep (up, then down from the top, the state carried over) or a
+// fit of one store; and the exact one-line text form of its result.
+#include "rubid/study/task.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+
+#include "rubid/features/import.h"
+#include "rubid/fit/run.h"
+#include "rubid/measurements/store.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+namespace {
+
+// "Kc" with unit "N/m" -> "Kc_N_per_m"; a bare parameter keeps its name.
+std::string Column(const std::string& name) {
+  std::string unit(ParameterUnit(name));
+  if (unit.empty() || unit == "-") return name;
+  std::string out = name + "_";
+  for (char c : unit) {
+    if (c == '/') out += "_per_";
+    else if (c == '.' || c == '^') out += '_';
+    else out += c;
+  }
+  return out;
+}
+
+std::string Rpm(double rpm) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", rpm);
+  return buf;
+}
+
+// One leg's features: its peak pk-pk and where, then pk-pk, 1X and period at every speed.
+// Columns are named by the requested speed (the measured one differs in the last digits).
+void AddLeg(const std::string& dir, const std::vector<double>& speeds,
+            const std::vector<SweepPoint>& pts, TaskResult* r) {
+  const double um = 1e6;
+  double peak = -1, at = 0;
+  for (const auto& p : pts) {
+    if (p.features.pp_x > peak) peak = p.features.pp_x, at = speeds[&p - pts.data()];
+  }
+  r->numbers.emplace_back("peak_pp_x_um_" + dir, peak * um);
+  r->numbers.emplace_back("peak_speed_rpm_" + dir, at);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Features& f = pts[i].features;
+    const std::string s = "_" + dir + "_" + Rpm(speeds[i]) + "rpm";
+    r->numbers.emplace_back("pp_x_um" + s, f.pp_x * um);
+    r->numbers.emplace_back("pp_y_um" + s, f.pp_y * um);
+    r->numbers.emplace_back("amp_1x_x_um" + s, f.amp_1x_x * um);
+    r->numbers.emplace_back("period_revs" + s, f.period);
+  }
+}
+
+void RunSweepTask(const Study& s, const StudyTask& t, TaskResult* r) {
+  Model model = s.base;
+  for (const auto& [name, v] : t.set) {
+    *FindParameter(model, name) = v;
+    r->numbers.emplace_back(Column(name), v);
+  }
+  std::string why;
+  if (!model.IsValid(&why)) throw std::runtime_error("invalid model: " + why);
+  const std::vector<double> up = s.speeds.Up();
+  const std::vector<double> down(up.rbegin(), up.rend());
+  std::vector<std::pair<std::string, const std::vector<double>*>> legs;
+  if (s.speeds.direction != "down") legs.emplace_back("up", &up);
+  if (s.speeds.direction != "up") legs.emplace_back("down", &down);
+  Phase phase;
+  SimulationStatus st = Settle(model, legs.front().second->front(), StartState::kRest, 0,
+                               s.sweep.integrator, &phase);
+  if (!st.ok) throw std::runtime_error(st.message);
+  for (const auto& [dir, speeds] : legs) {
+    std::vector<SweepPoint> pts;
+    st = SteppedSweep(model, *speeds, s.sweep, &phase, &pts);
+    if (!st.ok) throw std::runtime_error(dir + " sweep: " + st.message);
+    AddLeg(dir, *speeds, pts, r);
+  }
+}
+
+// Per law: ok, rms, cost, converged, each free parameter's value and standard error; with a
+// truth, also whether the 95 % interval holds it and whether the fit flags it identifiable.
+void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
+  for (const LawFit& f : run.laws) {
+    const std::string law(LawName(f.law));
+    r->numbers.emplace_back(law + ".ok", f.ok ? 1.0 : 0.0);
+    r->numbers.emplace_back(law + ".rms", f.rms);
+    r->numbers.emplace_back(law + ".cost", f.cost);
+    r->numbers.emplace_back(law + ".converged", f.converged ? 1.0 : 0.0);
+    for (const ParameterEstimate& p : f.parameters) {
+      if (!p.free) continue;
+      r->numbers.emplace_back(law + "." + Column(p.name), p.value);
+      r->numbers.emplace_back(law + "." + Column(p.name) + ".std_error", p.std_error);
+      if (!truth) continue;
+      Model m = *truth;
+      const double x = *FindParameter(m, p.name);
+      r->numbers.emplace_back(law + "." + Column(p.name) + ".identifiable", p.identifiable ? 1.0 : 0.0);
+      r->numbers.emplace_back(law + "." + Column(p.name) + ".covered",
+                              x >= p.ci_lower && x <= p.ci_upper ? 1.0 : 0.0);
+    }
+    if (!f.ok) r->strings.emplace_back(law + ".message", f.message);
+  }
+}
+
+FitRun FitStore(const Study& s, const std::string& store) {
+  FitConfig config = s.fit;
+  config.data = {store};
+  std::string why;
+  if (!config.IsValid(&why)) throw std::runtime_error(why);
+  FitRun run;
+  if (!RunFit(config, ProgressFn{}, &run, &why)) throw std::runtime_error(why);
+  return run;
+}
+
+void RunFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
+  r->strings.emplace_back("store", t.store);
+  AddFitColumns(FitStore(s, t.store), nullptr, r);
+}
+
+// Removes a file when it goes out of scope.
+struct Scratch {
+  std::string path;
+  ~Scratch() {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+  }
+};
+
+// The truth's record, made as studies/calibration makes it (synthesised, written as the DAQ's
+// CSV, imported) into the temporary folder under a name fixed by the task list and the task
+// (messages that name it are the same wherever the task ran), fitted, removed.
+void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
+  Model truth = s.base;
+  for (const auto& [name, v] : t.set) {
+    *FindParameter(truth, name) = v;
+    r->numbers.emplace_back("truth." + Column(name), v);
+  }
+  r->numbers.emplace_back("seed", static_cast<double>(t.seed));
+  std::string why;
+  if (!truth.IsValid(&why)) throw std::runtime_error("invalid truth: " + why);
+  SynthOptions o = s.synth;
+  o.model = truth;
+  o.seed = t.seed;
+  o.direction = s.alternate && t.index % 2 == 1 ? SweepDirection::kDown : SweepDirection::kUp;
+  RawRecord raw;
+  if (!SynthesizeRecord(o, &raw, nullptr, &why)) throw std::runtime_error("synth: " + why);
+  const std::string base = (std::filesystem::temp_directory_path() /
+                            ("rubid-study-" + HashHex(s.hash) + "-" + std::to_string(t.index))).string();
+  Scratch csv{base + ".csv"}, store{base + ".h5"};
+  if (!WriteRawCsv(raw, csv.path, &why)) throw std::runtime_error(why);
+  ImportOptions io;
+  io.name = "record_" + std::to_string(t.index);
+  io.clearance_m = truth.d;
+  io.direction = o.direction;
+  Sweep sweep;
+  if (!ImportCsv(csv.path, io, &sweep, &why)) throw std::runtime_error("import: " + why);
+  sweep.info.synthetic = true;
+  sweep.info.synthesis = SynthesisAttributes(o);
+  if (!WriteStore(store.path, {sweep}, StoreOptions(), &why)) throw std::runtime_error(why);
+  AddFitColumns(FitStore(s, store.path), &truth, r);
+}
+
+// Tabs, newlines and backslashes escaped so that a result is one line of tab-separated fields.
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\\') out += "\\\\";
+    else if (c == '\t') out += "\\t";
+    else if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else out += c;
+  }
+  return out;
+}
+
+std::string Unescape(const std::string& s) {
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] != '\\' || i + 1 == s.size()) {
+      out += s[i];
+      continue;
+    }
+    const char c = s[++i];
+    out += c == 't' ? '\t' : c == 'n' ? '\n' : c == 'r' ? '\r' : c;
+  }
+  return out;
+}
+
+}  // namespace
+
+TaskResult RunStudyTask(const Study& study, int index) {
+  TaskResult r;
+  r.index = index;
+  try {
+    if (index < 0 || index >= static_cast<int>(study.tasks.size()))
+      throw std::out_of_range("task " + std::to_string(index) + " out of range");
+    const StudyTask& t = study.tasks[index];
+    if (study.kind == StudyKind::kSweep) RunSweepTask(study, t, &r);
+    else if (study.kind == StudyKind::kFit) RunFitTask(study, t, &r);
+    else RunSyntheticFitTask(study, t, &r);
+    r.ok = true;
+  } catch (const std::exception& e) {
+    r.ok = false;
+    r.error = e.what();
+  }
+  return r;
+}
+
+// index, ok|fail, error, N, N x (name, value), M, M x (name, value); doubles as %a.
+std::string SerializeTaskResult(const TaskResult& r) {
+  std::string out = std::to_string(r.index) + "\t" + (r.ok ? "ok" : "fail") + "\t" + Escape(r.error);
+  out += "\t" + std::to_string(r.numbers.size());
+  char buf[40];
+  for (const auto& [n, v] : r.numbers) {
+    std::snprintf(buf, sizeof buf, "%a", v);
+    out += "\t" + Escape(n) + "\t" + buf;
+  }
+  out += "\t" + std::to_string(r.strings.size());
+  for (const auto& [n, v] : r.strings) out += "\t" + Escape(n) + "\t" + Escape(v);
+  return out;
+}
+
+bool ParseTaskResult(const std::string& line, TaskResult* r) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  for (std::string x; std::getline(ss, x, '\t');) f.push_back(x);
+  if (!line.empty() && line.back() == '\t') f.push_back("");
+  size_t i = 0;
+  auto next = [&](std::string* v) {
+    if (i >= f.size()) return false;
+    *v = f[i++];
+    return true;
+  };
+  auto count = [](const std::string& s, long* n) {
+    char* end = nullptr;
+    *n = std::strtol(s.c_str(), &end, 10);
+    return !s.empty() && *end == '\0' && *n >= 0;
+  };
+  TaskResult out;
+  std::string s, st, err;
+  long n = 0;
+  if (!next(&s) || !count(s, &n) || !next(&st) || (st != "ok" && st != "fail") || !next(&err)) return false;
+  out.index = static_cast<int>(n);
+  out.ok = st == "ok";
+  out.error = Unescape(err);
+  if (!next(&s) || !count(s, &n)) return false;
+  for (long k = 0; k < n; ++k) {
+    std::string name, v;
+    if (!next(&name) || !next(&v)) return false;
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0') return false;
+    out.numbers.emplace_back(Unescape(name), x);
+  }
+  if (!next(&s) || !count(s, &n)) return false;
+  for (long k = 0; k < n; ++k) {
+    std::string name, v;
+    if (!next(&name) || !next(&v)) return false;
+    out.strings.emplace_back(Unescape(name), Unescape(v));
+  }
+  if (i != f.size()) return false;
+  *r = std::move(out);
+  return true;
+}
+
+}  // namespace rubid
