@@ -10,6 +10,7 @@
 #include <complex>
 
 #include "rubid/simulate/sweep.h"
+#include "rubid/util/units.h"
 
 namespace rubid {
 namespace {
@@ -128,9 +129,12 @@ TEST(Continuation, PaperCaseFoldsBracketTheJumpsOfSteppedSweeps) {
   const double lo = 1200, hi = 2800, step = 10;
   const BranchSet set = TraceBranches(m, lo, hi, ContinuationOptions{});
   ASSERT_TRUE(set.ok) << set.message;
-  // One branch: from 1200 rpm up the contact branch to its fold, back along the unstable branch
-  // to where it grazes the linear branch (a fold at a corner), and up the linear branch.
-  ASSERT_EQ(set.branches.size(), 1u);
+  // One seeded branch: from 1200 rpm up the contact branch to its fold, back along the unstable
+  // branch to where it grazes the linear branch (a fold at a corner), and up the linear branch.
+  // (The others are switched onto at its period doublings.)
+  int seeded = 0;
+  for (const Branch& x : set.branches) seeded += x.from_branch == 0;
+  ASSERT_EQ(seeded, 1);
   const Branch& b = set.branches[0];
   std::vector<size_t> folds;
   for (size_t i = 0; i < b.points.size(); ++i) {
@@ -213,6 +217,138 @@ TEST(Continuation, PeriodDoublingEndsThePeriodOneMotionOfSteppedSweeps) {
   }
   EXPECT_GT(last_period_one, pd->orbit.speed_rpm);
   EXPECT_LT(last_period_one - 5, pd->orbit.speed_rpm);
+}
+
+// The paper's d = 0.1 mm case with e = 60 um over a range whose ends are both on period 1
+// (below the period doubling at about 1264 rpm and above the one at about 1575 rpm), seeded
+// only at the ends (the sweep step spans the range): the seeds give period-1 branches only, so
+// a period-2 branch in the set comes from the switch.
+ContinuationOptions EndSeededOptions() {
+  ContinuationOptions o;
+  o.sweep_step_rpm = 1000;
+  return o;
+}
+constexpr double kSwitchLo = 1200, kSwitchHi = 1600;
+Model PeriodDoublingCase() {
+  Model m;  // d = 0.1 mm
+  m.e = 60e-6;
+  return m;
+}
+const BranchSet& SwitchedSet() {
+  static const BranchSet set = TraceBranches(PeriodDoublingCase(), kSwitchLo, kSwitchHi, EndSeededOptions());
+  return set;
+}
+
+// The orbit's state one revolution on: its other keyphasor point when it has period 2.
+State OneRevolutionOn(const Model& m, const PeriodicOrbit& orb) {
+  PeriodicOrbitOptions one;
+  return EvaluateReturnMap(m, orb.speed_rpm, orb.state, one, false).image;
+}
+
+Eigen::Vector4d Scaled(const State& s, double w) { return {s.x, s.y, s.vx / w, s.vy / w}; }
+
+TEST(Continuation, PeriodDoublingSwitchesOntoThePeriodTwoBranch) {
+  const Model m = PeriodDoublingCase();
+  const BranchSet& set = SwitchedSet();
+  ASSERT_TRUE(set.ok) << set.message;
+  int switched = 0;
+  for (const Branch& b : set.branches) {
+    if (b.from_branch == 0) {
+      EXPECT_EQ(b.period_revs, 1) << "branch " << b.id << ": a seed landed on period " << b.period_revs;
+      continue;
+    }
+    if (b.period_revs != 2) continue;
+    ++switched;
+    // The parent's period doubling: a multiplier at -1, its eigenvector v.
+    const Branch& parent = set.branches.at(b.from_branch - 1);
+    const BranchPoint* pd = nullptr;
+    for (const BranchPoint& p : parent.points) {
+      if (p.bifurcation == BifurcationKind::kPeriodDoubling && std::abs(p.orbit.speed_rpm - b.from_rpm) < 1e-9)
+        pd = &p;
+    }
+    ASSERT_NE(pd, nullptr);
+    const double w = RpmToRadPerSec(pd->orbit.speed_rpm);
+    Eigen::EigenSolver<Eigen::Matrix4d> es(pd->orbit.monodromy);
+    int flip = 0;
+    for (int i = 1; i < 4; ++i) {
+      if (std::abs(es.eigenvalues()[i] + 1.0) < std::abs(es.eigenvalues()[flip] + 1.0)) flip = i;
+    }
+    ASSERT_LT(std::abs(es.eigenvalues()[flip] + 1.0), 1e-2);
+    Eigen::Vector4d v = es.eigenvectors().col(flip).real();
+    v = Eigen::Vector4d(v[0], v[1], v[2] / w, v[3] / w).normalized();
+    const Eigen::Vector4d xs = Scaled(pd->orbit.state, w);
+    // Near the doubling the two keyphasor points of the period-2 orbit are x1 +/- a v, x1 the
+    // period-1 orbit at that speed, and a -> 0 at the doubling (the midpoint's offset is O(a^2)).
+    double nearest_rpm = 1e9, smallest = 1e9;
+    for (const BranchPoint& p : b.points) {
+      const double dist = std::abs(p.orbit.speed_rpm - pd->orbit.speed_rpm);
+      nearest_rpm = std::min(nearest_rpm, dist);
+      if (dist > 3) continue;
+      const Eigen::Vector4d x1 = Scaled(p.orbit.state, w), x2 = Scaled(OneRevolutionOn(m, p.orbit), w);
+      const double a = 0.5 * (x1 - x2).norm() / xs.norm();
+      if (a > 0.025) continue;
+      const PeriodicOrbit one = FindPeriodicOrbit(m, p.orbit.speed_rpm, pd->orbit.state, PeriodicOrbitOptions{});
+      ASSERT_TRUE(one.converged) << p.orbit.speed_rpm << " rpm";
+      const double mid = (0.5 * (x1 + x2) - Scaled(one.state, w)).norm() / xs.norm();
+      EXPECT_GT(std::abs((x1 - x2).normalized().dot(v)), 0.99) << p.orbit.speed_rpm << " rpm";
+      EXPECT_LT(mid, 0.1 * a) << p.orbit.speed_rpm << " rpm";
+      if (a < smallest) smallest = a;
+    }
+    EXPECT_LT(nearest_rpm, 3.0) << "no point within 3 rpm of the doubling at " << b.from_rpm;
+    EXPECT_LT(smallest, 1e-3);  // the branch reaches the doubling
+  }
+  EXPECT_GE(switched, 1);
+}
+
+TEST(Continuation, SwitchedPeriodTwoBranchEqualsSteppedSweepsOnPeriodTwo) {
+  const Model m = PeriodDoublingCase();
+  const BranchSet& set = SwitchedSet();
+  ASSERT_TRUE(set.ok) << set.message;
+  std::vector<const BranchPoint*> pts;
+  for (const Branch& b : set.branches) {
+    if (b.from_branch == 0 || b.period_revs != 2) continue;
+    for (const BranchPoint* p : SettlingPoints(b)) pts.push_back(p);
+  }
+  ASSERT_FALSE(pts.empty());
+  std::sort(pts.begin(), pts.end(), [](auto* a, auto* c) { return a->orbit.speed_rpm > c->orbit.speed_rpm; });
+  // A stepped sweep down from rest at the range's top (period 1) through the doubling.
+  std::vector<double> speeds = {kSwitchHi};
+  for (const BranchPoint* p : pts) speeds.push_back(p->orbit.speed_rpm);
+  Phase ph;
+  ASSERT_TRUE(Settle(m, kSwitchHi, StartState::kRest, 400, IntegratorOptions{}, &ph).ok);
+  SweepOptions so;
+  so.settle_revs = 400;
+  so.measure_revs = 6;
+  std::vector<SweepPoint> sw;
+  ASSERT_TRUE(SteppedSweep(m, speeds, so, &ph, &sw).ok);
+  int checked = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Features& f = sw[i + 1].features;
+    if (f.period != 2) continue;
+    const double pp = std::max(pts[i]->features.pp_x, pts[i]->features.pp_y);
+    EXPECT_LT(std::abs(std::max(f.pp_x, f.pp_y) - pp) / pp, 1e-6)
+        << pts[i]->orbit.speed_rpm << " rpm: " << pp * 1e6 << " um, sweep " << std::max(f.pp_x, f.pp_y) * 1e6;
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
+}
+
+TEST(Continuation, WithoutSwitchingTheSeededBranchesAreUnchanged) {
+  ContinuationOptions o = EndSeededOptions();
+  o.switch_period_doubling = false;
+  const BranchSet off = TraceBranches(PeriodDoublingCase(), kSwitchLo, kSwitchHi, o);
+  const BranchSet& on = SwitchedSet();
+  ASSERT_TRUE(off.ok && on.ok) << off.message << on.message;
+  ASSERT_LT(off.branches.size(), on.branches.size());  // the switch adds the period-2 branch
+  for (size_t i = 0; i < on.branches.size(); ++i) {
+    if (i < off.branches.size()) {
+      EXPECT_EQ(on.branches[i].points.size(), off.branches[i].points.size());
+      EXPECT_EQ(on.branches[i].end, off.branches[i].end);
+      EXPECT_EQ(off.branches[i].from_branch, 0);
+    } else {
+      EXPECT_GT(on.branches[i].from_branch, 0);
+    }
+  }
 }
 
 // The upper fold (in speed) of the paper case's rub branch.

@@ -334,6 +334,7 @@ bool ContinuationOptions::IsValid(std::string* why) const {
   if (settle_revs < 0 || sweep_settle_revs < 0) return fail("settle_revs must be >= 0");
   if (!(sweep_step_rpm > 0)) return fail("sweep_step_rpm must be > 0");
   if (samples_per_rev < 8) return fail("samples_per_rev must be >= 8");
+  if (max_branches < 1) return fail("max_branches must be >= 1");
   return orbit.IsValid(why);
 }
 
@@ -746,6 +747,110 @@ void TraceAcrossCorners(const Model& model, double lo, double hi, const Continua
 
 }  // namespace
 
+namespace {
+
+// The eigenvector of M for the real multiplier nearest -1, in the continuation's scaled
+// coordinates (um, velocities / w in um), unit length; false when no multiplier is near -1.
+bool FlipDirection(const PeriodicOrbit& pd, double w, Eigen::Vector4d* v) {
+  Eigen::EigenSolver<Eigen::Matrix4d> es(pd.monodromy);
+  int best = -1;
+  for (int i = 0; i < 4; ++i) {
+    if (std::abs(es.eigenvalues()[i] + 1.0) < 0.05 && (best < 0 || std::abs(es.eigenvalues()[i] + 1.0) <
+                                                                    std::abs(es.eigenvalues()[best] + 1.0)))
+      best = i;
+  }
+  if (best < 0) return false;
+  const Eigen::Vector4d S(1e6, 1e6, 1e6 / w, 1e6 / w);
+  *v = S.cwiseProduct(es.eigenvectors().col(best).real());
+  if (!(v->norm() > 0)) return false;
+  *v /= v->norm();
+  return true;
+}
+
+// The period-2n orbit born at a period doubling of a period-n branch: Newton on P^2n from the
+// period-n orbit displaced along the flip eigenvector v (scaled coordinates), at a speed a little past the doubling on
+// the side where the period-n orbit is unstable (a supercritical doubling) and then on the other
+// side (subcritical). Accepted when its minimal period is 2n (Newton did not fall back onto the
+// period-n orbit, also a fixed point of P^2n).
+bool SwitchAt(const Model& model, const Branch& b, size_t k, const Eigen::Vector4d& v,
+              const ContinuationOptions& o, PeriodicOrbit* out) {
+  const PeriodicOrbit& pd = b.points[k].orbit;
+  const double w = RpmToRadPerSec(pd.speed_rpm);
+  // The side where the period-n orbit is unstable: the neighbour on the branch that is.
+  double unstable_side = 1;
+  for (size_t j : {k - 1, k + 1}) {
+    if (j < b.points.size() && !b.points[j].orbit.stable && b.points[j].orbit.speed_rpm != pd.speed_rpm)
+      unstable_side = b.points[j].orbit.speed_rpm > pd.speed_rpm ? 1 : -1;
+  }
+  PeriodicOrbitOptions pn = o.orbit, p2n = o.orbit;
+  pn.period_revs = pd.period_revs;
+  p2n.period_revs = 2 * pd.period_revs;
+  const double r_um = 1e6 * Radius(pd.state, w);
+  for (double side : {unstable_side, -unstable_side}) {
+    for (double dr : {1.0, 4.0}) {
+      const double rpm = pd.speed_rpm + side * dr;
+      const PeriodicOrbit base = FindPeriodicOrbit(model, rpm, pd.state, pn);
+      const State& x = base.converged ? base.state : pd.state;
+      for (double eps : {0.02, 0.1}) {
+        for (double sign : {1.0, -1.0}) {
+          const double a = sign * eps * r_um * 1e-6;  // m
+          const State g{x.x + a * v[0], x.y + a * v[1], x.vx + a * v[2] * w, x.vy + a * v[3] * w};
+          PeriodicOrbitOptions po = p2n;
+          const PeriodicOrbit orb = MinimalPeriod(model, FindPeriodicOrbit(model, rpm, g, po), &po);
+          if (orb.converged && orb.period_revs == p2n.period_revs) {
+            *out = orb;
+            return true;
+          }
+        }
+      }
+    }
+  }
+  return false;
+}
+
+// Branch switching at every located period doubling (the branches switched onto included, so a
+// cascade is followed), until no doubling is left or max_branches branches are traced.
+void SwitchAtPeriodDoublings(const Model& model, double lo, double hi, const ContinuationOptions& o,
+                             BranchSet* set) {
+  std::vector<Branch>& branches = set->branches;
+  for (size_t i = 0; i < branches.size(); ++i) {
+    for (size_t k = 0; k < branches[i].points.size(); ++k) {
+      if (branches[i].points[k].bifurcation != BifurcationKind::kPeriodDoubling) continue;
+      const double at = branches[i].points[k].orbit.speed_rpm;
+      if (static_cast<int>(branches.size()) >= o.max_branches) {
+        set->notes.push_back("max_branches (" + std::to_string(o.max_branches) +
+                             ") reached: no switching at the period doubling at " + Rpm(at) +
+                             " of branch " + std::to_string(branches[i].id));
+        return;
+      }
+      // A doubling marked where a period-2n branch meets its period-n orbit has no flip.
+      Eigen::Vector4d v;
+      if (!FlipDirection(branches[i].points[k].orbit, RpmToRadPerSec(at), &v)) continue;
+      PeriodicOrbit orb;
+      if (!SwitchAt(model, branches[i], k, v, o, &orb)) {
+        set->notes.push_back("no period-" + std::to_string(2 * branches[i].period_revs) +
+                             " orbit found at the period doubling at " + Rpm(at) + " of branch " +
+                             std::to_string(branches[i].id));
+        continue;
+      }
+      PeriodicOrbitOptions po = o.orbit;
+      po.period_revs = orb.period_revs;
+      if (OnTracedBranch(model, branches, orb, po) || ShiftOnTracedBranch(model, branches, orb, po))
+        continue;
+      Branch b = TracePiece(model, orb, lo, hi, o);
+      if (b.points.empty()) continue;
+      b.id = static_cast<int>(branches.size()) + 1;
+      b.from_branch = branches[i].id;
+      b.from_rpm = at;
+      b.end = "switched from branch " + std::to_string(b.from_branch) +
+              " at the period doubling at " + Rpm(at) + (b.end.empty() ? "" : "; " + b.end);
+      branches.push_back(std::move(b));  // invalidates references into branches: none held
+    }
+  }
+}
+
+}  // namespace
+
 BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
                         const ContinuationOptions& options) {
   BranchSet set;
@@ -790,6 +895,7 @@ BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
   }
   for (size_t i = 0; i < pieces.size(); ++i) pieces[i].id = static_cast<int>(i) + 1;
   set.branches = std::move(pieces);
+  if (options.switch_period_doubling) SwitchAtPeriodDoublings(model, lo, hi, options, &set);
   set.ok = !set.branches.empty();
   if (!set.ok) set.message = set.notes.empty() ? "no branch" : set.notes.front();
   return set;

@@ -43,6 +43,11 @@ struct ContinuationOptions {
   double sweep_step_rpm = 10.0;  // the seeding sweeps' speed step, rpm
   int sweep_settle_revs = 100;   // and their settling revolutions at each further speed
   int samples_per_rev = 128;   // one sampled period per point for its features
+  // Branch switching: at every located period doubling of a period-n branch, the period-2n
+  // branch born there is found (Newton from the orbit displaced along the flip eigenvector) and
+  // traced, unless already traced; also at the doublings of the branches switched onto.
+  bool switch_period_doubling = true;
+  int max_branches = 12;       // no switching once the set holds this many branches (a note says so)
   bool IsValid(std::string* why) const;
 };
 
@@ -60,6 +65,10 @@ struct Branch {
   int period_revs = 1;
   std::vector<BranchPoint> points;  // in arclength order
   std::string end;               // why the branch ends ("left the range at 2000 rpm", ...)
+  // A branch switched onto at a period doubling: the id of the branch it was born from (0: a
+  // seeded branch) and the doubling's speed, rpm (the point marked period-doubling there).
+  int from_branch = 0;
+  double from_rpm = 0.0;
 };
 
 struct BranchSet {
@@ -89,7 +98,9 @@ Branch ContinueParameter(const Model& model, const std::string& name, double lo,
 // speed's settled motion (its period read from it) a seed unless it lies on a branch already
 // traced. Each seed is followed both ways across the range: through the folds, the unstable
 // branches that join the stable ones come with it. Pieces that meet at a grazing corner (a stiff
-// contact begins: the branch turns by nearly a right angle) are joined into one branch.
+// contact begins: the branch turns by nearly a right angle) are joined into one branch. With
+// switch_period_doubling, the period-2n branches born at the located period doublings follow
+// (Branch::from_branch), up to max_branches branches in all.
 BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
                         const ContinuationOptions& options);
 
