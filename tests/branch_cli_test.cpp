@@ -93,6 +93,37 @@ TEST(BranchCli, H5HoldsTheMultipliersOfEveryRow) {
   }
 }
 
+double ReadAttribute(hid_t file, const std::string& group, const std::string& name) {
+  double v = NAN;
+  const hid_t a = H5Aopen_by_name(file, group.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  EXPECT_GE(a, 0) << group << "/" << name;
+  H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+  H5Aclose(a);
+  return v;
+}
+
+TEST(BranchCli, H5NamesTheBranchSwitchedOntoAtAPeriodDoubling) {
+  // e = 60 um, d = 0.1 mm seeded only at 1200 and 1600 rpm (both period 1): the period-2 branch
+  // comes from the switch at the period-1 branch's period doubling.
+  const auto dir = TempDir("rubid_branch_", "switch");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) +
+                                " branch --set e=60um --from 1200 --to 1600 --sweep-step 1000 -o b.h5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const hid_t f = H5Fopen((dir / "b.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  EXPECT_EQ(ReadAttribute(f, "branch_1", "from_branch"), 0);  // seeded
+  EXPECT_EQ(ReadAttribute(f, "branch_1", "period_revs"), 1);
+  EXPECT_EQ(ReadAttribute(f, "branch_2", "from_branch"), 1);
+  EXPECT_EQ(ReadAttribute(f, "branch_2", "period_revs"), 2);
+  const double at = ReadAttribute(f, "branch_2", "from_rpm");
+  const auto speed = ReadDataset(f, "branch_1/speed_rpm");
+  H5Fclose(f);
+  // The doubling it was born at is a point of branch 1.
+  double nearest = 1e9;
+  for (double s : speed) nearest = std::min(nearest, std::abs(s - at));
+  EXPECT_LT(nearest, 1e-9);
+}
+
 TEST(BranchCli, ParameterContinuationInContactStiffnessAtFixedSpeed) {
   const auto dir = TempDir("rubid_branch_", "param");
   const auto r = RunIn(dir, std::string(RUBID_CLI) +

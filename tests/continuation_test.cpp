@@ -300,6 +300,18 @@ TEST(Continuation, PeriodDoublingSwitchesOntoThePeriodTwoBranch) {
   EXPECT_GE(switched, 1);
 }
 
+// How many stable parts of a branch pass a speed (two inside a hysteresis band between folds).
+int StableSheets(const Branch& b, double rpm) {
+  int n = 0;
+  for (size_t i = 0; i + 1 < b.points.size(); ++i) {
+    const PeriodicOrbit& p = b.points[i].orbit;
+    const PeriodicOrbit& q = b.points[i + 1].orbit;
+    const double lo = std::min(p.speed_rpm, q.speed_rpm), hi = std::max(p.speed_rpm, q.speed_rpm);
+    if (p.stable && q.stable && lo <= rpm && rpm < hi) ++n;
+  }
+  return n;
+}
+
 TEST(Continuation, SwitchedPeriodTwoBranchEqualsSteppedSweepsOnPeriodTwo) {
   const Model m = PeriodDoublingCase();
   const BranchSet& set = SwitchedSet();
@@ -307,7 +319,10 @@ TEST(Continuation, SwitchedPeriodTwoBranchEqualsSteppedSweepsOnPeriodTwo) {
   std::vector<const BranchPoint*> pts;
   for (const Branch& b : set.branches) {
     if (b.from_branch == 0 || b.period_revs != 2) continue;
-    for (const BranchPoint* p : SettlingPoints(b)) pts.push_back(p);
+    // Where the branch has two stable parts the sweep may sit on either: only one part here.
+    for (const BranchPoint* p : SettlingPoints(b)) {
+      if (StableSheets(b, p->orbit.speed_rpm) == 1) pts.push_back(p);
+    }
   }
   ASSERT_FALSE(pts.empty());
   std::sort(pts.begin(), pts.end(), [](auto* a, auto* c) { return a->orbit.speed_rpm > c->orbit.speed_rpm; });
@@ -349,6 +364,19 @@ TEST(Continuation, WithoutSwitchingTheSeededBranchesAreUnchanged) {
       EXPECT_GT(on.branches[i].from_branch, 0);
     }
   }
+}
+
+TEST(Continuation, MaxBranchesStopsTheSwitchingWithANote) {
+  ContinuationOptions o = EndSeededOptions();
+  o.max_branches = 2;
+  const BranchSet set = TraceBranches(PeriodDoublingCase(), kSwitchLo, kSwitchHi, o);
+  ASSERT_TRUE(set.ok) << set.message;
+  // The cascade 2, 4, 8, ... is cut: at most one switch beyond the seeded branch, and a note.
+  EXPECT_LE(set.branches.size(), 3u);  // a switch adds its pieces across corners together
+  EXPECT_LT(set.branches.size(), SwitchedSet().branches.size());
+  bool noted = false;
+  for (const std::string& n : set.notes) noted = noted || n.find("max_branches") != std::string::npos;
+  EXPECT_TRUE(noted);
 }
 
 // The upper fold (in speed) of the paper case's rub branch.

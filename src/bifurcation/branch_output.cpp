@@ -100,6 +100,9 @@ void WriteBranchGroup(hid_t file, const Branch& b, bool param) {
                             H5P_DEFAULT, H5P_DEFAULT), "create group")};
   Attr(g.id, "period_revs", static_cast<double>(b.period_revs));
   Attr(g.id, "end", b.end);
+  // A branch switched onto at a period doubling: the branch it was born from and where (0: seeded).
+  Attr(g.id, "from_branch", static_cast<double>(b.from_branch));
+  Attr(g.id, "from_rpm", b.from_rpm);
   const Columns c = MakeColumns(b);
   const std::pair<const char*, const std::vector<double>*> cols[] = {
       {"speed_rpm", &c.speed}, {"pp_x_um", &c.pp_x}, {"pp_y_um", &c.pp_y},

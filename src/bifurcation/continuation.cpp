@@ -808,6 +808,34 @@ bool SwitchAt(const Model& model, const Branch& b, size_t k, const Eigen::Vector
   return false;
 }
 
+// The branch through an orbit switched onto, continued across its grazing corners and joined
+// there as TraceBranches does for the seeded pieces; a piece across a corner that starts on a
+// branch of the set already is left out.
+std::vector<Branch> SwitchedPieces(const Model& model, double lo, double hi,
+                                   const ContinuationOptions& o, const std::vector<Branch>& set,
+                                   const PeriodicOrbit& orb) {
+  std::vector<Branch> local;
+  Branch first = TracePiece(model, orb, lo, hi, o);
+  if (first.points.empty()) return local;
+  local.push_back(std::move(first));
+  PeriodicOrbitOptions po = o.orbit;
+  for (size_t i = 0; i < local.size() && local.size() < 8; ++i) {
+    for (int side = 0; side < 2; ++side) {
+      const BranchPoint& e = side ? local[i].points.back() : local[i].points.front();
+      PeriodicOrbit across;
+      if (e.bifurcation != BifurcationKind::kGrazing || !CrossCorner(model, e, local, o, &across)) continue;
+      po.period_revs = across.period_revs;
+      if (OnTracedBranch(model, set, across, po) || ShiftOnTracedBranch(model, set, across, po)) continue;
+      Branch piece = TracePiece(model, across, lo, hi, o);
+      if (!piece.points.empty()) local.push_back(std::move(piece));
+    }
+  }
+  DropContainedPieces(&local);
+  while (JoinAtCorner(&local)) {
+  }
+  return local;
+}
+
 // Branch switching at every located period doubling (the branches switched onto included, so a
 // cascade is followed), until no doubling is left or max_branches branches are traced.
 void SwitchAtPeriodDoublings(const Model& model, double lo, double hi, const ContinuationOptions& o,
@@ -837,14 +865,15 @@ void SwitchAtPeriodDoublings(const Model& model, double lo, double hi, const Con
       po.period_revs = orb.period_revs;
       if (OnTracedBranch(model, branches, orb, po) || ShiftOnTracedBranch(model, branches, orb, po))
         continue;
-      Branch b = TracePiece(model, orb, lo, hi, o);
-      if (b.points.empty()) continue;
-      b.id = static_cast<int>(branches.size()) + 1;
-      b.from_branch = branches[i].id;
-      b.from_rpm = at;
-      b.end = "switched from branch " + std::to_string(b.from_branch) +
-              " at the period doubling at " + Rpm(at) + (b.end.empty() ? "" : "; " + b.end);
-      branches.push_back(std::move(b));  // invalidates references into branches: none held
+      const int parent = branches[i].id;
+      for (Branch& b : SwitchedPieces(model, lo, hi, o, branches, orb)) {
+        b.id = static_cast<int>(branches.size()) + 1;
+        b.from_branch = parent;
+        b.from_rpm = at;
+        b.end = "switched from branch " + std::to_string(parent) + " at the period doubling at " +
+                Rpm(at) + (b.end.empty() ? "" : "; " + b.end);
+        branches.push_back(std::move(b));  // invalidates references into branches: none held
+      }
     }
   }
 }

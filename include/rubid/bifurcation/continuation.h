@@ -47,7 +47,9 @@ struct ContinuationOptions {
   // branch born there is found (Newton from the orbit displaced along the flip eigenvector) and
   // traced, unless already traced; also at the doublings of the branches switched onto.
   bool switch_period_doubling = true;
-  int max_branches = 12;       // no switching once the set holds this many branches (a note says so)
+  // No further switching once the set holds this many branches (a note says so); one switch
+  // adds its branch's pieces across grazing corners together, so the set may end a few above.
+  int max_branches = 12;
   bool IsValid(std::string* why) const;
 };
 
