@@ -808,16 +808,50 @@ bool SwitchAt(const Model& model, const Branch& b, size_t k, const Eigen::Vector
   return false;
 }
 
+// Whether an orbit of a period-n branch repeats after fewer revolutions: the orbit the branch
+// was born from, which the continuation can follow on as fixed points of P^n.
+bool ShorterPeriod(const Model& model, const PeriodicOrbit& orb, const PeriodicOrbitOptions& o) {
+  const double w = RpmToRadPerSec(orb.speed_rpm);
+  PeriodicOrbitOptions pm = o;
+  for (int m = 1; m < orb.period_revs; ++m) {
+    if (orb.period_revs % m != 0) continue;
+    pm.period_revs = m;
+    const ReturnMap r = EvaluateReturnMap(model, orb.speed_rpm, orb.state, pm, false);
+    if (r.ok && Distance(r.image, orb.state, w) < 1e-6 * Radius(orb.state, w)) return true;
+  }
+  return false;
+}
+
+// A switched piece without the parts where it runs on as its shorter-period orbit: the runs of
+// genuine period-n points, each keeping the shorter-period point that joins it to its doubling.
+void AddGenuineRuns(const Model& model, const Branch& piece, const ContinuationOptions& o,
+                    std::vector<Branch>* out) {
+  const size_t n = piece.points.size();
+  std::vector<bool> genuine(n), keep(n);
+  for (size_t i = 0; i < n; ++i) genuine[i] = !ShorterPeriod(model, piece.points[i].orbit, o.orbit);
+  for (size_t i = 0; i < n; ++i)
+    keep[i] = genuine[i] || (i > 0 && genuine[i - 1]) || (i + 1 < n && genuine[i + 1]);
+  for (size_t i = 0; i < n;) {
+    if (!keep[i]) {
+      ++i;
+      continue;
+    }
+    Branch run;
+    run.period_revs = piece.period_revs;
+    run.end = piece.end;
+    for (; i < n && keep[i]; ++i) run.points.push_back(piece.points[i]);
+    if (run.points.size() > 1) out->push_back(std::move(run));
+  }
+}
+
 // The branch through an orbit switched onto, continued across its grazing corners and joined
 // there as TraceBranches does for the seeded pieces; a piece across a corner that starts on a
-// branch of the set already is left out.
+// branch of the set already, or on a shorter-period orbit, is left out.
 std::vector<Branch> SwitchedPieces(const Model& model, double lo, double hi,
                                    const ContinuationOptions& o, const std::vector<Branch>& set,
                                    const PeriodicOrbit& orb) {
   std::vector<Branch> local;
-  Branch first = TracePiece(model, orb, lo, hi, o);
-  if (first.points.empty()) return local;
-  local.push_back(std::move(first));
+  AddGenuineRuns(model, TracePiece(model, orb, lo, hi, o), o, &local);
   PeriodicOrbitOptions po = o.orbit;
   for (size_t i = 0; i < local.size() && local.size() < 8; ++i) {
     for (int side = 0; side < 2; ++side) {
@@ -825,9 +859,10 @@ std::vector<Branch> SwitchedPieces(const Model& model, double lo, double hi,
       PeriodicOrbit across;
       if (e.bifurcation != BifurcationKind::kGrazing || !CrossCorner(model, e, local, o, &across)) continue;
       po.period_revs = across.period_revs;
-      if (OnTracedBranch(model, set, across, po) || ShiftOnTracedBranch(model, set, across, po)) continue;
-      Branch piece = TracePiece(model, across, lo, hi, o);
-      if (!piece.points.empty()) local.push_back(std::move(piece));
+      if (ShorterPeriod(model, across, o.orbit) || OnTracedBranch(model, set, across, po) ||
+          ShiftOnTracedBranch(model, set, across, po))
+        continue;
+      AddGenuineRuns(model, TracePiece(model, across, lo, hi, o), o, &local);
     }
   }
   DropContainedPieces(&local);
