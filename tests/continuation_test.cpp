@@ -379,6 +379,33 @@ TEST(Continuation, MaxBranchesStopsTheSwitchingWithANote) {
   EXPECT_TRUE(noted);
 }
 
+TEST(Continuation, PaperCasePeriodTwoBranchJoinsTheRubBranchsTwoPeriodDoublings) {
+  Model m;
+  m.d = 5e-4;  // the rub branch is period-doubling unstable between two doublings near 1553, 1580 rpm
+  const BranchSet set = TraceBranches(m, 1500, 1700, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  std::vector<double> pd;
+  for (const BranchPoint& p : set.branches.at(0).points) {
+    if (p.bifurcation == BifurcationKind::kPeriodDoubling) pd.push_back(p.orbit.speed_rpm);
+  }
+  ASSERT_EQ(pd.size(), 2u);
+  std::sort(pd.begin(), pd.end());
+  // The period-2 orbits born at one doubling die at the other: a bubble spanning the two.
+  int bubbles = 0;
+  for (const Branch& b : set.branches) {
+    if (b.from_branch != 1 || b.period_revs != 2) continue;
+    double lo = 1e9, hi = 0;
+    for (const BranchPoint& p : b.points) {
+      lo = std::min(lo, p.orbit.speed_rpm);
+      hi = std::max(hi, p.orbit.speed_rpm);
+    }
+    EXPECT_NEAR(lo, pd[0], 0.5);
+    EXPECT_NEAR(hi, pd[1], 0.5);
+    ++bubbles;
+  }
+  EXPECT_EQ(bubbles, 1);
+}
+
 // The upper fold (in speed) of the paper case's rub branch.
 double UpperFoldRpm(const Model& m) {
   const BranchSet set = TraceBranches(m, 1200, 2800, ContinuationOptions{});

@@ -886,9 +886,19 @@ void SwitchAtPeriodDoublings(const Model& model, double lo, double hi, const Con
                              " of branch " + std::to_string(branches[i].id));
         return;
       }
-      // A doubling marked where a period-2n branch meets its period-n orbit has no flip.
+      // A doubling marked where a period-2n branch meets its period-n orbit has no flip (M has
+      // +1 there); one through a grazing neither (the multiplier jumps past -1 at the contact).
       Eigen::Vector4d v;
-      if (!FlipDirection(branches[i].points[k].orbit, RpmToRadPerSec(at), &v)) continue;
+      const PeriodicOrbit& pd = branches[i].points[k].orbit;
+      if (!FlipDirection(pd, RpmToRadPerSec(at), &v)) {
+        bool plus_one = false;
+        for (const auto& mu : pd.multipliers) plus_one = plus_one || std::abs(mu - 1.0) < 0.05;
+        if (!plus_one && !ShorterPeriod(model, pd, o.orbit))
+          set->notes.push_back("no multiplier near -1 at the period doubling at " + Rpm(at) +
+                               " of branch " + std::to_string(branches[i].id) +
+                               " (it jumps there, at a grazing?): no switching");
+        continue;
+      }
       PeriodicOrbit orb;
       if (!SwitchAt(model, branches[i], k, v, o, &orb)) {
         set->notes.push_back("no period-" + std::to_string(2 * branches[i].period_revs) +
