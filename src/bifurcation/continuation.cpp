@@ -755,9 +755,8 @@ bool FlipDirection(const PeriodicOrbit& pd, double w, Eigen::Vector4d* v) {
   Eigen::EigenSolver<Eigen::Matrix4d> es(pd.monodromy);
   int best = -1;
   for (int i = 0; i < 4; ++i) {
-    if (std::abs(es.eigenvalues()[i] + 1.0) < 0.05 && (best < 0 || std::abs(es.eigenvalues()[i] + 1.0) <
-                                                                    std::abs(es.eigenvalues()[best] + 1.0)))
-      best = i;
+    const double off = std::abs(es.eigenvalues()[i] + 1.0);
+    if (off < 0.05 && (best < 0 || off < std::abs(es.eigenvalues()[best] + 1.0))) best = i;
   }
   if (best < 0) return false;
   const Eigen::Vector4d S(1e6, 1e6, 1e6 / w, 1e6 / w);
@@ -768,10 +767,10 @@ bool FlipDirection(const PeriodicOrbit& pd, double w, Eigen::Vector4d* v) {
 }
 
 // The period-2n orbit born at a period doubling of a period-n branch: Newton on P^2n from the
-// period-n orbit displaced along the flip eigenvector v (scaled coordinates), at a speed a little past the doubling on
-// the side where the period-n orbit is unstable (a supercritical doubling) and then on the other
-// side (subcritical). Accepted when its minimal period is 2n (Newton did not fall back onto the
-// period-n orbit, also a fixed point of P^2n).
+// period-n orbit displaced along the flip eigenvector v (scaled coordinates), at a speed a
+// little past the doubling on the side where the period-n orbit is unstable (a supercritical
+// doubling) and then on the other side (subcritical). Accepted when its minimal period is 2n
+// (Newton did not fall back onto the period-n orbit, also a fixed point of P^2n).
 bool SwitchAt(const Model& model, const Branch& b, size_t k, const Eigen::Vector4d& v,
               const ContinuationOptions& o, PeriodicOrbit* out) {
   const PeriodicOrbit& pd = b.points[k].orbit;
@@ -889,7 +888,7 @@ void SwitchAtPeriodDoublings(const Model& model, double lo, double hi, const Con
       // A doubling marked where a period-2n branch meets its period-n orbit has no flip (M has
       // +1 there); one through a grazing neither (the multiplier jumps past -1 at the contact).
       Eigen::Vector4d v;
-      const PeriodicOrbit& pd = branches[i].points[k].orbit;
+      const PeriodicOrbit pd = branches[i].points[k].orbit;  // a copy: branches grows below
       if (!FlipDirection(pd, RpmToRadPerSec(at), &v)) {
         bool plus_one = false;
         for (const auto& mu : pd.multipliers) plus_one = plus_one || std::abs(mu - 1.0) < 0.05;
@@ -917,7 +916,7 @@ void SwitchAtPeriodDoublings(const Model& model, double lo, double hi, const Con
         b.from_rpm = at;
         b.end = "switched from branch " + std::to_string(parent) + " at the period doubling at " +
                 Rpm(at) + (b.end.empty() ? "" : "; " + b.end);
-        branches.push_back(std::move(b));  // invalidates references into branches: none held
+        branches.push_back(std::move(b));
       }
     }
   }
