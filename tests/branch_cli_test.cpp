@@ -156,7 +156,10 @@ TEST(BranchCli, SvgDrawsTheBifurcationDiagram) {
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string svg = test::Slurp(dir / "b.svg");
   EXPECT_NE(svg.find("<svg"), std::string::npos);
-  EXPECT_NE(svg.find("branch 2"), std::string::npos);  // the legend names both branches
+  // The legend names the periods: the rub branch and the free one (period 1), and the period-2
+  // bubble between the rub branch's doublings.
+  EXPECT_NE(svg.find("period 1"), std::string::npos);
+  EXPECT_NE(svg.find("period 2"), std::string::npos);
   EXPECT_NE(svg.find("fold"), std::string::npos);
 }
 

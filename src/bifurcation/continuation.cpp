@@ -516,12 +516,14 @@ struct SweepState {
   int period = 0;  // 0: not periodic (no seed)
 };
 
-// A stepped sweep from rest at its first speed (settle_revs there), carrying the state from
-// speed to speed as SteppedSweep does, keeping each speed's settled state.
+// A stepped sweep from rest (or the Jeffcott steady state) at its first speed (settle_revs
+// there), carrying the state from speed to speed as SteppedSweep does, keeping each speed's
+// settled state.
 bool SeedSweep(const Model& model, const std::vector<double>& speeds, const ContinuationOptions& o,
-               std::vector<SweepState>* out, std::string* why) {
+               std::vector<SweepState>* out, std::string* why,
+               StartState start = StartState::kRest) {
   Phase ph;
-  SimulationStatus st = Settle(model, speeds.front(), StartState::kRest, o.settle_revs,
+  SimulationStatus st = Settle(model, speeds.front(), start, o.settle_revs,
                                o.orbit.integrator, &ph);
   SweepOptions so;
   so.settle_revs = o.sweep_settle_revs;
@@ -938,9 +940,14 @@ BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
   up.push_back(hi);
   std::vector<double> down(up.rbegin(), up.rend());
   std::vector<SweepState> seeds;
-  for (const std::vector<double>* speeds : {&up, &down}) {
-    if (!SeedSweep(model, *speeds, options, &seeds, &why))
-      set.notes.push_back("a seeding sweep from " + Rpm(speeds->front()) + " failed: " + why);
+  for (StartState start : {StartState::kRest, StartState::kLinear}) {
+    if (start == StartState::kLinear && !options.seed_from_linear) continue;
+    for (const std::vector<double>* speeds : {&up, &down}) {
+      if (!SeedSweep(model, *speeds, options, &seeds, &why, start))
+        set.notes.push_back("a seeding sweep from " + Rpm(speeds->front()) +
+                            (start == StartState::kRest ? " (from rest)" : " (steady state)") +
+                            " failed: " + why);
+    }
   }
   std::vector<Branch> pieces;
   for (const SweepState& sw : seeds) {

@@ -143,7 +143,7 @@ bool AddBifurcationPlots(const FitSummary& result, const Ranking& ranking,
     } else {
       f.caption = "Periodic orbits of the " + law->law + " law at its fitted parameters over " +
                   FormatFixed(lo, 0) + "–" + FormatFixed(hi, 0) + " rpm (rubid branch): stable " +
-                  "solid, unstable dashed, one colour per branch; " + BifurcationList(set) +
+                  "solid, unstable dashed, one colour per period; " + BifurcationList(set) +
                   ". Grey markers: the measured pk-pk (filled up, open down) — the branch each " +
                   "sweep rode, and where it jumped.";
       report_internal::BranchFigure(set, "", measured, "", f.name, &b);

@@ -1,5 +1,6 @@
 #include "rubid/report/branch_plot.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -13,7 +14,7 @@ namespace {
 using report_internal::Q;
 using report_internal::ScriptBuilder;
 
-// Okabe-Ito, one colour per branch.
+// Okabe-Ito, one colour per period.
 const char* const kColours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000"};
 
 // A branch cut into runs of one stability: stable runs drawn solid, unstable ones dashed, each
@@ -46,10 +47,10 @@ std::vector<Run> Split(const Branch& b, bool by_param) {
 }
 
 struct Curve {
-  std::string data;  // file: coord, pp_x, pp_y
+  std::string data;   // file: coord, pp_x, pp_y
   bool stable;
-  int branch;        // index into the colours
-  bool titled;       // the branch's first curve carries its name
+  int colour;         // index into the colours: one per period
+  std::string title;  // the first curve of each period names it ("period 2"); others none
 };
 
 // The plot commands of one panel (column 2: pk-pk x, 3: pk-pk y); measured: files of speed,
@@ -70,8 +71,8 @@ std::string Panel(const std::vector<Curve>& curves, const std::vector<std::strin
     const Curve& c = curves[i];
     if (i) cmd += ", ";
     cmd += Q(c.data) + " using 1:" + std::to_string(col) + " with lines " +
-           (c.stable ? "lw 2 dt 1" : "lw 1.5 dt 2") + " lc rgb " + Q(kColours[c.branch % 7]) +
-           (c.titled ? " title " + Q("branch " + std::to_string(c.branch + 1)) : " notitle");
+           (c.stable ? "lw 2 dt 1" : "lw 1.5 dt 2") + " lc rgb " + Q(kColours[c.colour % 7]) +
+           (c.title.empty() ? " notitle" : " title " + Q(c.title));
   }
   static const char* const kNames[] = {"", "fold", "period doubling", "Neimark-Sacker", "grazing"};
   static const int kPoints[] = {0, 7, 5, 9, 6};
@@ -94,12 +95,24 @@ void BranchFigure(const BranchSet& set, const std::string& param,
   std::vector<Curve> curves;
   std::vector<std::vector<double>> mark_cols[5];
   for (auto& m : mark_cols) m.assign(3, {});
+  // Colours by period, not by branch: a cascade has many branches, and which period a sweep
+  // rides is what a user reads off.
+  std::vector<int> periods;
+  for (const Branch& br : set.branches) periods.push_back(br.period_revs);
+  std::sort(periods.begin(), periods.end());
+  periods.erase(std::unique(periods.begin(), periods.end()), periods.end());
+  std::vector<bool> named(periods.size(), false);
   for (size_t bi = 0; bi < set.branches.size(); ++bi) {
     const Branch& br = set.branches[bi];
-    bool first = true;
+    const int colour = static_cast<int>(
+        std::lower_bound(periods.begin(), periods.end(), br.period_revs) - periods.begin());
     for (const Run& r : Split(br, by_param)) {
-      curves.push_back({b->Data({r.coord, r.pp_x, r.pp_y}), r.stable, static_cast<int>(bi), first});
-      first = false;
+      std::string title;
+      if (!named[colour] && r.stable) {  // the legend's line is solid
+        title = "period " + std::to_string(br.period_revs);
+        named[colour] = true;
+      }
+      curves.push_back({b->Data({r.coord, r.pp_x, r.pp_y}), r.stable, colour, title});
     }
     for (const BranchPoint& p : br.points) {
       const int k = static_cast<int>(p.bifurcation);
@@ -108,6 +121,11 @@ void BranchFigure(const BranchSet& set, const std::string& param,
       mark_cols[k][1].push_back(p.features.pp_x * 1e6);
       mark_cols[k][2].push_back(p.features.pp_y * 1e6);
     }
+  }
+  for (Curve& c : curves) {
+    if (named[c.colour]) continue;
+    c.title = "period " + std::to_string(periods[c.colour]) + " (unstable)";
+    named[c.colour] = true;
   }
   std::vector<std::string> marks(5);
   for (int k = 1; k <= 4; ++k) {

@@ -40,6 +40,9 @@ struct ContinuationOptions {
   double locate_rpm = 0.1;     // bifurcations are located to this in speed, rpm
   bool detect_grazing = true;  // mark where the contacts per period change
   int settle_revs = 300;       // the seeding stepped sweeps: revolutions from rest at the first speed
+  // Also seed from the same sweeps started on the Jeffcott steady state at each end: the branch
+  // a run that ramps from a steady speed rides (a start from rest can kick it onto another).
+  bool seed_from_linear = true;
   double sweep_step_rpm = 10.0;  // the seeding sweeps' speed step, rpm
   int sweep_settle_revs = 100;   // and their settling revolutions at each further speed
   int samples_per_rev = 128;   // one sampled period per point for its features
@@ -96,7 +99,8 @@ Branch ContinueParameter(const Model& model, const std::string& name, double lo,
                          const ContinuationOptions& options);
 
 // Every branch a stepped sweep lands on: an up-sweep from rest at the low end and a down-sweep
-// from rest at the high end (settle_revs at the first speed, then sweep_step_rpm steps), each
+// from rest at the high end (settle_revs at the first speed, then sweep_step_rpm steps), and the
+// same two from the Jeffcott steady state (seed_from_linear), each
 // speed's settled motion (its period read from it) a seed unless it lies on a branch already
 // traced. Each seed is followed both ways across the range: through the folds, the unstable
 // branches that join the stable ones come with it. Pieces that meet at a grazing corner (a stiff
