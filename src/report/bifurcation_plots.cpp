@@ -107,14 +107,9 @@ bool AddBifurcationPlots(const FitSummary& result, const Ranking& ranking,
   const LawSummary* law = FindLaw(result, ranking.best);
   const std::vector<Group> groups = report_internal::GroupSweeps(result);
   if (!law || groups.empty()) return true;
-  std::string gnuplot;
-  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
-  report_internal::TempDir tmp;
-  if (tmp.path().empty()) {
-    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
-    return false;
-  }
-  ScriptBuilder b(tmp.path(), options);
+  report_internal::GnuplotJob job;
+  if (!job.Start(options, error)) return false;
+  ScriptBuilder b(job.tmp.path(), options);
   b.s() << "set encoding utf8\n";
   std::vector<PlotFile> figures;
   for (size_t gi = 0; gi < groups.size(); ++gi) {
@@ -155,7 +150,7 @@ bool AddBifurcationPlots(const FitSummary& result, const Ranking& ranking,
     if (error) *error = "writing gnuplot data: " + b.failed();
     return false;
   }
-  if (!report_internal::RunGnuplot(gnuplot, tmp.path(), b.s().str(), "the bifurcation diagrams",
+  if (!report_internal::RunGnuplot(job.gnuplot, job.tmp.path(), b.s().str(), "the bifurcation diagrams",
                                    &figures, error))
     return false;
   for (PlotFile& f : figures) plots->push_back(std::move(f));

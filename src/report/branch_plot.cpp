@@ -159,15 +159,10 @@ bool PlotBranches(const BranchSet& set, const std::string& param, const PlotOpti
     if (error) *error = "no branch to draw";
     return false;
   }
-  std::string gnuplot;
-  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
-  report_internal::TempDir tmp;
-  if (tmp.path().empty()) {
-    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
-    return false;
-  }
+  report_internal::GnuplotJob job;
+  if (!job.Start(options, error)) return false;
   const bool by_param = !param.empty();
-  ScriptBuilder b(tmp.path(), options);
+  ScriptBuilder b(job.tmp.path(), options);
   figure->kind = PlotKind::kPkPk;
   figure->name = "branch.svg";
   figure->title = "Periodic orbits against " + (by_param ? param : std::string("speed"));
@@ -179,7 +174,7 @@ bool PlotBranches(const BranchSet& set, const std::string& param, const PlotOpti
     return false;
   }
   std::vector<PlotFile> figures = {*figure};
-  if (!report_internal::RunGnuplot(gnuplot, tmp.path(), b.s().str(), "the bifurcation diagram",
+  if (!report_internal::RunGnuplot(job.gnuplot, job.tmp.path(), b.s().str(), "the bifurcation diagram",
                                    &figures, error))
     return false;
   *figure = figures.front();

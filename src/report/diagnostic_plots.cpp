@@ -428,15 +428,10 @@ bool MakeDiagnosticPlots(const std::vector<DiagnosticGroup>& groups,
   if (!options.IsValid(error)) return false;
   plots->clear();
   if (groups.empty() || kinds.empty()) return true;
-  std::string gnuplot;
-  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
-  if (format == PlotFormat::kPng && !HasPngTerminal(gnuplot, error)) return false;
-  report_internal::TempDir tmp;
-  if (tmp.path().empty()) {
-    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
-    return false;
-  }
-  ScriptBuilder b(tmp.path(), options);
+  report_internal::GnuplotJob job;
+  if (!job.Start(options, error)) return false;
+  if (format == PlotFormat::kPng && !HasPngTerminal(job.gnuplot, error)) return false;
+  ScriptBuilder b(job.tmp.path(), options);
   b.s() << "set encoding utf8\n";
   const std::string ext = format == PlotFormat::kPng ? ".png" : ".svg";
   std::vector<PlotFile> figures;
@@ -487,7 +482,7 @@ bool MakeDiagnosticPlots(const std::vector<DiagnosticGroup>& groups,
     if (error) *error = "writing gnuplot data: " + b.failed();
     return false;
   }
-  if (!report_internal::RunGnuplot(gnuplot, tmp.path(), b.s().str(), "the diagnostic plots", &figures, error))
+  if (!report_internal::RunGnuplot(job.gnuplot, job.tmp.path(), b.s().str(), "the diagnostic plots", &figures, error))
     return false;
   *plots = std::move(figures);
   return true;

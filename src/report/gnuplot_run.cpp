@@ -149,6 +149,15 @@ void ScriptBuilder::Terminal(int w, int h, const std::string& output, PlotFormat
      << "set border lw 1.2\nset tics out nomirror\nset mxtics 2\nset mytics 2\n";
 }
 
+bool GnuplotJob::Start(const PlotOptions& options, std::string* error) {
+  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
+  if (tmp.path().empty()) {
+    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
+    return false;
+  }
+  return true;
+}
+
 bool RunGnuplot(const std::string& gnuplot, const std::string& dir, const std::string& script_text,
                 const std::string& what, std::vector<PlotFile>* figures, std::string* error) {
   const std::string script = "cd " + Q(dir) + "\n" + script_text;

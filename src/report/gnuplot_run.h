@@ -24,6 +24,15 @@ class TempDir {
   std::string path_;
 };
 
+// What every figure job starts with: the gnuplot program found on PATH (or as given) and a
+// private folder for its script and data files.
+struct GnuplotJob {
+  std::string gnuplot;  // the program's full path
+  TempDir tmp;
+  // Fails with what a user needs to know: gnuplot missing (how to install it), or no folder.
+  bool Start(const PlotOptions& options, std::string* error);
+};
+
 // Runs program (a path) with args, stdin from /dev/null, stdout and stderr into log; returns
 // its exit status, or -1 (error says why) when it could not start or was killed.
 int RunProgram(const std::string& program, const std::vector<std::string>& args,

@@ -73,14 +73,9 @@ bool DrawMotionMap(const MotionMap& map, const UserUnit& swept_unit, const UserU
     if (error) *error = "the motion map is empty";
     return false;
   }
-  std::string gnuplot;
-  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
-  report_internal::TempDir tmp;
-  if (tmp.path().empty()) {
-    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
-    return false;
-  }
-  ScriptBuilder b(tmp.path(), options);
+  report_internal::GnuplotJob job;
+  if (!job.Start(options, error)) return false;
+  ScriptBuilder b(job.tmp.path(), options);
   const std::string name = format == PlotFormat::kPng ? "map.png" : "map.svg";
   b.s() << "set encoding utf8\n";
   b.Terminal(options.speed_width_px + 300, options.speed_height_px, name, format);
@@ -109,7 +104,7 @@ bool DrawMotionMap(const MotionMap& map, const UserUnit& swept_unit, const UserU
   figures[0].name = name;
   figures[0].title = title;
   figures[0].caption = "Motion type per cell: the up sweep (left) and the down sweep (right).";
-  if (!report_internal::RunGnuplot(gnuplot, tmp.path(), s.str(), "the motion map", &figures, error))
+  if (!report_internal::RunGnuplot(job.gnuplot, job.tmp.path(), s.str(), "the motion map", &figures, error))
     return false;
   *figure = std::move(figures[0]);
   return true;

@@ -300,14 +300,9 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
   for (const Group& g : groups) any = any || HasCurves(g, result);
   if (!any) return true;  // nothing to draw; the report says so
 
-  std::string gnuplot;
-  if (!FindGnuplot(options.gnuplot, &gnuplot, error)) return false;
-  report_internal::TempDir tmp;
-  if (tmp.path().empty()) {
-    if (error) *error = "cannot create a temporary folder for gnuplot: " + std::string(std::strerror(errno));
-    return false;
-  }
-  ScriptBuilder b(tmp.path(), options);
+  report_internal::GnuplotJob job;
+  if (!job.Start(options, error)) return false;
+  ScriptBuilder b(job.tmp.path(), options);
   b.s() << "set encoding utf8\n";
   const std::optional<double> critical = CriticalRpm(result);
   const bool both = std::any_of(groups.begin(), groups.end(), [](const Group& g) { return g.sweeps.size() > 1; });
@@ -343,7 +338,7 @@ bool MakePlots(const FitSummary& result, const PlotOptions& options, std::vector
     if (error) *error = "writing gnuplot data: " + b.failed();
     return false;
   }
-  if (!report_internal::RunGnuplot(gnuplot, tmp.path(), b.s().str(), "the report's figures", &figures, error))
+  if (!report_internal::RunGnuplot(job.gnuplot, job.tmp.path(), b.s().str(), "the report's figures", &figures, error))
     return false;
   *plots = std::move(figures);
   return true;
