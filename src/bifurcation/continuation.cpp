@@ -545,6 +545,18 @@ double Radius(const State& s, double w) {
 }
 
 // |a - b| with velocities / omega, m.
+// The state interpolated linearly in speed at rpm on the branch's segment [i, i + 1]; false when
+// the segment does not straddle rpm.
+bool StateOnSegment(const Branch& b, size_t i, double rpm, State* g) {
+  const PeriodicOrbit& p = b.points[i].orbit;
+  const PeriodicOrbit& q = b.points[i + 1].orbit;
+  if ((p.speed_rpm - rpm) * (q.speed_rpm - rpm) > 0) return false;
+  const double s = q.speed_rpm == p.speed_rpm ? 0.0 : (rpm - p.speed_rpm) / (q.speed_rpm - p.speed_rpm);
+  *g = {p.state.x + s * (q.state.x - p.state.x), p.state.y + s * (q.state.y - p.state.y),
+        p.state.vx + s * (q.state.vx - p.state.vx), p.state.vy + s * (q.state.vy - p.state.vy)};
+  return true;
+}
+
 double Distance(const State& a, const State& b, double w) {
   return Eigen::Vector4d(a.x - b.x, a.y - b.y, (a.vx - b.vx) / w, (a.vy - b.vy) / w)
       .cwiseAbs().maxCoeff();
@@ -559,13 +571,8 @@ int OnTracedBranch(const Model& model, const std::vector<Branch>& branches,
   for (const Branch& b : branches) {
     if (b.period_revs != orb.period_revs) continue;
     for (size_t i = 0; i + 1 < b.points.size(); ++i) {
-      const PeriodicOrbit& p = b.points[i].orbit;
-      const PeriodicOrbit& q = b.points[i + 1].orbit;
-      if ((p.speed_rpm - orb.speed_rpm) * (q.speed_rpm - orb.speed_rpm) > 0) continue;
-      const double s = q.speed_rpm == p.speed_rpm ? 0.0
-                           : (orb.speed_rpm - p.speed_rpm) / (q.speed_rpm - p.speed_rpm);
-      const State g{p.state.x + s * (q.state.x - p.state.x), p.state.y + s * (q.state.y - p.state.y),
-                    p.state.vx + s * (q.state.vx - p.state.vx), p.state.vy + s * (q.state.vy - p.state.vy)};
+      State g;
+      if (!StateOnSegment(b, i, orb.speed_rpm, &g)) continue;
       if (Distance(g, orb.state, w) > 0.05 * r) continue;
       const PeriodicOrbit there = FindPeriodicOrbit(model, orb.speed_rpm, g, po);
       if (there.converged && Distance(there.state, orb.state, w) < 1e-5 * r) return b.id;
@@ -633,13 +640,8 @@ Branch TracePiece(const Model& model, const PeriodicOrbit& seed, double lo, doub
 bool NearBranch(const PeriodicOrbit& orb, const Branch& b, double tol) {
   const double w = RpmToRadPerSec(orb.speed_rpm);
   for (size_t i = 0; i + 1 < b.points.size(); ++i) {
-    const PeriodicOrbit& p = b.points[i].orbit;
-    const PeriodicOrbit& q = b.points[i + 1].orbit;
-    if ((p.speed_rpm - orb.speed_rpm) * (q.speed_rpm - orb.speed_rpm) > 0) continue;
-    const double s = q.speed_rpm == p.speed_rpm ? 0.0
-                         : (orb.speed_rpm - p.speed_rpm) / (q.speed_rpm - p.speed_rpm);
-    const State g{p.state.x + s * (q.state.x - p.state.x), p.state.y + s * (q.state.y - p.state.y),
-                  p.state.vx + s * (q.state.vx - p.state.vx), p.state.vy + s * (q.state.vy - p.state.vy)};
+    State g;
+    if (!StateOnSegment(b, i, orb.speed_rpm, &g)) continue;
     if (Distance(g, orb.state, w) <= tol * Radius(orb.state, w)) return true;
   }
   return false;
