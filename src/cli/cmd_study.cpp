@@ -4,6 +4,8 @@
 
 #include <iostream>
 #include <memory>
+#include <sstream>
+#include <string>
 
 #include "commands.h"
 #include "rubid/study/run.h"
@@ -38,19 +40,25 @@ int RunStudyCommand(const StudyArgs& a) {
   StudyOutcome out;
   const bool ok = mpi ? RunStudyMpi(study, a.out, o, &out, &why) : RunStudyThreads(study, a.out, o, &out, &why);
   if (!ok) return fail(why);
-  if (out.results_h5.empty()) return out.failed > 0 ? 3 : 0;  // an MPI worker rank
+  // An MPI worker rank exits 0 whatever its tasks did: mpirun aborts the whole job, rank 0
+  // included, as soon as one rank exits non-zero, and rank 0 may still be writing the results.
+  // Rank 0's exit code (mpirun's) says how many failed.
+  if (out.results_h5.empty()) return 0;
+  // One write per line: under mpirun, stderr of the ranks and mpirun's own messages interleave.
+  std::ostringstream msg;
   if (out.resumed > 0) {
-    std::cerr << "rubid study: resumed from the checkpoint: " << out.resumed << " of " << out.total
-              << " tasks were done before\n";
+    msg << "rubid study: resumed from the checkpoint: " << out.resumed << " of " << out.total
+        << " tasks were done before\n";
   }
-  std::cerr << "rubid study: " << out.total << " tasks (" << (mpi ? std::to_string(out.ranks) + " ranks" : std::to_string(o.threads) + " threads")
-            << ") -> " << out.results_h5 << ", " << out.results_csv << "\n";
+  msg << "rubid study: " << out.total << " tasks ("
+      << (mpi ? std::to_string(out.ranks) + " ranks" : std::to_string(o.threads) + " threads")
+      << ") -> " << out.results_h5 << ", " << out.results_csv << "\n";
   if (out.failed > 0) {
-    std::cerr << "rubid study: " << out.failed << " of " << out.total
-              << " tasks failed (their error is in the error column of " << out.results_csv << ")\n";
-    return 3;
+    msg << "rubid study: " << out.failed << " of " << out.total
+        << " tasks failed (their error is in the error column of " << out.results_csv << ")\n";
   }
-  return 0;
+  std::cerr << msg.str() << std::flush;
+  return out.failed > 0 ? 3 : 0;
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <mutex>
 #include <string>
 
 namespace rubid {
@@ -13,6 +14,9 @@ namespace rubid {
 // with or without an exception: the caller repeats the read itself, with the same result. False
 // when it was killed by a signal, ended abnormally (a sanitizer report) or ran past timeout_s
 // (then killed): *error says which. Without fork (it failed) the read is not probed: true.
-bool ProbeInChild(const std::function<void()>& body, double timeout_s, std::string* error);
+// fork_lock, when given, is held across the fork only (so that no other thread is inside the
+// library it guards at that moment), not while the child runs: other threads go on reading.
+bool ProbeInChild(const std::function<void()>& body, double timeout_s, std::string* error,
+                  std::recursive_mutex* fork_lock = nullptr);
 
 }  // namespace rubid

@@ -343,8 +343,7 @@ bool IsolatedGuard(const std::string& path, const StoreReadOptions& o, std::stri
       body();
     };
     // No other thread inside HDF5 while the child is forked (hdf5_lock.h).
-    std::lock_guard<std::recursive_mutex> lock(Hdf5Lock());
-    if (!ProbeInChild(probe, limit, &why)) {
+    if (!ProbeInChild(probe, limit, &why, &Hdf5Lock())) {
       *error = path + ": " + why;
       return false;
     }
