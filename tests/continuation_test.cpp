@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <string>
+#include <vector>
 
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/units.h"
@@ -474,6 +476,132 @@ TEST(Continuation, ClearanceContinuationEndsTheFreeOrbitWhereItReachesTheStop) {
     EXPECT_NEAR(lowest, amplitude, 1e-4 * amplitude);
   }
   EXPECT_EQ(free_branches, 1);
+}
+
+// The README's reference record (d = 0.1 mm, K_c = 2000 k, mu = 0.1) with its 30 um dead band:
+// the rub branch's complex pair leaves the unit circle at about 1843 rpm and comes back at about
+// 1945 rpm (two Neimark-Sacker points; a 20 rpm/s ramp passes the band too fast to leave it).
+Model DeadBandCase() {
+  Model m;
+  m.db = 30e-6;
+  return m;
+}
+
+int OutsideCircle(const PeriodicOrbit& orb) {
+  int n = 0;
+  for (const auto& mu : orb.multipliers) n += std::abs(mu) > 1 + PeriodicOrbitOptions{}.stability_tolerance;
+  return n;
+}
+
+TEST(Continuation, DeadBandNeimarkSackerBandIsWhereSteppedSweepsStopRepeating) {
+  const Model m = DeadBandCase();
+  Phase ph;
+  ASSERT_TRUE(Settle(m, 1800, StartState::kLinear, 300, IntegratorOptions{}, &ph).ok);
+  const PeriodicOrbit start = FindPeriodicOrbit(m, 1800, ph.s, PeriodicOrbitOptions{});
+  ASSERT_TRUE(start.converged) << start.message;
+  const Branch b = ContinueBranch(m, start, +1, 1800, 2000, ContinuationOptions{});
+  std::vector<double> ns;
+  for (size_t i = 0; i < b.points.size(); ++i) {
+    const BranchPoint& p = b.points[i];
+    EXPECT_NE(p.bifurcation, BifurcationKind::kFold) << p.orbit.speed_rpm;
+    EXPECT_NE(p.bifurcation, BifurcationKind::kPeriodDoubling) << p.orbit.speed_rpm;
+    if (p.bifurcation != BifurcationKind::kNeimarkSacker) continue;
+    ns.push_back(p.orbit.speed_rpm);
+    // A complex pair on the unit circle, and the count outside changes by 2 across the point.
+    bool on_circle = false;
+    for (const auto& mu : p.orbit.multipliers)
+      on_circle = on_circle || (std::abs(std::abs(mu) - 1) < 1e-3 && std::abs(std::arg(mu)) > 0.1 &&
+                                std::abs(std::arg(mu)) < 3.04);
+    EXPECT_TRUE(on_circle) << p.orbit.speed_rpm << " rpm";
+    ASSERT_TRUE(i > 0 && i + 1 < b.points.size());
+    EXPECT_EQ(std::abs(OutsideCircle(b.points[i - 1].orbit) - OutsideCircle(b.points[i + 1].orbit)), 2);
+  }
+  ASSERT_EQ(ns.size(), 2u);
+  EXPECT_NEAR(ns[0], 1843, 3);
+  EXPECT_NEAR(ns[1], 1945, 3);
+  for (const BranchPoint& p : b.points) {
+    const double s = p.orbit.speed_rpm;
+    if (s > ns[0] + 1 && s < ns[1] - 1) EXPECT_FALSE(p.orbit.stable) << s;
+    if (s < ns[0] - 1 || s > ns[1] + 1) EXPECT_TRUE(p.orbit.stable) << s;
+  }
+  // Stepped sweeps from the stable orbit: the motion repeats every revolution outside the band
+  // and not inside it (the torus born at the Neimark-Sacker point), with a larger pk-pk there.
+  SweepOptions so;
+  so.settle_revs = 300;
+  so.measure_revs = 48;
+  std::vector<SweepPoint> pts;
+  ASSERT_TRUE(SteppedSweep(m, {1820, 1880, 1900, 1970}, so, &ph, &pts).ok);
+  EXPECT_EQ(pts[0].features.period, 1);
+  EXPECT_EQ(pts[1].features.period, 0);
+  EXPECT_EQ(pts[2].features.period, 0);
+  EXPECT_EQ(pts[3].features.period, 1);
+  for (int i : {1, 2}) {
+    for (size_t j = 0; j + 1 < b.points.size(); ++j) {
+      const BranchPoint& p = b.points[j];
+      if (std::abs(p.orbit.speed_rpm - pts[i].features.speed_rpm) < 15)
+        EXPECT_GT(pts[i].features.pp_x, 1.2 * p.features.pp_x) << pts[i].features.speed_rpm;
+    }
+  }
+}
+
+// Whether a marked period doubling is where a period-2n branch meets its period-n orbit (the
+// pitchfork of P^2n there): the orbit repeats after half its period.
+bool AtHalfPeriod(const Model& m, const PeriodicOrbit& orb) {
+  if (orb.period_revs % 2 != 0) return false;
+  PeriodicOrbitOptions half;
+  half.period_revs = orb.period_revs / 2;
+  const ReturnMap r = EvaluateReturnMap(m, orb.speed_rpm, orb.state, half, false);
+  const double w = RpmToRadPerSec(orb.speed_rpm);
+  const Eigen::Vector4d d(r.image.x - orb.state.x, r.image.y - orb.state.y,
+                          (r.image.vx - orb.state.vx) / w, (r.image.vy - orb.state.vy) / w);
+  return r.ok && d.cwiseAbs().maxCoeff() < 1e-2 * std::hypot(orb.state.x, orb.state.y);
+}
+
+// Over the reference record's range the dead-band case has folds, period doublings (smooth and
+// at grazings), two Neimark-Sacker points and grazing corners where the test functions jump.
+// Each marked point changes the count of multipliers outside the unit circle between its
+// neighbours on the branch as its kind says: a fold or a period doubling (a real multiplier
+// through +1 or -1) by an odd number, a Neimark-Sacker point (a complex pair) by 2.
+TEST(Continuation, MarkedBifurcationsChangeTheCountOutsideTheCircleAsTheirKindSays) {
+  const Model m = DeadBandCase();
+  const BranchSet set = TraceBranches(m, 1100, 2100, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  int folds = 0, doublings = 0;
+  std::vector<double> ns;
+  for (const Branch& b : set.branches) {
+    const auto& pts = b.points;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const BifurcationKind k = pts[i].bifurcation;
+      if (k == BifurcationKind::kNone || k == BifurcationKind::kGrazing) continue;
+      size_t lo = i, hi = i;  // the nearest unmarked neighbours
+      while (lo > 0 && pts[--lo].bifurcation != BifurcationKind::kNone) {
+      }
+      while (hi + 1 < pts.size() && pts[++hi].bifurcation != BifurcationKind::kNone) {
+      }
+      if (lo == i || hi == i || pts[lo].bifurcation != BifurcationKind::kNone ||
+          pts[hi].bifurcation != BifurcationKind::kNone)
+        continue;  // at an end of the branch
+      const int change = OutsideCircle(pts[lo].orbit) - OutsideCircle(pts[hi].orbit);
+      const std::string at = std::string(BifurcationName(k)) + " of branch " + std::to_string(b.id) +
+                             " at " + std::to_string(pts[i].orbit.speed_rpm) + " rpm";
+      if (k == BifurcationKind::kNeimarkSacker) {
+        EXPECT_EQ(std::abs(change), 2) << at;
+        ns.push_back(pts[i].orbit.speed_rpm);
+      } else if (k == BifurcationKind::kFold) {
+        EXPECT_NE(change % 2, 0) << at;
+        ++folds;
+      } else if (!AtHalfPeriod(m, pts[i].orbit)) {
+        EXPECT_NE(change % 2, 0) << at;
+        ++doublings;
+      }
+    }
+  }
+  EXPECT_GE(folds, 1);
+  EXPECT_GE(doublings, 1);
+  std::sort(ns.begin(), ns.end());
+  ASSERT_EQ(ns.size(), 2u);
+  EXPECT_NEAR(ns[0], 1843, 3);
+  EXPECT_NEAR(ns[1], 1945, 3);
 }
 
 TEST(Continuation, FailingSimulationEndsTheSetWithAMessage) {

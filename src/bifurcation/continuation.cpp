@@ -176,14 +176,30 @@ struct Crossing {
   BifurcationKind kind;
   double sigma;
   Point point;
+  Point before, after;  // the final bracket's ends, either side of the zero (or the jump)
 };
 
-// The zero of a test function between prev (sigma = 0) and the point at sigma = ds along prev's
-// tangent: regula falsi (Illinois) for a continuous g, bisection for a discrete one, until the
+// Multipliers outside the unit circle (beyond the stability tolerance): a real one through +1
+// or -1 changes the count by 1, a complex pair through the circle by 2.
+int Outside(const PeriodicOrbitOptions& o, const PeriodicOrbit& orb) {
+  int n = 0;
+  for (const auto& mu : orb.multipliers) n += std::abs(mu) > 1.0 + o.stability_tolerance;
+  return n;
+}
+
+// Whether a real multiplier crossed the unit circle between two points: the count outside
+// changed by an odd number (a fold or a period doubling; a complex pair changes it by 2).
+bool OddCountChange(const Frame& f, const Point& a, const Point& b) {
+  return (Outside(f.orbit, a.orbit) - Outside(f.orbit, b.orbit)) % 2 != 0;
+}
+
+// The zero of a test function between prev (sigma = 0) and next (sigma = ds along prev's
+// tangent): regula falsi (Illinois) for a continuous g, bisection for a discrete one, until the
 // bracket is shorter than locate_rpm / 2 (|t| = 1: the speed moves less than that over it).
-bool Locate(const Frame& f, const Point& prev, double ds, double g0, double g1,
+bool Locate(const Frame& f, const Point& prev, const Point& next, double ds, double g0, double g1,
             const std::function<double(const Point&)>& g, bool discrete, Crossing* out) {
   double a = 0, b = ds, ga = g0, gb = g1;
+  Point pa = prev, pb = next;
   int side = 0;
   for (int it = 0; it < 60 && b - a > 0.5 * f.o.locate_rpm; ++it) {
     double s = discrete ? 0.5 * (a + b) : b - gb * (b - a) / (gb - ga);
@@ -195,46 +211,76 @@ bool Locate(const Frame& f, const Point& prev, double ds, double g0, double g1,
     if ((gs > 0) == (ga > 0)) {
       a = s;
       ga = gs;
+      pa = p;
       if (side == -1) gb *= 0.5;
       side = -1;
     } else {
       b = s;
       gb = gs;
+      pb = p;
       if (side == 1) ga *= 0.5;
       side = 1;
     }
   }
   out->sigma = 0.5 * (a + b);
+  out->before = pa;
+  out->after = pb;
   std::string why;
   return Correct(f, prev.u + out->sigma * prev.tangent, prev.tangent, &out->point, &why);
 }
 
-// Every bifurcation between two consecutive points, located, by increasing arclength.
+// The distance from the unit circle of the complex multiplier nearest it (0 < arg < pi: a
+// pair, not a real multiplier); infinity when there is none.
+double ComplexPairOffCircle(const PeriodicOrbit& orb) {
+  double best = HUGE_VAL;
+  for (const auto& mu : orb.multipliers) {
+    const double arg = std::abs(std::arg(mu));
+    if (arg > 1e-3 && arg < kPi - 1e-3) best = std::min(best, std::abs(std::abs(mu) - 1));
+  }
+  return best;
+}
+
+// Whether a located zero of the bialternate product is a Neimark-Sacker point: a complex pair
+// crosses the unit circle (the count outside changes by 2 over the step) and is on it at the
+// located point and at both ends of the final bracket (a product that jumps sign at a corner of
+// the map, a contact or a dead-band edge, leaves the pair off the circle there), with no contact
+// beginning or ending inside that bracket. A real pair mu, 1/mu (a neutral saddle) also zeroes
+// the product and is no Neimark-Sacker.
+bool IsNeimarkSacker(const PeriodicOrbitOptions& o, const Point& prev, const Point& next,
+                     const Crossing& c) {
+  constexpr double kOnCircle = 1e-2;
+  return std::abs(Outside(o, prev.orbit) - Outside(o, next.orbit)) == 2 &&
+         c.before.orbit.contacts_per_period == c.after.orbit.contacts_per_period &&
+         ComplexPairOffCircle(c.point.orbit) < kOnCircle &&
+         ComplexPairOffCircle(c.before.orbit) < kOnCircle &&
+         ComplexPairOffCircle(c.after.orbit) < kOnCircle;
+}
+
+// Every bifurcation between two consecutive points, located, by increasing arclength. A fold
+// (a real multiplier through +1 at a turning point) and a period doubling (through -1) change
+// the count of multipliers outside the unit circle by an odd number over the step, a
+// Neimark-Sacker by 2 (IsNeimarkSacker); a test-function zero without it is no bifurcation.
 std::vector<Crossing> FindCrossings(const Frame& f, const Point& prev, const Point& next,
                                     double ds) {
   std::vector<Crossing> found;
+  const bool odd_change = OddCountChange(f, prev, next);
   auto test = [&](BifurcationKind kind, const std::function<double(const Point&)>& g,
                   bool discrete) {
     const double g0 = g(prev), g1 = g(next);
     if ((g0 > 0) == (g1 > 0)) return;
-    Crossing c{kind, 0.0, {}};
-    if (Locate(f, prev, ds, g0, g1, g, discrete, &c)) found.push_back(c);
+    Crossing c{kind, 0.0, {}, {}, {}};
+    if (Locate(f, prev, next, ds, g0, g1, g, discrete, &c)) found.push_back(c);
   };
-  test(BifurcationKind::kFold, FoldTest, false);
-  test(BifurcationKind::kPeriodDoubling, PeriodDoublingTest, false);
+  test(BifurcationKind::kFold, FoldTest, false);  // its count is checked by AddCrossings
+  if (odd_change) test(BifurcationKind::kPeriodDoubling, PeriodDoublingTest, false);
   test(BifurcationKind::kNeimarkSacker, NeimarkSackerTest, false);
   if (f.o.detect_grazing && prev.orbit.contacts_per_period != next.orbit.contacts_per_period) {
     const int c0 = prev.orbit.contacts_per_period;
     test(BifurcationKind::kGrazing,
          [c0](const Point& p) { return p.orbit.contacts_per_period == c0 ? -1.0 : 1.0; }, true);
   }
-  // A bialternate zero from a real pair mu, 1/mu (a neutral saddle) is no Neimark-Sacker.
-  found.erase(std::remove_if(found.begin(), found.end(), [](const Crossing& c) {
-                if (c.kind != BifurcationKind::kNeimarkSacker) return false;
-                for (const auto& m : c.point.orbit.multipliers) {
-                  if (std::abs(m.imag()) > 1e-9 && std::abs(std::abs(m) - 1) < 1e-2) return false;
-                }
-                return true;
+  found.erase(std::remove_if(found.begin(), found.end(), [&](const Crossing& c) {
+                return c.kind == BifurcationKind::kNeimarkSacker && !IsNeimarkSacker(f.orbit, prev, next, c);
               }), found.end());
   std::sort(found.begin(), found.end(),
             [](const Crossing& a, const Crossing& b) { return a.sigma < b.sigma; });
@@ -396,6 +442,8 @@ void AddCrossings(const Frame& f, const Point& cur, const Point& next, double ds
     grazing = grazing || c.kind == BifurcationKind::kGrazing;
     if (c.kind == BifurcationKind::kFold && c.point.orbit.period_revs > 1 && AtShorterPeriod(f, c.point))
       c.kind = BifurcationKind::kPeriodDoubling;
+    else if (c.kind == BifurcationKind::kFold && !OddCountChange(f, cur, next))
+      continue;  // the tangent turned at a corner with no multiplier through +1
     if (c.point.u[4] >= lo && c.point.u[4] <= hi) branch->points.push_back(ToBranchPoint(f, c.point, c.kind));
   }
   // Across a corner the grazing cannot always be located: the point before it is marked.
@@ -667,8 +715,10 @@ void DropContainedPieces(std::vector<Branch>* pieces) {
 }
 
 // Pieces that end on the same grazing orbit (each stopped at the corner from its side) are one
-// branch: joined there, the junction a fold where the branch turns back in speed.
-bool JoinAtCorner(std::vector<Branch>* pieces) {
+// branch: joined there, the junction a fold where the branch turns back in speed and a real
+// multiplier is outside the unit circle on one side only (two orbits that meet and vanish have
+// det(I - M) of opposite signs); otherwise it stays a grazing corner.
+bool JoinAtCorner(const PeriodicOrbitOptions& o, std::vector<Branch>* pieces) {
   for (size_t i = 0; i < pieces->size(); ++i) {
     for (size_t j = 0; j < pieces->size(); ++j) {
       Branch& a = (*pieces)[i];
@@ -693,7 +743,8 @@ bool JoinAtCorner(std::vector<Branch>* pieces) {
           const auto& pa = a.points[a.points.size() - 2].orbit;
           const double before = a.points.back().orbit.speed_rpm - pa.speed_rpm;
           const double after = b.points[1].orbit.speed_rpm - b.points[0].orbit.speed_rpm;
-          if (before * after < 0) a.points.back().bifurcation = BifurcationKind::kFold;
+          const int change = Outside(o, pa) - Outside(o, b.points[1].orbit);
+          if (before * after < 0 && change % 2 != 0) a.points.back().bifurcation = BifurcationKind::kFold;
           b.points.front().bifurcation = BifurcationKind::kNone;
           a.points.insert(a.points.end(), b.points.begin() + 1, b.points.end());
           a.end += "; joined at " + Rpm(b.points.front().orbit.speed_rpm);
@@ -869,7 +920,7 @@ std::vector<Branch> SwitchedPieces(const Model& model, double lo, double hi,
     }
   }
   DropContainedPieces(&local);
-  while (JoinAtCorner(&local)) {
+  while (JoinAtCorner(o.orbit, &local)) {
   }
   return local;
 }
@@ -973,7 +1024,7 @@ BranchSet TraceBranches(const Model& model, double from_rpm, double to_rpm,
   }
   TraceAcrossCorners(model, lo, hi, options, &pieces);
   DropContainedPieces(&pieces);
-  while (JoinAtCorner(&pieces)) {
+  while (JoinAtCorner(options.orbit, &pieces)) {
   }
   for (size_t i = 0; i < pieces.size(); ++i) pieces[i].id = static_cast<int>(i) + 1;
   set.branches = std::move(pieces);
