@@ -6,7 +6,11 @@
 #include <cmath>
 #include <complex>
 #include <filesystem>
+#include <set>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "cli_test_support.h"
 #include "rubid/bifurcation/branch_output.h"
@@ -163,6 +167,59 @@ TEST(BranchCli, SvgDrawsTheBifurcationDiagram) {
   EXPECT_NE(svg.find("fold"), std::string::npos);
 }
 
+// The branch numbers and periods of a CSV's rows (columns branch, period_revs).
+std::set<std::pair<int, int>> BranchesOf(const std::vector<std::vector<std::string>>& rows) {
+  std::set<std::pair<int, int>> out;
+  for (size_t i = 1; i < rows.size(); ++i) out.insert({std::stoi(rows[i][0]), std::stoi(rows[i][8])});
+  return out;
+}
+
+TEST(BranchCli, SwitchPeriodDoublingOffTracesTheSeededBranchOnly) {
+  // The case of H5NamesTheBranchSwitchedOntoAtAPeriodDoubling: with switching its period-2
+  // branch comes from the period-1 branch's doubling; without, the period-1 branch alone.
+  const auto dir = TempDir("rubid_branch_", "noswitch");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set e=60um --from 1200 --to 1600"
+                                " --sweep-step 1000 --switch-period-doubling off -o b.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = ReadCsv(test::Slurp(dir / "b.csv"));
+  EXPECT_EQ(BranchesOf(rows), (std::set<std::pair<int, int>>{{1, 1}}));
+  int doublings = 0;
+  for (size_t i = 1; i < rows.size(); ++i) doublings += rows[i][12] == "period-doubling";
+  EXPECT_GE(doublings, 1);  // a doubling to switch at is there
+}
+
+TEST(BranchCli, MaxBranchesStopsTheSwitchingWithANote) {
+  const auto dir = TempDir("rubid_branch_", "maxbranches");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set e=60um --from 1200 --to 1600"
+                                " --sweep-step 1000 --max-branches 1 -o b.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("max_branches (1) reached: no switching at the period doubling"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(BranchesOf(ReadCsv(test::Slurp(dir / "b.csv"))), (std::set<std::pair<int, int>>{{1, 1}}));
+}
+
+TEST(BranchCli, SeedFromLinearOffLeavesOutTheFreeBranchARampRides) {
+  // The reference record's model (30 um dead band) over 1700-2100 rpm: sweeps from rest land on
+  // the rub branch at both ends; only those started on the Jeffcott steady state find the
+  // no-contact branch the down record rides.
+  const auto dir = TempDir("rubid_branch_", "seedlinear");
+  const std::string cmd = std::string(RUBID_CLI) + " branch --set db=30um --from 1700 --to 2100";
+  const auto on = RunIn(dir, cmd + " -o on.csv");
+  const auto off = RunIn(dir, cmd + " --seed-from-linear off -o off.csv");
+  ASSERT_EQ(on.code, 0) << on.err;
+  ASSERT_EQ(off.code, 0) << off.err;
+  auto free_rows = [](const std::vector<std::vector<std::string>>& rows) {
+    int n = 0;
+    for (size_t i = 1; i < rows.size(); ++i) n += rows[i][9] == "0";
+    return n;
+  };
+  const auto rows_on = ReadCsv(test::Slurp(dir / "on.csv"));
+  const auto rows_off = ReadCsv(test::Slurp(dir / "off.csv"));
+  EXPECT_GT(free_rows(rows_on), 5);
+  EXPECT_EQ(free_rows(rows_off), 0);
+  EXPECT_EQ(BranchesOf(rows_off).size() + 1, BranchesOf(rows_on).size());
+}
+
 TEST(BranchCli, RefusesBadInputAndWritesNothing) {
   const auto dir = TempDir("rubid_branch_", "bad");
   const std::string cli(RUBID_CLI);
@@ -186,6 +243,10 @@ TEST(BranchCli, RefusesBadInputAndWritesNothing) {
       {"--param d --param-from 0 --param-to 1mm --rpm 1600", "--param-from 0: parameter d = 0 is outside"},
       {"--set d=0.5mm --param d --param-from 0.1mm --param-to 1mm --rpm 1600",
        "--param d: also fixed by --set 'd=0.5mm'"},
+      {"--switch-period-doubling no", "--switch-period-doubling 'no': must be on or off"},
+      {"--seed-from-linear 1", "--seed-from-linear '1': must be on or off"},
+      {"--max-branches 0", "--max-branches 0: must be in [1, 1000]"},
+      {"--max-branches 5000", "--max-branches 5000: must be in [1, 1000]"},
   };
   for (const auto& [args, message] : cases) {
     const auto r = RunIn(dir, cli + " branch " + args + " -o b.csv");

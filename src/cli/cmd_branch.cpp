@@ -24,6 +24,9 @@ struct BranchArgs {
   int settle = 300, sweep_settle = 100, spr = 128;
   double max_step = 25;
   double rtol = 1e-10;
+  std::string switch_pd = "on";      // branch switching at period doublings
+  int max_branches = 12;
+  std::string seed_linear = "on";    // also seed from the Jeffcott steady state
   std::string param, param_from, param_to;  // parameter continuation at --rpm
   double rpm = 0;
   std::string svg;           // the bifurcation diagram too
@@ -59,6 +62,9 @@ ContinuationOptions MakeOptions(const BranchArgs& a) {
   o.max_step = a.max_step;
   o.initial_step = std::min(o.initial_step, a.max_step);
   o.orbit.integrator.rtol = a.rtol;
+  o.switch_period_doubling = a.switch_pd == "on";
+  o.max_branches = a.max_branches;
+  o.seed_from_linear = a.seed_linear == "on";
   return o;
 }
 
@@ -82,6 +88,13 @@ void CheckArgs(const BranchArgs& a) {
            "work): fewer --settle-revs, --sweep-settle-revs or a larger --sweep-step");
   if (!(std::isfinite(a.max_step) && a.max_step >= 1e-3))
     refuse("--max-step " + Num(a.max_step) + ": must be >= 0.001");
+  if (a.switch_pd != "on" && a.switch_pd != "off")
+    refuse("--switch-period-doubling '" + a.switch_pd + "': must be on or off");
+  if (a.seed_linear != "on" && a.seed_linear != "off")
+    refuse("--seed-from-linear '" + a.seed_linear + "': must be on or off");
+  // Each branch switched onto is traced across the range: a few hundred is hours of work.
+  if (a.max_branches < 1 || a.max_branches > 1000)
+    refuse("--max-branches " + std::to_string(a.max_branches) + ": must be in [1, 1000]");
   if (!a.param.empty()) {
     Model probe;
     if (!FindParameter(probe, a.param)) refuse("--param " + a.param + ": not a parameter (names: m c k e beta db d Rs Kc mu nu Kh hc_alpha Cc W W_angle)");
@@ -158,6 +171,15 @@ void RegisterBranch(CLI::App& app) {
   cmd->add_option("--samples-per-rev", a->spr, "Samples per revolution of each point's sampled period (pk-pk, 1X)")->capture_default_str();
   cmd->add_option("--max-step", a->max_step, "Longest continuation step, in um of orbit and rpm of speed")->capture_default_str();
   cmd->add_option("--rtol", a->rtol, "Integrator relative tolerance")->capture_default_str();
+  cmd->add_option("--switch-period-doubling", a->switch_pd,
+                  "on or off: at every period doubling, find and trace the period-2n branch "
+                  "born there (and at its doublings, a cascade)")->capture_default_str();
+  cmd->add_option("--max-branches", a->max_branches,
+                  "No branch switching once this many branches are traced (a note names the "
+                  "doubling left out)")->capture_default_str();
+  cmd->add_option("--seed-from-linear", a->seed_linear,
+                  "on or off: also seed from stepped sweeps started on the Jeffcott steady state "
+                  "at each end (the branch a record ramped from a steady run rides)")->capture_default_str();
   cmd->add_option("--svg", a->svg, "Also draw the bifurcation diagram (pk-pk x and y, stable solid, "
                                    "unstable dashed, bifurcations marked) to this SVG file (gnuplot)");
   cmd->add_option("-o,--output", a->out,
