@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli_test_support.h"
+#include "measurements/hdf5_io.h"
 #include "rubid/bifurcation/branch_output.h"
 
 namespace rubid {
@@ -86,6 +87,23 @@ TEST(BranchCli, H5HoldsTheMultipliersOfEveryRow) {
   const auto re = ReadDataset(f, "branch_1/multipliers_re");
   const auto im = ReadDataset(f, "branch_1/multipliers_im");
   const auto max_mu = ReadDataset(f, "branch_1/max_abs_multiplier");
+  // The string attributes, as the other rubid files write them (variable-length UTF-8).
+  EXPECT_EQ(h5::ReadAttrString(f, "format"), "rubid-branch");
+  EXPECT_EQ(h5::ReadAttrString(f, "law"), "piecewise");
+  {
+    const h5::Handle g = h5::OpenGroup(f, "branch_1");
+    EXPECT_NE(h5::ReadAttrString(g.get(), "end").find(" rpm"), std::string::npos);  // why it ends, where
+  }
+  // The multipliers as points x 4.
+  const hid_t d = H5Dopen2(f, "branch_1/multipliers_re", H5P_DEFAULT);
+  const hid_t space = H5Dget_space(d);
+  hsize_t dims[2] = {0, 0};
+  EXPECT_EQ(H5Sget_simple_extent_ndims(space), 2);
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  EXPECT_EQ(dims[0], speed.size());
+  EXPECT_EQ(dims[1], 4u);
+  H5Sclose(space);
+  H5Dclose(d);
   H5Fclose(f);
   ASSERT_GT(speed.size(), 10u);
   ASSERT_EQ(re.size(), 4 * speed.size());

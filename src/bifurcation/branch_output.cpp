@@ -2,10 +2,14 @@
 
 #include <hdf5.h>
 
+#include <exception>
+#include <mutex>
 #include <ostream>
-#include <stdexcept>
+#include <string>
+#include <utility>
 #include <vector>
 
+#include "measurements/hdf5_io.h"
 #include "rubid/util/atomic_write.h"
 #include "rubid/util/hdf5_lock.h"
 #include "rubid/version.h"
@@ -41,68 +45,13 @@ Columns MakeColumns(const Branch& b) {
   return c;
 }
 
-struct H5Error : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-hid_t Check(hid_t id, const std::string& what) {
-  if (id < 0) throw H5Error(what);
-  return id;
-}
-
-struct Closer {
-  hid_t id;
-  ~Closer() {
-    if (id < 0) return;
-    switch (H5Iget_type(id)) {
-      case H5I_FILE: H5Fclose(id); break;
-      case H5I_GROUP: H5Gclose(id); break;
-      case H5I_DATASET: H5Dclose(id); break;
-      case H5I_DATASPACE: H5Sclose(id); break;
-      case H5I_DATATYPE: H5Tclose(id); break;
-      case H5I_ATTR: H5Aclose(id); break;
-      default: break;
-    }
-  }
-};
-
-void Attr(hid_t obj, const std::string& name, double v) {
-  Closer space{Check(H5Screate(H5S_SCALAR), "dataspace")};
-  Closer a{Check(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT, H5P_DEFAULT),
-                 "attribute " + name)};
-  Check(H5Awrite(a.id, H5T_NATIVE_DOUBLE, &v), "write attribute " + name);
-}
-
-void Attr(hid_t obj, const std::string& name, const std::string& v) {
-  Closer type{Check(H5Tcopy(H5T_C_S1), "string type")};
-  H5Tset_size(type.id, std::max<size_t>(1, v.size()));
-  H5Tset_cset(type.id, H5T_CSET_UTF8);
-  Closer space{Check(H5Screate(H5S_SCALAR), "dataspace")};
-  Closer a{Check(H5Acreate2(obj, name.c_str(), type.id, space.id, H5P_DEFAULT, H5P_DEFAULT),
-                 "attribute " + name)};
-  const std::string s = v.empty() ? std::string(1, '\0') : v;
-  Check(H5Awrite(a.id, type.id, s.data()), "write attribute " + name);
-}
-
-// A 1-D (cols = 0) or 2-D (rows x cols) dataset of doubles.
-void Dataset(hid_t parent, const std::string& name, const std::vector<double>& v, size_t cols = 0) {
-  hsize_t dims[2] = {cols ? v.size() / cols : v.size(), cols};
-  Closer space{Check(H5Screate_simple(cols ? 2 : 1, dims, nullptr), "dataspace " + name)};
-  Closer d{Check(H5Dcreate2(parent, name.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT,
-                            H5P_DEFAULT, H5P_DEFAULT),
-                 "dataset " + name)};
-  if (!v.empty())
-    Check(H5Dwrite(d.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + name);
-}
-
 void WriteBranchGroup(hid_t file, const Branch& b, bool param) {
-  Closer g{Check(H5Gcreate2(file, ("branch_" + std::to_string(b.id)).c_str(), H5P_DEFAULT,
-                            H5P_DEFAULT, H5P_DEFAULT), "create group")};
-  Attr(g.id, "period_revs", static_cast<double>(b.period_revs));
-  Attr(g.id, "end", b.end);
+  const h5::Handle g = h5::CreateGroup(file, "branch_" + std::to_string(b.id));
+  h5::WriteAttr(g.get(), "period_revs", static_cast<double>(b.period_revs));
+  h5::WriteAttr(g.get(), "end", b.end);
   // A branch switched onto at a period doubling: the branch it was born from and where (0: seeded).
-  Attr(g.id, "from_branch", static_cast<double>(b.from_branch));
-  Attr(g.id, "from_rpm", b.from_rpm);
+  h5::WriteAttr(g.get(), "from_branch", static_cast<double>(b.from_branch));
+  h5::WriteAttr(g.get(), "from_rpm", b.from_rpm);
   const Columns c = MakeColumns(b);
   const std::pair<const char*, const std::vector<double>*> cols[] = {
       {"speed_rpm", &c.speed}, {"pp_x_um", &c.pp_x}, {"pp_y_um", &c.pp_y},
@@ -110,8 +59,8 @@ void WriteBranchGroup(hid_t file, const Branch& b, bool param) {
       {"phase_1x_y_deg", &c.p1y}, {"period_revs", &c.period},
       {"contacts_per_period", &c.contacts}, {"stable", &c.stable},
       {"max_abs_multiplier", &c.max_mu}, {"bifurcation", &c.code}};
-  for (const auto& [name, v] : cols) Dataset(g.id, name, *v);
-  if (param) Dataset(g.id, "parameter_si", c.parameter);
+  for (const auto& [name, v] : cols) h5::WriteDoubles(g.get(), name, *v, {});
+  if (param) h5::WriteDoubles(g.get(), "parameter_si", c.parameter, {});
   std::vector<double> re, im, state;
   for (const BranchPoint& p : b.points) {
     for (int i = 0; i < 4; ++i) {
@@ -120,9 +69,10 @@ void WriteBranchGroup(hid_t file, const Branch& b, bool param) {
     }
     state.insert(state.end(), {p.orbit.state.x, p.orbit.state.y, p.orbit.state.vx, p.orbit.state.vy});
   }
-  Dataset(g.id, "multipliers_re", re, 4);
-  Dataset(g.id, "multipliers_im", im, 4);
-  Dataset(g.id, "state_si", state, 4);
+  const size_t n = b.points.size();
+  h5::WriteDoubles2D(g.get(), "multipliers_re", re, n, 4);
+  h5::WriteDoubles2D(g.get(), "multipliers_im", im, n, 4);
+  h5::WriteDoubles2D(g.get(), "state_si", state, n, 4);
 }
 
 }  // namespace
@@ -166,28 +116,29 @@ bool WriteBranchH5(const std::string& path, const BranchSet& set, const Model& m
   if (!temporary.Ready(error)) return false;
   const std::string tmp = temporary.path();
   std::lock_guard<std::recursive_mutex> lock(Hdf5Lock());  // util/hdf5_lock.h
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  h5::Silence();
   try {
-    Closer f{Check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create " + tmp)};
-    Attr(f.id, "format", std::string("rubid-branch"));
-    Attr(f.id, "format_version", 1.0);
-    Attr(f.id, "rubid_version", std::string(RUBID_VERSION));
-    Attr(f.id, "law", std::string(LawName(model.law)));
+    h5::Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    if (!f.valid()) h5::Fail("create " + tmp);
+    h5::WriteAttr(f.get(), "format", std::string("rubid-branch"));
+    h5::WriteAttr(f.get(), "format_version", 1.0);
+    h5::WriteAttr(f.get(), "rubid_version", std::string(RUBID_VERSION));
+    h5::WriteAttr(f.get(), "law", std::string(LawName(model.law)));
     if (param.empty()) {
-      Attr(f.id, "from_rpm", from);
-      Attr(f.id, "to_rpm", to);
+      h5::WriteAttr(f.get(), "from_rpm", from);
+      h5::WriteAttr(f.get(), "to_rpm", to);
     } else {
-      Attr(f.id, "parameter", param);
-      Attr(f.id, "from_si", from);
-      Attr(f.id, "to_si", to);
+      h5::WriteAttr(f.get(), "parameter", param);
+      h5::WriteAttr(f.get(), "from_si", from);
+      h5::WriteAttr(f.get(), "to_si", to);
     }
-    Attr(f.id, "bifurcation_codes",
-         std::string("0 none, 1 fold, 2 period-doubling, 3 neimark-sacker, 4 grazing"));
+    h5::WriteAttr(f.get(), "bifurcation_codes",
+                  std::string("0 none, 1 fold, 2 period-doubling, 3 neimark-sacker, 4 grazing"));
     Model m = model;
-    for (const std::string& name : ParameterNames()) Attr(f.id, name, *FindParameter(m, name));
-    for (const Branch& b : set.branches) WriteBranchGroup(f.id, b, !param.empty());
-    if (H5Fflush(f.id, H5F_SCOPE_GLOBAL) < 0) throw H5Error("flush " + tmp);
-  } catch (const std::exception& e) {
+    for (const std::string& name : ParameterNames()) h5::WriteAttr(f.get(), name, *FindParameter(m, name));
+    for (const Branch& b : set.branches) WriteBranchGroup(f.get(), b, !param.empty());
+    f.Close("close " + tmp);
+  } catch (const std::exception& e) {  // h5::H5Failure, or no memory
     *error = path + ": " + e.what();
     return false;
   }

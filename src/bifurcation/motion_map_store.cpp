@@ -12,19 +12,6 @@
 namespace rubid {
 namespace {
 
-// A [rows][cols] dataset of doubles (2-D, as a reader indexes the map).
-void Write2D(hid_t parent, const std::string& name, const std::vector<double>& v, size_t rows,
-             size_t cols) {
-  const hsize_t dims[2] = {rows, cols};
-  h5::Handle space(H5Screate_simple(2, dims, nullptr), H5Sclose);
-  if (!space.valid()) h5::Fail("dataspace for " + name);
-  h5::Handle set(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT,
-                            H5P_DEFAULT, H5P_DEFAULT),
-                 H5Dclose);
-  if (!set.valid() || H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    h5::Fail("write " + name);
-}
-
 // "d_m", "Kc_N_m", "mu_1": a parameter's dataset name with its SI unit.
 std::string SiColumn(const std::string& name) {
   std::string unit(ParameterUnit(name));
@@ -47,10 +34,10 @@ void WriteDirection(hid_t file, const std::string& name, const std::vector<Motio
     motion.push_back(MotionName(c.motion, c.period));
     message.push_back(c.message);
   }
-  Write2D(g.get(), "period_revs", period, rows, cols);
-  Write2D(g.get(), "pp_x_um", ppx, rows, cols);
-  Write2D(g.get(), "pp_y_um", ppy, rows, cols);
-  Write2D(g.get(), "lle_per_rev", lle, rows, cols);
+  h5::WriteDoubles2D(g.get(), "period_revs", period, rows, cols);
+  h5::WriteDoubles2D(g.get(), "pp_x_um", ppx, rows, cols);
+  h5::WriteDoubles2D(g.get(), "pp_y_um", ppy, rows, cols);
+  h5::WriteDoubles2D(g.get(), "lle_per_rev", lle, rows, cols);
   // Strings flattened row-major (HDF5 string helpers are 1-D); attribute "shape" gives the grid.
   h5::WriteStrings(g.get(), "motion", motion);
   h5::WriteStrings(g.get(), "message", message);

@@ -309,6 +309,20 @@ void WriteInts(hid_t parent, const std::string& name, const std::vector<double>&
 void WriteBytes(hid_t parent, const std::string& name, const std::vector<std::uint8_t>& v) {
   WriteNumbers(parent, name, v, H5T_STD_U8LE, H5T_NATIVE_UINT8, Compression{});
 }
+void WriteDoubles2D(hid_t parent, const std::string& name, const std::vector<double>& v,
+                    std::size_t rows, std::size_t cols) {
+  if (v.size() != rows * cols) throw H5Failure("dataset " + name + ": " + std::to_string(v.size()) +
+                                               " values for " + std::to_string(rows) + " x " +
+                                               std::to_string(cols));
+  const hsize_t dims[2] = {rows, cols};
+  Handle space = Check(H5Screate_simple(2, dims, nullptr), H5Sclose, "dataspace " + name);
+  Handle d = Check(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT,
+                              H5P_DEFAULT, H5P_DEFAULT),
+                   H5Dclose, "dataset " + name);
+  if (!v.empty())
+    CheckStatus(H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
+                "writing dataset " + name);
+}
 void WriteStrings(hid_t parent, const std::string& name, const std::vector<std::string>& v) {
   Handle t = StringType();
   std::vector<const char*> p;

@@ -80,6 +80,9 @@ void WriteFloats(hid_t parent, const std::string& name, const std::vector<float>
 void WriteInts(hid_t parent, const std::string& name, const std::vector<double>& v);
 void WriteBytes(hid_t parent, const std::string& name, const std::vector<std::uint8_t>& v);
 void WriteStrings(hid_t parent, const std::string& name, const std::vector<std::string>& v);
+// A rows x cols dataset of doubles, v row-major (v.size() == rows * cols).
+void WriteDoubles2D(hid_t parent, const std::string& name, const std::vector<double>& v,
+                    std::size_t rows, std::size_t cols);
 
 std::size_t DatasetLength(hid_t parent, const std::string& name);  // throws unless 1-D
 bool DatasetIsInteger(hid_t parent, const std::string& name);
