@@ -25,10 +25,12 @@
 #include <sstream>
 #include <thread>
 
+#include "rubid/fit/coverage.h"
 #include "rubid/fit/run.h"
 #include "rubid/features/import.h"
 #include "rubid/measurements/store.h"
 #include "rubid/simulate/synth.h"
+#include "rubid/rank/confusion.h"
 #include "rubid/rank/rank.h"
 #include "rubid/util/units.h"
 
@@ -98,38 +100,6 @@ struct Outcome {
   std::string error;
   FitRun run;
 };
-
-// The Kelvin-Voigt law with C_c = 0 is the piecewise law: on piecewise data it fits as well with
-// one parameter more, so no AIC lead over it can reach 10.
-bool Nests(const std::string& wider, const std::string& narrower) {
-  return wider == "kelvin-voigt" && narrower == "piecewise";
-}
-
-// Told apart: the generating law's AIC lead over every other law exceeds 10, except over a law
-// that nests it, which must not reject it (likelihood ratio 2 (cost_gen - cost_wider) / scale
-// below chi2_1(95 %) = 3.84, from n rms^2 as the AIC is, scale the wider fit's max(1, rms^2) as
-// for the intervals).
-bool ToldApart(const std::vector<RankInput>& in, const Ranking& r, const std::string& gen) {
-  const RankInput* g = nullptr;
-  for (const RankInput& i : in) g = i.law == gen ? &i : g;
-  if (!g) return false;
-  double aic_gen = 0.0;
-  for (const auto& e : r.entries) aic_gen = e.law == gen ? e.aic : aic_gen;
-  for (const auto& e : r.entries) {
-    if (e.law == gen) continue;
-    if (Nests(e.law, gen)) {
-      const RankInput* w = nullptr;
-      for (const RankInput& i : in) w = i.law == e.law ? &i : w;
-      const double scale = std::max(1.0, w->rms * w->rms);
-      const double lr = (g->n_residuals * g->rms * g->rms + g->model_error_penalty -
-                         w->n_residuals * w->rms * w->rms - w->model_error_penalty) / scale;
-      if (lr >= 3.84) return false;
-    } else if (!(e.aic - aic_gen > 10.0)) {
-      return false;
-    }
-  }
-  return true;
-}
 
 double TruthValue(const Model& m, const std::string& name) {
   Model copy = m;
@@ -219,20 +189,16 @@ int main(int argc, char** argv) {
   }
   for (const Outcome& o : outcomes) {
     if (!o.error.empty()) continue;
-    std::vector<RankInput> in;
+    const std::vector<RankInput> in = RankInputsOfFits(o.run.laws);
     for (const LawFit& f : o.run.laws) {
       if (!f.ok) continue;
-      in.push_back({std::string(LawName(f.law)), f.cost, f.n_residuals, f.n_parameters, f.rms,
-                    std::nullopt, f.converged, f.model_error_penalty});
       for (const ParameterEstimate& p : f.parameters) {
         if (!p.free || f.law != o.truth.law) continue;
-        double lo = p.ci_lower, hi = p.ci_upper;
-        if (const ParameterProfile* pr = f.FindProfile(p.name)) {
-          if (pr->lower_found && pr->upper_found) lo = pr->lower, hi = pr->upper;
-        }
+        double lo = 0, hi = 0;
+        ParameterInterval(f, p, &lo, &hi);
         double truth = TruthValue(o.truth.model, p.name);
         if (p.name == "beta") truth = p.value + std::remainder(truth - p.value, 2 * kPi);
-        const bool covered = p.identifiable && lo <= truth && truth <= hi;
+        const bool covered = p.identifiable && IntervalHoldsTruth(f, p, truth);
         if (p.identifiable) ++cover[p.name].first, cover[p.name].second += covered;
         csv << o.index << "," << LawName(o.truth.law) << "," << LawName(f.law) << "," << p.name
             << "," << truth << "," << p.value << "," << lo << "," << hi << "," << p.identifiable
@@ -246,7 +212,10 @@ int main(int argc, char** argv) {
     ++row[0];
     if (!RankLaws(in, RankOptions{}, &r, &w) || r.entries.empty()) continue;
     const std::string gen(LawName(o.truth.law));
-    const bool apart = ToldApart(in, r, gen);
+    // Told apart: rubid/rank/confusion.h (an AIC lead over 10, a likelihood-ratio test against
+    // a law nesting the generating one), as the synthetic-fit study's told_apart column.
+    LawConfusion judged;
+    const bool apart = JudgeConfusion(in, gen, ConfusionOptions{}, &judged, &w) && judged.told_apart;
     if (r.best == gen) {
       ++row[1];
       if (r.entries.size() < 2 || r.entries[1].aic - r.entries[0].aic > 10) ++row[2];

@@ -317,6 +317,32 @@ values = ["1000k"]
   EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
 }
 
+// law = [...] in a synthetic-fit study: each truth with each law, laws slowest, and every law
+// fitted by default; a parameter of one law only (Kh) is accepted beside the others.
+TEST(Study, GeneratingLawListMakesEachTruthWithEachLaw) {
+  const Study s = Parse(R"(kind = "synthetic-fit"
+law = ["piecewise", "hunt-crossley"]
+seeds = 2
+[[grid]]
+name = "Kh"
+values = [2e10, 4e10]
+)");
+  ASSERT_EQ(s.tasks.size(), 8u);
+  EXPECT_EQ(s.tasks[0].law, ContactLaw::kPiecewiseLinear);
+  EXPECT_EQ(s.tasks[3].law, ContactLaw::kPiecewiseLinear);
+  EXPECT_EQ(s.tasks[4].law, ContactLaw::kHuntCrossley);
+  EXPECT_EQ(s.tasks[5].label, "law=hunt-crossley Kh=20000000000 seed=2");
+  EXPECT_EQ(s.fit.laws, (std::vector<ContactLaw>{ContactLaw::kPiecewiseLinear, ContactLaw::kHuntCrossley}));
+  // The laws are part of the task list: the same truths with one law hash differently.
+  const Study one = Parse("kind = \"synthetic-fit\"\nlaw = [\"hunt-crossley\"]\nseeds = 2\n"
+                          "[[grid]]\nname = \"Kh\"\nvalues = [2e10, 4e10]\n");
+  EXPECT_EQ(one.tasks.size(), 4u);
+  EXPECT_NE(one.hash, s.hash);
+  EXPECT_NE(Refusal("kind = \"synthetic-fit\"\nlaw = [\"piecewise\", \"piecewise\"]\n").find("twice"),
+            std::string::npos);
+  EXPECT_NE(Refusal("kind = \"sweep\"\nlaw = [\"piecewise\"]\n").find("law"), std::string::npos);
+}
+
 // The example studies of studies/ (docs/studies.md) are valid study files.
 TEST(Study, ExampleStudiesInStudiesFolderParse) {
   int n = 0;

@@ -1,5 +1,5 @@
 // rubid report: rank the laws in DIR/result.json and rebuild DIR/report.html and DIR/report.md
-// from it, without refitting.
+// from it, without refitting; or, for a folder of rubid study (DIR/results.h5), draw the study.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -9,8 +9,39 @@
 #include "commands.h"
 #include "rubid/rank/result_file.h"
 #include "rubid/report/report.h"
+#include "rubid/study/report.h"
 
 namespace rubid::cli {
+namespace {
+
+// A study's folder (results.h5 and no result.json) or its results.h5 itself.
+bool IsStudyResults(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    return fs::exists(fs::path(path) / "results.h5", ec) && !fs::exists(fs::path(path) / "result.json", ec);
+  return fs::path(path).filename() == "results.h5";
+}
+
+void DrawStudy(const std::string& path, const std::string& out, const std::vector<std::string>& maps,
+               const std::string& gnuplot) {
+  namespace fs = std::filesystem;
+  StudyReportOptions options;
+  options.plots.gnuplot = gnuplot;
+  options.map_columns = maps;
+  std::error_code ec;
+  std::string dir = out;
+  if (dir.empty()) dir = fs::is_directory(path, ec) ? path : fs::path(path).parent_path().string();
+  if (dir.empty()) dir = ".";
+  StudyReportFiles files;
+  std::string error;
+  if (!WriteStudyReport(path, dir, options, &files, &error)) throw std::runtime_error(error);
+  if (!files.coverage_markdown.empty()) std::cerr << files.coverage_markdown;
+  std::cerr << "rubid report: " << files.figures.size() << " figures -> " << files.markdown << "\n";
+  std::cout << files.html << "\n";
+}
+
+}  // namespace
 
 void RegisterReport(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -22,10 +53,19 @@ void RegisterReport(CLI::App& app) {
     std::string rank_by = "rms";
     double within_noise_rms = RankOptions{}.within_noise_rms, far_rms = RankOptions{}.far_rms;
     bool no_rank_update = false;
+    std::string out;                // a study's report folder
+    std::vector<std::string> maps;  // a sweep study's map columns
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("result", o->result, "The fit's result.json, or its folder (the report goes beside it)")
+  cmd->add_option("result", o->result,
+                  "The fit's result.json, or its folder (the report goes beside it); or a study's "
+                  "folder (DIR/results.h5 of rubid study: maps, calibration and confusion tables)")
       ->required();
+  auto* out = cmd->add_option("-o,--output", o->out, "A study's report folder (default: the study's folder)");
+  auto* maps = cmd->add_option("--map", o->maps,
+                               "A sweep study: a column of results.csv drawn as a colour map over the two grid "
+                               "parameters (repeatable; also hysteresis_pp_x_um, max_jump_pp_x_um_up, "
+                               "motion_class_up, ...; default: peak pk-pk, hysteresis, largest jump, motion class)");
   cmd->add_option("--gnuplot", o->gnuplot, "gnuplot program (draws the figures)")->capture_default_str();
   auto* rank_by = cmd->add_option("--rank-by", o->rank_by,
                                   "Ranking criterion: rms, heldout_rms, aic, aicc, bic")
@@ -38,7 +78,26 @@ void RegisterReport(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-rank-update", o->no_rank_update,
                 "Leave result.json as it is (rank in memory only)");
-  cmd->callback([o, rank_by, within, far]() {
+  auto* no_update = cmd->get_option("--no-rank-update");
+  cmd->callback([o, rank_by, within, far, out, maps, no_update]() {
+    if (IsStudyResults(o->result)) {
+      for (const CLI::Option* fit_only : {rank_by, within, far, no_update}) {
+        if (fit_only->count() > 0)
+          throw std::invalid_argument(fit_only->get_name() + " applies to a fit's result.json, not to a study (" + o->result + ")");
+      }
+      DrawStudy(o->result, o->out, o->maps, o->gnuplot);
+      return;
+    }
+    {
+      namespace fs = std::filesystem;
+      std::error_code ec;
+      if (fs::is_directory(o->result, ec) && !fs::exists(fs::path(o->result) / "result.json", ec))
+        throw std::runtime_error(o->result + ": neither result.json (of rubid fit) nor results.h5 (of rubid study) "
+                                 "is in this folder");
+    }
+    if (out->count() + maps->count() > 0)
+      throw std::invalid_argument(std::string(out->count() ? "--output" : "--map") + " applies to a study's folder (" +
+                                  "DIR/results.h5 of rubid study); " + o->result + " is not one");
     o->result = ResultJsonPath(o->result);
     RankOptions rank;
     if (!ParseCriterion(o->rank_by, &rank.criterion)) {

@@ -162,9 +162,9 @@ std::string InlineSvg(const std::string& svg, const std::string& id_prefix) {
   return out;
 }
 
-std::string RenderHtml(const FitSummary& result, const Ranking& ranking,
-                       const std::vector<PlotFile>& plots) {
-  const Document doc = report_internal::BuildDocument(result, ranking, plots);
+namespace report_internal {
+
+std::string RenderDocumentHtml(const Document& doc) {
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
     << Html(doc.title) << "</title>\n<style>\n" << kCss << "</style>\n</head>\n<body>\n<h1>"
@@ -198,9 +198,7 @@ std::string RenderHtml(const FitSummary& result, const Ranking& ranking,
   return o.str();
 }
 
-std::string RenderMarkdown(const FitSummary& result, const Ranking& ranking,
-                           const std::vector<PlotFile>& plots) {
-  const Document doc = report_internal::BuildDocument(result, ranking, plots);
+std::string RenderDocumentMarkdown(const Document& doc) {
   std::ostringstream o;
   o << "# " << doc.title << "\n\n";
   auto block = [&](const Block& b) {
@@ -222,6 +220,18 @@ std::string RenderMarkdown(const FitSummary& result, const Ranking& ranking,
     for (const Block& b : s.blocks) block(b);
   }
   return o.str();
+}
+
+}  // namespace report_internal
+
+std::string RenderHtml(const FitSummary& result, const Ranking& ranking,
+                       const std::vector<PlotFile>& plots) {
+  return report_internal::RenderDocumentHtml(report_internal::BuildDocument(result, ranking, plots));
+}
+
+std::string RenderMarkdown(const FitSummary& result, const Ranking& ranking,
+                           const std::vector<PlotFile>& plots) {
+  return report_internal::RenderDocumentMarkdown(report_internal::BuildDocument(result, ranking, plots));
 }
 
 // The Bode, polar, cascade and centreline figures, measured against the best law, from the

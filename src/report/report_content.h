@@ -37,6 +37,11 @@ struct Document {
   std::vector<Section> sections;
 };
 
+// The document as a self-contained HTML page (figures inline) or as Markdown (figures as
+// plots/<name>); the fit report and the study report (rubid/study/report.h) share them.
+std::string RenderDocumentHtml(const Document& doc);
+std::string RenderDocumentMarkdown(const Document& doc);
+
 Document BuildDocument(const FitSummary& result, const Ranking& ranking,
                        const std::vector<PlotFile>& plots);
 

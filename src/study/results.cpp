@@ -104,6 +104,12 @@ void WriteH5(const std::string& path, const Study& study, const std::vector<Task
   WriteAttr(file.id, "kind", study.kind == StudyKind::kSweep ? "sweep"
                              : study.kind == StudyKind::kFit ? "fit" : "synthetic-fit");
   WriteAttr(file.id, "task_list_hash", HashHex(study.hash));
+  // The study file, for rubid report (absolute: the report may run from another folder).
+  std::error_code ec;
+  const std::filesystem::path source = std::filesystem::absolute(study.source, ec);
+  WriteAttr(file.id, "study_file", ec ? study.source : source.lexically_normal().string());
+  if (study.kind == StudyKind::kSyntheticFit)  // rubid/fit/coverage.h's rule, for rubid report
+    WriteAttr(file.id, "covered", "the profile's where both its ends were found, else Wald's; beta within a turn");
   std::vector<int> task, ok;
   std::vector<std::string> label, error;
   for (const auto& r : rows) {

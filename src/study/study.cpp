@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <toml.hpp>
@@ -60,6 +61,7 @@ class Reader {
       else if (fits && key == "laws") overrides_.laws = Str(v, key);
       else if (fits && key == "free") overrides_.free = Str(v, key);
       else if (fits && key == "starts") overrides_.starts = Int(v, key);
+      else if (fits && key == "profile") profile_ = Names(v, key), s_->profile_set = true;
       else Fail(v, key, "unknown setting for kind \"" + kind + "\" (see docs/studies.md)");
     }
     if (s_->kind == StudyKind::kSweep) {
@@ -68,7 +70,11 @@ class Reader {
       LoadFitConfigPart();
       MakeFitTasks(root);
     } else {
-      if (overrides_.laws.empty()) overrides_.laws = std::string(LawName(s_->base.law));
+      if (s_->generating.empty()) s_->generating = {s_->base.law};
+      if (overrides_.laws.empty()) {
+        for (ContactLaw l : s_->generating)
+          overrides_.laws += (overrides_.laws.empty() ? "" : ",") + std::string(LawName(l));
+      }
       MakeSweepTasks(root);
       LoadFitConfigPart();
       MakeSyntheticTasks();
@@ -106,10 +112,22 @@ class Reader {
     for (const auto& e : v.as_array()) out.push_back(Str(e, key));
     return out;
   }
+  // An array of strings, empty allowed (profile = []).
+  std::vector<std::string> Names(const toml::value& v, const std::string& key) const {
+    if (!v.is_array()) Fail(v, key, "expected an array of parameter names");
+    std::vector<std::string> out;
+    for (const auto& e : v.as_array()) {
+      out.push_back(Str(e, key));
+      const auto& known = ParameterNames();
+      if (std::find(known.begin(), known.end(), out.back()) == known.end())
+        Fail(e, key, "'" + out.back() + "': unknown parameter");
+    }
+    return out;
+  }
   double Parameter(const toml::value& at, const std::string& key, const std::string& name,
                    const std::string& text) const {
     AssignmentRules rules;
-    rules.law = s_->base.law;
+    rules.law = RulesLaw();
     rules.k = s_->base.k;
     ParameterAssignment a;
     std::string why;
@@ -118,10 +136,28 @@ class Reader {
     return a.value;
   }
 
+  // law = "piecewise", or (synthetic-fit) a list of generating laws, each truth made with each.
   void Law(const toml::value& v) {
-    const std::string law = Str(v, "law");
-    if (!ParseLaw(law, &s_->base.law))
-      Fail(v, "law", "'" + law + "': unknown (piecewise, rebound, hunt-crossley, kelvin-voigt)");
+    const bool list = v.is_array() && s_->kind == StudyKind::kSyntheticFit;
+    if (list && v.as_array().empty()) Fail(v, "law", "expected at least one law");
+    s_->generating.clear();
+    for (const toml::value& e : list ? v.as_array() : std::vector<toml::value>{v}) {
+      const std::string law = Str(e, "law");
+      ContactLaw l;
+      if (!ParseLaw(law, &l))
+        Fail(e, "law", "'" + law + "': unknown (piecewise, rebound, hunt-crossley, kelvin-voigt)");
+      if (std::find(s_->generating.begin(), s_->generating.end(), l) != s_->generating.end())
+        Fail(e, "law", "'" + law + "' is given twice");
+      s_->generating.push_back(l);
+    }
+    s_->base.law = s_->generating.front();
+  }
+
+  // Several generating laws: a value is accepted when any model has the parameter (the others
+  // ignore it: a Hunt-Crossley truth keeps K_c unused).
+  std::optional<ContactLaw> RulesLaw() const {
+    if (s_->generating.size() > 1) return std::nullopt;
+    return s_->base.law;
   }
 
   void Speeds(const toml::value& t) {
@@ -239,16 +275,21 @@ class Reader {
     }
   }
 
-  // Every truth with every seed, truths slowest.
+  // Every generating law with every truth with every seed, laws slowest, then truths.
   void MakeSyntheticTasks() {
     std::vector<StudyTask> truths;
     truths.swap(s_->tasks);
-    for (const auto& t : truths) {
-      for (std::uint64_t seed : seeds_) {
-        StudyTask x = t;
-        x.seed = seed;
-        x.label = (t.label == "base" ? std::string() : t.label + " ") + "seed=" + std::to_string(seed);
-        AddTask(x);
+    const bool several = s_->generating.size() > 1;
+    for (ContactLaw law : s_->generating) {
+      const std::string prefix = several ? "law=" + std::string(LawName(law)) + " " : std::string();
+      for (const auto& t : truths) {
+        for (std::uint64_t seed : seeds_) {
+          StudyTask x = t;
+          x.seed = seed;
+          x.law = law;
+          x.label = prefix + (t.label == "base" ? std::string() : t.label + " ") + "seed=" + std::to_string(seed);
+          AddTask(x);
+        }
       }
     }
   }
@@ -260,7 +301,7 @@ class Reader {
     std::stable_partition(sets.begin(), sets.end(), [](const std::string& s) { return s.rfind("k=", 0) == 0; });
     for (const auto& text : sets) {
       AssignmentRules rules;
-      rules.law = s_->base.law;
+      rules.law = RulesLaw();
       rules.k = s_->base.k;
       ParameterAssignment a;
       std::string why;
@@ -372,6 +413,7 @@ class Reader {
     // A fit study's set = [...] are the config's values; a synthetic one's are the truths.
     if (s_->kind == StudyKind::kFit) overrides_.sets = sets_;
     if (!ApplyOverrides(overrides_, &s_->fit, &why)) throw std::runtime_error(name_ + ": " + why);
+    if (s_->profile_set) s_->fit.uncertainty.profile = profile_;
     IgnoreUnusedParameters(&s_->fit, overrides_.free.empty());
     s_->fit.threads = 1;  // the study runs tasks in parallel, each fit on one thread
     s_->fit.data = {};
@@ -419,6 +461,7 @@ class Reader {
   const toml::value* data_at_ = nullptr;
   std::vector<std::uint64_t> seeds_ = {1};
   FitOverrides overrides_;
+  std::vector<std::string> profile_;
 };
 
 void Mix(std::uint64_t* h, const std::string& s) {
@@ -520,9 +563,15 @@ std::uint64_t TaskListHash(const Study& s) {
     for (const auto& f : s.fit.free) free += f + ",";
     Mix(&h, free);
     Mix(&h, std::to_string(s.fit.starts));
+    if (s.profile_set) {  // only then, so that the hashes of studies without the key stay
+      std::string profile = "profile:";
+      for (const auto& p : s.fit.uncertainty.profile) profile += p + ",";
+      Mix(&h, profile);
+    }
   }
   for (const auto& t : s.tasks) {
     Mix(&h, std::to_string(t.index) + ":" + t.label + ":" + t.store + ":" + std::to_string(t.seed));
+    if (s.generating.size() > 1) Mix(&h, std::string(LawName(t.law)));
     for (const auto& [n, v] : t.set) Mix(&h, n + "=" + Exact(v));
   }
   return h;

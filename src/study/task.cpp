@@ -10,15 +10,21 @@
 #include <stdexcept>
 
 #include "rubid/features/import.h"
+#include "rubid/fit/coverage.h"
 #include "rubid/fit/run.h"
+#include "rubid/rank/confusion.h"
 #include "rubid/measurements/store.h"
 #include "rubid/util/units.h"
 
 namespace rubid {
 namespace {
 
+std::string Column(const std::string& name) { return StudyColumn(name); }
+
+}  // namespace
+
 // "Kc" with unit "N/m" -> "Kc_N_per_m"; a bare parameter keeps its name.
-std::string Column(const std::string& name) {
+std::string StudyColumn(const std::string& name) {
   std::string unit(ParameterUnit(name));
   if (unit.empty() || unit == "-") return name;
   std::string out = name + "_";
@@ -29,6 +35,8 @@ std::string Column(const std::string& name) {
   }
   return out;
 }
+
+namespace {
 
 std::string Rpm(double rpm) {
   char buf[32];
@@ -99,11 +107,28 @@ void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
       Model m = *truth;
       const double x = *FindParameter(m, p.name);
       r->numbers.emplace_back(law + "." + Column(p.name) + ".identifiable", p.identifiable ? 1.0 : 0.0);
-      r->numbers.emplace_back(law + "." + Column(p.name) + ".covered",
-                              x >= p.ci_lower && x <= p.ci_upper ? 1.0 : 0.0);
+      r->numbers.emplace_back(law + "." + Column(p.name) + ".covered", IntervalHoldsTruth(f, p, x) ? 1.0 : 0.0);
     }
     if (!f.ok) r->strings.emplace_back(law + ".message", f.message);
   }
+}
+
+// Several laws fitted to a record of a known law: which ranks first (weighted rms), the
+// generating law's AIC lead over the best other and whether it is told apart
+// (rubid/rank/confusion.h, as studies/calibration.cpp's confusion mode).
+void AddConfusionColumns(const FitRun& run, ContactLaw generating, TaskResult* r) {
+  if (run.laws.size() < 2) return;
+  const std::vector<RankInput> in = RankInputsOfFits(run.laws);
+  ConfusionOptions options;
+  Ranking ranking;
+  std::string why;
+  if (in.empty() || !RankLaws(in, options.rank, &ranking, &why)) return;
+  r->strings.emplace_back("confusion.ranked_first", ranking.best);
+  LawConfusion c;
+  const bool judged = JudgeConfusion(in, std::string(LawName(generating)), options, &c, &why);
+  r->numbers.emplace_back("confusion.delta_aic", judged ? c.delta_aic : std::nan(""));
+  r->numbers.emplace_back("confusion.nested_lr", judged ? c.nested_lr : std::nan(""));
+  r->numbers.emplace_back("confusion.told_apart", judged && c.told_apart ? 1.0 : 0.0);
 }
 
 FitRun FitStore(const Study& s, const std::string& store) {
@@ -135,6 +160,8 @@ struct Scratch {
 // (messages that name it are the same wherever the task ran), fitted, removed.
 void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   Model truth = s.base;
+  truth.law = t.law;
+  r->strings.emplace_back("law", std::string(LawName(t.law)));
   for (const auto& [name, v] : t.set) {
     *FindParameter(truth, name) = v;
     r->numbers.emplace_back("truth." + Column(name), v);
@@ -161,7 +188,9 @@ void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   sweep.info.synthetic = true;
   sweep.info.synthesis = SynthesisAttributes(o);
   if (!WriteStore(store.path, {sweep}, StoreOptions(), &why)) throw std::runtime_error(why);
-  AddFitColumns(FitStore(s, store.path), &truth, r);
+  const FitRun run = FitStore(s, store.path);
+  AddFitColumns(run, &truth, r);
+  AddConfusionColumns(run, t.law, r);
 }
 
 // Tabs, newlines and backslashes escaped so that a result is one line of tab-separated fields.

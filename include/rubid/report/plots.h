@@ -23,7 +23,8 @@ struct PlotOptions {
 };
 
 enum class PlotKind {
-  kPkPk, kResiduals, kOrbit, kBode, kPolar, kCascade, kCentreline, kMotionMap, kBifurcation
+  kPkPk, kResiduals, kOrbit, kBode, kPolar, kCascade, kCentreline, kMotionMap, kBifurcation,
+  kColourMap, kScatter  // grid_plots.h
 };
 
 // gnuplot's svg terminal, or pngcairo (raster, for pages that take no SVG).

@@ -36,6 +36,7 @@ struct StudyTask {
   std::vector<std::pair<std::string, double>> set;  // sweep: parameter name -> value, SI
   std::string store;                                // fit: the measurement store
   std::uint64_t seed = 0;                           // synthetic-fit: the record's noise seed
+  ContactLaw law = ContactLaw::kPiecewiseLinear;    // synthetic-fit: the law that makes the record
 };
 
 struct Study {
@@ -48,10 +49,16 @@ struct Study {
   // kind = "synthetic-fit": truths as a sweep study's (base, grid, Sobol) times seeds, each
   // record made like this (model and seed set per task), imported and fitted with `fit`
   SynthOptions synth;
+  // The generating laws (law = "..." or a list): each truth is made with each, laws slowest;
+  // the fitted laws default to these (several: the confusion study's columns, task.h).
+  std::vector<ContactLaw> generating;
   bool alternate = true;  // odd tasks record a run-down, even ones a run-up
   // kind = "fit", "synthetic-fit": the fit config (data replaced task by task), one thread
   FitConfig fit;
   std::string fit_config_text;  // what was read, for the hash
+  // profile = [...] in the study file: the parameters profiled instead of the config's
+  // uncertainty.profile ([] none: the ranking does not use them, a confusion study is faster)
+  bool profile_set = false;
   std::vector<StudyTask> tasks;
   std::uint64_t hash = 0;  // of the settings and the task list (TaskListHash)
 };

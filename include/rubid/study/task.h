@@ -19,6 +19,10 @@ struct TaskResult {
   std::vector<std::pair<std::string, std::string>> strings;
 };
 
+// A parameter's column name: its unit appended ("Kc" in N/m -> "Kc_N_per_m", "d" -> "d_m"); a
+// parameter without a unit keeps its name ("mu").
+std::string StudyColumn(const std::string& parameter);
+
 // Runs task `index` of the study. Never throws: a failure (invalid model, a simulation that
 // fails, a store that cannot be read or fitted) is a result with ok = false and the error.
 TaskResult RunStudyTask(const Study& study, int index);
