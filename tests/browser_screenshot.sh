@@ -56,4 +56,27 @@ for f in fit/plots/bode-1.svg fit/plots/polar-1.svg fit/plots/cascade-1.svg fit/
   name=$(echo "$f" | tr '/' '_' | sed 's/\.svg$//')
   shot "file://$work/$f" "$out/$name.png" 1250 1150
 done
+# A study drawn (rubid report STUDY_DIR): a 3 x 2 map of cheap piecewise sweeps.
+cat > map.toml <<'TOML'
+kind = "sweep"
+set = ["d=0.5mm", "e=36um"]
+[speeds]
+from_rpm = 1500
+to_rpm = 1800
+step_rpm = 100
+settle_revs = 20
+measure_revs = 8
+samples_per_rev = 32
+[[grid]]
+name = "Kc"
+values = ["500k", "1000k", "2000k"]
+[[grid]]
+name = "mu"
+values = [0.0, 0.2]
+TOML
+"$rubid" study map.toml -o study -q >/dev/null 2>&1 || { echo "rubid study failed"; exit 1; }
+"$rubid" report study >/dev/null 2>&1 || { echo "rubid report of the study failed"; exit 1; }
+shot "file://$work/study/report.html" "$out/study_report.png" 1200 2400
+shot "file://$work/study/plots/map-1.svg" "$out/study_map-1.png" 900 700
+
 python3 "$here/png_nonblank.py" "$out"/*.png

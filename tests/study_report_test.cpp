@@ -203,7 +203,7 @@ values = ["800k", "1500k"]
     EXPECT_EQ(cells[4].substr(0, cells[4].find(" =")), std::to_string(covered) + " / " + std::to_string(identifiable));
     EXPECT_NE(files.coverage_markdown.find("| piecewise | " + p + " | " + std::to_string(fits)), std::string::npos);
   }
-  EXPECT_EQ(files.figures.size(), 1u);  // estimate against truth for K_c (mu is no design axis: no truth column)
+  EXPECT_EQ(files.figures.size(), 2u);  // estimate against truth for K_c and mu
 }
 
 // Nine records of three generating laws (hand-made results, one failed) written by the study's
@@ -248,6 +248,38 @@ TEST(StudyReport, ConfusionTableCountsAHandBuiltResultsFile) {
   EXPECT_EQ(MdRow(md, "kelvin-voigt"), (std::vector<std::string>{"kelvin-voigt", "3", "0", "1", "2", "2 / 3 = 67 %", "2 / 3 = 67 %"}));
   EXPECT_EQ(MdRow(md, "all"), (std::vector<std::string>{"all", "8", "2", "2", "4", "5 / 8 = 62 %", "5 / 8 = 62 %"}));
   EXPECT_NE(md.find("a record that cannot be simulated"), std::string::npos);
+}
+
+// A fit study of three stores (hand-made results, one store unreadable): a row per store with
+// each law's rms and the law of the lowest; the failed store listed with its error.
+TEST(StudyReport, FitStudyTablesStoresByLaws) {
+  const auto dir = test::TempDir("rubid_study_report_", "fit");
+  for (const char* n : {"a.h5", "b.h5", "c.h5"}) std::ofstream(dir / n) << "";
+  const Study s = Parse("kind = \"fit\"\ndata = \".\"\nlaws = \"piecewise,rebound\"\n", dir);
+  ASSERT_EQ(s.tasks.size(), 3u);
+  std::vector<TaskResult> results(3);
+  const double rms[2][2] = {{0.8, 1.9}, {2.5, 1.1}};
+  for (int i = 0; i < 3; ++i) {
+    results[i].index = i;
+    results[i].ok = i < 2;
+    results[i].strings.emplace_back("store", s.tasks[i].store);
+    if (i == 2) {
+      results[i].error = "c.h5: not a measurement store";
+      continue;
+    }
+    results[i].numbers = {{"piecewise.ok", 1}, {"piecewise.rms", rms[i][0]}, {"rebound.ok", 1}, {"rebound.rms", rms[i][1]}};
+  }
+  StudyOutcome out;
+  std::string why;
+  fs::create_directories(dir / "study");
+  ASSERT_TRUE(WriteStudyResults(s, results, (dir / "study").string(), &out, &why)) << why;
+  StudyReportFiles files;
+  ASSERT_TRUE(WriteStudyReport((dir / "study").string(), (dir / "study").string(), StudyReportOptions{}, &files, &why))
+      << why;
+  const std::string md = test::Slurp(files.markdown);
+  EXPECT_EQ(MdRow(md, s.tasks[0].store), (std::vector<std::string>{s.tasks[0].store, "0.800", "1.90", "piecewise"})) << md;
+  EXPECT_EQ(MdRow(md, s.tasks[1].store), (std::vector<std::string>{s.tasks[1].store, "2.50", "1.10", "rebound"}));
+  EXPECT_EQ(MdRow(md, "2"), (std::vector<std::string>{"2", s.tasks[2].store, "c.h5: not a measurement store"}));
 }
 
 void WriteAttr(hid_t f, const char* name, const std::string& v) {

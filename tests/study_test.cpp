@@ -317,6 +317,57 @@ values = ["1000k"]
   EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
 }
 
+// Two laws fitted to one piecewise record: the confusion columns name the law of the lower
+// weighted rms as ranked first, and give the generating law's AIC lead and verdict.
+TEST(Study, SyntheticFitOfSeveralLawsRanksThem) {
+  const auto dir = test::TempDir("rubid_study_", "confusion");
+  std::ofstream(dir / "quick.toml") << R"(laws = ["piecewise", "rebound"]
+free = ["Kc", "nu"]
+starts = 1
+screen_points = 0
+noise_bias = false
+[parameters.Kc]
+value = "1500k"
+lower = "200k"
+upper = "20000k"
+[simulation]
+settle_revs = 20
+rtol = 1e-7
+[solver]
+max_iterations = 8
+[uncertainty]
+profile = []
+)";
+  Study s;
+  std::string why;
+  ASSERT_TRUE(ParseStudy(R"(kind = "synthetic-fit"
+law = "piecewise"
+laws = "piecewise,rebound"
+set = ["d=0.1mm", "Kc=1000k"]
+config = "quick.toml"
+[synth]
+from_rpm = 1400
+to_rpm = 1800
+rate_rpm_per_s = 100
+noise = "0.5um"
+settle_revs = 20
+)", "s.toml", dir.string(), &s, &why)) << why;
+  const TaskResult r = RunStudyTask(s, 0);
+  ASSERT_TRUE(r.ok) << r.error;
+  std::string first, law;
+  for (const auto& [n, v] : r.strings) {
+    if (n == "confusion.ranked_first") first = v;
+    if (n == "law") law = v;
+  }
+  EXPECT_EQ(law, "piecewise");
+  const double pw = Number(r, "piecewise.rms"), rb = Number(r, "rebound.rms");
+  EXPECT_EQ(first, pw <= rb ? "piecewise" : "rebound");
+  const double lead = Number(r, "confusion.delta_aic");
+  EXPECT_TRUE(std::isfinite(lead));
+  EXPECT_EQ(Number(r, "confusion.told_apart"), lead > 10 ? 1.0 : 0.0);  // no law here nests piecewise
+  EXPECT_TRUE(std::isnan(Number(r, "confusion.nested_lr")));
+}
+
 // law = [...] in a synthetic-fit study: each truth with each law, laws slowest, and every law
 // fitted by default; a parameter of one law only (Kh) is accepted beside the others.
 TEST(Study, GeneratingLawListMakesEachTruthWithEachLaw) {

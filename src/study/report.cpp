@@ -297,7 +297,15 @@ bool SyntheticSections(Context* c, std::string* error) {
   if (!StudyCoverage(c->r, &rows, error)) return false;
   CoverageSection(c, rows);
   ConfusionTable t;
-  if (StudyConfusion(c->r, &t, error)) ConfusionSection(c, t);
+  if (StudyConfusion(c->r, &t, error)) {
+    ConfusionSection(c, t);
+  } else if (t.fitted.size() > 1) {
+    Section s;
+    s.title = "Confusion: which law ranks first";
+    s.blocks.push_back(Paragraph("Several laws were fitted, but " + c->r.path +
+                                 " has no confusion columns (confusion.ranked_first, confusion.told_apart)."));
+    c->doc.sections.push_back(std::move(s));
+  }
   TruthScatters(c, rows, gen);
   return true;
 }

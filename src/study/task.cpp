@@ -2,6 +2,7 @@
 // fit of one store; and the exact one-line text form of its result.
 #include "rubid/study/task.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -165,6 +166,12 @@ void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   for (const auto& [name, v] : t.set) {
     *FindParameter(truth, name) = v;
     r->numbers.emplace_back("truth." + Column(name), v);
+  }
+  // The truths of the other fitted parameters too (fixed at the study's values), so that every
+  // parameter of the coverage table has its estimate-against-truth (rubid report).
+  for (const std::string& name : s.fit.free) {
+    const bool design = std::any_of(t.set.begin(), t.set.end(), [&](const auto& x) { return x.first == name; });
+    if (!design && FindParameter(truth, name)) r->numbers.emplace_back("truth." + Column(name), *FindParameter(truth, name));
   }
   r->numbers.emplace_back("seed", static_cast<double>(t.seed));
   std::string why;
