@@ -65,7 +65,7 @@ void Palette(const ColourMapFigure& m, std::ostringstream& s) {
   }
   s << ")\nset cbrange [-0.5:" << n - 0.5 << "]\nset cbtics (";
   for (int k = 0; k < n; ++k) s << (k ? ", " : "") << Q(m.categories[k]) << " " << k;
-  s << ")\nset cbtics scale 0\n";
+  s << ")\nset cbtics scale 0\nset rmargin 20\n";  // room for the class names
 }
 
 bool ColourMap(const ColourMapFigure& m, ScriptBuilder* b, std::string* error) {

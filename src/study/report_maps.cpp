@@ -140,7 +140,7 @@ bool MapColumn(const StudyResults& r, const std::string& name, MapValues* out, s
     const std::string dir = name.substr(name.rfind('_') + 1);
     m.values = MotionClass(r, dir);
     m.categories = {"period 1", "period 2", "period 3+", "no period found"};
-    m.label = "motion (" + dir + "), the worst over the speeds";
+    m.label = "worst motion over the speeds (" + dir + ")";
   } else {
     std::string derived;
     for (const auto& d : StudyDerivedMapColumns()) derived += (derived.empty() ? "" : ", ") + d;
@@ -159,7 +159,13 @@ std::vector<std::string> DefaultMapColumns(const StudyResults& r) {
   if (up || down) out.push_back("peak_pp_x_um_" + dir);
   if (up && down) out.push_back("hysteresis_pp_x_um");
   if (up || down) out.push_back("max_jump_pp_x_um_" + dir);
-  if (up || down) out.push_back("motion_class_" + dir);
+  // The class only where some speed's motion was found periodic: the sweep's classifier asks
+  // the motion to repeat to 1e-6 (SweepOptions), which short settles do not reach.
+  bool periodic = false;
+  for (const auto& [rpm, col] : PerSpeed(r, "period_revs_" + dir + "_")) {
+    for (double p : *col) periodic = periodic || p >= 1;
+  }
+  if (periodic) out.push_back("motion_class_" + dir);
   return out;
 }
 
