@@ -96,11 +96,15 @@ bool ColourMap(const ColourMapFigure& m, ScriptBuilder* b, std::string* error) {
     << "set yrange [" << Num(yl.front()) << ":" << Num(yh.back()) << "]\n";
   if (m.log_x) s << "set logscale x\n";
   if (m.log_y) s << "set logscale y\n";
-  s << "set xtics (";
-  for (size_t i = 0; i < m.x.size(); ++i) s << (i ? ", " : "") << Q(Label(m.x[i])) << " " << Num(m.x[i]);
-  s << ")\nset ytics (";
-  for (size_t i = 0; i < m.y.size(); ++i) s << (i ? ", " : "") << Q(Label(m.y[i])) << " " << Num(m.y[i]);
-  s << ")\nunset mxtics\nunset mytics\n";
+  // A tic at every grid value on small grids; gnuplot's own tics where they would overlap.
+  auto tics = [&s](const char* axis, const std::vector<double>& v) {
+    if (v.size() > 12) return;
+    s << "set " << axis << "tics (";
+    for (size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << Q(Label(v[i])) << " " << Num(v[i]);
+    s << ")\nunset m" << axis << "tics\n";
+  };
+  tics("x", m.x);
+  tics("y", m.y);
   Palette(m, s);
   std::vector<std::string> plots;
   if (!cells[0].empty()) {
