@@ -317,6 +317,83 @@ values = ["1000k"]
   EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
 }
 
+// Two laws fitted to one piecewise record: the confusion columns name the law of the lower
+// weighted rms as ranked first, and give the generating law's AIC lead and verdict.
+TEST(Study, SyntheticFitOfSeveralLawsRanksThem) {
+  const auto dir = test::TempDir("rubid_study_", "confusion");
+  std::ofstream(dir / "quick.toml") << R"(laws = ["piecewise", "rebound"]
+free = ["Kc", "nu"]
+starts = 1
+screen_points = 0
+noise_bias = false
+[parameters.Kc]
+value = "1500k"
+lower = "200k"
+upper = "20000k"
+[simulation]
+settle_revs = 20
+rtol = 1e-7
+[solver]
+max_iterations = 8
+[uncertainty]
+profile = []
+)";
+  Study s;
+  std::string why;
+  ASSERT_TRUE(ParseStudy(R"(kind = "synthetic-fit"
+law = "piecewise"
+laws = "piecewise,rebound"
+set = ["d=0.1mm", "Kc=1000k"]
+config = "quick.toml"
+[synth]
+from_rpm = 1400
+to_rpm = 1800
+rate_rpm_per_s = 100
+noise = "0.5um"
+settle_revs = 20
+)", "s.toml", dir.string(), &s, &why)) << why;
+  const TaskResult r = RunStudyTask(s, 0);
+  ASSERT_TRUE(r.ok) << r.error;
+  std::string first, law;
+  for (const auto& [n, v] : r.strings) {
+    if (n == "confusion.ranked_first") first = v;
+    if (n == "law") law = v;
+  }
+  EXPECT_EQ(law, "piecewise");
+  const double pw = Number(r, "piecewise.rms"), rb = Number(r, "rebound.rms");
+  EXPECT_EQ(first, pw <= rb ? "piecewise" : "rebound");
+  const double lead = Number(r, "confusion.delta_aic");
+  EXPECT_TRUE(std::isfinite(lead));
+  EXPECT_EQ(Number(r, "confusion.told_apart"), lead > 10 ? 1.0 : 0.0);  // no law here nests piecewise
+  EXPECT_TRUE(std::isnan(Number(r, "confusion.nested_lr")));
+}
+
+// law = [...] in a synthetic-fit study: each truth with each law, laws slowest, and every law
+// fitted by default; a parameter of one law only (Kh) is accepted beside the others.
+TEST(Study, GeneratingLawListMakesEachTruthWithEachLaw) {
+  const Study s = Parse(R"(kind = "synthetic-fit"
+law = ["piecewise", "hunt-crossley"]
+seeds = 2
+[[grid]]
+name = "Kh"
+values = [2e10, 4e10]
+)");
+  ASSERT_EQ(s.tasks.size(), 8u);
+  EXPECT_EQ(s.tasks[0].law, ContactLaw::kPiecewiseLinear);
+  EXPECT_EQ(s.tasks[3].law, ContactLaw::kPiecewiseLinear);
+  EXPECT_EQ(s.tasks[4].law, ContactLaw::kHuntCrossley);
+  EXPECT_EQ(s.tasks[5].label, "law=hunt-crossley Kh=20000000000 seed=2");
+  EXPECT_EQ(s.fit.laws, (std::vector<ContactLaw>{ContactLaw::kPiecewiseLinear, ContactLaw::kHuntCrossley}));
+  // The laws are part of the task list: the same truths with one law hash differently.
+  const Study one = Parse("kind = \"synthetic-fit\"\nlaw = [\"hunt-crossley\"]\nseeds = 2\n"
+                          "[[grid]]\nname = \"Kh\"\nvalues = [2e10, 4e10]\n");
+  EXPECT_EQ(one.tasks.size(), 4u);
+  EXPECT_NE(one.hash, s.hash);
+  EXPECT_NE(Refusal("kind = \"synthetic-fit\"\nlaw = [\"piecewise\", \"piecewise\"]\n").find("twice"),
+            std::string::npos);
+  EXPECT_NE(Refusal("kind = \"sweep\"\nlaw = [\"piecewise\"]\n").find("law"), std::string::npos);
+}
+
 // The example studies of studies/ (docs/studies.md) are valid study files.
 TEST(Study, ExampleStudiesInStudiesFolderParse) {
   int n = 0;
