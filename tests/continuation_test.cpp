@@ -604,6 +604,97 @@ TEST(Continuation, MarkedBifurcationsChangeTheCountOutsideTheCircleAsTheirKindSa
   EXPECT_NEAR(ns[1], 1945, 3);
 }
 
+// δ_b = 40 µm, d = 0.1 mm: a period-4 isola (a closed loop of orbits, 1737–1842 rpm) that no
+// other branch joins. Followed from its seed, one way comes round the loop back to the seed's
+// orbit (shifted in revolutions): the loop is a closed curve traced once, each fold and
+// Neimark–Sacker point on it marked once (the other way traced it again, and every mark twice).
+const BranchSet& IsolaSet() {
+  static const BranchSet set = [] {
+    Model m;
+    m.db = 40e-6;
+    m.d = 0.1e-3;
+    return TraceBranches(m, 1200, 2000, ContinuationOptions{});
+  }();
+  return set;
+}
+
+TEST(Continuation, IsolaIsTracedOnceWithEachBifurcationMarkedOnce) {
+  const BranchSet& set = IsolaSet();
+  ASSERT_TRUE(set.ok) << set.message;
+  const Branch* loop = nullptr;
+  for (const Branch& b : set.branches) {
+    std::vector<const BranchPoint*> marked;
+    for (const BranchPoint& p : b.points) {
+      if (p.bifurcation == BifurcationKind::kNone || p.bifurcation == BifurcationKind::kGrazing) continue;
+      for (const BranchPoint* q : marked) {
+        EXPECT_FALSE(q->bifurcation == p.bifurcation &&
+                     std::abs(q->orbit.speed_rpm - p.orbit.speed_rpm) < 0.1 &&
+                     std::abs(q->features.pp_x - p.features.pp_x) < 0.5e-6 &&
+                     std::abs(q->features.pp_y - p.features.pp_y) < 0.5e-6)
+            << "branch " << b.id << ": " << BifurcationName(p.bifurcation) << " at "
+            << p.orbit.speed_rpm << " rpm marked twice";
+      }
+      marked.push_back(&p);
+    }
+    if (b.from_branch == 0 && b.period_revs == 4) loop = &b;
+  }
+  ASSERT_NE(loop, nullptr);
+  // A closed curve: it ends on the orbit it started from (pk-pk is the same for a shifted
+  // copy), and turns in speed an even number of times, at least twice.
+  const BranchPoint& a = loop->points.front();
+  const BranchPoint& e = loop->points.back();
+  EXPECT_LT(std::abs(a.orbit.speed_rpm - e.orbit.speed_rpm), 25.0);
+  EXPECT_LT(std::abs(a.features.pp_y - e.features.pp_y), 25e-6);
+  int folds = 0, ns = 0;
+  for (const BranchPoint& p : loop->points) {
+    folds += p.bifurcation == BifurcationKind::kFold;
+    ns += p.bifurcation == BifurcationKind::kNeimarkSacker;
+  }
+  EXPECT_GE(folds, 2);
+  EXPECT_EQ(folds % 2, 0);
+  EXPECT_GE(ns, 1);
+}
+
+// A period doubling is marked on its branch and on the period-2n branch switched from it, at
+// the same orbit: DistinctBifurcations lists it once, naming both branches; nothing else merges.
+TEST(Continuation, DistinctBifurcationsListADoublingOnItsTwoBranchesOnce) {
+  const BranchSet& set = IsolaSet();
+  ASSERT_TRUE(set.ok) << set.message;
+  const std::vector<DistinctBifurcation> all = DistinctBifurcations(set, false, 0.1, 0.5e-6);
+  int merged = 0;
+  for (const Branch& b : set.branches) {
+    if (b.from_branch == 0) continue;
+    bool child_marks = false;
+    for (const BranchPoint& p : b.points)
+      child_marks = child_marks || (p.bifurcation == BifurcationKind::kPeriodDoubling &&
+                                    std::abs(p.orbit.speed_rpm - b.from_rpm) < 0.1);
+    if (!child_marks) continue;
+    int found = 0;
+    for (const DistinctBifurcation& d : all) {
+      if (d.kind != BifurcationKind::kPeriodDoubling || std::abs(d.coord - b.from_rpm) >= 0.1) continue;
+      ++found;
+      EXPECT_NE(std::find(d.branches.begin(), d.branches.end(), b.id), d.branches.end());
+      EXPECT_NE(std::find(d.branches.begin(), d.branches.end(), b.from_branch), d.branches.end());
+    }
+    EXPECT_EQ(found, 1) << "the doubling at " << b.from_rpm << " rpm";
+    ++merged;
+  }
+  EXPECT_GE(merged, 1);
+  // Each distinct point is a marked point of every branch it names, and no two are the same.
+  for (size_t i = 0; i < all.size(); ++i) {
+    for (size_t j = i + 1; j < all.size(); ++j)
+      EXPECT_FALSE(all[i].kind == all[j].kind && std::abs(all[i].coord - all[j].coord) <= 0.1 &&
+                   std::abs(all[i].pp_x - all[j].pp_x) <= 0.5e-6 + 0.01 * all[i].pp_x &&
+                   std::abs(all[i].pp_y - all[j].pp_y) <= 0.5e-6 + 0.01 * all[i].pp_y);
+    for (int id : all[i].branches) {
+      bool on = false;
+      for (const BranchPoint& p : set.branches[id - 1].points)
+        on = on || (p.bifurcation == all[i].kind && std::abs(p.orbit.speed_rpm - all[i].coord) <= 0.1);
+      EXPECT_TRUE(on) << BifurcationName(all[i].kind) << " at " << all[i].coord << " on branch " << id;
+    }
+  }
+}
+
 TEST(Continuation, FailingSimulationEndsTheSetWithAMessage) {
   Model m;
   ContinuationOptions o;

@@ -665,13 +665,29 @@ PeriodicOrbit MinimalPeriod(const Model& model, const PeriodicOrbit& orb, Period
   return orb;
 }
 
-// The piece of branch through a seed: followed both ways in speed (only inward at a range end)
-// and put in one arclength order.
+// Whether a branch followed from its seed came round a closed loop (an isola) back to the seed
+// or to the seed's orbit shifted in revolutions (same pk-pk), travelling as it left: the other
+// direction would trace the same loop again and mark each of its bifurcations twice. A branch
+// that passed the doubling it was born at and came back shifted arrives travelling the other way.
+bool RoundTheLoop(const Branch& b, const ContinuationOptions& o) {
+  if (b.points.size() < 3 || (b.end.rfind("closed on itself", 0) != 0 &&
+                              b.end.rfind("back as its own orbits shifted", 0) != 0))
+    return false;
+  const BranchPoint& s = b.points.front();
+  const BranchPoint& e = b.points.back();
+  const double gap = std::hypot(e.orbit.speed_rpm - s.orbit.speed_rpm,
+                                1e6 * (e.features.pp_x - s.features.pp_x),
+                                1e6 * (e.features.pp_y - s.features.pp_y));  // (rpm, um) as the arclength
+  return gap < 2 * o.max_step && e.speed_tangent * s.speed_tangent > 0;
+}
+
+// The piece of branch through a seed: followed both ways in speed (only inward at a range end;
+// one way only when that closes a loop) and put in one arclength order.
 Branch TracePiece(const Model& model, const PeriodicOrbit& seed, double lo, double hi,
                   const ContinuationOptions& o) {
   Branch down, up;
   if (seed.speed_rpm > lo) down = ContinueBranch(model, seed, -1, lo, hi, o);
-  if (seed.speed_rpm < hi) up = ContinueBranch(model, seed, +1, lo, hi, o);
+  if (seed.speed_rpm < hi && !RoundTheLoop(down, o)) up = ContinueBranch(model, seed, +1, lo, hi, o);
   Branch piece;
   piece.period_revs = seed.period_revs;
   piece.points.assign(down.points.rbegin(), down.points.rend());
@@ -1110,6 +1126,34 @@ BranchSet TraceParameterBranches(const Model& model, double rpm, const std::stri
   set.ok = !set.branches.empty();
   if (!set.ok) set.message = set.notes.empty() ? "no branch" : set.notes.front();
   return set;
+}
+
+std::vector<DistinctBifurcation> DistinctBifurcations(const BranchSet& set, bool by_parameter,
+                                                      double coord_tol, double pp_tol_m,
+                                                      double pp_rel_tol) {
+  std::vector<DistinctBifurcation> out;
+  for (const Branch& b : set.branches) {
+    for (const BranchPoint& p : b.points) {
+      if (p.bifurcation == BifurcationKind::kNone) continue;
+      const double at = by_parameter ? p.parameter : p.orbit.speed_rpm;
+      auto same = [&](const DistinctBifurcation& d) {
+        return d.kind == p.bifurcation && std::abs(d.coord - at) <= coord_tol &&
+               std::abs(d.pp_x - p.features.pp_x) <= pp_tol_m + pp_rel_tol * d.pp_x &&
+               std::abs(d.pp_y - p.features.pp_y) <= pp_tol_m + pp_rel_tol * d.pp_y;
+      };
+      auto it = std::find_if(out.begin(), out.end(), same);
+      if (it == out.end()) {
+        out.push_back({p.bifurcation, at, p.features.pp_x, p.features.pp_y, {b.id}});
+      } else if (std::find(it->branches.begin(), it->branches.end(), b.id) == it->branches.end()) {
+        it->branches.push_back(b.id);
+        std::sort(it->branches.begin(), it->branches.end());
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const DistinctBifurcation& a, const DistinctBifurcation& b) {
+    return a.kind != b.kind ? a.kind < b.kind : a.coord < b.coord;
+  });
+  return out;
 }
 
 }  // namespace rubid

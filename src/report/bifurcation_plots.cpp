@@ -47,21 +47,38 @@ void SpeedRange(const Group& g, double* lo, double* hi) {
   *hi = 10 * std::ceil(*hi / 10);
 }
 
-// "folds at 1648.4 and 2728.9 rpm; period doubling at 1553.1 rpm", for the caption.
+// "folds at 1648.4 and 2728.9 rpm; period doublings at 1148.3 (branches 1 and 2) and 1553.1 rpm",
+// for the caption: each point once, the branches named where more than one marks it.
 std::string BifurcationList(const BranchSet& set) {
+  static const char* const kOne[] = {"", "fold", "period doubling", "Neimark–Sacker point", ""};
+  const std::vector<DistinctBifurcation> all =
+      DistinctBifurcations(set, false, report_internal::MarkTolerance(set, false), 0.5e-6);
   std::string out;
   for (BifurcationKind k : {BifurcationKind::kFold, BifurcationKind::kPeriodDoubling,
                             BifurcationKind::kNeimarkSacker}) {
-    std::vector<double> at;
-    for (const Branch& b : set.branches)
-      for (const BranchPoint& p : b.points)
-        if (p.bifurcation == k) at.push_back(p.orbit.speed_rpm);
+    std::vector<std::string> at;
+    for (const DistinctBifurcation& d : all) {
+      if (d.kind != k) continue;
+      std::string item = FormatFixed(d.coord, 1);
+      // Two distinct points that print the same speed (on two branches apart in pk-pk) say whose.
+      int same_speed = 0;
+      for (const DistinctBifurcation& e : all)
+        same_speed += e.kind == k && FormatFixed(e.coord, 1) == item;
+      if (d.branches.size() == 1 && same_speed > 1) {
+        item += " (branch " + std::to_string(d.branches.front()) + ")";
+      } else if (d.branches.size() > 1) {
+        item += " (branches ";
+        for (size_t i = 0; i < d.branches.size(); ++i)
+          item += (i ? (i + 1 == d.branches.size() ? " and " : ", ") : "") + std::to_string(d.branches[i]);
+        item += ")";
+      }
+      at.push_back(item);
+    }
     if (at.empty()) continue;
-    std::sort(at.begin(), at.end());
     std::string list;
     for (size_t i = 0; i < at.size(); ++i)
-      list += (i ? (i + 1 == at.size() ? " and " : ", ") : "") + FormatFixed(at[i], 1);
-    out += (out.empty() ? "" : "; ") + std::string(BifurcationName(k)) +
+      list += (i ? (i + 1 == at.size() ? " and " : ", ") : "") + at[i];
+    out += (out.empty() ? "" : "; ") + std::string(kOne[static_cast<int>(k)]) +
            (at.size() > 1 ? "s" : "") + " at " + list + " rpm";
   }
   return out.empty() ? "no bifurcation in the range" : out;
@@ -139,8 +156,8 @@ bool AddBifurcationPlots(const FitSummary& result, const Ranking& ranking,
       f.caption = "Periodic orbits of the " + law->law + " law at its fitted parameters over " +
                   FormatFixed(lo, 0) + "–" + FormatFixed(hi, 0) + " rpm (rubid branch): stable " +
                   "solid, unstable dashed, one colour per period; " + BifurcationList(set) +
-                  ". Grey markers: the measured pk-pk (filled up, open down) — the branch each " +
-                  "sweep rode, and where it jumped.";
+                  ". Faint grey markers under the branches: the measured pk-pk (filled up, open down) — " +
+                  "the branch each sweep rode, and where it jumped.";
       report_internal::BranchFigure(set, "", measured, "", f.name, &b);
     }
     figures.push_back(std::move(f));

@@ -60,26 +60,31 @@ struct Measured {
   bool down;
 };
 
+// Drawn in this order, later on top: the measured sweeps as small half-transparent grey
+// markers (filled up, open down), so that the branches show through a dense sweep; then the
+// branches, stable thick solid and unstable dashed; then the bifurcations as open black markers
+// that leave the branch visible inside them.
 std::string Panel(const std::vector<Curve>& curves, const std::vector<std::string>& marks,
                   const std::vector<Measured>& measured, int col) {
   std::string cmd = "plot ";
   for (const Measured& m : measured) {
     cmd += Q(m.data) + " using 1:" + std::to_string(col) + " with points pt " +
-           (m.down ? "6" : "7") + " ps 0.5 lc rgb '#555555' title " + Q(m.label) + ", ";
+           (m.down ? "6 ps 0.5 lc rgb '#66505050'" : "7 ps 0.4 lc rgb '#A0505050'") + " title " +
+           Q(m.label) + ", ";
   }
   for (size_t i = 0; i < curves.size(); ++i) {
     const Curve& c = curves[i];
     if (i) cmd += ", ";
     cmd += Q(c.data) + " using 1:" + std::to_string(col) + " with lines " +
-           (c.stable ? "lw 2 dt 1" : "lw 1.5 dt 2") + " lc rgb " + Q(kColours[c.colour % 7]) +
+           (c.stable ? "lw 2.5 dt 1" : "lw 2.5 dt (5,4)") + " lc rgb " + Q(kColours[c.colour % 7]) +
            (c.title.empty() ? " notitle" : " title " + Q(c.title));
   }
-  static const char* const kNames[] = {"", "fold", "period doubling", "Neimark-Sacker", "grazing"};
-  static const int kPoints[] = {0, 7, 5, 9, 6};
+  static const char* const kNames[] = {"", "fold", "period doubling", "Neimark–Sacker", "grazing"};
+  static const int kPoints[] = {0, 6, 4, 8, 12};  // open circle, square, triangle, diamond
   for (int k = 1; k <= 4; ++k) {
     if (marks[k].empty()) continue;
     cmd += ", " + Q(marks[k]) + " using 1:" + std::to_string(col) + " with points pt " +
-           std::to_string(kPoints[k]) + " ps 1.3 lc rgb '#000000' title " + Q(kNames[k]);
+           std::to_string(kPoints[k]) + " ps 1.4 lw 1.5 lc rgb '#000000' title " + Q(kNames[k]);
   }
   return cmd + "\n";
 }
@@ -87,6 +92,17 @@ std::string Panel(const std::vector<Curve>& curves, const std::vector<std::strin
 }  // namespace
 
 namespace report_internal {
+
+double MarkTolerance(const BranchSet& set, bool by_param) {
+  if (!by_param) return 0.1;  // rpm: ContinuationOptions::locate_rpm's default
+  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  for (const Branch& b : set.branches)
+    for (const BranchPoint& p : b.points) {
+      lo = std::min(lo, p.parameter);
+      hi = std::max(hi, p.parameter);
+    }
+  return hi > lo ? 1e-4 * (hi - lo) : 0.0;  // locate_rpm in the parameter's 1/1000 range units
+}
 
 void BranchFigure(const BranchSet& set, const std::string& param,
                   const std::vector<MeasuredPkPk>& measured, const std::string& title,
@@ -114,13 +130,14 @@ void BranchFigure(const BranchSet& set, const std::string& param,
       }
       curves.push_back({b->Data({r.coord, r.pp_x, r.pp_y}), r.stable, colour, title});
     }
-    for (const BranchPoint& p : br.points) {
-      const int k = static_cast<int>(p.bifurcation);
-      if (k == 0) continue;
-      mark_cols[k][0].push_back(by_param ? p.parameter : p.orbit.speed_rpm);
-      mark_cols[k][1].push_back(p.features.pp_x * 1e6);
-      mark_cols[k][2].push_back(p.features.pp_y * 1e6);
-    }
+  }
+  // Each point once, however many branches mark it (a doubling is on its branch and on the one
+  // switched from it).
+  for (const DistinctBifurcation& d : DistinctBifurcations(set, by_param, MarkTolerance(set, by_param), 0.5e-6)) {
+    const int k = static_cast<int>(d.kind);
+    mark_cols[k][0].push_back(d.coord);
+    mark_cols[k][1].push_back(d.pp_x * 1e6);
+    mark_cols[k][2].push_back(d.pp_y * 1e6);
   }
   for (Curve& c : curves) {
     if (named[c.colour]) continue;

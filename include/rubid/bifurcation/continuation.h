@@ -83,6 +83,24 @@ struct BranchSet {
   std::vector<std::string> notes;  // seeds that gave no branch or joined one already traced
 };
 
+// One bifurcation of a set, however many branches mark it: a period doubling is marked on the
+// branch it happens on and on the period-2n branch switched from it, at the same orbit.
+struct DistinctBifurcation {
+  BifurcationKind kind = BifurcationKind::kNone;
+  double coord = 0.0;            // speed, rpm (parameter continuation: the parameter, SI)
+  double pp_x = 0.0, pp_y = 0.0; // pk-pk of the orbit there, m
+  std::vector<int> branches;     // ids of the branches that mark it, increasing
+};
+
+// The set's marked points (grazing included), one per distinct point: the same kind within
+// coord_tol of the coordinate (speed in rpm, or the parameter in SI) and the same pk-pk within
+// pp_tol_m + pp_rel_tol of it (x and y; a steep branch moves its pk-pk by several um within the
+// 0.1 rpm a point is located to) are one point. By increasing coordinate within each kind,
+// kinds in enum order.
+std::vector<DistinctBifurcation> DistinctBifurcations(const BranchSet& set, bool by_parameter,
+                                                      double coord_tol, double pp_tol_m,
+                                                      double pp_rel_tol = 0.01);
+
 // Follows the branch through a converged orbit from its speed in the direction of increasing
 // (direction = +1) or decreasing (-1) speed, until it leaves [lo_rpm, hi_rpm] (its last point then
 // on the boundary), closes on itself, or a step below min_step fails. Never throws on a failed

@@ -1,7 +1,7 @@
 // The report's bifurcation diagram: the best-ranked law at its fitted parameters, per clearance,
 // continued over the measured speed range (bifurcation/continuation.h: every branch a stepped
-// sweep lands on and the unstable ones joining them), with the measured up and down pk-pk on
-// top — which branch each sweep rode and where it jumped.
+// sweep lands on and the unstable ones joining them), with the measured up and down pk-pk as
+// faint markers under the branches — which branch each sweep rode and where it jumped.
 #pragma once
 
 #include <string>
