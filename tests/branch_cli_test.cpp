@@ -46,6 +46,36 @@ std::vector<double> ReadDataset(hid_t file, const std::string& name) {
   return v;
 }
 
+// δ_b = 40 µm, d = 0.1 mm holds a period-4 isola with two Neimark–Sacker points: in the CSV a
+// user reads, no branch lists a fold, period doubling or Neimark–Sacker point twice (same kind
+// within 0.1 rpm at the same pk-pk), and the isola's Neimark–Sacker points are there.
+TEST(BranchCli, BifurcationColumnListsEachPointOfABranchOnce) {
+  const auto dir = TempDir("rubid_branch_", "isola");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set db=40um --set d=0.1mm -o b.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = ReadCsv(test::Slurp(dir / "b.csv"));
+  ASSERT_GT(rows.size(), 50u);
+  struct Mark {
+    std::string branch, kind;
+    double rpm, pp_x, pp_y;
+  };
+  std::vector<Mark> marks;
+  int ns_period4 = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const auto& c = rows[i];
+    ASSERT_EQ(c.size(), 13u) << i;
+    if (c[12].empty() || c[12] == "grazing") continue;
+    const Mark m{c[0], c[12], std::stod(c[1]), std::stod(c[2]), std::stod(c[3])};
+    for (const Mark& o : marks)
+      EXPECT_FALSE(o.branch == m.branch && o.kind == m.kind && std::abs(o.rpm - m.rpm) < 0.1 &&
+                   std::abs(o.pp_x - m.pp_x) < 0.5 && std::abs(o.pp_y - m.pp_y) < 0.5)
+          << "branch " << m.branch << ": " << m.kind << " at " << m.rpm << " rpm twice";
+    marks.push_back(m);
+    ns_period4 += m.kind == "neimark-sacker" && c[8] == "4";
+  }
+  EXPECT_GE(ns_period4, 1);
+}
+
 TEST(BranchCli, PaperCaseCsvShowsTheBranchesAndTheirBifurcations) {
   const auto dir = TempDir("rubid_branch_", "csv");
   const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set d=0.5mm --from 1200 --to 2000 -o b.csv");
