@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -181,11 +182,77 @@ void BM_Eval(benchmark::State& state, int jet_size) {
       }
     }
   }
+  if (jacobian) {
+    // The Jet pass's values against the double pass's: residuals that differ, and by how much
+    // (in residual units: the scaled feature misfit).
+    long differ = 0, rows = 0;
+    double worst = 0.0;
+    for (const SweepTarget& t : ec.targets) {
+      std::string why;
+      std::vector<double> rd, rj(t.num_residuals()), Jj(rj.size() * ec.free.size());
+      if (!EvaluateSweep(t, ec.free, ec.x.data(), fwd, &rd, nullptr, &why) ||
+          !JetsOfSize(jet_size, t, ec.free, ec.x.data(), fwd, rj.data(), Jj.data(), &why)) {
+        continue;
+      }
+      for (size_t k = 0; k < rd.size(); ++k) {
+        ++rows;
+        if (rd[k] != rj[k]) ++differ;
+        worst = std::max(worst, std::abs(rd[k] - rj[k]));
+      }
+    }
+    state.counters["value_rows_differ"] = static_cast<double>(differ);
+    state.counters["value_rows"] = static_cast<double>(rows);
+    state.counters["value_diff_max"] = worst;
+  }
   state.counters["sweeps"] = static_cast<double>(ec.targets.size());
   state.counters["revs_per_s"] =
       benchmark::Counter(static_cast<double>(revs) * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["jet_size"] = jet_size;
   state.counters["fit_jet_size"] = JetSizeFor(static_cast<int>(ec.free.size()));
+}
+
+// One Advance of 200 revolutions at a constant speed (the Taylor path outside the dead band) at
+// the fit's tolerances, the default case's start model (piecewise, e, beta, db, Kc, mu free),
+// in double (jet 0) or with Jets of 5 (4: the rebound law's size) seeded on the free parameters.
+template <typename T>
+void AdvanceOnce(const EvalCase& ec, const ForwardOptions& fwd, double rpm) {
+  std::vector<T> x(ec.x.size());
+  for (size_t i = 0; i < x.size(); ++i) {
+    if constexpr (std::is_same_v<T, double>) {
+      x[i] = ec.x[i];
+    } else {
+      x[i] = T(ec.x[i]);
+      if (static_cast<int>(i) < T::DIMENSION) x[i].v[i] = 1.0;  // Jets of 4: the first 4
+    }
+  }
+  const ModelT<T> model = ModelAt(ec.targets[0], ec.free, x.data());
+  const SpeedProfile hold = SpeedProfile::Constant(rpm);
+  PhaseT<T> phase;
+  phase.s = LinearSteadyStateT(model, hold.Omega(0.0), 0.0);
+  phase.mode = ConsistentMode(model, hold, 0.0, phase.s);
+  const std::vector<double> none;
+  SimulationStatus st = Advance(model, hold, fwd.integrator, &phase, 200 * 60.0 / rpm, none,
+                                static_cast<std::vector<SampleT<T>>*>(nullptr));
+  benchmark::DoNotOptimize(phase.s.x);
+  if (!st.ok) std::fprintf(stderr, "%s\n", st.message.c_str());
+}
+
+void BM_Advance(benchmark::State& state, int jet_size, double rpm) {
+  const EvalCase& ec = DefaultEval();
+  if (!ec.error.empty()) {
+    state.SkipWithError(ec.error.c_str());
+    return;
+  }
+  const ForwardOptions& fwd = DefaultCase().config.forward;
+  for (auto _ : state) {
+    if (jet_size == 0) {
+      AdvanceOnce<double>(ec, fwd, rpm);
+    } else if (jet_size == 4) {
+      AdvanceOnce<ceres::Jet<double, 4>>(ec, fwd, rpm);
+    } else {
+      AdvanceOnce<ceres::Jet<double, 5>>(ec, fwd, rpm);
+    }
+  }
 }
 
 // Cost against revolutions: one residual evaluation of the first `bins` bins of d0.1mm_up (the
@@ -446,6 +513,14 @@ void RegisterFitBenchmarks() {
   for (int n : {5, 6, 8}) {
     benchmark::RegisterBenchmark(("Fit/eval/jacobian/jet:" + std::to_string(n)).c_str(), BM_Eval, n)
         ->Unit(benchmark::kMillisecond);
+  }
+  for (double rpm : {1300.0, 1600.0}) {
+    for (int jet : {0, 4, 5}) {
+      const std::string name = "Fit/advance/" + (jet ? "jet:" + std::to_string(jet) : "double") +
+                               "/rpm:" + std::to_string(static_cast<int>(rpm));
+      benchmark::RegisterBenchmark(name.c_str(), BM_Advance, jet, rpm)
+          ->Unit(benchmark::kMillisecond);
+    }
   }
   for (int bins : {18, 36, 71}) {
     benchmark::RegisterBenchmark(("Fit/eval/residual/bins:" + std::to_string(bins)).c_str(),

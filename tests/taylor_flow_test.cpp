@@ -202,5 +202,92 @@ TEST(TaylorFlow, JetDerivativesMatchFiniteDifferencesThroughDeadBandEvents) {
   }
 }
 
+// One series in Jets: its values are the double series' bit for bit (the same operations), its
+// derivatives (the tangent recurrences) those of central differences of the double series, at an
+// unrolled order (8) and one by the general loop (9), in free flight and in slipping contact
+// (Jets of an odd size: those take the tangent recurrences).
+TEST(TaylorFlow, JetSeriesIsTheDoubleSeriesWithItsTangents) {
+  using Jet = ceres::Jet<double, 7>;
+  const Model m = RubbingDeadBand();
+  const double omega = RpmToRadPerSec(1400), theta0 = 0.7;
+  const std::vector<std::string> names = {"db", "Kc", "mu", "e", "beta"};  // and x(0), y'(0)
+  Mode free_flight, contact;
+  contact.contact = true;
+  contact.slip_sign = -1;
+  const State start[2] = {{-80e-6, 120e-6, 0.02, -0.015}, {10e-6, 2.01e-4, -0.03, 0.004}};
+  const Mode modes[2] = {free_flight, contact};
+  auto series_at = [&](const Model& mm, const State& s0, int c, int order, double tau) {
+    TaylorFlow<double> f;
+    f.Expand(mm, modes[c], theta0, omega, s0, order);
+    return f.At(tau);
+  };
+  for (int c = 0; c < 2; ++c) {
+    for (int order : {8, 9}) {
+      ModelT<Jet> jm = CastModel<Jet>(m, [](double v) { return Jet(v); });
+      for (size_t i = 0; i < names.size(); ++i) FindParameter(jm, names[i])->v[i] = 1.0;
+      StateT<Jet> js{Jet(start[c].x, 5), Jet(start[c].y), Jet(start[c].vx), Jet(start[c].vy, 6)};
+      TaylorFlow<Jet> jet;
+      jet.Expand(jm, modes[c], theta0, omega, js, order);
+      TaylorFlow<double> value;
+      value.Expand(m, modes[c], theta0, omega, start[c], order);
+      const double h = value.StepFor(1e-7, 1e-12, 1e-10);
+      ASSERT_GT(h, 0.0);
+      EXPECT_EQ(jet.StepFor(1e-7, 1e-12, 1e-10), h);
+      for (double u : {0.37, 1.0}) {
+        const double tau = u * h;
+        State rate_v;
+        StateT<Jet> rate_j;
+        const State zv = value.At(tau, &rate_v);
+        const StateT<Jet> zj = jet.At(tau, &rate_j);
+        Jet px, py;
+        jet.PositionAt(tau, &px, &py);
+        const State zval = jet.ValueAt(tau);
+        EXPECT_EQ(zj.x.a, zv.x);
+        EXPECT_EQ(zj.y.a, zv.y);
+        EXPECT_EQ(zj.vx.a, zv.vx);
+        EXPECT_EQ(zj.vy.a, zv.vy);
+        EXPECT_EQ(rate_j.vy.a, rate_v.vy);
+        EXPECT_EQ(px.a, zv.x);
+        EXPECT_EQ(py.a, zv.y);
+        EXPECT_EQ(zval.x, zv.x);
+        EXPECT_EQ(zval.vy, zv.vy);
+        for (int i = 0; i < 7; ++i) {
+          Model plus = m, minus = m;
+          State sp = start[c], sm = start[c];
+          double step;
+          if (i < 5) {
+            const double v0 = *FindParameter(plus, names[i]);
+            step = names[i] == "beta" ? 1e-4 : 1e-4 * std::abs(v0);  // beta = 0 rad
+            *FindParameter(plus, names[i]) = v0 + step;
+            *FindParameter(minus, names[i]) = v0 - step;
+          } else if (i == 5) {
+            step = 1e-8;
+            sp.x += step;
+            sm.x -= step;
+          } else {
+            step = 1e-6;
+            sp.vy += step;
+            sm.vy -= step;
+          }
+          const State a = series_at(plus, sp, c, order, tau);
+          const State b = series_at(minus, sm, c, order, tau);
+          const double fd[4] = {(a.x - b.x) / (2 * step), (a.y - b.y) / (2 * step),
+                                (a.vx - b.vx) / (2 * step), (a.vy - b.vy) / (2 * step)};
+          const double got[4] = {zj.x.v[i], zj.y.v[i], zj.vx.v[i], zj.vy.v[i]};
+          const double pos_scale = std::max({std::abs(fd[0]), std::abs(fd[1]), 1e-30});
+          const double vel_scale = std::max({std::abs(fd[2]), std::abs(fd[3]), 1e-30});
+          for (int k = 0; k < 4; ++k) {
+            EXPECT_NEAR(got[k], fd[k], 1e-6 * (k < 2 ? pos_scale : vel_scale))
+                << "mode " << c << " order " << order << " u " << u << " d(state " << k
+                << ")/d(" << (i < 5 ? names[i] : i == 5 ? "x0" : "vy0") << ")";
+          }
+          EXPECT_EQ(px.v[i], got[0]);
+          EXPECT_EQ(py.v[i], got[1]);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rubid

@@ -41,8 +41,15 @@ RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const Kinemat
   const K w2 = kin.omega * kin.omega;
   const T me = p.m * p.e;
   // Unbalance m e (θ'² cos(θ+β) + θ'' sin(θ+β), θ'² sin(θ+β) - θ'' cos(θ+β)); Eq. (1)-(2) at θ'' = 0.
-  *fx = me * (w2 * cos(phi) + kin.alpha * sin(phi)) - p.c * s.vx;
-  *fy = me * (w2 * sin(phi) - kin.alpha * cos(phi)) - p.c * s.vy;
+  if constexpr (std::is_arithmetic_v<T>) {
+    *fx = me * (w2 * cos(phi) + kin.alpha * sin(phi)) - p.c * s.vx;
+    *fy = me * (w2 * sin(phi) - kin.alpha * cos(phi)) - p.c * s.vy;
+  } else {
+    T sin_phi, cos_phi;
+    SinCos(phi, &sin_phi, &cos_phi);
+    *fx = me * (w2 * cos_phi + kin.alpha * sin_phi) - p.c * s.vx;
+    *fy = me * (w2 * sin_phi - kin.alpha * cos_phi) - p.c * s.vy;
+  }
   if (HasStaticLoad(p)) {  // a constant force on Eq. (1)-(2)'s right-hand side (gravity)
     *fx += p.W * cos(p.W_angle);
     *fy += p.W * sin(p.W_angle);

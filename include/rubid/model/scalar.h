@@ -1,6 +1,7 @@
 // Scalar helpers shared by the double and ceres::Jet paths.
 #pragma once
 
+#include <cmath>
 #include <type_traits>
 
 // On the hot kernels of the integrator (a Dormand-Prince step, the right-hand side, the Hermite
@@ -39,6 +40,24 @@ inline void SetValue(T* v, double a) {
     *v = a;
   } else {
     v->a = a;
+  }
+}
+
+// sin and cos of one argument; for a Jet from one sincos of the value (ceres' sin and cos each
+// evaluate both), the values as ceres' own.
+template <typename T>
+inline void SinCos(const T& x, T* s, T* c) {
+  using std::cos;
+  using std::sin;
+  if constexpr (std::is_arithmetic_v<T>) {
+    *s = sin(x);
+    *c = cos(x);
+  } else {
+    const double sv = std::sin(x.a), cv = std::cos(x.a);
+    s->a = sv;
+    s->v = cv * x.v;
+    c->a = cv;
+    c->v = -sv * x.v;
   }
 }
 

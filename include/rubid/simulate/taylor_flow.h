@@ -78,10 +78,45 @@ class TaylorFlow {
   void ExpandPacked(double axx, double axy, double axv, double axw, double ayy, double ayv,
                     double bx, double by, double kappa, double qr, double qi, double omega,
                     const StateT<T>& s0);
+  // Dispatches ExpandPacked<order> (the usual orders unrolled) and, for Jets, ExpandTangents.
+  template <int kOrder>
+  void ExpandWith(const T& axx, const T& axy, const T& axv, const T& axw, const T& ayy,
+                  const T& ayv, const T& bx, const T& by, const T& kappa, const T& qr,
+                  const T& qi, double omega, const StateT<T>& s0);
+  // Jets: the derivative parts as tangents of the value recurrences (linear in the tangent:
+  // cheaper than Jet products), each direction's (x, y) as the lanes of packed operations.
+  template <int kOrder>
+  void ExpandTangents(const T& axx, const T& axy, const T& axv, const T& axw, const T& ayy,
+                      const T& ayv, const T& bx, const T& by, const T& kappa, const T& qr,
+                      const T& qi, double omega, const StateT<T>& s0);
+  // The value of coefficient n of component i (x, y, x', y') and of |r|^2.
+  double Coef(int i, int n) const;
+  double SqCoef(int n) const;
+  // Number of derivative directions of T (1 for double: the tangent arrays' unused size).
+  static constexpr int Tangents() {
+    if constexpr (std::is_arithmetic_v<T>) {
+      return 1;
+    } else {
+      return T::DIMENSION;
+    }
+  }
+  static constexpr int kN = Tangents();
+  // Jets by the tangent recurrences where that is faster than Jet arithmetic (measured,
+  // Fit/advance in bench_fit.cpp): odd sizes, which Eigen does not pack (Jet<5>: 11.2 -> 8.1 ms;
+  // Jet<4> stays on Jet products: 5.9 ms against 8.0).
+  static constexpr bool kPackedTangents = std::is_arithmetic_v<T> || kN % 2 != 0;
+  bool packed_ = false;  // the coefficients are in pos_, vel_ (and the tangents' arrays)
 #if defined(__GNUC__)
   typedef double V2 __attribute__((vector_size(16)));
-  // double: the coefficients of (x, y) and (x', y') as the lanes of packed operations.
+  // The coefficients' values of (x, y) and (x', y') as the lanes of packed operations.
   V2 pos_[kMaxOrder + 1], vel_[kMaxOrder + 1];
+  // Jets: u = r/|r| and |r| (values), |r|^2's values; the tangents of (x, y), (x', y'), |r|.
+  static constexpr int kRows = kPackedTangents && !std::is_arithmetic_v<T> ? kMaxOrder + 1 : 1;
+  V2 unit_[kRows];
+  double sqv_[kRows];
+  double qv_[kRows];
+  V2 dpos_[kRows][kN];
+  V2 dvel_[kRows][kN];
 #endif
   int order_ = 0;
   std::vector<T> c_[4];  // x, y, x', y': c_[i][n] is the coefficient of tau^n
@@ -125,32 +160,27 @@ void TaylorFlow<T>::Expand(const ModelT<T>& p, const Mode& mode, double theta0, 
   // Unbalance e w^2 e^{i phi}, phi = theta0 + beta + omega tau: coefficient n is
   // e w^2 e^{i phi0} (i omega)^n / n!.
   const T phi0 = theta0 + p.beta;
-  T qr = p.e * (omega * omega) * cos(phi0), qi = p.e * (omega * omega) * sin(phi0);
-  if constexpr (std::is_same_v<T, double>) {
+  T sin_phi0, cos_phi0;
+  SinCos(phi0, &sin_phi0, &cos_phi0);
+  T qr = p.e * (omega * omega) * cos_phi0, qi = p.e * (omega * omega) * sin_phi0;
 #if defined(__GNUC__)
-    // The usual orders unrolled; others by the same loops.
+  // The usual orders unrolled; others by the same loops.
+  if constexpr (kPackedTangents) {
+    packed_ = true;
+    auto with = [&](auto k) {
+      ExpandWith<decltype(k)::value>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega,
+                                     s0);
+    };
     switch (order) {
-      case 8:
-        ExpandPacked<8>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega, s0);
-        return;
-      case 10:
-        ExpandPacked<10>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega, s0);
-        return;
-      case 12:
-        ExpandPacked<12>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega, s0);
-        return;
-      case 14:
-        ExpandPacked<14>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega, s0);
-        return;
-      case 16:
-        ExpandPacked<16>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega, s0);
-        return;
-      default:
-        ExpandPacked<0>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega, s0);
-        return;
+      case 8: return with(std::integral_constant<int, 8>{});
+      case 10: return with(std::integral_constant<int, 10>{});
+      case 12: return with(std::integral_constant<int, 12>{});
+      case 14: return with(std::integral_constant<int, 14>{});
+      case 16: return with(std::integral_constant<int, 16>{});
+      default: return with(std::integral_constant<int, 0>{});
     }
-#endif
   }
+#endif
   T* x = c_[0].data();
   T* y = c_[1].data();
   T* vx = c_[2].data();
@@ -212,11 +242,20 @@ void TaylorFlow<T>::ExpandPacked(double axx, double axy, double axv, double axw,
 #if defined(__GNUC__)
   V2* pos = pos_;
   V2* vel = vel_;
-  V2 unit[kMaxOrder + 1];
-  double* sq = s_.data();
-  double* q = w_.data();  // here |r|, not its inverse
-  pos[0] = V2{s0.x, s0.y};
-  vel[0] = V2{s0.vx, s0.vy};
+  constexpr bool kDouble = std::is_same_v<T, double>;
+  V2 unit_local[kMaxOrder + 1];
+  V2* unit = kDouble ? unit_local : unit_;  // Jets keep it for the tangents
+  double* sq;
+  double* q;  // here |r|, not its inverse
+  if constexpr (kDouble) {
+    sq = s_.data();
+    q = w_.data();
+  } else {
+    sq = sqv_;
+    q = qv_;
+  }
+  pos[0] = V2{ValueOf(s0.x), ValueOf(s0.y)};
+  vel[0] = V2{ValueOf(s0.vx), ValueOf(s0.vy)};
   double inv_q0 = 0.0;
   const int order = kOrder > 0 ? kOrder : order_;
 #pragma GCC unroll 24
@@ -263,32 +302,164 @@ void TaylorFlow<T>::ExpandPacked(double axx, double axy, double axv, double axw,
   V2 acc = V2{0.0, 0.0};
   for (int j = 0; j <= order; ++j) acc += pos[j] * pos[order - j];
   sq[order] = acc[0] + acc[1];
-  for (int n = 0; n <= order; ++n) {
-    c_[0][n] = pos[n][0];
-    c_[1][n] = pos[n][1];
-    c_[2][n] = vel[n][0];
-    c_[3][n] = vel[n][1];
+  if constexpr (kDouble) {
+    for (int n = 0; n <= order; ++n) {
+      c_[0][n] = pos[n][0];
+      c_[1][n] = pos[n][1];
+      c_[2][n] = vel[n][0];
+      c_[3][n] = vel[n][1];
+    }
+  }
+#endif
+}
+
+template <typename T>
+template <int kOrder>
+void TaylorFlow<T>::ExpandWith(const T& axx, const T& axy, const T& axv, const T& axw,
+                               const T& ayy, const T& ayv, const T& bx, const T& by,
+                               const T& kappa, const T& qr, const T& qi, double omega,
+                               const StateT<T>& s0) {
+  ExpandPacked<kOrder>(ValueOf(axx), ValueOf(axy), ValueOf(axv), ValueOf(axw), ValueOf(ayy),
+                       ValueOf(ayv), ValueOf(bx), ValueOf(by), ValueOf(kappa), ValueOf(qr),
+                       ValueOf(qi), omega, s0);
+  if constexpr (!std::is_arithmetic_v<T>) {
+    ExpandTangents<kOrder>(axx, axy, axv, axw, ayy, ayv, bx, by, kappa, qr, qi, omega, s0);
+  }
+}
+
+// The recurrences of ExpandPacked differentiated: with d the tangent of one direction,
+//   d|r|^2_n = 2 sum_j r_j . dr_{n-j},  q_0 dq_n = d|r|^2_n / 2 - sum_{j>=1} q_j dq_{n-j},
+//   q_0 du_n = dr_n - sum_{j>=1} du_{n-j} q_j - sum_j u_{n-j} dq_j,
+// and the field's coefficients with the parameters' tangents (dA z + A dz + ...).
+template <typename T>
+template <int kOrder>
+void TaylorFlow<T>::ExpandTangents(const T& axx, const T& axy, const T& axv, const T& axw,
+                                   const T& ayy, const T& ayv, const T& bx, const T& by,
+                                   const T& kappa, const T& qr, const T& qi, double omega,
+                                   const StateT<T>& s0) {
+#if defined(__GNUC__)
+  const int order = kOrder > 0 ? kOrder : order_;
+  const double inv_q0 = 1.0 / qv_[0];
+  const double a_xx = ValueOf(axx), a_xy = ValueOf(axy), a_xv = ValueOf(axv);
+  const double a_xw = ValueOf(axw), a_yy = ValueOf(ayy), a_yv = ValueOf(ayv);
+  const double kap = ValueOf(kappa);
+  double dq[kMaxOrder + 1][kN];
+  V2 du[kMaxOrder + 1][kN];
+  V2 dqu[kN];  // the unbalance's tangent (real, imaginary) at order n
+  for (int k = 0; k < kN; ++k) {
+    dpos_[0][k] = V2{s0.x.v[k], s0.y.v[k]};
+    dvel_[0][k] = V2{s0.vx.v[k], s0.vy.v[k]};
+    dqu[k] = V2{qr.v[k], qi.v[k]};
+  }
+#pragma GCC unroll 24
+  for (int n = 0; n < order; ++n) {
+    const V2 p = pos_[n], v = vel_[n], u = unit_[n];
+    const double inv = kInverse[n + 1];
+    for (int k = 0; k < kN; ++k) {
+      V2 acc = pos_[0] * dpos_[n][k];
+      for (int j = 1; j <= n; ++j) acc += pos_[j] * dpos_[n - j][k];
+      double dqn = acc[0] + acc[1];  // half of d|r|^2_n
+      for (int j = 1; j <= n; ++j) dqn -= qv_[j] * dq[n - j][k];
+      dqn *= inv_q0;
+      dq[n][k] = dqn;
+      V2 acc_u = dpos_[n][k];
+      for (int j = 1; j <= n; ++j) acc_u -= du[n - j][k] * qv_[j] + unit_[n - j] * dq[j][k];
+      acc_u -= unit_[n] * dq[0][k];
+      const V2 dun = acc_u * inv_q0;
+      du[n][k] = dun;
+      const V2 dp = dpos_[n][k], dv = dvel_[n][k];
+      double fx = axx.v[k] * p[0] + axy.v[k] * p[1] + axv.v[k] * v[0] + axw.v[k] * v[1] +
+                  a_xx * dp[0] + a_xy * dp[1] + a_xv * dv[0] + a_xw * dv[1] +
+                  kappa.v[k] * u[0] + kap * dun[0] + dqu[k][0];
+      double fy = ayy.v[k] * p[1] + ayv.v[k] * v[1] + a_yy * dp[1] + a_yv * dv[1] +
+                  kappa.v[k] * u[1] + kap * dun[1] + dqu[k][1];
+      if (n == 0) {
+        fx += bx.v[k];
+        fy += by.v[k];
+      }
+      dpos_[n + 1][k] = dv * inv;
+      dvel_[n + 1][k] = V2{fx, fy} * inv;
+      // (i omega)/(n + 1) times the unbalance's tangent, as for its value.
+      dqu[k] = V2{-dqu[k][1], dqu[k][0]} * (omega * inv);
+    }
   }
 #endif
 }
 
 template <typename T>
 double TaylorFlow<T>::StepFor(double rtol, double atol_position, double atol_velocity) const {
-  auto V = [](const T& v) { return std::abs(ValueOf(v)); };
-  const double pos = atol_position + rtol * std::max(V(c_[0][0]), V(c_[1][0]));
-  const double vel = atol_velocity + rtol * std::max(V(c_[2][0]), V(c_[3][0]));
+  auto V = [this](int i, int n) { return std::abs(Coef(i, n)); };
+  const double pos = atol_position + rtol * std::max(V(0, 0), V(1, 0));
+  const double vel = atol_velocity + rtol * std::max(V(2, 0), V(3, 0));
   double log_h = HUGE_VAL;  // min over the last two orders of (1 / a_n)^(1/n), by one exp
   for (int n = order_ - 1; n <= order_; ++n) {
-    const double a = std::max(std::max(V(c_[0][n]), V(c_[1][n])) / pos,
-                              std::max(V(c_[2][n]), V(c_[3][n])) / vel);
+    const double a = std::max(std::max(V(0, n), V(1, n)) / pos,
+                              std::max(V(2, n), V(3, n)) / vel);
     if (a > 0) log_h = std::min(log_h, -std::log(a) / n);
   }
   return log_h == HUGE_VAL ? HUGE_VAL : std::exp(log_h);
 }
 
 template <typename T>
+double TaylorFlow<T>::Coef(int i, int n) const {
+#if defined(__GNUC__)
+  if (packed_) return i < 2 ? pos_[n][i] : vel_[n][i - 2];
+#endif
+  return ValueOf(c_[i][n]);
+}
+
+template <typename T>
+double TaylorFlow<T>::SqCoef(int n) const {
+#if defined(__GNUC__)
+  if constexpr (!std::is_arithmetic_v<T>) {
+    if (packed_) return sqv_[n];
+  }
+#endif
+  return ValueOf(s_[n]);
+}
+
+template <typename T>
 StateT<T> TaylorFlow<T>::At(double tau, StateT<T>* rate) const {
 #if defined(__GNUC__)
+  if constexpr (!std::is_arithmetic_v<T>) {
+    if (packed_) {
+      // The values as the double path's (the same operations), then each direction's tangent.
+      V2 p = pos_[order_], v = vel_[order_];
+      for (int n = order_ - 1; n >= 0; --n) {
+        p = p * tau + pos_[n];
+        v = v * tau + vel_[n];
+      }
+      StateT<T> z;
+      z.x.a = p[0], z.y.a = p[1], z.vx.a = v[0], z.vy.a = v[1];
+      for (int k = 0; k < kN; ++k) {
+        V2 dp = dpos_[order_][k], dv = dvel_[order_][k];
+        for (int n = order_ - 1; n >= 0; --n) {
+          dp = dp * tau + dpos_[n][k];
+          dv = dv * tau + dvel_[n][k];
+        }
+        z.x.v[k] = dp[0], z.y.v[k] = dp[1], z.vx.v[k] = dv[0], z.vy.v[k] = dv[1];
+      }
+      if (rate) {
+        V2 rp = pos_[order_] * double(order_), rv = vel_[order_] * double(order_);
+        for (int n = order_ - 1; n >= 1; --n) {
+          rp = rp * tau + pos_[n] * double(n);
+          rv = rv * tau + vel_[n] * double(n);
+        }
+        StateT<T>& r = *rate;
+        r = StateT<T>{};
+        r.x.a = rp[0], r.y.a = rp[1], r.vx.a = rv[0], r.vy.a = rv[1];
+        for (int k = 0; k < kN; ++k) {
+          V2 dp = dpos_[order_][k] * double(order_), dv = dvel_[order_][k] * double(order_);
+          for (int n = order_ - 1; n >= 1; --n) {
+            dp = dp * tau + dpos_[n][k] * double(n);
+            dv = dv * tau + dvel_[n][k] * double(n);
+          }
+          r.x.v[k] = dp[0], r.y.v[k] = dp[1], r.vx.v[k] = dv[0], r.vy.v[k] = dv[1];
+        }
+      }
+      return z;
+    }
+  }
   if constexpr (std::is_same_v<T, double>) {
     V2 p = pos_[order_], v = vel_[order_];
     for (int n = order_ - 1; n >= 0; --n) {
@@ -334,7 +505,7 @@ double TaylorFlow<T>::AffineUpperBound(const double a[4], double a0, double h) c
   }
   auto g = [&](int n) {
     double v = 0.0;
-    for (int i = 0; i < k; ++i) v += a[nz[i]] * ValueOf(c_[nz[i]][n]);
+    for (int i = 0; i < k; ++i) v += a[nz[i]] * Coef(nz[i], n);
     return v;
   };
   double bound = 0.0;
@@ -345,13 +516,28 @@ double TaylorFlow<T>::AffineUpperBound(const double a[4], double a0, double h) c
 template <typename T>
 double TaylorFlow<T>::ClearanceUpperBound(double db, double h) const {
   double bound = 0.0;
-  for (int n = order_; n >= 1; --n) bound = (bound + std::abs(ValueOf(s_[n]))) * h;
-  return db * db - ValueOf(s_[0]) + bound;
+  for (int n = order_; n >= 1; --n) bound = (bound + std::abs(SqCoef(n))) * h;
+  return db * db - SqCoef(0) + bound;
 }
 
 template <typename T>
 void TaylorFlow<T>::PositionAt(double tau, T* x, T* y) const {
 #if defined(__GNUC__)
+  if constexpr (!std::is_arithmetic_v<T>) {
+    if (packed_) {
+      V2 p = pos_[order_];
+      for (int n = order_ - 1; n >= 0; --n) p = p * tau + pos_[n];
+      x->a = p[0];
+      y->a = p[1];
+      for (int k = 0; k < kN; ++k) {
+        V2 dp = dpos_[order_][k];
+        for (int n = order_ - 1; n >= 0; --n) dp = dp * tau + dpos_[n][k];
+        x->v[k] = dp[0];
+        y->v[k] = dp[1];
+      }
+      return;
+    }
+  }
   if constexpr (std::is_same_v<T, double>) {
     V2 p = pos_[order_];
     for (int n = order_ - 1; n >= 0; --n) p = p * tau + pos_[n];
@@ -376,6 +562,16 @@ State TaylorFlow<T>::ValueAt(double tau) const {
   if constexpr (std::is_same_v<T, double>) {
     return At(tau);
   } else {
+#if defined(__GNUC__)
+    if (packed_) {
+      V2 p = pos_[order_], v = vel_[order_];
+      for (int n = order_ - 1; n >= 0; --n) {
+        p = p * tau + pos_[n];
+        v = v * tau + vel_[n];
+      }
+      return State{p[0], p[1], v[0], v[1]};
+    }
+#endif
     double z[4];
     for (int i = 0; i < 4; ++i) {
       const auto& c = c_[i];
