@@ -6,9 +6,14 @@
 #include <cmath>
 #include <complex>
 #include <filesystem>
+#include <set>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "cli_test_support.h"
+#include "measurements/hdf5_io.h"
 #include "rubid/bifurcation/branch_output.h"
 
 namespace rubid {
@@ -39,6 +44,36 @@ std::vector<double> ReadDataset(hid_t file, const std::string& name) {
   H5Sclose(space);
   H5Dclose(d);
   return v;
+}
+
+// δ_b = 40 µm, d = 0.1 mm holds a period-4 isola with two Neimark–Sacker points: in the CSV a
+// user reads, no branch lists a fold, period doubling or Neimark–Sacker point twice (same kind
+// within 0.1 rpm at the same pk-pk), and the isola's Neimark–Sacker points are there.
+TEST(BranchCli, BifurcationColumnListsEachPointOfABranchOnce) {
+  const auto dir = TempDir("rubid_branch_", "isola");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set db=40um --set d=0.1mm -o b.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = ReadCsv(test::Slurp(dir / "b.csv"));
+  ASSERT_GT(rows.size(), 50u);
+  struct Mark {
+    std::string branch, kind;
+    double rpm, pp_x, pp_y;
+  };
+  std::vector<Mark> marks;
+  int ns_period4 = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const auto& c = rows[i];
+    ASSERT_EQ(c.size(), 13u) << i;
+    if (c[12].empty() || c[12] == "grazing") continue;
+    const Mark m{c[0], c[12], std::stod(c[1]), std::stod(c[2]), std::stod(c[3])};
+    for (const Mark& o : marks)
+      EXPECT_FALSE(o.branch == m.branch && o.kind == m.kind && std::abs(o.rpm - m.rpm) < 0.1 &&
+                   std::abs(o.pp_x - m.pp_x) < 0.5 && std::abs(o.pp_y - m.pp_y) < 0.5)
+          << "branch " << m.branch << ": " << m.kind << " at " << m.rpm << " rpm twice";
+    marks.push_back(m);
+    ns_period4 += m.kind == "neimark-sacker" && c[8] == "4";
+  }
+  EXPECT_GE(ns_period4, 1);
 }
 
 TEST(BranchCli, PaperCaseCsvShowsTheBranchesAndTheirBifurcations) {
@@ -82,6 +117,23 @@ TEST(BranchCli, H5HoldsTheMultipliersOfEveryRow) {
   const auto re = ReadDataset(f, "branch_1/multipliers_re");
   const auto im = ReadDataset(f, "branch_1/multipliers_im");
   const auto max_mu = ReadDataset(f, "branch_1/max_abs_multiplier");
+  // The string attributes, as the other rubid files write them (variable-length UTF-8).
+  EXPECT_EQ(h5::ReadAttrString(f, "format"), "rubid-branch");
+  EXPECT_EQ(h5::ReadAttrString(f, "law"), "piecewise");
+  {
+    const h5::Handle g = h5::OpenGroup(f, "branch_1");
+    EXPECT_NE(h5::ReadAttrString(g.get(), "end").find(" rpm"), std::string::npos);  // why it ends, where
+  }
+  // The multipliers as points x 4.
+  const hid_t d = H5Dopen2(f, "branch_1/multipliers_re", H5P_DEFAULT);
+  const hid_t space = H5Dget_space(d);
+  hsize_t dims[2] = {0, 0};
+  EXPECT_EQ(H5Sget_simple_extent_ndims(space), 2);
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  EXPECT_EQ(dims[0], speed.size());
+  EXPECT_EQ(dims[1], 4u);
+  H5Sclose(space);
+  H5Dclose(d);
   H5Fclose(f);
   ASSERT_GT(speed.size(), 10u);
   ASSERT_EQ(re.size(), 4 * speed.size());
@@ -163,6 +215,59 @@ TEST(BranchCli, SvgDrawsTheBifurcationDiagram) {
   EXPECT_NE(svg.find("fold"), std::string::npos);
 }
 
+// The branch numbers and periods of a CSV's rows (columns branch, period_revs).
+std::set<std::pair<int, int>> BranchesOf(const std::vector<std::vector<std::string>>& rows) {
+  std::set<std::pair<int, int>> out;
+  for (size_t i = 1; i < rows.size(); ++i) out.insert({std::stoi(rows[i][0]), std::stoi(rows[i][8])});
+  return out;
+}
+
+TEST(BranchCli, SwitchPeriodDoublingOffTracesTheSeededBranchOnly) {
+  // The case of H5NamesTheBranchSwitchedOntoAtAPeriodDoubling: with switching its period-2
+  // branch comes from the period-1 branch's doubling; without, the period-1 branch alone.
+  const auto dir = TempDir("rubid_branch_", "noswitch");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set e=60um --from 1200 --to 1600"
+                                " --sweep-step 1000 --switch-period-doubling off -o b.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = ReadCsv(test::Slurp(dir / "b.csv"));
+  EXPECT_EQ(BranchesOf(rows), (std::set<std::pair<int, int>>{{1, 1}}));
+  int doublings = 0;
+  for (size_t i = 1; i < rows.size(); ++i) doublings += rows[i][12] == "period-doubling";
+  EXPECT_GE(doublings, 1);  // a doubling to switch at is there
+}
+
+TEST(BranchCli, MaxBranchesStopsTheSwitchingWithANote) {
+  const auto dir = TempDir("rubid_branch_", "maxbranches");
+  const auto r = RunIn(dir, std::string(RUBID_CLI) + " branch --set e=60um --from 1200 --to 1600"
+                                " --sweep-step 1000 --max-branches 1 -o b.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("max_branches (1) reached: no switching at the period doubling"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(BranchesOf(ReadCsv(test::Slurp(dir / "b.csv"))), (std::set<std::pair<int, int>>{{1, 1}}));
+}
+
+TEST(BranchCli, SeedFromLinearOffLeavesOutTheFreeBranchARampRides) {
+  // The reference record's model (30 um dead band) over 1700-2100 rpm: sweeps from rest land on
+  // the rub branch at both ends; only those started on the Jeffcott steady state find the
+  // no-contact branch the down record rides.
+  const auto dir = TempDir("rubid_branch_", "seedlinear");
+  const std::string cmd = std::string(RUBID_CLI) + " branch --set db=30um --from 1700 --to 2100";
+  const auto on = RunIn(dir, cmd + " -o on.csv");
+  const auto off = RunIn(dir, cmd + " --seed-from-linear off -o off.csv");
+  ASSERT_EQ(on.code, 0) << on.err;
+  ASSERT_EQ(off.code, 0) << off.err;
+  auto free_rows = [](const std::vector<std::vector<std::string>>& rows) {
+    int n = 0;
+    for (size_t i = 1; i < rows.size(); ++i) n += rows[i][9] == "0";
+    return n;
+  };
+  const auto rows_on = ReadCsv(test::Slurp(dir / "on.csv"));
+  const auto rows_off = ReadCsv(test::Slurp(dir / "off.csv"));
+  EXPECT_GT(free_rows(rows_on), 5);
+  EXPECT_EQ(free_rows(rows_off), 0);
+  EXPECT_EQ(BranchesOf(rows_off).size() + 1, BranchesOf(rows_on).size());
+}
+
 TEST(BranchCli, RefusesBadInputAndWritesNothing) {
   const auto dir = TempDir("rubid_branch_", "bad");
   const std::string cli(RUBID_CLI);
@@ -186,6 +291,10 @@ TEST(BranchCli, RefusesBadInputAndWritesNothing) {
       {"--param d --param-from 0 --param-to 1mm --rpm 1600", "--param-from 0: parameter d = 0 is outside"},
       {"--set d=0.5mm --param d --param-from 0.1mm --param-to 1mm --rpm 1600",
        "--param d: also fixed by --set 'd=0.5mm'"},
+      {"--switch-period-doubling no", "--switch-period-doubling 'no': must be on or off"},
+      {"--seed-from-linear 1", "--seed-from-linear '1': must be on or off"},
+      {"--max-branches 0", "--max-branches 0: must be in [1, 1000]"},
+      {"--max-branches 5000", "--max-branches 5000: must be in [1, 1000]"},
   };
   for (const auto& [args, message] : cases) {
     const auto r = RunIn(dir, cli + " branch " + args + " -o b.csv");
