@@ -111,7 +111,10 @@ class TaylorFlow {
   // The coefficients' values of (x, y) and (x', y') as the lanes of packed operations.
   V2 pos_[kMaxOrder + 1], vel_[kMaxOrder + 1];
   // Jets: u = r/|r| and |r| (values), |r|^2's values; the tangents of (x, y), (x', y'), |r|.
-  static constexpr int kRows = kPackedTangents && !std::is_arithmetic_v<T> ? kMaxOrder + 1 : 1;
+  // Jets whose series take the tangent recurrences (the others: no tangent arrays, so that
+  // their reads compile away).
+  static constexpr bool kJetTangents = kPackedTangents && !std::is_arithmetic_v<T>;
+  static constexpr int kRows = kJetTangents ? kMaxOrder + 1 : 1;
   V2 unit_[kRows];
   double sqv_[kRows];
   double qv_[kRows];
@@ -411,7 +414,7 @@ double TaylorFlow<T>::Coef(int i, int n) const {
 template <typename T>
 double TaylorFlow<T>::SqCoef(int n) const {
 #if defined(__GNUC__)
-  if constexpr (!std::is_arithmetic_v<T>) {
+  if constexpr (kJetTangents) {
     if (packed_) return sqv_[n];
   }
 #endif
@@ -421,7 +424,7 @@ double TaylorFlow<T>::SqCoef(int n) const {
 template <typename T>
 StateT<T> TaylorFlow<T>::At(double tau, StateT<T>* rate) const {
 #if defined(__GNUC__)
-  if constexpr (!std::is_arithmetic_v<T>) {
+  if constexpr (kJetTangents) {
     if (packed_) {
       // The values as the double path's (the same operations), then each direction's tangent.
       V2 p = pos_[order_], v = vel_[order_];
@@ -523,7 +526,7 @@ double TaylorFlow<T>::ClearanceUpperBound(double db, double h) const {
 template <typename T>
 void TaylorFlow<T>::PositionAt(double tau, T* x, T* y) const {
 #if defined(__GNUC__)
-  if constexpr (!std::is_arithmetic_v<T>) {
+  if constexpr (kJetTangents) {
     if (packed_) {
       V2 p = pos_[order_];
       for (int n = order_ - 1; n >= 0; --n) p = p * tau + pos_[n];
