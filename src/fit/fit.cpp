@@ -354,6 +354,58 @@ void RestartFromProfiles(LawProblem& lp, const std::vector<FitSweep>& fitted,
   }
 }
 
+// A fit still above the noise (weighted rms > uncertainty.max_rms) after the polish, the scans
+// and the profile restarts has descended, from every start,
+// onto a branch the record is not on: on a record that starts from rest in a transient, with a
+// dead band wider than e, the replay may float in the band or whirl on the large orbit, and
+// which one it takes depends on all parameters at once (calibration record 9: all 4 starts end
+// at e on its lower bound, K_c and mu on their upper bounds, rms 64). Further Sobol points of
+// the box (past those the starts used), costed by residuals alone, and the polish restarted
+// from the cheapest, each kept by -log likelihood; then the scans again from a new point. It
+// runs after the profiles, whose restarts rescue other such fits from nearer (calibration
+// record 23: the K_c profile's lowest point, rms 33 -> 1.3), and costs nothing on a fit that
+// reaches the noise. True when *xb moved.
+bool RescueAboveNoise(LawProblem& lp, const ProgressFn& progress, LawFit* fit,
+                      std::vector<double>* xb) {
+  const SolverSettings& s = lp.config->solver;
+  if (s.rescue_points < 1 || s.rescue_starts < 1 || fit->rms <= lp.config->uncertainty.max_rms) {
+    return false;
+  }
+  const int p = static_cast<int>(lp.free.size());
+  const int used = std::max(lp.config->starts - 1, lp.config->screen_points);
+  const std::vector<std::vector<double>> unit = SobolPoints(p, used + s.rescue_points);
+  std::vector<std::vector<double>> points;
+  for (size_t k = used; k < unit.size(); ++k) {
+    std::vector<double> x(p);
+    for (int i = 0; i < p; ++i) x[i] = lp.lower_u[i] + unit[k][i] * (lp.upper_u[i] - lp.lower_u[i]);
+    points.push_back(std::move(x));
+  }
+  std::vector<double> cost(points.size());
+  ParallelFor(static_cast<int>(points.size()), lp.config->threads,
+              [&](int k) { cost[k] = ScreenCost(lp, points[k]); });
+  std::vector<int> order(points.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
+  bool moved = false;
+  const int n = std::min<int>(s.rescue_starts, static_cast<int>(order.size()));
+  for (int k = 0; k < n && std::isfinite(cost[order[k]]); ++k) {
+    // Descended first with the nuisance terms as they are, as a start of the multistart is:
+    // the replay spread at a far point would blank the bins chaotic there, not at its minimum.
+    const StartOutcome d = RunStart(lp, -1, points[order[k]], lp.config->threads, s.max_iterations);
+    if (d.failed) continue;
+    StartOutcome o;
+    moved |= RestartFrom(lp, lp.ToInternal(d.final),
+                         "above the noise (weighted rms > " + FormatG(lp.config->uncertainty.max_rms, 3) +
+                             "): the " + std::to_string(k + 1) + ". cheapest of " +
+                             std::to_string(points.size()) + " screened Sobol points (cost " +
+                             FormatG(cost[order[k]], 4) + ") descended to cost " + FormatG(d.cost, 6),
+                         progress, fit, xb, &o);
+    fit->rescue_restarts.push_back(std::move(o));
+  }
+  if (moved) ScanContactParameters(lp, progress, fit, xb);
+  return moved;
+}
+
 // Fixed parameters the law has, from the first sweep's model (m, c, k, d from the files).
 void AddFixedParameters(const LawProblem& lp, LawFit* fit) {
   Model base = lp.targets.front().base;  // FindParameter takes a model it may write
@@ -408,6 +460,10 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
     ScanContactParameters(lp, progress, fit, &xb);
     Score(lp, fitted, xb, progress, fit);
     RestartFromProfiles(lp, fitted, progress, fit, &xb);
+    if (RescueAboveNoise(lp, progress, fit, &xb)) {
+      Score(lp, fitted, xb, progress, fit);
+      RestartFromProfiles(lp, fitted, progress, fit, &xb);
+    }
   }
   AddFixedParameters(lp, fit);
   RecordTiming(lp, t0, fit);

@@ -126,6 +126,8 @@ json SettingsObject(const FitConfig& c) {
                  {"contact_scan_points", v.contact_scan_points},
                  {"contact_scan_margin", v.contact_scan_margin},
                  {"contact_scan_restarts", v.contact_scan_restarts},
+                 {"rescue_points", v.rescue_points},
+                 {"rescue_starts", v.rescue_starts},
                  {"function_tolerance", v.function_tolerance},
                  {"gradient_tolerance", v.gradient_tolerance},
                  {"parameter_tolerance", v.parameter_tolerance},
@@ -243,6 +245,8 @@ json ModelJson(const FitRun& run, const LawFit& f) {
   for (const StartOutcome& o : f.profile_restarts) m["profile_restarts"].push_back(StartJson(o, f.free_names));
   m["scan_restarts"] = json::array();
   for (const StartOutcome& o : f.scan_restarts) m["scan_restarts"].push_back(StartJson(o, f.free_names));
+  m["rescue_restarts"] = json::array();
+  for (const StartOutcome& o : f.rescue_restarts) m["rescue_restarts"].push_back(StartJson(o, f.free_names));
   m["covariance"] = {{"ok", f.covariance_ok},
                      {"scale", f.covariance_scale},
                      {"message", f.covariance_message}};

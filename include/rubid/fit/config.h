@@ -66,6 +66,12 @@ struct SolverSettings {
   int contact_scan_points = 12;
   double contact_scan_margin = 1.0;    // cost (half the delta chi2) a scan point must gain
   int contact_scan_restarts = 2;       // restarts from the scans at most
+  // A fit still above the noise after the polish and the scans (its cost says the weighted rms
+  // exceeds uncertainty.max_rms: the descents ended on a branch the record is not on) screens
+  // this many further Sobol points of the box by residuals and restarts the polish from the
+  // rescue_starts cheapest, each kept when its -log likelihood is lower. 0 = off.
+  int rescue_points = 32;
+  int rescue_starts = 2;
 };
 
 struct UncertaintySettings {

@@ -102,6 +102,9 @@ struct LawFit {
   // Polishes restarted from a contact-parameter line scan's lower point
   // (SolverSettings::contact_scan_points), in order, before the intervals.
   std::vector<StartOutcome> scan_restarts;
+  // Polishes restarted from the rescue's screened Sobol points (SolverSettings::rescue_points),
+  // run only when the fit was still above the noise after the scans; in order.
+  std::vector<StartOutcome> rescue_restarts;
   bool covariance_ok = false;
   std::string covariance_message;
   double covariance_scale = 1.0;   // chi2 / dof multiplier applied (>= 1), or 1
