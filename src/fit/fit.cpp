@@ -354,23 +354,10 @@ void RestartFromProfiles(LawProblem& lp, const std::vector<FitSweep>& fitted,
   }
 }
 
-// A fit still above the noise (weighted rms > uncertainty.max_rms) after the polish, the scans
-// and the profile restarts has descended, from every start,
-// onto a branch the record is not on: on a record that starts from rest in a transient, with a
-// dead band wider than e, the replay may float in the band or whirl on the large orbit, and
-// which one it takes depends on all parameters at once (calibration record 9: all 4 starts end
-// at e on its lower bound, K_c and mu on their upper bounds, rms 64). Further Sobol points of
-// the box (past those the starts used), costed by residuals alone, and the polish restarted
-// from the cheapest, each kept by -log likelihood; then the scans again from a new point. It
-// runs after the profiles, whose restarts rescue other such fits from nearer (calibration
-// record 23: the K_c profile's lowest point, rms 33 -> 1.3), and costs nothing on a fit that
-// reaches the noise. True when *xb moved.
-bool RescueAboveNoise(LawProblem& lp, const ProgressFn& progress, LawFit* fit,
-                      std::vector<double>* xb) {
+// The rescue's points: rescue_points Sobol points of the box past those the starts used, the
+// cheapest rescue_starts of them by residual-only cost (points whose replay fails left out).
+std::vector<std::vector<double>> RescuePoints(LawProblem& lp, std::vector<double>* screened) {
   const SolverSettings& s = lp.config->solver;
-  if (s.rescue_points < 1 || s.rescue_starts < 1 || fit->rms <= lp.config->uncertainty.max_rms) {
-    return false;
-  }
   const int p = static_cast<int>(lp.free.size());
   const int used = std::max(lp.config->starts - 1, lp.config->screen_points);
   const std::vector<std::vector<double>> unit = SobolPoints(p, used + s.rescue_points);
@@ -386,20 +373,62 @@ bool RescueAboveNoise(LawProblem& lp, const ProgressFn& progress, LawFit* fit,
   std::vector<int> order(points.size());
   for (size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
+  std::vector<std::vector<double>> best;
+  for (int k : order) {
+    if (static_cast<int>(best.size()) == s.rescue_starts || !std::isfinite(cost[k])) break;
+    best.push_back(points[k]);
+    screened->push_back(cost[k]);
+  }
+  return best;
+}
+
+// A fit still above the noise (weighted rms > uncertainty.max_rms) after the polish, the scans
+// and the profile restarts has descended, from every start,
+// onto a branch the record is not on: on a record that starts from rest in a transient, with a
+// dead band wider than e, the replay may float in the band or whirl on the large orbit, and
+// which one it takes depends on all parameters at once (calibration record 9: all 4 starts end
+// at e on its lower bound, K_c and mu on their upper bounds, rms 64). Further Sobol points of
+// the box (past those the starts used), costed by residuals alone; descents from the cheapest,
+// each polished and kept by -log likelihood; then the scans again from a new point. It
+// runs after the profiles, whose restarts rescue other such fits from nearer (calibration
+// record 23: the K_c profile's lowest point, rms 33 -> 1.3), and costs nothing on a fit that
+// reaches the noise. True when *xb moved.
+bool RescueAboveNoise(LawProblem& lp, const ProgressFn& progress, LawFit* fit,
+                      std::vector<double>* xb) {
+  const FitConfig& config = *lp.config;
+  const SolverSettings& s = config.solver;
+  if (s.rescue_points < 1 || s.rescue_starts < 1 || fit->rms <= config.uncertainty.max_rms) {
+    return false;
+  }
+  std::vector<double> screened;
+  const std::vector<std::vector<double>> points = RescuePoints(lp, &screened);
+  const int n = static_cast<int>(points.size());
+  // Descended as the multistart's starts are, in parallel, with the nuisance terms as they are
+  // (the replay spread at a far point would blank the bins chaotic there, not at its minimum);
+  // only a descent that ends below the fit's cost, comparable under the same terms, is
+  // polished with the terms recomputed (RestartFrom): a fit above the noise because its law
+  // does not explain the data (rebound on the bundled piecewise sweeps) pays no polish.
+  const int workers = std::max(1, std::min(config.threads, n));
+  std::vector<StartOutcome> d(n);
+  ParallelFor(n, workers, [&](int k) {
+    d[k] = RunStart(lp, -1, points[k], std::max(1, config.threads / workers), s.max_iterations);
+  });
   bool moved = false;
-  const int n = std::min<int>(s.rescue_starts, static_cast<int>(order.size()));
-  for (int k = 0; k < n && std::isfinite(cost[order[k]]); ++k) {
-    // Descended first with the nuisance terms as they are, as a start of the multistart is:
-    // the replay spread at a far point would blank the bins chaotic there, not at its minimum.
-    const StartOutcome d = RunStart(lp, -1, points[order[k]], lp.config->threads, s.max_iterations);
-    if (d.failed) continue;
+  for (int k = 0; k < n; ++k) {
+    const std::string what = "above the noise (weighted rms " + FormatG(fit->rms, 3) + " > " +
+                             FormatG(config.uncertainty.max_rms, 3) + "): the " + std::to_string(k + 1) +
+                             ". cheapest of " + std::to_string(s.rescue_points) +
+                             " screened Sobol points (cost " + FormatG(screened[k], 4) +
+                             ") descended to cost " +
+                             (d[k].failed ? std::string("- (failed)") : FormatG(d[k].cost, 6));
+    const bool lower = !d[k].failed && d[k].cost < fit->cost;
+    fit->rescue_restarts.push_back(d[k]);
+    if (!lower) {
+      if (progress) progress("fit " + lp.LawName() + ": " + what + ", not below the fit's cost " + FormatG(fit->cost, 6));
+      continue;
+    }
     StartOutcome o;
-    moved |= RestartFrom(lp, lp.ToInternal(d.final),
-                         "above the noise (weighted rms > " + FormatG(lp.config->uncertainty.max_rms, 3) +
-                             "): the " + std::to_string(k + 1) + ". cheapest of " +
-                             std::to_string(points.size()) + " screened Sobol points (cost " +
-                             FormatG(cost[order[k]], 4) + ") descended to cost " + FormatG(d.cost, 6),
-                         progress, fit, xb, &o);
+    moved |= RestartFrom(lp, lp.ToInternal(d[k].final), what, progress, fit, xb, &o);
     fit->rescue_restarts.push_back(std::move(o));
   }
   if (moved) ScanContactParameters(lp, progress, fit, xb);

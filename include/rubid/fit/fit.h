@@ -102,8 +102,8 @@ struct LawFit {
   // Polishes restarted from a contact-parameter line scan's lower point
   // (SolverSettings::contact_scan_points), in order, before the intervals.
   std::vector<StartOutcome> scan_restarts;
-  // Polishes restarted from the rescue's screened Sobol points (SolverSettings::rescue_points),
-  // run only when the fit was still above the noise after the scans; in order.
+  // The rescue (SolverSettings::rescue_points) of a fit above the noise: each descent from a
+  // screened Sobol point, then its polish when the descent ended below the fit's cost; in order.
   std::vector<StartOutcome> rescue_restarts;
   bool covariance_ok = false;
   std::string covariance_message;
