@@ -166,6 +166,9 @@ TEST(FitMultistart, ContactScanLeavesASideValleyOfKc) {
   config.starts = 1;
   config.parameters["Kc"].value = 0.2 * truth.Kc;
   config.uncertainty.profile.clear();
+  // The scan alone: the rescue of a fit above the noise would leave the side valley too
+  // (measured: cost 7.32 with the scan off, against 8.80 from the scan).
+  config.solver.rescue_points = 0;
   LawFit off, on;
   std::string why;
   config.solver.contact_scan_points = 0;

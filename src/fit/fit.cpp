@@ -405,13 +405,16 @@ bool RescueAboveNoise(LawProblem& lp, const ProgressFn& progress, LawFit* fit,
   const int n = static_cast<int>(points.size());
   // Descended as the multistart's starts are, in parallel, with the nuisance terms as they are
   // (the replay spread at a far point would blank the bins chaotic there, not at its minimum);
-  // only a descent that ends below the fit's cost, comparable under the same terms, is
-  // polished with the terms recomputed (RestartFrom): a fit above the noise because its law
-  // does not explain the data (rebound on the bundled piecewise sweeps) pays no polish.
+  // each for rescue_iterations; only a descent that ends below the fit's cost, comparable under
+  // the same terms, is polished on with the terms recomputed (RestartFrom): a fit above the
+  // noise because its law does not explain the data (rebound on the bundled piecewise sweeps)
+  // pays two short descents (15 iterations each, instead of 33 and 40 to convergence).
   const int workers = std::max(1, std::min(config.threads, n));
+  const int budget = s.rescue_iterations > 0 ? std::min(s.rescue_iterations, s.max_iterations)
+                                             : s.max_iterations;
   std::vector<StartOutcome> d(n);
   ParallelFor(n, workers, [&](int k) {
-    d[k] = RunStart(lp, -1, points[k], std::max(1, config.threads / workers), s.max_iterations);
+    d[k] = RunStart(lp, -1, points[k], std::max(1, config.threads / workers), budget);
   });
   bool moved = false;
   for (int k = 0; k < n; ++k) {

@@ -128,6 +128,7 @@ json SettingsObject(const FitConfig& c) {
                  {"contact_scan_restarts", v.contact_scan_restarts},
                  {"rescue_points", v.rescue_points},
                  {"rescue_starts", v.rescue_starts},
+                 {"rescue_iterations", v.rescue_iterations},
                  {"function_tolerance", v.function_tolerance},
                  {"gradient_tolerance", v.gradient_tolerance},
                  {"parameter_tolerance", v.parameter_tolerance},

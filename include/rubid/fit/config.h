@@ -72,6 +72,9 @@ struct SolverSettings {
   // rescue_starts cheapest, each kept when its -log likelihood is lower. 0 = off.
   int rescue_points = 32;
   int rescue_starts = 2;
+  // Iterations of each rescue descent; only one that ends below the fit's cost is polished on
+  // to max_iterations (a law that cannot explain the data pays little). 0: max_iterations.
+  int rescue_iterations = 15;
 };
 
 struct UncertaintySettings {
