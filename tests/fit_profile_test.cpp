@@ -209,5 +209,64 @@ TEST(FitProfile, LawWithoutTheParameterHasNone) {
   EXPECT_TRUE(fit.profiles.empty());
 }
 
+// Each point's own nuisance (profile_own_spread): on the chaotic stretch of the replay-spread
+// test (0.1 mm, db 10 um, 1500 -> 1640 rpm) the bins the replay amplifies differ from one Kc to
+// the next. Held sigmas: -log likelihood - cost is one constant (sum log sigma at the estimate)
+// at every point; own sigmas: the centre keeps that constant, other points have their own, and
+// delta chi2 is measured in -log likelihood from the lowest point.
+TEST(FitProfile, OwnSpreadPointsCompareByLikelihood) {
+  Model truth;
+  truth.db = 10e-6;
+  test::SynthSpec spec;
+  spec.rpm0 = 1500;
+  spec.rpm1 = 1640;
+  spec.rate_rpm_per_s = 35;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "Kc"});
+  config.parameters["db"].value = truth.db;
+  ProfileOptions o;
+  o.max_steps = 3;
+  o.first_step = 0.03;
+  o.refine = 0;
+  o.threads = 2;
+  const std::vector<double> estimate = {truth.e, truth.Kc};
+  ParameterProfile held, own;
+  std::string why;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &held, &why)) << why;
+  o.own_nuisance = true;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &own, &why)) << why;
+  ASSERT_TRUE(held.ok && own.ok) << held.message << " / " << own.message;
+  ASSERT_GE(held.points.size(), 3u);
+  ASSERT_GE(own.points.size(), 3u);
+  auto log_sigma = [](const ProfilePoint& q) { return q.neg_log_likelihood - q.cost; };
+  // The centre: the point at the estimate (to the rounding of the fitting coordinate).
+  auto at_estimate = [](const ProfilePoint& q, double estimate) {
+    return std::abs(q.value - estimate) < 1e-12 * estimate;
+  };
+  const ProfilePoint* centre = nullptr;
+  for (const ProfilePoint& q : held.points) {
+    EXPECT_NEAR(log_sigma(q), log_sigma(held.points.front()), 1e-9 * std::abs(log_sigma(q)));
+    if (at_estimate(q, held.estimate)) centre = &q;
+  }
+  ASSERT_NE(centre, nullptr);
+  bool differs = false;
+  double lowest = 1e300;
+  for (const ProfilePoint& q : own.points) {
+    if (at_estimate(q, own.estimate)) {
+      EXPECT_NEAR(log_sigma(q), log_sigma(*centre), 1e-9 * std::abs(log_sigma(q)));
+      EXPECT_NEAR(q.cost, centre->cost, 1e-9 * centre->cost);
+    } else {
+      differs = differs || std::abs(log_sigma(q) - log_sigma(*centre)) > 1e-6;
+    }
+    lowest = std::min(lowest, q.neg_log_likelihood);
+  }
+  EXPECT_TRUE(differs) << "no point had sigmas of its own";
+  for (const ProfilePoint& q : own.points) {
+    EXPECT_NEAR(q.delta_chi2, 2.0 * (q.neg_log_likelihood - lowest) / own.scale, 1e-9);
+  }
+}
+
 }  // namespace
 }  // namespace rubid

@@ -287,7 +287,10 @@ rtol = 1e-7
 [solver]
 max_iterations = 10
 [uncertainty]
-profile = []
+profile = ["Kc"]
+profile_max_steps = 2
+profile_scan = 0
+profile_restarts = 0
 )";
   Study s;
   std::string why;
@@ -314,6 +317,23 @@ values = ["1000k"]
   EXPECT_DOUBLE_EQ(Number(r, "truth.Kc_N_per_m"), truth);
   EXPECT_NEAR(Number(r, "piecewise.Kc_N_per_m"), truth, 0.05 * truth);
   EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.covered"), 1.0);
+  // The intervals themselves: Wald about the estimate, the profile's holding it; covered says
+  // whether each holds the truth.
+  const double kc = Number(r, "piecewise.Kc_N_per_m");
+  const double lo = Number(r, "piecewise.Kc_N_per_m.ci_lower"), hi = Number(r, "piecewise.Kc_N_per_m.ci_upper");
+  EXPECT_LT(lo, kc);
+  EXPECT_GT(hi, kc);
+  EXPECT_TRUE(lo <= truth && truth <= hi);
+  const double plo = Number(r, "piecewise.Kc_N_per_m.profile_lower");
+  const double phi = Number(r, "piecewise.Kc_N_per_m.profile_upper");
+  EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.profile_rugged"), 0.0);
+  if (std::isfinite(plo) && std::isfinite(phi)) {
+    EXPECT_LE(plo, kc);
+    EXPECT_GE(phi, kc);
+    EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.profile_covered"), plo <= truth && truth <= phi ? 1.0 : 0.0);
+  } else {
+    EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.profile_covered"), 0.0);
+  }
   EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
 }
 

@@ -22,15 +22,28 @@ struct ProfileProblem {
   EvaluationCounters counters;
 };
 
-// Refits every free parameter but the profiled one (held at x[index]) from x. On success x holds
-// the refit and point its cost. threads: Ceres threads over the sweeps (the centre runs alone; the
-// two walks run side by side with one each).
-bool Refit(ProfileProblem& pp, int max_iterations, std::vector<double>* x, ProfilePoint* point,
-           std::string* why, int threads = 1) {
+double SumLogSigma(const std::vector<SweepTarget>& targets) {
+  double v = 0.0;
+  for (const SweepTarget& t : targets) {
+    for (double s : t.sigma) v += std::log(s);
+  }
+  return v;
+}
+
+// Refits every free parameter but the profiled one (held at x[index]) from x, with the sweeps'
+// targets (their sigmas and noise bias; own: first recomputed at x, as a restart recomputes
+// them at its start). On success x holds the refit and point its cost and -log likelihood.
+// threads: Ceres threads over the sweeps (the centre runs alone; the two walks run side by side
+// with one each).
+bool Refit(ProfileProblem& pp, std::vector<SweepTarget>& targets, bool own, int max_iterations,
+           std::vector<double>* x, ProfilePoint* point, std::string* why, int threads = 1) {
   const int p = static_cast<int>(pp.free.size());
+  if (own) {
+    for (SweepTarget& t : targets) UpdateNuisance(*pp.config, pp.free, x->data(), &t);
+  }
   StartLog log;
   ceres::Problem problem;
-  for (const SweepTarget& t : pp.targets) {
+  for (const SweepTarget& t : targets) {
     problem.AddResidualBlock(NewSweepCost(&t, &pp.free, pp.config->forward,
                                           pp.config->derivatives, &pp.counters, &log),
                              nullptr, x->data());  // the loss acts per bin, inside
@@ -55,6 +68,7 @@ bool Refit(ProfileProblem& pp, int max_iterations, std::vector<double>* x, Profi
   }
   point->value = pp.free[pp.index].FromInternal((*x)[pp.index]);
   point->cost = summary.final_cost;
+  point->neg_log_likelihood = summary.final_cost + SumLogSigma(targets);
   point->converged = summary.termination_type == ceres::CONVERGENCE;
   point->iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
   point->others.clear();
@@ -67,12 +81,13 @@ struct Side {
   std::string message;
 };
 
-// Steps from the centre in direction dir (+1, -1) until the cost rise passes the threshold, a
-// bound is reached, max_steps are done or a refit fails. Each refit starts from the previous
-// point's parameters (a continuation), so it needs few iterations.
+// Steps from the centre in direction dir (+1, -1) until the rise of -log likelihood passes the
+// threshold, a bound is reached, max_steps are done or a refit fails. Each refit starts from the
+// previous point's parameters (a continuation), so it needs few iterations.
 void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>& centre,
           double centre_cost, int dir, Side* side) {
   const FreeParameter& f = pp.free[pp.index];
+  std::vector<SweepTarget> targets = pp.targets;  // this side's own (the sides run in parallel)
   const double u0 = centre[pp.index];
   std::vector<double> x = centre;
   double h = o.first_step;
@@ -91,12 +106,12 @@ void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>
     trial[pp.index] = u;
     ProfilePoint pt;
     std::string why;
-    if (!Refit(pp, o.max_iterations, &trial, &pt, &why)) {
+    if (!Refit(pp, targets, o.own_nuisance, o.max_iterations, &trial, &pt, &why)) {
       side->message = "the refit at " + f.name + " = " + std::to_string(f.FromInternal(u)) +
                       " failed: " + why;
       return;
     }
-    const double delta = 2.0 * (pt.cost - centre_cost) / o.scale;
+    const double delta = 2.0 * (pt.neg_log_likelihood - centre_cost) / o.scale;
     side->points.push_back({u, pt});
     if (delta >= o.threshold) {
       // Far past the threshold in one step: the cost is not quadratic here (where a bin starts
@@ -108,8 +123,8 @@ void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>
         std::vector<double> mid = x;
         mid[pp.index] = 0.5 * (below + above);
         ProfilePoint q;
-        if (!Refit(pp, o.max_iterations, &mid, &q, &why)) break;
-        const double dq = 2.0 * (q.cost - centre_cost) / o.scale;
+        if (!Refit(pp, targets, o.own_nuisance, o.max_iterations, &mid, &q, &why)) break;
+        const double dq = 2.0 * (q.neg_log_likelihood - centre_cost) / o.scale;
         side->points.push_back({mid[pp.index], q});
         if (dq >= o.threshold) {
           above = mid[pp.index];
@@ -157,7 +172,8 @@ std::vector<std::pair<double, ProfilePoint>> Scan(ProfileProblem& pp, const Prof
     std::vector<double> x = centre;
     x[k] = us[i];
     std::string why;
-    ok[i] = Refit(pp, o.max_iterations, &x, &pts[i], &why);
+    std::vector<SweepTarget> targets = pp.targets;
+    ok[i] = Refit(pp, targets, o.own_nuisance, o.max_iterations, &x, &pts[i], &why);
   });
   for (size_t i = 0; i < us.size(); ++i) {
     if (ok[i]) out.push_back({us[i], pts[i]});
@@ -256,7 +272,8 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   // The centre: the others refitted with the parameter at its estimate (the reference cost).
   ProfilePoint centre;
   std::vector<double> xc = x;
-  if (!Refit(pp, o.max_iterations, &xc, &centre, &why, std::max(1, o.threads))) {
+  // The nuisance is already the estimate's (above).
+  if (!Refit(pp, pp.targets, false, o.max_iterations, &xc, &centre, &why, std::max(1, o.threads))) {
     profile->message = "the refit at the estimate failed: " + why;
     profile->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return true;
@@ -264,7 +281,7 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   profile->ok = true;
   Side down, up;
   ParallelFor(2, o.threads, [&](int i) {  // the two walks, down and up
-    Walk(pp, o, xc, centre.cost, i == 0 ? -1 : +1, i == 0 ? &down : &up);
+    Walk(pp, o, xc, centre.neg_log_likelihood, i == 0 ? -1 : +1, i == 0 ? &down : &up);
   });
 
   // All points in ascending order of the fitting coordinate; delta chi2 from the lowest cost.
@@ -278,11 +295,12 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
   std::sort(all.begin(), all.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<double> us, costs;
-  for (const auto& [u, pt] : all) us.push_back(u), costs.push_back(pt.cost);
+  for (const auto& [u, pt] : all) us.push_back(u), costs.push_back(pt.neg_log_likelihood);
   const ProfileShape shape = ShapeOfProfile(us, costs, o.threshold, o.scale);
   const size_t best = shape.lowest;
   // A lower cost than the centre's by more than 1 % of the threshold: the fit stopped short.
-  profile->lower_cost_found = 2.0 * (centre.cost - costs[best]) / o.scale > 0.01 * o.threshold;
+  profile->lower_cost_found =
+      2.0 * (centre.neg_log_likelihood - costs[best]) / o.scale > 0.01 * o.threshold;
   profile->best_value = all[best].second.value;
   for (size_t i = 0; i < all.size(); ++i) all[i].second.delta_chi2 = shape.delta_chi2[i];
   const FreeParameter& f = pp.free[pp.index];

@@ -43,14 +43,19 @@ bool ScanLowerPoint(LawProblem& lp, const std::vector<double>& xb, std::vector<d
 }
 
 bool ProfileLowerPoint(const LawProblem& lp, const LawFit& fit, std::vector<double>* x) {
+  // With each point's own sigmas (profile_own_spread) the points and the fit compare by -log
+  // likelihood; held ones, by cost (the restart then compares by -log likelihood itself).
+  const bool own = lp.config->uncertainty.profile_own_spread;
+  auto value = [own](const ProfilePoint& pt) { return own ? pt.neg_log_likelihood : pt.cost; };
   const ProfilePoint* best = nullptr;
   for (const ParameterProfile& pr : fit.profiles) {
     if (!pr.lower_cost_found) continue;
     for (const ProfilePoint& pt : pr.points) {
-      if (pt.others.size() == lp.free.size() && (!best || pt.cost < best->cost)) best = &pt;
+      if (pt.others.size() == lp.free.size() && (!best || value(pt) < value(*best))) best = &pt;
     }
   }
-  if (!best || !(best->cost < fit.cost)) return false;
+  const double fit_value = own ? NegLogLikelihood(lp, fit.cost) : fit.cost;
+  if (!best || !(value(*best) < fit_value)) return false;
   *x = lp.ToInternal(best->others);
   return true;
 }

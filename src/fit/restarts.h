@@ -16,7 +16,7 @@ namespace rubid::internal {
 bool ScanLowerPoint(LawProblem& lp, const std::vector<double>& xb, std::vector<double>* x,
                     double* gain);
 
-// The profiles' lowest point, if one is below the fit's cost: the others refitted there, so a
+// The profiles' lowest point, if its -log likelihood is below the fit's: the others refitted there, so a
 // better start than the fit's. Returns its internal coordinates.
 bool ProfileLowerPoint(const LawProblem& lp, const LawFit& fit, std::vector<double>* x);
 

@@ -144,7 +144,8 @@ json SettingsObject(const FitConfig& c) {
                       {"profile_max_iterations", u.profile_max_iterations},
                       {"profile_refine", u.profile_refine},
                       {"profile_restarts", u.profile_restarts},
-                      {"profile_scan", u.profile_scan}};
+                      {"profile_scan", u.profile_scan},
+                      {"profile_own_spread", u.profile_own_spread}};
   return s;
 }
 
@@ -194,7 +195,8 @@ json ProfileJson(const ParameterProfile& p) {
   j["message"] = p.message;
   json pts = json::array();
   for (const ProfilePoint& q : p.points) {
-    pts.push_back({{"value", q.value}, {"cost", q.cost}, {"delta_chi2", Number(q.delta_chi2)},
+    pts.push_back({{"value", q.value}, {"cost", q.cost},
+                   {"neg_log_likelihood", q.neg_log_likelihood}, {"delta_chi2", Number(q.delta_chi2)},
                    {"converged", q.converged}, {"iterations", q.iterations}});
   }
   j["points"] = pts;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -101,6 +102,20 @@ void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
       r->numbers.emplace_back(law + "." + Column(p.name) + ".identifiable", p.identifiable ? 1.0 : 0.0);
       r->numbers.emplace_back(law + "." + Column(p.name) + ".covered",
                               x >= p.ci_lower && x <= p.ci_upper ? 1.0 : 0.0);
+      // The Wald interval, and the profile's where one was computed (rubid_calibration counts
+      // the profile's when both its ends were found): coverage either way from the table.
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      const std::string col = law + "." + Column(p.name);
+      r->numbers.emplace_back(col + ".ci_lower", p.std_error >= 0 ? p.ci_lower : nan);
+      r->numbers.emplace_back(col + ".ci_upper", p.std_error >= 0 ? p.ci_upper : nan);
+      if (const ParameterProfile* pr = f.FindProfile(p.name); pr && pr->ok) {
+        const bool closed = pr->lower_found && pr->upper_found;
+        r->numbers.emplace_back(col + ".profile_lower", pr->lower_found ? pr->lower : nan);
+        r->numbers.emplace_back(col + ".profile_upper", pr->upper_found ? pr->upper : nan);
+        r->numbers.emplace_back(col + ".profile_rugged", pr->rugged ? 1.0 : 0.0);
+        r->numbers.emplace_back(col + ".profile_covered",
+                                closed && x >= pr->lower && x <= pr->upper ? 1.0 : 0.0);
+      }
     }
     if (!f.ok) r->strings.emplace_back(law + ".message", f.message);
   }

@@ -92,6 +92,10 @@ struct UncertaintySettings {
   // lower, the intervals are redone at the new optimum; at most this many times (0: never).
   int profile_restarts = 2;
   int profile_scan = 8;                // points of a coarse scan of the whole range (profile.h)
+  // Each profile point's nuisance terms (noise bias, replay spread) recomputed at its warm start
+  // and the points compared by -log likelihood (cost + sum log sigma), as the restarts are;
+  // false: those at the estimate held along the whole profile.
+  bool profile_own_spread = false;
 };
 
 struct FitConfig {

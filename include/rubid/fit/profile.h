@@ -20,7 +20,10 @@ namespace rubid {
 struct ProfilePoint {
   double value = 0.0;       // SI
   double cost = 0.0;        // Ceres cost 0.5 sum rho(r^2) after the refit
-  double delta_chi2 = 0.0;  // 2 (cost - lowest cost of the profile) / scale
+  // cost + sum log sigma over the residuals: what the points are compared by, since with
+  // ProfileOptions::own_nuisance each point has its own sigmas (NegLogLikelihood in fit/)
+  double neg_log_likelihood = 0.0;
+  double delta_chi2 = 0.0;  // 2 (-log likelihood - lowest of the profile) / scale
   bool converged = false;
   int iterations = 0;
   std::vector<double> others;  // SI, the refitted free parameters (LawFit::free_names order, the
@@ -67,10 +70,15 @@ struct ProfileOptions {
   // coordinate) outside the walked part: other valleys within the threshold join the interval,
   // a lower one shows as lower_cost_found. 0: none; periodic parameters are not scanned.
   int scan = 0;
+  // Each point's noise bias and replay spread recomputed at its warm start (the previous
+  // point's refit, the parameter moved), not held from the estimate: a bin that is chaotic or
+  // about to jump at that value gets its own model-error sigma there, so that the profile does
+  // not step where the bins sensitive at the estimate are not the ones sensitive at the point.
+  bool own_nuisance = false;
 };
 
-// The shape of a profile from its points (u ascending, the fitting coordinate; cost the refits'):
-// delta chi2 = 2 (cost - lowest) / scale; the 95 % interval as the hull of the points within the
+// The shape of a profile from its points (u ascending, the fitting coordinate; cost the refits'
+// -log likelihood): delta chi2 = 2 (cost - lowest) / scale; the 95 % interval as the hull of the points within the
 // threshold, each end interpolated linearly in u to the next point above it (not found: the
 // outermost point is within the threshold); rugged: a local minimum other than the lowest more
 // than half the threshold below both neighbours; other_valley: a point above the threshold
@@ -86,7 +94,8 @@ ProfileShape ShapeOfProfile(const std::vector<double>& u, const std::vector<doub
                             double threshold, double scale);
 
 // Profiles free parameter `name` of the law's problem at the fitted values `estimate` (SI, in
-// the order of FreeParameters), the noise bias computed at them and held along the profile.
+// the order of FreeParameters), the noise bias and replay spread computed at them and held
+// along the profile (or, options.own_nuisance, recomputed at each point).
 // false with *error for settings that do not allow it (name not free); a refit that fails ends
 // its side (said in message).
 bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
