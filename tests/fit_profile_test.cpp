@@ -176,6 +176,7 @@ TEST(FitProfile, ShapeFromPointsAlone) {
   two[15] = 0.5;
   s = ShapeOfProfile(u, two, 3.84, 1.0);
   EXPECT_TRUE(s.other_valley);
+  EXPECT_FALSE(s.rugged);  // a valley within the threshold is part of the hull
   EXPECT_GT(s.upper, 2.5);
   EXPECT_LT(s.upper, 3.0);
   EXPECT_NEAR(s.lower, -1.96, 0.05);
@@ -266,6 +267,45 @@ TEST(FitProfile, OwnSpreadPointsCompareByLikelihood) {
   for (const ProfilePoint& q : own.points) {
     EXPECT_NEAR(q.delta_chi2, 2.0 * (q.neg_log_likelihood - lowest) / own.scale, 1e-9);
   }
+}
+
+// The local scan: a walk that stops after its first small step (as it stops at the first bump
+// of a rugged floor past the threshold) leaves an interval of that step about an estimate 3 %
+// off the truth, which misses it; the local scan's points about the estimate (+-0.067, +-0.133,
+// +-0.2 in log K_c) that lie within the threshold join the hull, and the interval then holds the
+// generating K_c (the round-trip run-down of KcIntervalBracketsTheTruth, e, beta, mu refitted).
+TEST(FitProfile, LocalScanWidensAWalkStoppedShort) {
+  Model truth;
+  truth.beta = 0.4;
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1900, 1550);
+  FitConfig config = test::RunDownConfig();
+  ProfileOptions o;
+  o.max_steps = 1;
+  o.first_step = 0.005;
+  o.refine = 0;
+  o.threads = 2;
+  const std::vector<double> estimate = {truth.e, truth.beta, 1.03 * truth.Kc, truth.mu};
+  ParameterProfile walk, scanned;
+  std::string why;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &walk, &why)) << why;
+  o.local_scan = 6;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &scanned, &why)) << why;
+  ASSERT_TRUE(walk.ok && scanned.ok) << walk.message << " / " << scanned.message;
+  std::string pts;
+  for (const ProfilePoint& q : scanned.points) {
+    pts += " (" + std::to_string(q.value / truth.Kc) + ", " + std::to_string(q.delta_chi2) + ")";
+  }
+  SCOPED_TRACE("Kc / truth, delta chi2:" + pts);
+  EXPECT_EQ(walk.points.size(), 3u);
+  EXPECT_EQ(scanned.points.size(), 9u);
+  EXPECT_GT(walk.lower, truth.Kc) << "[" << walk.lower << ", " << walk.upper << "]";
+  EXPECT_LE(scanned.lower, truth.Kc) << "[" << scanned.lower << ", " << scanned.upper << "]";
+  EXPECT_GE(scanned.upper, truth.Kc);
+  EXPECT_LE(scanned.lower, walk.lower);
+  EXPECT_GE(scanned.upper, walk.upper);
+  EXPECT_FALSE(scanned.rugged) << scanned.message;
 }
 
 }  // namespace

@@ -261,6 +261,8 @@ std::string CheckUncertainty(const UncertaintySettings& u) {
   }
   if (u.profile_restarts < 0) return "uncertainty: profile_restarts >= 0 (0: never)";
   if (u.profile_scan < 0) return "uncertainty: profile_scan >= 0 (0: none)";
+  if (u.profile_local_scan < 0) return "uncertainty: profile_local_scan >= 0 (0: none)";
+  if (!(u.profile_local_span > 0)) return "uncertainty: profile_local_span > 0";
   if (!(u.max_rms > 0)) return "uncertainty: max_rms > 0";
   // A profiled parameter that is not free (e.g. --free e on a config profiling Kc) is skipped.
   for (const std::string& n : u.profile) {

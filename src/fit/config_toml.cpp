@@ -333,6 +333,8 @@ class Reader {
       else if (field == "profile_refine") u.profile_refine = Int(x, key);
       else if (field == "profile_restarts") u.profile_restarts = Int(x, key);
       else if (field == "profile_scan") u.profile_scan = Int(x, key);
+      else if (field == "profile_local_scan") u.profile_local_scan = Int(x, key);
+      else if (field == "profile_local_span") u.profile_local_span = Number(x, key);
       else if (field == "profile_own_spread") u.profile_own_spread = Bool(x, key);
       else Fail(x, key, "unknown setting");
     }

@@ -155,17 +155,26 @@ void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>
 // spaced in the fitting coordinate, each the others refitted from the centre's. A weakly
 // identified parameter (K_c where few bins rub) can have other valleys within the threshold,
 // which the walk from the estimate never reaches; they belong in the interval.
+// With o.local_scan, also points about the centre out to +-o.local_span (ProfileOptions).
 std::vector<std::pair<double, ProfilePoint>> Scan(ProfileProblem& pp, const ProfileOptions& o,
                                                   const std::vector<double>& centre,
                                                   double walked_lo, double walked_hi) {
   std::vector<std::pair<double, ProfilePoint>> out;
   const int k = pp.index;
-  if (o.scan < 1 || pp.free[k].periodic) return out;
+  if (pp.free[k].periodic) return out;
   std::vector<double> us;
   for (int i = 0; i < o.scan; ++i) {
     const double u = pp.lower_u[k] + (pp.upper_u[k] - pp.lower_u[k]) * (i + 0.5) / o.scan;
     if (u < walked_lo || u > walked_hi) us.push_back(u);
   }
+  const int side = o.local_scan / 2;
+  for (int i = 1; i <= side; ++i) {
+    for (int dir : {-1, +1}) {
+      const double u = centre[k] + dir * o.local_span * i / side;
+      if (u > pp.lower_u[k] && u < pp.upper_u[k] && (u < walked_lo || u > walked_hi)) us.push_back(u);
+    }
+  }
+  if (us.empty()) return out;
   std::vector<ProfilePoint> pts(us.size());
   std::vector<char> ok(us.size(), 0);
   ParallelFor(static_cast<int>(us.size()), o.threads, [&](int i) {
@@ -216,7 +225,7 @@ ProfileShape ShapeOfProfile(const std::vector<double>& u, const std::vector<doub
   crossing(+1, &s.upper, &s.upper_found);
   for (size_t i = 1; i + 1 < n; ++i) {
     const double deep = d[i] + 0.5 * threshold;
-    s.rugged = s.rugged || (i != s.lowest && deep < d[i - 1] && deep < d[i + 1]);
+    s.rugged = s.rugged || (d[i] >= threshold && deep < d[i - 1] && deep < d[i + 1]);
   }
   return s;
 }
@@ -318,9 +327,10 @@ bool ProfileParameter(const FitConfig& config, ContactLaw law, const std::vector
            (up.message.empty() ? "not reached" : up.message);
   }
   if (profile->rugged) {
-    msg += std::string(msg.empty() ? "" : "; ") + "the profile is rugged (local minima apart " +
-           "from the lowest, each deeper than half the threshold): its steps are the size of " +
-           "the threshold, so the interval is not trusted";
+    msg += std::string(msg.empty() ? "" : "; ") + "the profile is rugged (a local minimum " +
+           "above the threshold, deeper than half the threshold below its neighbours): a " +
+           "valley outside the interval may reach below the threshold, so the interval is not " +
+           "trusted";
   }
   if (other_valley) {
     msg += std::string(msg.empty() ? "" : "; ") + "the profile has more than one valley within " +

@@ -145,6 +145,8 @@ json SettingsObject(const FitConfig& c) {
                       {"profile_refine", u.profile_refine},
                       {"profile_restarts", u.profile_restarts},
                       {"profile_scan", u.profile_scan},
+                      {"profile_local_scan", u.profile_local_scan},
+                      {"profile_local_span", u.profile_local_span},
                       {"profile_own_spread", u.profile_own_spread}};
   return s;
 }

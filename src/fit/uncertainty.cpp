@@ -231,6 +231,8 @@ void Profiles(LawProblem& lp, const std::vector<FitSweep>& fitted, const std::ve
     o.refine = c.uncertainty.profile_refine;
     o.scan = c.uncertainty.profile_scan;
     o.own_nuisance = c.uncertainty.profile_own_spread;
+    o.local_scan = c.uncertainty.profile_local_scan;
+    o.local_span = c.uncertainty.profile_local_span;
     o.scale = fit->covariance_scale;
     o.threads = c.threads;
     o.first_step = 0.05 * (lp.upper_u[index] - lp.lower_u[index]);

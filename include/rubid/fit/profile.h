@@ -46,9 +46,10 @@ struct ParameterProfile {
   // parameter (its value then is not the profile's optimum, and the interval is about the
   // profile's lowest point).
   bool lower_cost_found = false;
-  // Another local minimum than the lowest, deeper than half the threshold below both its
+  // A local minimum above the threshold, deeper than half the threshold below both its
   // neighbours: the cost has steps of the threshold's size along the parameter (bins that
-  // change regime with it), and no interval of this threshold can be trusted.
+  // change regime with it) and a valley outside the interval may reach below the threshold
+  // between the points, so the interval cannot be trusted.
   bool rugged = false;
   double best_value = 0.0;   // SI: the parameter at the profile's lowest cost
   std::vector<ProfilePoint> points;  // ascending value, the centre included
@@ -70,6 +71,13 @@ struct ProfileOptions {
   // coordinate) outside the walked part: other valleys within the threshold join the interval,
   // a lower one shows as lower_cost_found. 0: none; periodic parameters are not scanned.
   int scan = 0;
+  // Points of a local scan about the estimate, outside the walked part: local_scan / 2 on each
+  // side, evenly out to +-local_span (fitting coordinate: log for log-scaled parameters), each
+  // refitted from the centre. K_c's floor can be flat and bumpy over tens of % (chaotic and
+  // jumping bins): the walk stops at the first bump past the threshold, the global scan's
+  // points are a decade apart, and this sees the floor in between. 0: none.
+  int local_scan = 0;
+  double local_span = 0.2;
   // Each point's noise bias and replay spread recomputed at its warm start (the previous
   // point's refit, the parameter moved), not held from the estimate: a bin that is chaotic or
   // about to jump at that value gets its own model-error sigma there, so that the profile does
@@ -80,9 +88,11 @@ struct ProfileOptions {
 // The shape of a profile from its points (u ascending, the fitting coordinate; cost the refits'
 // -log likelihood): delta chi2 = 2 (cost - lowest) / scale; the 95 % interval as the hull of the points within the
 // threshold, each end interpolated linearly in u to the next point above it (not found: the
-// outermost point is within the threshold); rugged: a local minimum other than the lowest more
-// than half the threshold below both neighbours; other_valley: a point above the threshold
-// inside the interval.
+// outermost point is within the threshold); rugged: a local minimum outside the region within
+// the threshold (delta chi2 at or above it) more than half the threshold below both neighbours:
+// a valley between the points that may dip below the threshold unseen (one inside the region is
+// part of the hull, so it does not make the interval untrustworthy); other_valley: a point above
+// the threshold inside the interval.
 struct ProfileShape {
   std::size_t lowest = 0;
   std::vector<double> delta_chi2;
