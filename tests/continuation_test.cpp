@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <string>
+#include <vector>
 
 #include "rubid/simulate/sweep.h"
 #include "rubid/util/units.h"
@@ -474,6 +476,223 @@ TEST(Continuation, ClearanceContinuationEndsTheFreeOrbitWhereItReachesTheStop) {
     EXPECT_NEAR(lowest, amplitude, 1e-4 * amplitude);
   }
   EXPECT_EQ(free_branches, 1);
+}
+
+// The README's reference record (d = 0.1 mm, K_c = 2000 k, mu = 0.1) with its 30 um dead band:
+// the rub branch's complex pair leaves the unit circle at about 1843 rpm and comes back at about
+// 1945 rpm (two Neimark-Sacker points; a 20 rpm/s ramp passes the band too fast to leave it).
+Model DeadBandCase() {
+  Model m;
+  m.db = 30e-6;
+  return m;
+}
+
+int OutsideCircle(const PeriodicOrbit& orb) {
+  int n = 0;
+  for (const auto& mu : orb.multipliers) n += std::abs(mu) > 1 + PeriodicOrbitOptions{}.stability_tolerance;
+  return n;
+}
+
+TEST(Continuation, DeadBandNeimarkSackerBandIsWhereSteppedSweepsStopRepeating) {
+  const Model m = DeadBandCase();
+  Phase ph;
+  ASSERT_TRUE(Settle(m, 1800, StartState::kLinear, 300, IntegratorOptions{}, &ph).ok);
+  const PeriodicOrbit start = FindPeriodicOrbit(m, 1800, ph.s, PeriodicOrbitOptions{});
+  ASSERT_TRUE(start.converged) << start.message;
+  const Branch b = ContinueBranch(m, start, +1, 1800, 2000, ContinuationOptions{});
+  std::vector<double> ns;
+  for (size_t i = 0; i < b.points.size(); ++i) {
+    const BranchPoint& p = b.points[i];
+    EXPECT_NE(p.bifurcation, BifurcationKind::kFold) << p.orbit.speed_rpm;
+    EXPECT_NE(p.bifurcation, BifurcationKind::kPeriodDoubling) << p.orbit.speed_rpm;
+    if (p.bifurcation != BifurcationKind::kNeimarkSacker) continue;
+    ns.push_back(p.orbit.speed_rpm);
+    // A complex pair on the unit circle, and the count outside changes by 2 across the point.
+    bool on_circle = false;
+    for (const auto& mu : p.orbit.multipliers)
+      on_circle = on_circle || (std::abs(std::abs(mu) - 1) < 1e-3 && std::abs(std::arg(mu)) > 0.1 &&
+                                std::abs(std::arg(mu)) < 3.04);
+    EXPECT_TRUE(on_circle) << p.orbit.speed_rpm << " rpm";
+    ASSERT_TRUE(i > 0 && i + 1 < b.points.size());
+    EXPECT_EQ(std::abs(OutsideCircle(b.points[i - 1].orbit) - OutsideCircle(b.points[i + 1].orbit)), 2);
+  }
+  ASSERT_EQ(ns.size(), 2u);
+  EXPECT_NEAR(ns[0], 1843, 3);
+  EXPECT_NEAR(ns[1], 1945, 3);
+  for (const BranchPoint& p : b.points) {
+    const double s = p.orbit.speed_rpm;
+    if (s > ns[0] + 1 && s < ns[1] - 1) EXPECT_FALSE(p.orbit.stable) << s;
+    if (s < ns[0] - 1 || s > ns[1] + 1) EXPECT_TRUE(p.orbit.stable) << s;
+  }
+  // Stepped sweeps from the stable orbit: the motion repeats every revolution outside the band
+  // and not inside it (the torus born at the Neimark-Sacker point), with a larger pk-pk there.
+  SweepOptions so;
+  so.settle_revs = 300;
+  so.measure_revs = 48;
+  std::vector<SweepPoint> pts;
+  ASSERT_TRUE(SteppedSweep(m, {1820, 1880, 1900, 1970}, so, &ph, &pts).ok);
+  EXPECT_EQ(pts[0].features.period, 1);
+  EXPECT_EQ(pts[1].features.period, 0);
+  EXPECT_EQ(pts[2].features.period, 0);
+  EXPECT_EQ(pts[3].features.period, 1);
+  for (int i : {1, 2}) {
+    for (size_t j = 0; j + 1 < b.points.size(); ++j) {
+      const BranchPoint& p = b.points[j];
+      if (std::abs(p.orbit.speed_rpm - pts[i].features.speed_rpm) < 15)
+        EXPECT_GT(pts[i].features.pp_x, 1.2 * p.features.pp_x) << pts[i].features.speed_rpm;
+    }
+  }
+}
+
+// Whether a marked period doubling is where a period-2n branch meets its period-n orbit (the
+// pitchfork of P^2n there): the orbit repeats after half its period.
+bool AtHalfPeriod(const Model& m, const PeriodicOrbit& orb) {
+  if (orb.period_revs % 2 != 0) return false;
+  PeriodicOrbitOptions half;
+  half.period_revs = orb.period_revs / 2;
+  const ReturnMap r = EvaluateReturnMap(m, orb.speed_rpm, orb.state, half, false);
+  const double w = RpmToRadPerSec(orb.speed_rpm);
+  const Eigen::Vector4d d(r.image.x - orb.state.x, r.image.y - orb.state.y,
+                          (r.image.vx - orb.state.vx) / w, (r.image.vy - orb.state.vy) / w);
+  return r.ok && d.cwiseAbs().maxCoeff() < 1e-2 * std::hypot(orb.state.x, orb.state.y);
+}
+
+// Over the reference record's range the dead-band case has folds, period doublings (smooth and
+// at grazings), two Neimark-Sacker points and grazing corners where the test functions jump.
+// Each marked point changes the count of multipliers outside the unit circle between its
+// neighbours on the branch as its kind says: a fold or a period doubling (a real multiplier
+// through +1 or -1) by an odd number, a Neimark-Sacker point (a complex pair) by 2.
+TEST(Continuation, MarkedBifurcationsChangeTheCountOutsideTheCircleAsTheirKindSays) {
+  const Model m = DeadBandCase();
+  const BranchSet set = TraceBranches(m, 1100, 2100, ContinuationOptions{});
+  ASSERT_TRUE(set.ok) << set.message;
+  int folds = 0, doublings = 0;
+  std::vector<double> ns;
+  for (const Branch& b : set.branches) {
+    const auto& pts = b.points;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const BifurcationKind k = pts[i].bifurcation;
+      if (k == BifurcationKind::kNone || k == BifurcationKind::kGrazing) continue;
+      size_t lo = i, hi = i;  // the nearest unmarked neighbours
+      while (lo > 0 && pts[--lo].bifurcation != BifurcationKind::kNone) {
+      }
+      while (hi + 1 < pts.size() && pts[++hi].bifurcation != BifurcationKind::kNone) {
+      }
+      if (lo == i || hi == i || pts[lo].bifurcation != BifurcationKind::kNone ||
+          pts[hi].bifurcation != BifurcationKind::kNone)
+        continue;  // at an end of the branch
+      const int change = OutsideCircle(pts[lo].orbit) - OutsideCircle(pts[hi].orbit);
+      const std::string at = std::string(BifurcationName(k)) + " of branch " + std::to_string(b.id) +
+                             " at " + std::to_string(pts[i].orbit.speed_rpm) + " rpm";
+      if (k == BifurcationKind::kNeimarkSacker) {
+        EXPECT_EQ(std::abs(change), 2) << at;
+        ns.push_back(pts[i].orbit.speed_rpm);
+      } else if (k == BifurcationKind::kFold) {
+        EXPECT_NE(change % 2, 0) << at;
+        ++folds;
+      } else if (!AtHalfPeriod(m, pts[i].orbit)) {
+        EXPECT_NE(change % 2, 0) << at;
+        ++doublings;
+      }
+    }
+  }
+  EXPECT_GE(folds, 1);
+  EXPECT_GE(doublings, 1);
+  std::sort(ns.begin(), ns.end());
+  ASSERT_EQ(ns.size(), 2u);
+  EXPECT_NEAR(ns[0], 1843, 3);
+  EXPECT_NEAR(ns[1], 1945, 3);
+}
+
+// δ_b = 40 µm, d = 0.1 mm: a period-4 isola (a closed loop of orbits, 1737–1842 rpm) that no
+// other branch joins. Followed from its seed, one way comes round the loop back to the seed's
+// orbit (shifted in revolutions): the loop is a closed curve traced once, each fold and
+// Neimark–Sacker point on it marked once (the other way traced it again, and every mark twice).
+const BranchSet& IsolaSet() {
+  static const BranchSet set = [] {
+    Model m;
+    m.db = 40e-6;
+    m.d = 0.1e-3;
+    return TraceBranches(m, 1200, 2000, ContinuationOptions{});
+  }();
+  return set;
+}
+
+TEST(Continuation, IsolaIsTracedOnceWithEachBifurcationMarkedOnce) {
+  const BranchSet& set = IsolaSet();
+  ASSERT_TRUE(set.ok) << set.message;
+  const Branch* loop = nullptr;
+  for (const Branch& b : set.branches) {
+    std::vector<const BranchPoint*> marked;
+    for (const BranchPoint& p : b.points) {
+      if (p.bifurcation == BifurcationKind::kNone || p.bifurcation == BifurcationKind::kGrazing) continue;
+      for (const BranchPoint* q : marked) {
+        EXPECT_FALSE(q->bifurcation == p.bifurcation &&
+                     std::abs(q->orbit.speed_rpm - p.orbit.speed_rpm) < 0.1 &&
+                     std::abs(q->features.pp_x - p.features.pp_x) < 0.5e-6 &&
+                     std::abs(q->features.pp_y - p.features.pp_y) < 0.5e-6)
+            << "branch " << b.id << ": " << BifurcationName(p.bifurcation) << " at "
+            << p.orbit.speed_rpm << " rpm marked twice";
+      }
+      marked.push_back(&p);
+    }
+    if (b.from_branch == 0 && b.period_revs == 4) loop = &b;
+  }
+  ASSERT_NE(loop, nullptr);
+  // A closed curve: it ends on the orbit it started from (pk-pk is the same for a shifted
+  // copy), and turns in speed an even number of times, at least twice.
+  const BranchPoint& a = loop->points.front();
+  const BranchPoint& e = loop->points.back();
+  EXPECT_LT(std::abs(a.orbit.speed_rpm - e.orbit.speed_rpm), 25.0);
+  EXPECT_LT(std::abs(a.features.pp_y - e.features.pp_y), 25e-6);
+  int folds = 0, ns = 0;
+  for (const BranchPoint& p : loop->points) {
+    folds += p.bifurcation == BifurcationKind::kFold;
+    ns += p.bifurcation == BifurcationKind::kNeimarkSacker;
+  }
+  EXPECT_GE(folds, 2);
+  EXPECT_EQ(folds % 2, 0);
+  EXPECT_GE(ns, 1);
+}
+
+// A period doubling is marked on its branch and on the period-2n branch switched from it, at
+// the same orbit: DistinctBifurcations lists it once, naming both branches; nothing else merges.
+TEST(Continuation, DistinctBifurcationsListADoublingOnItsTwoBranchesOnce) {
+  const BranchSet& set = IsolaSet();
+  ASSERT_TRUE(set.ok) << set.message;
+  const std::vector<DistinctBifurcation> all = DistinctBifurcations(set, false, 0.1, 0.5e-6);
+  int merged = 0;
+  for (const Branch& b : set.branches) {
+    if (b.from_branch == 0) continue;
+    bool child_marks = false;
+    for (const BranchPoint& p : b.points)
+      child_marks = child_marks || (p.bifurcation == BifurcationKind::kPeriodDoubling &&
+                                    std::abs(p.orbit.speed_rpm - b.from_rpm) < 0.1);
+    if (!child_marks) continue;
+    int found = 0;
+    for (const DistinctBifurcation& d : all) {
+      if (d.kind != BifurcationKind::kPeriodDoubling || std::abs(d.coord - b.from_rpm) >= 0.1) continue;
+      ++found;
+      EXPECT_NE(std::find(d.branches.begin(), d.branches.end(), b.id), d.branches.end());
+      EXPECT_NE(std::find(d.branches.begin(), d.branches.end(), b.from_branch), d.branches.end());
+    }
+    EXPECT_EQ(found, 1) << "the doubling at " << b.from_rpm << " rpm";
+    ++merged;
+  }
+  EXPECT_GE(merged, 1);
+  // Each distinct point is a marked point of every branch it names, and no two are the same.
+  for (size_t i = 0; i < all.size(); ++i) {
+    for (size_t j = i + 1; j < all.size(); ++j)
+      EXPECT_FALSE(all[i].kind == all[j].kind && std::abs(all[i].coord - all[j].coord) <= 0.1 &&
+                   std::abs(all[i].pp_x - all[j].pp_x) <= 0.5e-6 + 0.01 * all[i].pp_x &&
+                   std::abs(all[i].pp_y - all[j].pp_y) <= 0.5e-6 + 0.01 * all[i].pp_y);
+    for (int id : all[i].branches) {
+      bool on = false;
+      for (const BranchPoint& p : set.branches[id - 1].points)
+        on = on || (p.bifurcation == all[i].kind && std::abs(p.orbit.speed_rpm - all[i].coord) <= 0.1);
+      EXPECT_TRUE(on) << BifurcationName(all[i].kind) << " at " << all[i].coord << " on branch " << id;
+    }
+  }
 }
 
 TEST(Continuation, FailingSimulationEndsTheSetWithAMessage) {

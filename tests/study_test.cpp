@@ -317,24 +317,100 @@ values = ["1000k"]
   EXPECT_DOUBLE_EQ(Number(r, "truth.Kc_N_per_m"), truth);
   EXPECT_NEAR(Number(r, "piecewise.Kc_N_per_m"), truth, 0.05 * truth);
   EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.covered"), 1.0);
-  // The intervals themselves: Wald about the estimate, the profile's holding it; covered says
-  // whether each holds the truth.
+  // The interval .covered tests: K_c's holds the estimate and the truth (the profile's where
+  // both its ends were found); mu is not profiled, so its interval is Wald's, 1.96 standard
+  // errors either side of the estimate (mu is fitted linearly), cut at the bound mu >= 0.
   const double kc = Number(r, "piecewise.Kc_N_per_m");
   const double lo = Number(r, "piecewise.Kc_N_per_m.ci_lower"), hi = Number(r, "piecewise.Kc_N_per_m.ci_upper");
   EXPECT_LT(lo, kc);
   EXPECT_GT(hi, kc);
-  EXPECT_TRUE(lo <= truth && truth <= hi);
-  const double plo = Number(r, "piecewise.Kc_N_per_m.profile_lower");
-  const double phi = Number(r, "piecewise.Kc_N_per_m.profile_upper");
-  EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.profile_rugged"), 0.0);
-  if (std::isfinite(plo) && std::isfinite(phi)) {
-    EXPECT_LE(plo, kc);
-    EXPECT_GE(phi, kc);
-    EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.profile_covered"), plo <= truth && truth <= phi ? 1.0 : 0.0);
-  } else {
-    EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.profile_covered"), 0.0);
-  }
+  EXPECT_TRUE(lo <= truth && truth <= hi) << "[" << lo << ", " << hi << "]";
+  const double mu = Number(r, "piecewise.mu"), se = Number(r, "piecewise.mu.std_error");
+  ASSERT_GT(se, 0);
+  EXPECT_EQ(Number(r, "piecewise.mu.ci_profile"), 0.0);
+  EXPECT_NEAR(Number(r, "piecewise.mu.ci_lower"), std::max(0.0, mu - 1.96 * se), 1e-12);
+  EXPECT_NEAR(Number(r, "piecewise.mu.ci_upper"), mu + 1.96 * se, 1e-12);
+  const double mu_truth = Number(r, "truth.mu");
+  EXPECT_EQ(Number(r, "piecewise.mu.covered"),
+            std::max(0.0, mu - 1.96 * se) <= mu_truth && mu_truth <= mu + 1.96 * se ? 1.0 : 0.0);
   EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
+}
+
+// Two laws fitted to one piecewise record: the confusion columns name the law of the lower
+// weighted rms as ranked first, and give the generating law's AIC lead and verdict.
+TEST(Study, SyntheticFitOfSeveralLawsRanksThem) {
+  const auto dir = test::TempDir("rubid_study_", "confusion");
+  std::ofstream(dir / "quick.toml") << R"(laws = ["piecewise", "rebound"]
+free = ["Kc", "nu"]
+starts = 1
+screen_points = 0
+noise_bias = false
+[parameters.Kc]
+value = "1500k"
+lower = "200k"
+upper = "20000k"
+[simulation]
+settle_revs = 20
+rtol = 1e-7
+[solver]
+max_iterations = 8
+[uncertainty]
+profile = []
+)";
+  Study s;
+  std::string why;
+  ASSERT_TRUE(ParseStudy(R"(kind = "synthetic-fit"
+law = "piecewise"
+laws = "piecewise,rebound"
+set = ["d=0.1mm", "Kc=1000k"]
+config = "quick.toml"
+[synth]
+from_rpm = 1400
+to_rpm = 1800
+rate_rpm_per_s = 100
+noise = "0.5um"
+settle_revs = 20
+)", "s.toml", dir.string(), &s, &why)) << why;
+  const TaskResult r = RunStudyTask(s, 0);
+  ASSERT_TRUE(r.ok) << r.error;
+  std::string first, law;
+  for (const auto& [n, v] : r.strings) {
+    if (n == "confusion.ranked_first") first = v;
+    if (n == "law") law = v;
+  }
+  EXPECT_EQ(law, "piecewise");
+  const double pw = Number(r, "piecewise.rms"), rb = Number(r, "rebound.rms");
+  EXPECT_EQ(first, pw <= rb ? "piecewise" : "rebound");
+  const double lead = Number(r, "confusion.delta_aic");
+  EXPECT_TRUE(std::isfinite(lead));
+  EXPECT_EQ(Number(r, "confusion.told_apart"), lead > 10 ? 1.0 : 0.0);  // no law here nests piecewise
+  EXPECT_TRUE(std::isnan(Number(r, "confusion.nested_lr")));
+}
+
+// law = [...] in a synthetic-fit study: each truth with each law, laws slowest, and every law
+// fitted by default; a parameter of one law only (Kh) is accepted beside the others.
+TEST(Study, GeneratingLawListMakesEachTruthWithEachLaw) {
+  const Study s = Parse(R"(kind = "synthetic-fit"
+law = ["piecewise", "hunt-crossley"]
+seeds = 2
+[[grid]]
+name = "Kh"
+values = [2e10, 4e10]
+)");
+  ASSERT_EQ(s.tasks.size(), 8u);
+  EXPECT_EQ(s.tasks[0].law, ContactLaw::kPiecewiseLinear);
+  EXPECT_EQ(s.tasks[3].law, ContactLaw::kPiecewiseLinear);
+  EXPECT_EQ(s.tasks[4].law, ContactLaw::kHuntCrossley);
+  EXPECT_EQ(s.tasks[5].label, "law=hunt-crossley Kh=20000000000 seed=2");
+  EXPECT_EQ(s.fit.laws, (std::vector<ContactLaw>{ContactLaw::kPiecewiseLinear, ContactLaw::kHuntCrossley}));
+  // The laws are part of the task list: the same truths with one law hash differently.
+  const Study one = Parse("kind = \"synthetic-fit\"\nlaw = [\"hunt-crossley\"]\nseeds = 2\n"
+                          "[[grid]]\nname = \"Kh\"\nvalues = [2e10, 4e10]\n");
+  EXPECT_EQ(one.tasks.size(), 4u);
+  EXPECT_NE(one.hash, s.hash);
+  EXPECT_NE(Refusal("kind = \"synthetic-fit\"\nlaw = [\"piecewise\", \"piecewise\"]\n").find("twice"),
+            std::string::npos);
+  EXPECT_NE(Refusal("kind = \"sweep\"\nlaw = [\"piecewise\"]\n").find("law"), std::string::npos);
 }
 
 // The example studies of studies/ (docs/studies.md) are valid study files.
