@@ -92,7 +92,9 @@ struct UncertaintySettings {
   // lower, the intervals are redone at the new optimum; at most this many times (0: never).
   int profile_restarts = 2;
   int profile_scan = 8;                // points of a coarse scan of the whole range (profile.h)
-  int profile_local_scan = 6;          // points of a local scan about the estimate (profile.h)
+  // Points of a local scan about the estimate (profile.h); 0: none. Off by default: on the
+  // calibration study it did not raise K_c's coverage (74 % against 75 %, docs/uncertainty.md).
+  int profile_local_scan = 0;
   double profile_local_span = 0.2;     // its half-width, fitting coordinate (log K_c: +-22 %)
   // Each profile point's nuisance terms (noise bias, replay spread) recomputed at its warm start
   // and the points compared by -log likelihood (cost + sum log sigma), as the restarts are;
