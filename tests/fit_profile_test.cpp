@@ -176,6 +176,7 @@ TEST(FitProfile, ShapeFromPointsAlone) {
   two[15] = 0.5;
   s = ShapeOfProfile(u, two, 3.84, 1.0);
   EXPECT_TRUE(s.other_valley);
+  EXPECT_FALSE(s.rugged);  // a valley within the threshold is part of the hull
   EXPECT_GT(s.upper, 2.5);
   EXPECT_LT(s.upper, 3.0);
   EXPECT_NEAR(s.lower, -1.96, 0.05);
@@ -207,6 +208,104 @@ TEST(FitProfile, LawWithoutTheParameterHasNone) {
   ASSERT_TRUE(FitLaw(config, ContactLaw::kRebound, {sweep}, {}, nullptr, &fit, &why)) << why;
   EXPECT_EQ(fit.FindProfile("Kc"), nullptr);
   EXPECT_TRUE(fit.profiles.empty());
+}
+
+// Each point's own nuisance (profile_own_spread): on the chaotic stretch of the replay-spread
+// test (0.1 mm, db 10 um, 1500 -> 1640 rpm) the bins the replay amplifies differ from one Kc to
+// the next. Held sigmas: -log likelihood - cost is one constant (sum log sigma at the estimate)
+// at every point; own sigmas: the centre keeps that constant, other points have their own, and
+// delta chi2 is measured in -log likelihood from the lowest point.
+TEST(FitProfile, OwnSpreadPointsCompareByLikelihood) {
+  Model truth;
+  truth.db = 10e-6;
+  test::SynthSpec spec;
+  spec.rpm0 = 1500;
+  spec.rpm1 = 1640;
+  spec.rate_rpm_per_s = 35;
+  const FitSweep sweep = test::Synthesize(truth, spec);
+  FitConfig config = test::TestConfig({"e", "Kc"});
+  config.parameters["db"].value = truth.db;
+  ProfileOptions o;
+  o.max_steps = 3;
+  o.first_step = 0.03;
+  o.refine = 0;
+  o.threads = 2;
+  const std::vector<double> estimate = {truth.e, truth.Kc};
+  ParameterProfile held, own;
+  std::string why;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &held, &why)) << why;
+  o.own_nuisance = true;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &own, &why)) << why;
+  ASSERT_TRUE(held.ok && own.ok) << held.message << " / " << own.message;
+  ASSERT_GE(held.points.size(), 3u);
+  ASSERT_GE(own.points.size(), 3u);
+  auto log_sigma = [](const ProfilePoint& q) { return q.neg_log_likelihood - q.cost; };
+  // The centre: the point at the estimate (to the rounding of the fitting coordinate).
+  auto at_estimate = [](const ProfilePoint& q, double estimate) {
+    return std::abs(q.value - estimate) < 1e-12 * estimate;
+  };
+  const ProfilePoint* centre = nullptr;
+  for (const ProfilePoint& q : held.points) {
+    EXPECT_NEAR(log_sigma(q), log_sigma(held.points.front()), 1e-9 * std::abs(log_sigma(q)));
+    if (at_estimate(q, held.estimate)) centre = &q;
+  }
+  ASSERT_NE(centre, nullptr);
+  bool differs = false;
+  double lowest = 1e300;
+  for (const ProfilePoint& q : own.points) {
+    if (at_estimate(q, own.estimate)) {
+      EXPECT_NEAR(log_sigma(q), log_sigma(*centre), 1e-9 * std::abs(log_sigma(q)));
+      EXPECT_NEAR(q.cost, centre->cost, 1e-9 * centre->cost);
+    } else {
+      differs = differs || std::abs(log_sigma(q) - log_sigma(*centre)) > 1e-6;
+    }
+    lowest = std::min(lowest, q.neg_log_likelihood);
+  }
+  EXPECT_TRUE(differs) << "no point had sigmas of its own";
+  for (const ProfilePoint& q : own.points) {
+    EXPECT_NEAR(q.delta_chi2, 2.0 * (q.neg_log_likelihood - lowest) / own.scale, 1e-9);
+  }
+}
+
+// The local scan: a walk that stops after its first small step (as it stops at the first bump
+// of a rugged floor past the threshold) leaves an interval of that step about an estimate 3 %
+// off the truth, which misses it; the local scan's points about the estimate (+-0.067, +-0.133,
+// +-0.2 in log K_c) that lie within the threshold join the hull, and the interval then holds the
+// generating K_c (the round-trip run-down of KcIntervalBracketsTheTruth, e, beta, mu refitted).
+TEST(FitProfile, LocalScanWidensAWalkStoppedShort) {
+  Model truth;
+  truth.beta = 0.4;
+  const FitSweep sweep = test::SynthesizeBetween(truth, 1900, 1550);
+  FitConfig config = test::RunDownConfig();
+  ProfileOptions o;
+  o.max_steps = 1;
+  o.first_step = 0.005;
+  o.refine = 0;
+  o.threads = 2;
+  const std::vector<double> estimate = {truth.e, truth.beta, 1.03 * truth.Kc, truth.mu};
+  ParameterProfile walk, scanned;
+  std::string why;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &walk, &why)) << why;
+  o.local_scan = 6;
+  ASSERT_TRUE(ProfileParameter(config, ContactLaw::kPiecewiseLinear, {sweep}, estimate, "Kc", o,
+                               &scanned, &why)) << why;
+  ASSERT_TRUE(walk.ok && scanned.ok) << walk.message << " / " << scanned.message;
+  std::string pts;
+  for (const ProfilePoint& q : scanned.points) {
+    pts += " (" + std::to_string(q.value / truth.Kc) + ", " + std::to_string(q.delta_chi2) + ")";
+  }
+  SCOPED_TRACE("Kc / truth, delta chi2:" + pts);
+  EXPECT_EQ(walk.points.size(), 3u);
+  EXPECT_EQ(scanned.points.size(), 9u);
+  EXPECT_GT(walk.lower, truth.Kc) << "[" << walk.lower << ", " << walk.upper << "]";
+  EXPECT_LE(scanned.lower, truth.Kc) << "[" << scanned.lower << ", " << scanned.upper << "]";
+  EXPECT_GE(scanned.upper, truth.Kc);
+  EXPECT_LE(scanned.lower, walk.lower);
+  EXPECT_GE(scanned.upper, walk.upper);
+  EXPECT_FALSE(scanned.rugged) << scanned.message;
 }
 
 }  // namespace

@@ -287,7 +287,10 @@ rtol = 1e-7
 [solver]
 max_iterations = 10
 [uncertainty]
-profile = []
+profile = ["Kc"]
+profile_max_steps = 2
+profile_scan = 0
+profile_restarts = 0
 )";
   Study s;
   std::string why;
@@ -314,6 +317,22 @@ values = ["1000k"]
   EXPECT_DOUBLE_EQ(Number(r, "truth.Kc_N_per_m"), truth);
   EXPECT_NEAR(Number(r, "piecewise.Kc_N_per_m"), truth, 0.05 * truth);
   EXPECT_EQ(Number(r, "piecewise.Kc_N_per_m.covered"), 1.0);
+  // The interval .covered tests: K_c's holds the estimate and the truth (the profile's where
+  // both its ends were found); mu is not profiled, so its interval is Wald's, 1.96 standard
+  // errors either side of the estimate (mu is fitted linearly), cut at the bound mu >= 0.
+  const double kc = Number(r, "piecewise.Kc_N_per_m");
+  const double lo = Number(r, "piecewise.Kc_N_per_m.ci_lower"), hi = Number(r, "piecewise.Kc_N_per_m.ci_upper");
+  EXPECT_LT(lo, kc);
+  EXPECT_GT(hi, kc);
+  EXPECT_TRUE(lo <= truth && truth <= hi) << "[" << lo << ", " << hi << "]";
+  const double mu = Number(r, "piecewise.mu"), se = Number(r, "piecewise.mu.std_error");
+  ASSERT_GT(se, 0);
+  EXPECT_EQ(Number(r, "piecewise.mu.ci_profile"), 0.0);
+  EXPECT_NEAR(Number(r, "piecewise.mu.ci_lower"), std::max(0.0, mu - 1.96 * se), 1e-12);
+  EXPECT_NEAR(Number(r, "piecewise.mu.ci_upper"), mu + 1.96 * se, 1e-12);
+  const double mu_truth = Number(r, "truth.mu");
+  EXPECT_EQ(Number(r, "piecewise.mu.covered"),
+            std::max(0.0, mu - 1.96 * se) <= mu_truth && mu_truth <= mu + 1.96 * se ? 1.0 : 0.0);
   EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
 }
 

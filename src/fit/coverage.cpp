@@ -7,12 +7,13 @@
 
 namespace rubid {
 
-void ParameterInterval(const LawFit& fit, const ParameterEstimate& p, double* lower, double* upper) {
+bool ParameterInterval(const LawFit& fit, const ParameterEstimate& p, double* lower, double* upper) {
   *lower = p.ci_lower;
   *upper = p.ci_upper;
-  if (const ParameterProfile* pr = fit.FindProfile(p.name)) {
-    if (pr->lower_found && pr->upper_found) *lower = pr->lower, *upper = pr->upper;
-  }
+  const ParameterProfile* pr = fit.FindProfile(p.name);
+  if (!pr || !pr->lower_found || !pr->upper_found) return false;
+  *lower = pr->lower, *upper = pr->upper;
+  return true;
 }
 
 bool IntervalHoldsTruth(const LawFit& fit, const ParameterEstimate& p, double truth) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -107,8 +108,19 @@ void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
       if (!truth) continue;
       Model m = *truth;
       const double x = *FindParameter(m, p.name);
-      r->numbers.emplace_back(law + "." + Column(p.name) + ".identifiable", p.identifiable ? 1.0 : 0.0);
-      r->numbers.emplace_back(law + "." + Column(p.name) + ".covered", IntervalHoldsTruth(f, p, x) ? 1.0 : 0.0);
+      const std::string col = law + "." + Column(p.name);
+      r->numbers.emplace_back(col + ".identifiable", p.identifiable ? 1.0 : 0.0);
+      r->numbers.emplace_back(col + ".covered", IntervalHoldsTruth(f, p, x) ? 1.0 : 0.0);
+      // The interval .covered tests (rubid/fit/coverage.h), NaN where there is none (no standard
+      // error, no closed profile), and whether it is the profile's: why a record is or is not
+      // covered, from the table.
+      double lo = 0, hi = 0;
+      const bool profiled = ParameterInterval(f, p, &lo, &hi);
+      const bool any = profiled || p.std_error >= 0;
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      r->numbers.emplace_back(col + ".ci_lower", any ? lo : nan);
+      r->numbers.emplace_back(col + ".ci_upper", any ? hi : nan);
+      r->numbers.emplace_back(col + ".ci_profile", profiled ? 1.0 : 0.0);
     }
     if (!f.ok) r->strings.emplace_back(law + ".message", f.message);
   }

@@ -7,8 +7,9 @@
 
 namespace rubid {
 
-// The 95 % interval of p (SI): the profile's when both its ends were found, else Wald's.
-void ParameterInterval(const LawFit& fit, const ParameterEstimate& p, double* lower, double* upper);
+// The 95 % interval of p (SI): the profile's when both its ends were found (returns true), else
+// Wald's (false; without a standard error that interval means nothing).
+bool ParameterInterval(const LawFit& fit, const ParameterEstimate& p, double* lower, double* upper);
 
 // Whether that interval holds truth (SI). The phase beta is taken within half a turn of the
 // estimate first (-180 deg and 180 deg are one angle). Says nothing of identifiability: the
