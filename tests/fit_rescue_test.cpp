@@ -46,25 +46,37 @@ const ParameterEstimate* Find(const LawFit& fit, const std::string& name) {
   return nullptr;
 }
 
-// fits/rk4.toml's settings with the configured start only and no profile, to keep it fast: that
-// start alone ends at rms 65.3 (e 5 um, K_c 50000k, mu 0.6, measured before the rescue); the
-// rescue's cheapest screened point descends to the floating branch, rms 0.25.
-TEST(FitRescue, RunDownFloatingInTheDeadBandReachesTheNoiseAndTheTruth) {
+// fits/rk4.toml's settings with one start and no profile, to keep it fast.
+FitConfig Task9Config(const std::string& store) {
   FitConfig c;
   std::string why;
-  ASSERT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
-  c.data = {SynthTask9()};
+  EXPECT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  c.data = {store};
   c.laws = {ContactLaw::kPiecewiseLinear};
   IgnoreUnusedParameters(&c, true);  // nu, as rubid fit --laws piecewise does
   c.starts = 1;
   c.uncertainty.profile.clear();
   c.threads = 2;
+  return c;
+}
+
+LawFit FitTask9(const FitConfig& c) {
+  std::string why;
   std::vector<FitSweep> fitted, held;
-  ASSERT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
   LawFit fit;
-  ASSERT_TRUE(FitLaw(c, ContactLaw::kPiecewiseLinear, fitted, held, nullptr, &fit, &why)) << why;
+  EXPECT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
+  EXPECT_TRUE(FitLaw(c, ContactLaw::kPiecewiseLinear, fitted, held, nullptr, &fit, &why)) << why;
+  return fit;
+}
+
+// As a user runs it (the configured start, the rescue on): the fit reaches the noise and the
+// truth. Whether the configured start alone gets there depends on the Jacobians' rounding (it
+// did not before the Jet series' tangent recurrences: rms 65.3; it does after), so this arm
+// checks the outcome, not the path.
+TEST(FitRescue, RunDownFloatingInTheDeadBandReachesTheNoiseAndTheTruth) {
+  const std::string store = SynthTask9();
+  const LawFit fit = FitTask9(Task9Config(store));
   ASSERT_TRUE(fit.ok) << fit.message;
-  ASSERT_FALSE(fit.rescue_restarts.empty()) << "the configured start reached the noise by itself";
   EXPECT_LT(fit.rms, 1.5) << "the fit reaches the noise";
   const ParameterEstimate* e = Find(fit, "e");
   const ParameterEstimate* beta = Find(fit, "beta");
@@ -75,7 +87,34 @@ TEST(FitRescue, RunDownFloatingInTheDeadBandReachesTheNoiseAndTheTruth) {
   EXPECT_LE(e->ci_lower, kE);
   EXPECT_GE(e->ci_upper, kE);
   std::error_code ec;
-  fs::remove_all(fs::path(c.data[0]).parent_path(), ec);
+  fs::remove_all(fs::path(store).parent_path(), ec);
+}
+
+// A start put where the calibration study's descents ended (e near its lower bound, K_c and mu
+// near their upper ones) stays on the wrong branch with the rescue off (rms > 3, whatever the
+// rounding). The rescue leaves that minimum for one of lower -2 log likelihood (2 cost + the
+// replay spread's penalty), the rule it keeps results by. Measured: rms 15.6 -> 28.5, i.e. the
+// kept minimum fits worse and wins by wider model-error sigmas, and does not reach the noise.
+TEST(FitRescue, LeavesAMinimumOnTheWrongBranch) {
+  const std::string store = SynthTask9();
+  FitConfig c = Task9Config(store);
+  c.parameters["e"].value = 6e-6;
+  c.parameters["Kc"].value = 1.5e9;
+  c.parameters["mu"].value = 0.55;
+  FitConfig off = c;
+  off.solver.rescue_points = 0;
+  const LawFit stuck = FitTask9(off);
+  ASSERT_TRUE(stuck.ok) << stuck.message;
+  ASSERT_GT(stuck.rms, 3.0) << "the start on the wrong branch reached the noise by itself";
+  EXPECT_TRUE(stuck.rescue_restarts.empty());
+  const LawFit rescued = FitTask9(c);
+  ASSERT_TRUE(rescued.ok) << rescued.message;
+  EXPECT_FALSE(rescued.rescue_restarts.empty());
+  auto minus_2_log_l = [](const LawFit& f) { return 2.0 * f.cost + f.model_error_penalty; };
+  EXPECT_LT(minus_2_log_l(rescued), minus_2_log_l(stuck) - 1.0)
+      << "rms " << stuck.rms << " -> " << rescued.rms;
+  std::error_code ec;
+  fs::remove_all(fs::path(store).parent_path(), ec);
 }
 
 }  // namespace
