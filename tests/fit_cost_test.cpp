@@ -135,12 +135,7 @@ namespace {
 // The guard drops them there.
 TEST(FitCost, ChaoticBinsDropTheirDerivatives) {
   Model truth;
-  truth.db = 10e-6;
-  test::SynthSpec spec;
-  spec.rpm0 = 1500;
-  spec.rpm1 = 1640;
-  spec.rate_rpm_per_s = 35;
-  const FitSweep sweep = test::Synthesize(truth, spec);
+  const FitSweep sweep = test::ChaoticStretch(&truth);
   FitConfig config = test::TestConfig({"e", "Kc", "mu"});
   config.parameters["db"].value = truth.db;
   std::vector<FreeParameter> free;
@@ -173,12 +168,7 @@ TEST(FitCost, ChaoticBinsDropTheirDerivatives) {
 // revolution to revolution far beyond the probe noise keep their residuals but no derivatives.
 TEST(FitCost, IrregularMeasuredBinsGiveNoDerivatives) {
   Model truth;
-  truth.db = 10e-6;
-  test::SynthSpec spec;
-  spec.rpm0 = 1500;
-  spec.rpm1 = 1640;
-  spec.rate_rpm_per_s = 35;
-  const FitSweep sweep = test::Synthesize(truth, spec);
+  const FitSweep sweep = test::ChaoticStretch(&truth);
   FitConfig config = test::TestConfig({"e", "mu"});
   config.parameters["db"].value = truth.db;
   config.forward.sensitivity_limit = 0.0;  // the data's verdict alone

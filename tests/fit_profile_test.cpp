@@ -217,12 +217,7 @@ TEST(FitProfile, LawWithoutTheParameterHasNone) {
 // delta chi2 is measured in -log likelihood from the lowest point.
 TEST(FitProfile, OwnSpreadPointsCompareByLikelihood) {
   Model truth;
-  truth.db = 10e-6;
-  test::SynthSpec spec;
-  spec.rpm0 = 1500;
-  spec.rpm1 = 1640;
-  spec.rate_rpm_per_s = 35;
-  const FitSweep sweep = test::Synthesize(truth, spec);
+  const FitSweep sweep = test::ChaoticStretch(&truth);
   FitConfig config = test::TestConfig({"e", "Kc"});
   config.parameters["db"].value = truth.db;
   ProfileOptions o;

@@ -114,6 +114,17 @@ inline FitSweep SynthesizeBetween(const Model& truth, double rpm0, double rpm1) 
   return Synthesize(truth, spec);
 }
 
+// The chaotic stretch: rubbing at 0.1 mm with a 10 um bearing clearance, 1500 -> 1640 rpm at
+// 35 rpm/s (sensitivities grow ~e^0.4 per revolution). Sets truth->db.
+inline FitSweep ChaoticStretch(Model* truth) {
+  truth->db = 10e-6;
+  SynthSpec spec;
+  spec.rpm0 = 1500;
+  spec.rpm1 = 1640;
+  spec.rate_rpm_per_s = 35;
+  return Synthesize(*truth, spec);
+}
+
 // The round-trip test's run-down fit (FitRoundTrip.PiecewiseRunDownRecoversEBetaKcMu): e, beta,
 // Kc, mu free from starts off the truth (e 20 % low, beta 0.25 rad off, Kc a factor 2 low, mu
 // doubled), pk-pk and 1X phases, 2 starts.
