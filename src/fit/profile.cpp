@@ -87,7 +87,9 @@ struct Side {
 void Walk(ProfileProblem& pp, const ProfileOptions& o, const std::vector<double>& centre,
           double centre_cost, int dir, Side* side) {
   const FreeParameter& f = pp.free[pp.index];
-  std::vector<SweepTarget> targets = pp.targets;  // this side's own (the sides run in parallel)
+  // With own_nuisance, this side's own copy (the sides run in parallel); else read in place.
+  std::vector<SweepTarget> own;
+  std::vector<SweepTarget>& targets = o.own_nuisance ? (own = pp.targets) : pp.targets;
   const double u0 = centre[pp.index];
   std::vector<double> x = centre;
   double h = o.first_step;
@@ -181,7 +183,8 @@ std::vector<std::pair<double, ProfilePoint>> Scan(ProfileProblem& pp, const Prof
     std::vector<double> x = centre;
     x[k] = us[i];
     std::string why;
-    std::vector<SweepTarget> targets = pp.targets;
+    std::vector<SweepTarget> own;
+    std::vector<SweepTarget>& targets = o.own_nuisance ? (own = pp.targets) : pp.targets;
     ok[i] = Refit(pp, targets, o.own_nuisance, o.max_iterations, &x, &pts[i], &why);
   });
   for (size_t i = 0; i < us.size(); ++i) {
