@@ -119,6 +119,29 @@ TEST(Study, TaskListHashFollowsTheTasksNotTheComments) {
   EXPECT_NE(Parse(other).hash, h);
 }
 
+// The DAQ's imperfections in [synth]: parsed with their units, in the task list's hash only when
+// given (older studies keep theirs), refused with the key named when malformed.
+TEST(Study, SynthImperfectionsParseAndEnterTheHash) {
+  const std::string head = "kind = \"synthetic-fit\"\nlaw = \"piecewise\"\nset = [\"d=0.1mm\"]\nseeds = 1\n"
+                           "[[grid]]\nname = \"Kc\"\nvalues = [\"1000k\"]\n[synth]\nnoise = \"0.5um\"\n";
+  const Study plain = Parse(head);
+  const Study daq = Parse(head + "probe_angles_deg = [-45, 45.0]\ndrop_pulses = 0.01\nspike_rate_per_s = 2\n"
+                                 "spike = \"25um\"\nrecord_start_s = 1.3\nrunout = \"3um\"\n");
+  EXPECT_EQ(daq.synth.probe_angle_x_deg, -45.0);
+  EXPECT_EQ(daq.synth.probe_angle_y_deg, 45.0);
+  EXPECT_EQ(daq.synth.drop_pulses, 0.01);
+  EXPECT_EQ(daq.synth.spike_rate_per_s, 2.0);
+  EXPECT_NEAR(daq.synth.spike_m, 25e-6, 1e-18);
+  EXPECT_EQ(daq.synth.record_start_s, 1.3);
+  EXPECT_NEAR(daq.synth.runout_m, 3e-6, 1e-18);
+  EXPECT_EQ(plain.synth.probe_angle_x_deg, 0.0);
+  EXPECT_NE(daq.hash, plain.hash);
+  EXPECT_EQ(Parse(head + "probe_angles_deg = [0, 90]\n").hash, plain.hash);  // the defaults
+  EXPECT_NE(Refusal(head + "probe_angles_deg = [45]\n").find("synth.probe_angles_deg"), std::string::npos);
+  EXPECT_NE(Refusal(head + "spike = \"25 parsecs\"\n").find("synth.spike"), std::string::npos);
+  EXPECT_NE(Refusal(head + "drop_pulses = 0.5\n").find("drop"), std::string::npos);  // SynthOptions::IsValid
+}
+
 TEST(Study, ResultLineRoundTripsExactly) {
   TaskResult r;
   r.index = 7;
@@ -266,8 +289,10 @@ TEST(Study, CheckpointOfAnotherTaskListIsRefused) {
 
 // A record synthesised from a known K_c (noise 0.5 um), imported and fitted: the estimate is
 // near the truth and its interval holds it; the same result on a second run.
-TEST(Study, SyntheticFitRecoversTheTruth) {
-  const auto dir = test::TempDir("rubid_study_", "synthetic");
+// One K_c truth of a quick study fitted through the synthetic-fit task; synth_extra adds [synth]
+// settings.
+void ExpectSyntheticFitRecoversTheTruth(const std::string& name, const std::string& synth_extra) {
+  const auto dir = test::TempDir("rubid_study_", name);
   std::ofstream(dir / "quick.toml") << R"(laws = ["piecewise"]
 free = ["Kc", "mu"]
 starts = 1
@@ -294,7 +319,7 @@ profile_restarts = 0
 )";
   Study s;
   std::string why;
-  ASSERT_TRUE(ParseStudy(R"(kind = "synthetic-fit"
+  ASSERT_TRUE(ParseStudy(std::string(R"(kind = "synthetic-fit"
 law = "piecewise"
 set = ["d=0.1mm"]
 config = "quick.toml"
@@ -305,6 +330,7 @@ to_rpm = 1800
 rate_rpm_per_s = 100
 noise = "0.5um"
 settle_revs = 20
+)") + synth_extra + R"(
 [[grid]]
 name = "Kc"
 values = ["1000k"]
@@ -334,6 +360,16 @@ values = ["1000k"]
   EXPECT_EQ(Number(r, "piecewise.mu.covered"),
             std::max(0.0, mu - 1.96 * se) <= mu_truth && mu_truth <= mu + 1.96 * se ? 1.0 : 0.0);
   EXPECT_EQ(SerializeTaskResult(RunStudyTask(s, 0)), SerializeTaskResult(r));
+}
+
+TEST(Study, SyntheticFitRecoversTheTruth) { ExpectSyntheticFitRecoversTheTruth("synthetic", ""); }
+
+// The same record as a DAQ records it: probes at -45/+45 deg (the task imports with them, as a
+// user would), dropped pulses and spikes. (A record that starts later in this quick 100 rpm/s
+// record's transient moves K_c by 8-28 %: tests/daq_record_test.cpp and docs/uncertainty.md.)
+TEST(Study, SyntheticFitOfADaqRecordRecoversTheTruth) {
+  ExpectSyntheticFitRecoversTheTruth("daq", "probe_angles_deg = [-45, 45]\ndrop_pulses = 0.02\n"
+                                            "spike_rate_per_s = 3\nspike = \"25um\"\n");
 }
 
 // Two laws fitted to one piecewise record: the confusion columns name the law of the lower

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <toml.hpp>
+#include <tuple>
 
 #include "rubid/util/units.h"
 
@@ -236,7 +237,15 @@ class Reader {
       else if (key == "noise") {
         if (!ParseQuantity(ValueText(v, k), "length", &o.noise_m, &why)) Fail(v, k, why);
       } else if (key == "dwell_s") o.dwell_s = Num(v, k);
-      else if (key == "settle_revs") o.settle_revs = static_cast<int>(Int(v, k));
+      else if (key == "record_start_s") o.record_start_s = Num(v, k);
+      else if (key == "probe_angles_deg") ProbeAngles(v, k, &o);
+      else if (key == "spike_rate_per_s") o.spike_rate_per_s = Num(v, k);
+      else if (key == "spike") {
+        if (!ParseQuantity(ValueText(v, k), "length", &o.spike_m, &why)) Fail(v, k, why);
+      } else if (key == "drop_pulses") o.drop_pulses = Num(v, k);
+      else if (key == "runout") {
+        if (!ParseQuantity(ValueText(v, k), "length", &o.runout_m, &why)) Fail(v, k, why);
+      } else if (key == "settle_revs") o.settle_revs = static_cast<int>(Int(v, k));
       else if (key == "alternate") {
         if (!v.is_boolean()) Fail(v, k, "expected true or false");
         s_->alternate = v.as_boolean();
@@ -252,12 +261,20 @@ class Reader {
         else if (x == "rub") o.start = SynthStart::kRub;
         else Fail(v, k, "'" + x + "': expected settled, rest or rub");
       } else Fail(v, k, "unknown setting (from_rpm, to_rpm, rate_rpm_per_s, sample_rate_hz, noise, "
-                        "keyphasor, start, dwell_s, settle_revs, alternate)");
+                        "keyphasor, start, dwell_s, record_start_s, settle_revs, probe_angles_deg, "
+                        "spike_rate_per_s, spike, drop_pulses, runout, alternate)");
     }
     std::string why;
     SynthOptions check = o;
     check.model = s_->base;
     if (!check.IsValid(&why)) Fail(t, "synth", why);
+  }
+
+  // probe_angles_deg = [45, -45]: the probe axes the record is seen along (and imported with).
+  void ProbeAngles(const toml::value& v, const std::string& k, SynthOptions* o) {
+    if (!v.is_array() || v.as_array().size() != 2) Fail(v, k, "expected [x_deg, y_deg]");
+    o->probe_angle_x_deg = Num(v.as_array()[0], k);
+    o->probe_angle_y_deg = Num(v.as_array()[1], k);
   }
 
   // seeds = 30 (seeds 1..30) or an array of seeds.
@@ -553,6 +570,16 @@ std::uint64_t TaskListHash(const Study& s) {
       Mix(&h, Exact(v));
     Mix(&h, std::to_string(static_cast<int>(o.keyphasor)) + "," + std::to_string(static_cast<int>(o.start)) +
                 "," + std::to_string(o.settle_revs) + "," + (s.alternate ? "alternate" : "up"));
+    // The DAQ's imperfections only when asked for, so that the hashes of studies without them stay.
+    const SynthOptions plain;
+    for (auto [name, v, v0] : {std::tuple{"record_start_s", o.record_start_s, plain.record_start_s},
+                               {"probe_x", o.probe_angle_x_deg, plain.probe_angle_x_deg},
+                               {"probe_y", o.probe_angle_y_deg, plain.probe_angle_y_deg},
+                               {"spike_rate", o.spike_rate_per_s, plain.spike_rate_per_s},
+                               {"spike", o.spike_m, plain.spike_m},
+                               {"drop", o.drop_pulses, plain.drop_pulses},
+                               {"runout", o.runout_m, plain.runout_m}})
+      if (v != v0) Mix(&h, std::string(name) + "=" + Exact(v));
   }
   if (s.kind != StudyKind::kSweep) {
     Mix(&h, s.fit_config_text);

@@ -202,6 +202,8 @@ void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   io.name = "record_" + std::to_string(t.index);
   io.clearance_m = truth.d;
   io.direction = o.direction;
+  io.reduce.probe_angle_x_deg = o.probe_angle_x_deg;  // the user knows where the probes sit
+  io.reduce.probe_angle_y_deg = o.probe_angle_y_deg;
   Sweep sweep;
   if (!ImportCsv(csv.path, io, &sweep, &why)) throw std::runtime_error("import: " + why);
   sweep.info.synthetic = true;
