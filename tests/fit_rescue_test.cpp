@@ -117,5 +117,79 @@ TEST(FitRescue, LeavesAMinimumOnTheWrongBranch) {
   fs::remove_all(fs::path(store).parent_path(), ec);
 }
 
+// Another law's estimates, as RunFit hands them over (only the fields ReseedFromLaw reads).
+LawFit OtherLawAt(ContactLaw law, double rms, const std::vector<std::pair<std::string, double>>& values) {
+  LawFit f;
+  f.law = law;
+  f.ok = true;
+  f.rms = rms;
+  for (const auto& [name, v] : values) {
+    f.free_names.push_back(name);
+    ParameterEstimate p;
+    p.name = name;
+    p.value = v;
+    f.parameters.push_back(p);
+  }
+  return f;
+}
+
+TEST(FitCrossLaw, SourceIsTheLowestOtherLawBeyondTheRatio) {
+  const std::vector<LawFit> laws = {OtherLawAt(ContactLaw::kPiecewiseLinear, 1.84, {}),
+                                    OtherLawAt(ContactLaw::kRebound, 16.5, {}),
+                                    OtherLawAt(ContactLaw::kHuntCrossley, 0.44, {}),
+                                    OtherLawAt(ContactLaw::kKelvinVoigt, 1.30, {})};
+  EXPECT_EQ(CrossLawSource(laws, laws[0], 1.1), &laws[2]);
+  EXPECT_EQ(CrossLawSource(laws, laws[1], 1.1), &laws[2]);
+  EXPECT_EQ(CrossLawSource(laws, laws[2], 1.1), nullptr);  // the lowest has none
+  EXPECT_EQ(CrossLawSource(laws, laws[3], 3.0), nullptr);  // 1.30 < 3 x 0.44
+  EXPECT_EQ(CrossLawSource(laws, laws[3], 2.9), &laws[2]);
+  EXPECT_EQ(CrossLawSource(laws, laws[0], 0.0), nullptr);  // off
+  std::vector<LawFit> failed = laws;
+  failed[2].ok = false;
+  EXPECT_EQ(CrossLawSource(failed, failed[0], 1.1), &failed[3]);
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  ASSERT_TRUE(c.IsValid(&why)) << why;
+  c.solver.cross_law_ratio = 0.5;
+  EXPECT_FALSE(c.IsValid(&why));
+  EXPECT_NE(why.find("cross_law_ratio"), std::string::npos) << why;
+}
+
+// The wrong-branch start of LeavesAMinimumOnTheWrongBranch, rescue off, stays above the noise;
+// one descent from another law's e, beta and db at the truth (K_c and mu start where the stuck
+// fit left them) leaves that branch for one below uncertainty.max_rms with e and beta at the
+// generating truth. Measured: rms 15.55 -> 2.29 (the rescue's 2.22 on this record: no bin rubs,
+// the record floats in the dead band).
+TEST(FitCrossLaw, DescentFromAnotherLawsSharedEstimatesLeavesTheWrongBranch) {
+  const std::string store = SynthTask9();
+  FitConfig c = Task9Config(store);
+  c.parameters["e"].value = 6e-6;
+  c.parameters["Kc"].value = 1.5e9;
+  c.parameters["mu"].value = 0.55;
+  c.solver.rescue_points = 0;
+  std::string why;
+  std::vector<FitSweep> fitted, held;
+  ASSERT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
+  LawFit fit;
+  ASSERT_TRUE(FitLaw(c, ContactLaw::kPiecewiseLinear, fitted, held, nullptr, &fit, &why)) << why;
+  ASSERT_TRUE(fit.ok) << fit.message;
+  ASSERT_GT(fit.rms, 3.0) << "the start on the wrong branch reached the noise by itself";
+  const double stuck_rms = fit.rms;
+  const LawFit other = OtherLawAt(ContactLaw::kHuntCrossley, 0.3,
+                                  {{"e", kE}, {"beta", kBetaDeg * kPi / 180.0}, {"db", 56.25e-6}});
+  ASSERT_TRUE(ReseedFromLaw(c, fitted, held, other, nullptr, &fit, &why)) << why;
+  ASSERT_FALSE(fit.cross_law_restarts.empty());
+  EXPECT_NE(fit.cross_law_restarts.front().message.find("hunt-crossley"), std::string::npos);
+  EXPECT_LT(fit.rms, c.uncertainty.max_rms) << "rms " << stuck_rms << " -> " << fit.rms;
+  const ParameterEstimate* e = Find(fit, "e");
+  const ParameterEstimate* beta = Find(fit, "beta");
+  ASSERT_TRUE(e && beta);
+  EXPECT_NEAR(e->value, kE, 0.02 * kE);
+  EXPECT_NEAR(beta->value * 180.0 / kPi, kBetaDeg, 2.0);
+  std::error_code ec;
+  fs::remove_all(fs::path(store).parent_path(), ec);
+}
+
 }  // namespace
 }  // namespace rubid

@@ -243,6 +243,9 @@ std::string CheckSettings(const FitConfig& c) {
   if (s.rescue_points < 0) return "solver.rescue_points must be >= 0 (0: off)";
   if (s.rescue_starts < 0) return "solver.rescue_starts must be >= 0";
   if (s.rescue_iterations < 0) return "solver.rescue_iterations must be >= 0 (0: max_iterations)";
+  if (!(s.cross_law_ratio == 0.0 || s.cross_law_ratio >= 1.0)) {
+    return "solver.cross_law_ratio must be 0 (off) or >= 1";
+  }
   if (!(s.function_tolerance > 0 && s.gradient_tolerance > 0 && s.parameter_tolerance > 0 &&
         s.initial_trust_region_radius > 0)) {
     return "solver tolerances and initial_trust_region_radius must be > 0";

@@ -311,6 +311,7 @@ class Reader {
       else if (field == "rescue_points") s.rescue_points = Int(x, key);
       else if (field == "rescue_starts") s.rescue_starts = Int(x, key);
       else if (field == "rescue_iterations") s.rescue_iterations = Int(x, key);
+      else if (field == "cross_law_ratio") s.cross_law_ratio = Number(x, key);
       else if (field == "function_tolerance") s.function_tolerance = Number(x, key);
       else if (field == "gradient_tolerance") s.gradient_tolerance = Number(x, key);
       else if (field == "parameter_tolerance") s.parameter_tolerance = Number(x, key);

@@ -458,6 +458,45 @@ void AddFixedParameters(const LawProblem& lp, LawFit* fit) {
   }
 }
 
+// The value of the named parameter in a fit's estimates; nullptr where it is not among them.
+const ParameterEstimate* Estimate(const LawFit& fit, const std::string& name) {
+  for (const ParameterEstimate& e : fit.parameters) {
+    if (e.name == name) return &e;
+  }
+  return nullptr;
+}
+
+// fit's estimate in lp's internal coordinates, and the seed: those of the parameters `from`
+// frees too replaced by from's (inside the bounds). False where fit lacks an estimate.
+bool CrossLawSeed(const LawProblem& lp, const LawFit& fit, const LawFit& from,
+                  std::vector<double>* xb, std::vector<double>* seed) {
+  xb->clear();
+  seed->clear();
+  for (size_t i = 0; i < lp.free.size(); ++i) {
+    const FreeParameter& f = lp.free[i];
+    const ParameterEstimate* own = Estimate(fit, f.name);
+    if (!own) return false;
+    xb->push_back(f.ToInternal(own->value));
+    const bool shared = std::find(from.free_names.begin(), from.free_names.end(), f.name) !=
+                        from.free_names.end();
+    const ParameterEstimate* other = shared ? Estimate(from, f.name) : nullptr;
+    double u = other ? f.ToInternal(other->value) : xb->back();
+    if (!f.periodic) u = std::clamp(u, lp.lower_u[i], lp.upper_u[i]);
+    seed->push_back(u);
+  }
+  return true;
+}
+
+void AddTiming(const LawProblem& lp, Clock::time_point t0, LawFit* fit) {
+  fit->timing.wall_s += Seconds(t0);
+  fit->timing.residual_evaluations += lp.counters.residual_evaluations;
+  fit->timing.jacobian_evaluations += lp.counters.jacobian_evaluations;
+  fit->timing.failed_evaluations += lp.counters.failures;
+  fit->timing.dropped_bins += lp.counters.dropped_bins;
+  fit->timing.residual_s += lp.counters.residual_ns * 1e-9;
+  fit->timing.jacobian_s += lp.counters.jacobian_ns * 1e-9;
+}
+
 void RecordTiming(const LawProblem& lp, Clock::time_point t0, LawFit* fit) {
   fit->timing.wall_s = Seconds(t0);
   fit->timing.residual_evaluations = lp.counters.residual_evaluations;
@@ -499,6 +538,66 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   }
   AddFixedParameters(lp, fit);
   RecordTiming(lp, t0, fit);
+  return true;
+}
+
+const LawFit* CrossLawSource(const std::vector<LawFit>& laws, const LawFit& fit, double ratio) {
+  if (ratio <= 0.0 || !fit.ok || !std::isfinite(fit.rms)) return nullptr;
+  const LawFit* best = nullptr;
+  for (const LawFit& other : laws) {
+    if (other.law == fit.law || !other.ok || !std::isfinite(other.rms)) continue;
+    if (!best || other.rms < best->rms) best = &other;
+  }
+  return best && fit.rms > ratio * best->rms ? best : nullptr;
+}
+
+// As the rescue (RescueAboveNoise): a descent under the nuisance terms at the fit's estimate,
+// for rescue_iterations; polished on (RestartFrom) only when it ends below the fit's cost
+// there; then the scans, the scoring and the profiles again.
+bool ReseedFromLaw(const FitConfig& config, const std::vector<FitSweep>& fitted,
+                   const std::vector<FitSweep>& heldout, const LawFit& from,
+                   const ProgressFn& progress, LawFit* fit, std::string* error) {
+  using namespace internal;
+  const Clock::time_point t0 = Clock::now();
+  LawProblem lp;
+  LawFit scratch;
+  std::vector<double> x0, xb, seed;
+  if (!SetUp(config, fit->law, fitted, heldout, &lp, &scratch, &x0, error)) return false;
+  if (!CrossLawSeed(lp, *fit, from, &xb, &seed) || seed == xb) return true;
+  UpdateNuisanceAt(lp, xb, true);
+  LawFit here = *fit;  // its cost under the terms recomputed at its estimate
+  here.cost = ScreenCost(lp, xb);
+  const SolverSettings& s = config.solver;
+  const int budget = s.rescue_iterations > 0 ? std::min(s.rescue_iterations, s.max_iterations)
+                                             : s.max_iterations;
+  StartOutcome d = RunStart(lp, -1, seed, config.threads, budget);
+  const std::string what = "weighted rms " + FormatG(fit->rms, 3) + " > " +
+                           FormatG(s.cross_law_ratio, 3) + " x " + std::string(LawName(from.law)) +
+                           "'s " + FormatG(from.rms, 3) + ": a descent from " +
+                           std::string(LawName(from.law)) + "'s estimates ended at cost " +
+                           (d.failed ? std::string("- (failed)") : FormatG(d.cost, 6));
+  d.message = "from " + std::string(LawName(from.law)) + "'s estimates" +
+              (d.message.empty() ? "" : "; " + d.message);
+  const bool lower = !d.failed && d.cost < here.cost;
+  const std::vector<double> end = lp.ToInternal(d.final);
+  fit->cross_law_restarts.push_back(std::move(d));
+  bool moved = false;
+  if (lower) {
+    StartOutcome o;
+    moved = RestartFrom(lp, end, what, progress, &here, &xb, &o);
+    fit->cross_law_restarts.push_back(std::move(o));
+  } else if (progress) {
+    progress("fit " + lp.LawName() + ": " + what + ", not below the fit's cost " + FormatG(here.cost, 6));
+  }
+  if (moved) {
+    fit->cost = here.cost;
+    fit->converged = here.converged;
+    ScanContactParameters(lp, progress, fit, &xb);
+    Score(lp, fitted, xb, progress, fit);
+    RestartFromProfiles(lp, fitted, progress, fit, &xb);
+    AddFixedParameters(lp, fit);
+  }
+  AddTiming(lp, t0, fit);
   return true;
 }
 

@@ -129,6 +129,7 @@ json SettingsObject(const FitConfig& c) {
                  {"rescue_points", v.rescue_points},
                  {"rescue_starts", v.rescue_starts},
                  {"rescue_iterations", v.rescue_iterations},
+                 {"cross_law_ratio", v.cross_law_ratio},
                  {"function_tolerance", v.function_tolerance},
                  {"gradient_tolerance", v.gradient_tolerance},
                  {"parameter_tolerance", v.parameter_tolerance},
@@ -252,6 +253,8 @@ json ModelJson(const FitRun& run, const LawFit& f) {
   for (const StartOutcome& o : f.scan_restarts) m["scan_restarts"].push_back(StartJson(o, f.free_names));
   m["rescue_restarts"] = json::array();
   for (const StartOutcome& o : f.rescue_restarts) m["rescue_restarts"].push_back(StartJson(o, f.free_names));
+  m["cross_law_restarts"] = json::array();
+  for (const StartOutcome& o : f.cross_law_restarts) m["cross_law_restarts"].push_back(StartJson(o, f.free_names));
   m["covariance"] = {{"ok", f.covariance_ok},
                      {"scale", f.covariance_scale},
                      {"message", f.covariance_message}};

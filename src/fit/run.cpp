@@ -50,6 +50,15 @@ bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, st
     if (!FitLaw(config, law, run->fitted, run->heldout, progress, &fit, error)) return false;
     run->laws.push_back(std::move(fit));
   }
+  // A law stopped short of another's rms descends once more from that one's estimates; the
+  // sources are the first pass's fits, so that the order of the laws does not matter.
+  const std::vector<LawFit> first = run->laws;
+  for (size_t i = 0; i < run->laws.size(); ++i) {
+    const LawFit* from = CrossLawSource(first, first[i], config.solver.cross_law_ratio);
+    if (from && !ReseedFromLaw(config, run->fitted, run->heldout, *from, progress, &run->laws[i], error)) {
+      return false;
+    }
+  }
   run->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;
 }

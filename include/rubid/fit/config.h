@@ -75,6 +75,12 @@ struct SolverSettings {
   // Iterations of each rescue descent; only one that ends below the fit's cost is polished on
   // to max_iterations (a law that cannot explain the data pays little). 0: max_iterations.
   int rescue_iterations = 15;
+  // A law whose weighted rms exceeds this x the lowest of the other laws' descends once more
+  // (rescue_iterations, then polished on when it ends lower) from that law's estimates of the
+  // parameters both free (e, beta, db; K_c, mu where both have them), its own as they are; kept
+  // by -log likelihood. The generating law of a confusion record that stopped short of the noise
+  // where another law reached it is the case. 0 = off; otherwise >= 1.
+  double cross_law_ratio = 1.1;
 };
 
 struct UncertaintySettings {

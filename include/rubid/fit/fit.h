@@ -105,6 +105,9 @@ struct LawFit {
   // The rescue (SolverSettings::rescue_points) of a fit above the noise: each descent from a
   // screened Sobol point, then its polish when the descent ended below the fit's cost; in order.
   std::vector<StartOutcome> rescue_restarts;
+  // The descent from another law's estimates (SolverSettings::cross_law_ratio; its message
+  // names the law), then its polish when the descent ended below the fit's cost.
+  std::vector<StartOutcome> cross_law_restarts;
   bool covariance_ok = false;
   std::string covariance_message;
   double covariance_scale = 1.0;   // chi2 / dof multiplier applied (>= 1), or 1
@@ -128,6 +131,17 @@ using ProgressFn = std::function<void(const std::string&)>;
 bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>& fitted,
             const std::vector<FitSweep>& heldout, const ProgressFn& progress, LawFit* fit,
             std::string* error);
+
+// The law among `laws` (not fit's own, fitted) of the lowest weighted rms, when fit's exceeds
+// ratio x that (SolverSettings::cross_law_ratio); nullptr otherwise or with ratio 0.
+const LawFit* CrossLawSource(const std::vector<LawFit>& laws, const LawFit& fit, double ratio);
+
+// One more descent of fit's law from `from`'s estimates of the parameters both free, the others
+// at fit's (SolverSettings::cross_law_ratio), kept by -log likelihood; fit is rescored (its
+// intervals and profiles too) where it moved. False only for bad settings, as FitLaw.
+bool ReseedFromLaw(const FitConfig& config, const std::vector<FitSweep>& fitted,
+                   const std::vector<FitSweep>& heldout, const LawFit& from,
+                   const ProgressFn& progress, LawFit* fit, std::string* error);
 
 // n points of the dim-dimensional Sobol sequence (GSL) in [0, 1)^dim, skipping the origin.
 std::vector<std::vector<double>> SobolPoints(int dim, int n);
