@@ -590,12 +590,24 @@ bool ReseedFromLaw(const FitConfig& config, const std::vector<FitSweep>& fitted,
     progress("fit " + lp.LawName() + ": " + what + ", not below the fit's cost " + FormatG(here.cost, 6));
   }
   if (moved) {
-    fit->cost = here.cost;
-    fit->converged = here.converged;
-    ScanContactParameters(lp, progress, fit, &xb);
-    Score(lp, fitted, xb, progress, fit);
-    RestartFromProfiles(lp, fitted, progress, fit, &xb);
-    AddFixedParameters(lp, fit);
+    // Kept only where the ranking's -2 log likelihood (sum r^2 + the replay spread's penalty)
+    // falls too: the polish keeps by the robust cost's, and a restart for the ranking's sake
+    // must not leave the law ranked worse than it was.
+    LawFit kept = *fit;
+    kept.cost = here.cost;
+    kept.converged = here.converged;
+    ScanContactParameters(lp, progress, &kept, &xb);
+    Score(lp, fitted, xb, progress, &kept);
+    RestartFromProfiles(lp, fitted, progress, &kept, &xb);
+    AddFixedParameters(lp, &kept);
+    auto ranked = [](const LawFit& f) { return f.n_residuals * f.rms * f.rms + f.model_error_penalty; };
+    if (std::isfinite(kept.rms) && ranked(kept) < ranked(*fit)) {
+      *fit = std::move(kept);
+    } else {
+      fit->cross_law_restarts.back().message += "; not kept: the ranking's -2 log likelihood " +
+                                                FormatG(ranked(*fit), 6) + " -> " + FormatG(ranked(kept), 6);
+      if (progress) progress("fit " + lp.LawName() + ": " + fit->cross_law_restarts.back().message);
+    }
   }
   AddTiming(lp, t0, fit);
   return true;

@@ -80,7 +80,7 @@ struct SolverSettings {
   // parameters both free (e, beta, db; K_c, mu where both have them), its own as they are; kept
   // by -log likelihood. The generating law of a confusion record that stopped short of the noise
   // where another law reached it is the case. 0 = off; otherwise >= 1.
-  double cross_law_ratio = 1.1;
+  double cross_law_ratio = 0.0;
 };
 
 struct UncertaintySettings {
