@@ -53,8 +53,10 @@ State StartOf(const Scenario& s) {
 }
 
 SimulationStatus RubidSweep(const Scenario& s, double rtol, std::vector<Features>* out,
-                            SimulationStats* stats, bool closed_form, bool exact_peaks) {
+                            SimulationStats* stats, bool closed_form, bool exact_peaks,
+                            int taylor_order) {
   SweepOptions o;
+  o.integrator.taylor_order = taylor_order;
   o.integrator.closed_form = closed_form;
   o.exact_peaks = exact_peaks;
   if (!closed_form) o.integrator.taylor = false;  // the reference: Dormand-Prince throughout

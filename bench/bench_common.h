@@ -46,7 +46,7 @@ State StartOf(const Scenario& s);
 // the samples, as the baselines give it (like with like); exact_peaks: the true extremes.
 SimulationStatus RubidSweep(const Scenario& s, double rtol, std::vector<Features>* out,
                             SimulationStats* stats = nullptr, bool closed_form = true,
-                            bool exact_peaks = false);
+                            bool exact_peaks = false, int taylor_order = 0);
 
 // A reference: rubid at rtol 1e-12, and which of its points to trust. Where a sweep has passed a
 // chaotic hold, or sits near the boundary of two attractors' basins, pk-pk depends on rounding

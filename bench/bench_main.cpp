@@ -9,6 +9,9 @@
 //                        (with --rubid_full: the full 10-rpm db = 0 sweep; with
 //                        --rubid_repeat=N: N runs and the least CPU time of them)
 //     --rubid_profile_deadband  the same for issue 17's piecewise dead-band sweep at 20 um
+//                        (--rubid_deadband_um=50: at 50 um; --rubid_taylor_order=N: the series'
+//                        order, 0 = from rtol; --rubid_print_pp: each hold's pk-pk to 17 digits,
+//                        for comparing two builds bit for bit)
 //     --rubid_calibrate  instead of benchmarking: pk-pk error and time of every integrator at
 //                        several tolerances on the quick sweeps (how the baselines' tolerances were chosen)
 #include <benchmark/benchmark.h>
@@ -226,7 +229,9 @@ int main(int argc, char** argv) {
   using namespace rubid::bench;
   gsl_set_error_handler_off();  // failures come back as status codes, reported by the baseline
   bool full = false, calibrate = false, fit = false, profile = false, deadband = false;
-  int repeat = 1;
+  bool print_pp = false;
+  int repeat = 1, taylor_order = 0;
+  double deadband_um = 20;
   std::vector<char*> rest;
   for (int i = 0; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rubid_full") == 0) {
@@ -241,6 +246,12 @@ int main(int argc, char** argv) {
       profile = deadband = true;
     } else if (std::strncmp(argv[i], "--rubid_repeat=", 15) == 0) {
       repeat = std::max(1, std::atoi(argv[i] + 15));
+    } else if (std::strcmp(argv[i], "--rubid_print_pp") == 0) {
+      print_pp = true;
+    } else if (std::strncmp(argv[i], "--rubid_deadband_um=", 20) == 0) {
+      deadband_um = std::atof(argv[i] + 20);
+    } else if (std::strncmp(argv[i], "--rubid_taylor_order=", 21) == 0) {
+      taylor_order = std::atoi(argv[i] + 21);
     } else {
       rest.push_back(argv[i]);
     }
@@ -257,10 +268,11 @@ int main(int argc, char** argv) {
     bool ok = true;
     for (int k = 0; k < repeat; ++k) {
       const double t0 = CpuSeconds();
-      const Scenario s = deadband ? DeadBandScenario(rubid::ContactLaw::kPiecewiseLinear, 20e-6)
-                                  : SweepScenario(0.0, full);
+      const Scenario s =
+          deadband ? DeadBandScenario(rubid::ContactLaw::kPiecewiseLinear, deadband_um * 1e-6)
+                   : SweepScenario(0.0, full);
       rubid::SimulationStats stats;
-      ok = ok && RubidSweep(s, kRubidRtol, &got, &stats).ok;
+      ok = ok && RubidSweep(s, kRubidRtol, &got, &stats, true, false, taylor_order).ok;
       best = std::min(best, CpuSeconds() - t0);
       if (k == 0 && repeat > 1) {
         const double revs = static_cast<double>(s.revolutions());
@@ -270,10 +282,15 @@ int main(int argc, char** argv) {
                     stats.rejected / revs, stats.rhs / revs, stats.events / revs);
       }
     }
+    for (size_t i = 0; print_pp && i < got.size(); ++i) {
+      std::printf("%zu %.17g %.17g\n", i, got[i].pp_x, got[i].pp_y);
+    }
     if (repeat > 1) {
-      std::printf("rubid sweep %s: least CPU time of %d runs %.4f s\n",
-                  deadband ? "deadband/piecewise/db=20um" : (full ? "db=0/full" : "db=0/quick"),
-                  repeat, best);
+      const std::string name =
+          deadband ? "deadband/piecewise/db=" + std::to_string(std::lround(deadband_um)) + "um"
+                   : (full ? "db=0/full" : "db=0/quick");
+      std::printf("rubid sweep %s: least CPU time of %d runs %.4f s\n", name.c_str(), repeat,
+                  best);
     }
     return ok ? 0 : 1;
   }

@@ -28,12 +28,27 @@ RUBID_INLINE KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) 
   return k;
 }
 
+// The sine and cosine of the last unbalance angle θ + β asked (double): a Taylor step's end rate
+// and the next step's series are at the same angle, so one sincos serves both (the same values).
+struct UnbalanceAngle {
+  double phi = std::nan(""), sin_phi = 0, cos_phi = 1;
+  void At(double angle, double* s, double* c) {
+    if (!(angle == phi)) {
+      phi = angle;
+      sin_phi = std::sin(angle);
+      cos_phi = std::cos(angle);
+    }
+    *s = sin_phi;
+    *c = cos_phi;
+  }
+};
+
 // Unbalance, damping, static load and shaft force: everything but the contact. The kinematics'
 // scalar K is T, or double where the time carries no derivatives (a Jet step: fewer Jet products
-// per call).
+// per call). angle (double only, may be null): where the unbalance's sine and cosine are kept.
 template <typename T, typename K>
 RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin,
-                             const StateT<T>& s, T* fx, T* fy) {
+                             const StateT<T>& s, T* fx, T* fy, UnbalanceAngle* angle = nullptr) {
   using std::cos;
   using std::sin;
   using std::sqrt;
@@ -42,8 +57,15 @@ RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const Kinemat
   const T me = p.m * p.e;
   // Unbalance m e (θ'² cos(θ+β) + θ'' sin(θ+β), θ'² sin(θ+β) - θ'' cos(θ+β)); Eq. (1)-(2) at θ'' = 0.
   if constexpr (std::is_arithmetic_v<T>) {
-    *fx = me * (w2 * cos(phi) + kin.alpha * sin(phi)) - p.c * s.vx;
-    *fy = me * (w2 * sin(phi) - kin.alpha * cos(phi)) - p.c * s.vy;
+    if (angle) {
+      double sin_phi, cos_phi;
+      angle->At(phi, &sin_phi, &cos_phi);
+      *fx = me * (w2 * cos_phi + kin.alpha * sin_phi) - p.c * s.vx;
+      *fy = me * (w2 * sin_phi - kin.alpha * cos_phi) - p.c * s.vy;
+    } else {
+      *fx = me * (w2 * cos(phi) + kin.alpha * sin(phi)) - p.c * s.vx;
+      *fy = me * (w2 * sin(phi) - kin.alpha * cos(phi)) - p.c * s.vy;
+    }
   } else {
     T sin_phi, cos_phi;
     SinCos(phi, &sin_phi, &cos_phi);
@@ -78,12 +100,12 @@ T StopLoad(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin, cons
   return fy;
 }
 
-// Time derivative of the state (x', y', x'', y'') in the given mode.
+// Time derivative of the state (x', y', x'', y'') in the given mode (angle: as FreeForce's).
 template <typename T, typename K>
 RUBID_FLATTEN StateT<T> Derivative(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin,
-                                   const StateT<T>& s) {
+                                   const StateT<T>& s, UnbalanceAngle* angle = nullptr) {
   T fx, fy;
-  FreeForce(p, mode, kin, s, &fx, &fy);
+  FreeForce(p, mode, kin, s, &fx, &fy, angle);
   switch (p.law) {
     case ContactLaw::kPiecewiseLinear:
       contact::AddPiecewiseLinearForce(p, mode, s, &fx, &fy);

@@ -98,6 +98,7 @@ struct IntegratorWorkspace {
   LinearFlow* continued = nullptr;
   double continued_tau = 0;
   TaylorFlow<T> series;  // the Taylor expansion at the current step's start
+  UnbalanceAngle angle;  // double: the sincos a Taylor step's end rate shares with the next series
   std::vector<double>::const_iterator next_sample;
   SimulationStats stats;  // of this call: added to the caller's at the end
 };
@@ -347,7 +348,7 @@ template <typename T, typename Sink>
 void EventLocatedIntegrator<T, Sink>::ChooseSeries(StepAttempt<T>* step, bool constant_speed) {
   if (!opt_.taylor || !constant_speed || !TaylorFlow<T>::Applies(value_, ws_.mode)) return;
   ws_.series.Expand(model_, ws_.mode, profile_.Theta(step->t0), step->omega, ws_.s,
-                    taylor_order_);
+                    taylor_order_, &ws_.angle);
   step->taylor = true;
 }
 
@@ -455,17 +456,25 @@ bool EventLocatedIntegrator<T, Sink>::SeriesEventFree(const StepAttempt<T>& step
 }
 
 // How long every active event function provably stays below its surface (up to t_stop), in
-// multiples of the step; 0 if one is not affine in the state.
+// multiples of the step; 0 if one is not affine in the state. The affinity of all of them is
+// checked first: inside the dead band the clearance's function is quadratic, and the contact's
+// proof before it would walk chunk by chunk to the end of the hold for nothing (4 % of the
+// 50 um dead-band sweep).
 template <typename T, typename Sink>
 double EventLocatedIntegrator<T, Sink>::EventFreeSpan(const StepAttempt<T>& step) const {
+  Eigen::Vector4d a[kAllEvents.size()];
+  double a0[kAllEvents.size()] = {};
+  bool active[kAllEvents.size()] = {};
+  for (size_t i = 0; i < kAllEvents.size(); ++i) {
+    const EventKind kind = kAllEvents[i];
+    active[i] = EventActive(kind, value_, ws_.mode);
+    if (active[i] && !EventAffine(kind, value_, ws_.mode, step.omega, &a[i], &a0[i])) return 0;
+  }
   double safe = step.t_stop - step.t0;
-  for (EventKind kind : kAllEvents) {
-    if (!EventActive(kind, value_, ws_.mode)) continue;
-    Eigen::Vector4d a;
-    double a0 = 0;
-    if (!EventAffine(kind, value_, ws_.mode, step.omega, &a, &a0)) return 0;
-    const double margin = kOnSurface * EventScale(kind, value_, step.omega);
-    safe = std::min(safe, step.flow->ProvenBelow(a, a0, margin, step.h, safe));
+  for (size_t i = 0; i < kAllEvents.size(); ++i) {
+    if (!active[i]) continue;
+    const double margin = kOnSurface * EventScale(kAllEvents[i], value_, step.omega);
+    safe = std::min(safe, step.flow->ProvenBelow(a[i], a0[i], margin, step.h, safe));
     if (safe < step.h) break;
   }
   return safe;
@@ -489,8 +498,8 @@ void EventLocatedIntegrator<T, Sink>::TakeStep(StepAttempt<T>* step) {
     // The rate at the end from the field itself (the next step's k1 and the samples' Hermite
     // data must be the field's, not the series' derivative).
     step->end.s1 = ws_.series.At(step->h);
-    step->end.f1 =
-        Derivative(model_, ws_.mode, Kinematics(profile_, step->t0 + step->h), step->end.s1);
+    step->end.f1 = Derivative(model_, ws_.mode, Kinematics(profile_, step->t0 + step->h),
+                              step->end.s1, std::is_arithmetic_v<T> ? &ws_.angle : nullptr);
     step->end.error = 0.0;
     step->end.rhs = 1;
   } else {

@@ -15,6 +15,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "rubid/model/dynamics.h"
 #include "rubid/model/model.h"
 #include "rubid/model/scalar.h"
 #include "rubid/model/state.h"
@@ -34,10 +35,11 @@ class TaylorFlow {
   }
 
   // The series of the solution through s0 at shaft angle theta0 (rad), speed omega (rad/s),
-  // to the given order (2 to kMaxOrder).
+  // to the given order (2 to kMaxOrder). angle (double, may be null): the unbalance's sine and
+  // cosine kept across calls (FreeForce's).
   static constexpr int kMaxOrder = 40;
   void Expand(const ModelT<T>& p, const Mode& mode, double theta0, double omega,
-              const StateT<T>& s0, int order);
+              const StateT<T>& s0, int order, UnbalanceAngle* angle = nullptr);
 
   // The longest step whose truncation error stays within the tolerances (per component:
   // atol + rtol times the state's size), from the last two coefficients, s.
@@ -128,7 +130,7 @@ class TaylorFlow {
 
 template <typename T>
 void TaylorFlow<T>::Expand(const ModelT<T>& p, const Mode& mode, double theta0, double omega,
-                           const StateT<T>& s0, int order) {
+                           const StateT<T>& s0, int order, UnbalanceAngle* angle) {
   using std::cos;
   using std::sin;
   using std::sqrt;
@@ -164,7 +166,15 @@ void TaylorFlow<T>::Expand(const ModelT<T>& p, const Mode& mode, double theta0, 
   // e w^2 e^{i phi0} (i omega)^n / n!.
   const T phi0 = theta0 + p.beta;
   T sin_phi0, cos_phi0;
-  SinCos(phi0, &sin_phi0, &cos_phi0);
+  if constexpr (std::is_arithmetic_v<T>) {
+    if (angle) {
+      angle->At(phi0, &sin_phi0, &cos_phi0);
+    } else {
+      SinCos(phi0, &sin_phi0, &cos_phi0);
+    }
+  } else {
+    SinCos(phi0, &sin_phi0, &cos_phi0);
+  }
   T qr = p.e * (omega * omega) * cos_phi0, qi = p.e * (omega * omega) * sin_phi0;
 #if defined(__GNUC__)
   // The usual orders unrolled; others by the same loops.
@@ -506,6 +516,18 @@ double TaylorFlow<T>::AffineUpperBound(const double a[4], double a0, double h) c
   for (int i = 0; i < 4; ++i) {
     if (a[i] != 0.0) nz[k++] = i;
   }
+#if defined(__GNUC__)
+  if (packed_ && k == 1) {
+    // One component (the contact's y, the slip's x'): its coefficients in place, every second
+    // double of pos_ or vel_; the same sums as below.
+    const int i = nz[0];
+    const double* c = reinterpret_cast<const double*>(i < 2 ? pos_ : vel_) + (i & 1);
+    const double ai = a[i];
+    double bound = 0.0;
+    for (int n = order_; n >= 1; --n) bound = (bound + std::abs(0.0 + ai * c[2 * n])) * h;
+    return a0 + (0.0 + ai * c[0]) + bound;
+  }
+#endif
   auto g = [&](int n) {
     double v = 0.0;
     for (int i = 0; i < k; ++i) v += a[nz[i]] * Coef(nz[i], n);
