@@ -35,8 +35,12 @@ struct UnbalanceAngle {
   void At(double angle, double* s, double* c) {
     if (!(angle == phi)) {
       phi = angle;
+#if defined(__GNUC__)
+      __builtin_sincos(angle, &sin_phi, &cos_phi);  // what sin(x), cos(x) together compile to
+#else
       sin_phi = std::sin(angle);
       cos_phi = std::cos(angle);
+#endif
     }
     *s = sin_phi;
     *c = cos_phi;

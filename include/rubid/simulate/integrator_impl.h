@@ -828,15 +828,23 @@ void EventLocatedIntegrator<T, Sink>::EmitSamples(double t_lim, const T& ta, con
   while (last != sample_times_.end() && *last <= t_lim) ++last;
   if (last == it) return;
   if (series) {
-    for (; it != last; ++it) {
-      if constexpr (Sink::kPositionsOnly) {
-        T x, y;
-        series->PositionAt(*it - ValueOf(ta), &x, &y);
-        samples_->Put(*it, x, y, x, y);
-      } else {
-        const StateT<T> z = series->At(*it - ValueOf(ta));
-        samples_->Put(*it, z.x, z.y, z.vx, z.vy);
+    if constexpr (Sink::kPositionsOnly) {
+      // In batches, so that the series evaluates several samples at once (PositionsAt).
+      constexpr int kBatch = 16;
+      double tau[kBatch];
+      T x[kBatch], y[kBatch];
+      while (it != last) {
+        const int n = static_cast<int>(std::min<std::ptrdiff_t>(kBatch, last - it));
+        for (int i = 0; i < n; ++i) tau[i] = it[i] - ValueOf(ta);
+        series->PositionsAt(tau, n, x, y);
+        for (int i = 0; i < n; ++i) samples_->Put(it[i], x[i], y[i], x[i], y[i]);
+        it += n;
       }
+      return;
+    }
+    for (; it != last; ++it) {
+      const StateT<T> z = series->At(*it - ValueOf(ta));
+      samples_->Put(*it, z.x, z.y, z.vx, z.vy);
     }
     return;
   }

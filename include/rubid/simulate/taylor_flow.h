@@ -55,6 +55,9 @@ class TaylorFlow {
 
   // x and y only (a record's samples).
   void PositionAt(double tau, T* x, T* y) const;
+  // PositionAt at n times (double: four Horner chains side by side, which a chain's latency
+  // leaves room for; each sample's operations are PositionAt's, so the same values).
+  void PositionsAt(const double* tau, int n, T* x, T* y) const;
 
   // At() in double, from the coefficients' values (the event search's: no derivatives).
   State ValueAt(double tau) const;
@@ -580,6 +583,31 @@ void TaylorFlow<T>::PositionAt(double tau, T* x, T* y) const {
   }
   *x = vx;
   *y = vy;
+}
+
+template <typename T>
+void TaylorFlow<T>::PositionsAt(const double* tau, int n, T* x, T* y) const {
+  int i = 0;
+#if defined(__GNUC__)
+  if constexpr (std::is_same_v<T, double>) {
+    for (; i + 4 <= n; i += 4) {
+      const double t0 = tau[i], t1 = tau[i + 1], t2 = tau[i + 2], t3 = tau[i + 3];
+      V2 p0 = pos_[order_], p1 = p0, p2 = p0, p3 = p0;
+      for (int k = order_ - 1; k >= 0; --k) {
+        const V2 c = pos_[k];
+        p0 = p0 * t0 + c;
+        p1 = p1 * t1 + c;
+        p2 = p2 * t2 + c;
+        p3 = p3 * t3 + c;
+      }
+      x[i] = p0[0], y[i] = p0[1];
+      x[i + 1] = p1[0], y[i + 1] = p1[1];
+      x[i + 2] = p2[0], y[i + 2] = p2[1];
+      x[i + 3] = p3[0], y[i + 3] = p3[1];
+    }
+  }
+#endif
+  for (; i < n; ++i) PositionAt(tau[i], &x[i], &y[i]);
 }
 
 template <typename T>
