@@ -117,6 +117,49 @@ TEST(TaylorFlow, ExactPeaksOfTheWhirlAtAnySampling) {
   }
 }
 
+// The samples' batched evaluation (four Horner chains side by side) is At() at each time, bit
+// for bit, and on the whirl the exact solution R e^{i(theta + arg Z)} to the series' accuracy.
+TEST(TaylorFlow, BatchedSamplesAreTheSeriesAtEachTime) {
+  const Whirl c = CircularWhirl(1400);
+  const double omega = RpmToRadPerSec(c.rpm);
+  TaylorFlow<double> series;
+  series.Expand(c.m, Mode{}, 0.0, omega, c.s0, 12);
+  const double h = series.StepFor(1e-10, 1e-15, 1e-13);
+  ASSERT_GT(h, 0.0);
+  constexpr int kN = 7;  // a batch of four and a tail of three
+  double tau[kN], x[kN], y[kN];
+  for (int i = 0; i < kN; ++i) tau[i] = h * i / (kN - 1);
+  series.PositionsAt(tau, kN, x, y);
+  const std::complex<double> z0(c.s0.x, c.s0.y);
+  for (int i = 0; i < kN; ++i) {
+    const State z = series.At(tau[i]);
+    EXPECT_EQ(x[i], z.x) << i;
+    EXPECT_EQ(y[i], z.y) << i;
+    const std::complex<double> exact = z0 * std::polar(1.0, omega * tau[i]);
+    EXPECT_NEAR(x[i], exact.real(), 1e-9 * c.R) << i;
+    EXPECT_NEAR(y[i], exact.imag(), 1e-9 * c.R) << i;
+  }
+}
+
+// The field with the unbalance's sincos kept (UnbalanceAngle) is the field: at a new angle it
+// recomputes, at the same angle it reuses, both equal to Derivative without it.
+TEST(TaylorFlow, KeptUnbalanceAngleGivesTheSameField) {
+  const Model m = RubbingDeadBand();
+  Mode contact;
+  contact.contact = true;
+  contact.slip_sign = -1;
+  const State s{10e-6, 2.01e-4, -0.03, 0.004};
+  UnbalanceAngle angle;
+  for (double theta : {0.3, 0.3, 2.9, 0.3}) {
+    const KinematicsT<double> kin{theta, 150.0, 0.0};
+    const State a = Derivative(m, contact, kin, s, &angle);
+    const State b = Derivative(m, contact, kin, s);
+    EXPECT_EQ(a.vx, b.vx) << theta;
+    EXPECT_EQ(a.vy, b.vy) << theta;
+    EXPECT_EQ(angle.phi, theta + m.beta);
+  }
+}
+
 // A rubbing hold outside the dead band (contacts, slip) and the rebound case that crosses the
 // dead band twice a revolution: the Taylor path at rtol 1e-9 against Dormand-Prince at 1e-13,
 // the same events and pk-pk to 1e-7, in far fewer steps than Dormand-Prince at 1e-9.
