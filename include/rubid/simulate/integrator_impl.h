@@ -828,11 +828,10 @@ void EventLocatedIntegrator<T, Sink>::EmitSamples(double t_lim, const T& ta, con
   while (last != sample_times_.end() && *last <= t_lim) ++last;
   if (last == it) return;
   if (series) {
-    if constexpr (Sink::kPositionsOnly) {
+    if constexpr (Sink::kPositionsOnly && std::is_same_v<T, double>) {
       // In batches, so that the series evaluates several samples at once (PositionsAt).
       constexpr int kBatch = 16;
-      double tau[kBatch];
-      T x[kBatch], y[kBatch];
+      double tau[kBatch], x[kBatch], y[kBatch];
       while (it != last) {
         const int n = static_cast<int>(std::min<std::ptrdiff_t>(kBatch, last - it));
         for (int i = 0; i < n; ++i) tau[i] = it[i] - ValueOf(ta);
@@ -843,8 +842,14 @@ void EventLocatedIntegrator<T, Sink>::EmitSamples(double t_lim, const T& ta, con
       return;
     }
     for (; it != last; ++it) {
-      const StateT<T> z = series->At(*it - ValueOf(ta));
-      samples_->Put(*it, z.x, z.y, z.vx, z.vy);
+      if constexpr (Sink::kPositionsOnly) {
+        T x, y;
+        series->PositionAt(*it - ValueOf(ta), &x, &y);
+        samples_->Put(*it, x, y, x, y);
+      } else {
+        const StateT<T> z = series->At(*it - ValueOf(ta));
+        samples_->Put(*it, z.x, z.y, z.vx, z.vy);
+      }
     }
     return;
   }
