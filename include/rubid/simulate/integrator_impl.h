@@ -98,7 +98,6 @@ struct IntegratorWorkspace {
   LinearFlow* continued = nullptr;
   double continued_tau = 0;
   TaylorFlow<T> series;  // the Taylor expansion at the current step's start
-  UnbalanceAngle angle;  // double: the sincos a Taylor step's end rate shares with the next series
   std::vector<double>::const_iterator next_sample;
   SimulationStats stats;  // of this call: added to the caller's at the end
 };
@@ -348,7 +347,7 @@ template <typename T, typename Sink>
 void EventLocatedIntegrator<T, Sink>::ChooseSeries(StepAttempt<T>* step, bool constant_speed) {
   if (!opt_.taylor || !constant_speed || !TaylorFlow<T>::Applies(value_, ws_.mode)) return;
   ws_.series.Expand(model_, ws_.mode, profile_.Theta(step->t0), step->omega, ws_.s,
-                    taylor_order_, &ws_.angle);
+                    taylor_order_);
   step->taylor = true;
 }
 
@@ -499,7 +498,8 @@ void EventLocatedIntegrator<T, Sink>::TakeStep(StepAttempt<T>* step) {
     // data must be the field's, not the series' derivative).
     step->end.s1 = ws_.series.At(step->h);
     step->end.f1 = Derivative(model_, ws_.mode, Kinematics(profile_, step->t0 + step->h),
-                              step->end.s1, std::is_arithmetic_v<T> ? &ws_.angle : nullptr);
+                              step->end.s1,
+                              std::is_arithmetic_v<T> ? ws_.series.angle() : nullptr);
     step->end.error = 0.0;
     step->end.rhs = 1;
   } else {

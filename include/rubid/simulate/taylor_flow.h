@@ -35,11 +35,13 @@ class TaylorFlow {
   }
 
   // The series of the solution through s0 at shaft angle theta0 (rad), speed omega (rad/s),
-  // to the given order (2 to kMaxOrder). angle (double, may be null): the unbalance's sine and
-  // cosine kept across calls (FreeForce's).
+  // to the given order (2 to kMaxOrder).
   static constexpr int kMaxOrder = 40;
   void Expand(const ModelT<T>& p, const Mode& mode, double theta0, double omega,
-              const StateT<T>& s0, int order, UnbalanceAngle* angle = nullptr);
+              const StateT<T>& s0, int order);
+  // double: the unbalance's sine and cosine of the last Expand(), kept (FreeForce's), so that
+  // the field at the step's end (the next start's angle) reuses them.
+  UnbalanceAngle* angle() { return &angle_; }
 
   // The longest step whose truncation error stays within the tolerances (per component:
   // atol + rtol times the state's size), from the last two coefficients, s.
@@ -127,13 +129,14 @@ class TaylorFlow {
   V2 dvel_[kRows][kN];
 #endif
   int order_ = 0;
+  UnbalanceAngle angle_;  // double only
   std::vector<T> c_[4];  // x, y, x', y': c_[i][n] is the coefficient of tau^n
   std::vector<T> s_, w_;  // |r|^2 and |r|^-1 (the packed path: |r|)
 };
 
 template <typename T>
 void TaylorFlow<T>::Expand(const ModelT<T>& p, const Mode& mode, double theta0, double omega,
-                           const StateT<T>& s0, int order, UnbalanceAngle* angle) {
+                           const StateT<T>& s0, int order) {
   using std::cos;
   using std::sin;
   using std::sqrt;
@@ -170,11 +173,7 @@ void TaylorFlow<T>::Expand(const ModelT<T>& p, const Mode& mode, double theta0, 
   const T phi0 = theta0 + p.beta;
   T sin_phi0, cos_phi0;
   if constexpr (std::is_arithmetic_v<T>) {
-    if (angle) {
-      angle->At(phi0, &sin_phi0, &cos_phi0);
-    } else {
-      SinCos(phi0, &sin_phi0, &cos_phi0);
-    }
+    angle_.At(phi0, &sin_phi0, &cos_phi0);
   } else {
     SinCos(phi0, &sin_phi0, &cos_phi0);
   }
