@@ -455,17 +455,25 @@ bool EventLocatedIntegrator<T, Sink>::SeriesEventFree(const StepAttempt<T>& step
 }
 
 // How long every active event function provably stays below its surface (up to t_stop), in
-// multiples of the step; 0 if one is not affine in the state.
+// multiples of the step; 0 if one is not affine in the state. The affinity of all of them is
+// checked first: inside the dead band the clearance's function is quadratic, and the contact's
+// proof before it would walk chunk by chunk to the end of the hold for nothing (4 % of the
+// 50 um dead-band sweep).
 template <typename T, typename Sink>
 double EventLocatedIntegrator<T, Sink>::EventFreeSpan(const StepAttempt<T>& step) const {
+  Eigen::Vector4d a[kAllEvents.size()];
+  double a0[kAllEvents.size()] = {};
+  bool active[kAllEvents.size()] = {};
+  for (size_t i = 0; i < kAllEvents.size(); ++i) {
+    const EventKind kind = kAllEvents[i];
+    active[i] = EventActive(kind, value_, ws_.mode);
+    if (active[i] && !EventAffine(kind, value_, ws_.mode, step.omega, &a[i], &a0[i])) return 0;
+  }
   double safe = step.t_stop - step.t0;
-  for (EventKind kind : kAllEvents) {
-    if (!EventActive(kind, value_, ws_.mode)) continue;
-    Eigen::Vector4d a;
-    double a0 = 0;
-    if (!EventAffine(kind, value_, ws_.mode, step.omega, &a, &a0)) return 0;
-    const double margin = kOnSurface * EventScale(kind, value_, step.omega);
-    safe = std::min(safe, step.flow->ProvenBelow(a, a0, margin, step.h, safe));
+  for (size_t i = 0; i < kAllEvents.size(); ++i) {
+    if (!active[i]) continue;
+    const double margin = kOnSurface * EventScale(kAllEvents[i], value_, step.omega);
+    safe = std::min(safe, step.flow->ProvenBelow(a[i], a0[i], margin, step.h, safe));
     if (safe < step.h) break;
   }
   return safe;
@@ -489,8 +497,9 @@ void EventLocatedIntegrator<T, Sink>::TakeStep(StepAttempt<T>* step) {
     // The rate at the end from the field itself (the next step's k1 and the samples' Hermite
     // data must be the field's, not the series' derivative).
     step->end.s1 = ws_.series.At(step->h);
-    step->end.f1 =
-        Derivative(model_, ws_.mode, Kinematics(profile_, step->t0 + step->h), step->end.s1);
+    step->end.f1 = Derivative(model_, ws_.mode, Kinematics(profile_, step->t0 + step->h),
+                              step->end.s1,
+                              std::is_arithmetic_v<T> ? ws_.series.angle() : nullptr);
     step->end.error = 0.0;
     step->end.rhs = 1;
   } else {
@@ -819,6 +828,19 @@ void EventLocatedIntegrator<T, Sink>::EmitSamples(double t_lim, const T& ta, con
   while (last != sample_times_.end() && *last <= t_lim) ++last;
   if (last == it) return;
   if (series) {
+    if constexpr (Sink::kPositionsOnly && std::is_same_v<T, double>) {
+      // In batches, so that the series evaluates several samples at once (PositionsAt).
+      constexpr int kBatch = 16;
+      double tau[kBatch], x[kBatch], y[kBatch];
+      while (it != last) {
+        const int n = static_cast<int>(std::min<std::ptrdiff_t>(kBatch, last - it));
+        for (int i = 0; i < n; ++i) tau[i] = it[i] - ValueOf(ta);
+        series->PositionsAt(tau, n, x, y);
+        for (int i = 0; i < n; ++i) samples_->Put(it[i], x[i], y[i], x[i], y[i]);
+        it += n;
+      }
+      return;
+    }
     for (; it != last; ++it) {
       if constexpr (Sink::kPositionsOnly) {
         T x, y;

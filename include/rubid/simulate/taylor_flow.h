@@ -15,6 +15,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "rubid/model/dynamics.h"
 #include "rubid/model/model.h"
 #include "rubid/model/scalar.h"
 #include "rubid/model/state.h"
@@ -38,6 +39,9 @@ class TaylorFlow {
   static constexpr int kMaxOrder = 40;
   void Expand(const ModelT<T>& p, const Mode& mode, double theta0, double omega,
               const StateT<T>& s0, int order);
+  // double: the unbalance's sine and cosine of the last Expand(), kept (FreeForce's), so that
+  // the field at the step's end (the next start's angle) reuses them.
+  UnbalanceAngle* angle() { return &angle_; }
 
   // The longest step whose truncation error stays within the tolerances (per component:
   // atol + rtol times the state's size), from the last two coefficients, s.
@@ -53,6 +57,9 @@ class TaylorFlow {
 
   // x and y only (a record's samples).
   void PositionAt(double tau, T* x, T* y) const;
+  // PositionAt at n times (double: four Horner chains side by side, which a chain's latency
+  // leaves room for; each sample's operations are PositionAt's, so the same values).
+  void PositionsAt(const double* tau, int n, T* x, T* y) const;
 
   // At() in double, from the coefficients' values (the event search's: no derivatives).
   State ValueAt(double tau) const;
@@ -122,6 +129,7 @@ class TaylorFlow {
   V2 dvel_[kRows][kN];
 #endif
   int order_ = 0;
+  UnbalanceAngle angle_;  // double only
   std::vector<T> c_[4];  // x, y, x', y': c_[i][n] is the coefficient of tau^n
   std::vector<T> s_, w_;  // |r|^2 and |r|^-1 (the packed path: |r|)
 };
@@ -164,7 +172,11 @@ void TaylorFlow<T>::Expand(const ModelT<T>& p, const Mode& mode, double theta0, 
   // e w^2 e^{i phi0} (i omega)^n / n!.
   const T phi0 = theta0 + p.beta;
   T sin_phi0, cos_phi0;
-  SinCos(phi0, &sin_phi0, &cos_phi0);
+  if constexpr (std::is_arithmetic_v<T>) {
+    angle_.At(phi0, &sin_phi0, &cos_phi0);
+  } else {
+    SinCos(phi0, &sin_phi0, &cos_phi0);
+  }
   T qr = p.e * (omega * omega) * cos_phi0, qi = p.e * (omega * omega) * sin_phi0;
 #if defined(__GNUC__)
   // The usual orders unrolled; others by the same loops.
@@ -506,6 +518,18 @@ double TaylorFlow<T>::AffineUpperBound(const double a[4], double a0, double h) c
   for (int i = 0; i < 4; ++i) {
     if (a[i] != 0.0) nz[k++] = i;
   }
+#if defined(__GNUC__)
+  if (packed_ && k == 1) {
+    // One component (the contact's y, the slip's x'): its coefficients in place, every second
+    // double of pos_ or vel_; the same sums as below.
+    const int i = nz[0];
+    const double* c = reinterpret_cast<const double*>(i < 2 ? pos_ : vel_) + (i & 1);
+    const double ai = a[i];
+    double bound = 0.0;
+    for (int n = order_; n >= 1; --n) bound = (bound + std::abs(0.0 + ai * c[2 * n])) * h;
+    return a0 + (0.0 + ai * c[0]) + bound;
+  }
+#endif
   auto g = [&](int n) {
     double v = 0.0;
     for (int i = 0; i < k; ++i) v += a[nz[i]] * Coef(nz[i], n);
@@ -558,6 +582,31 @@ void TaylorFlow<T>::PositionAt(double tau, T* x, T* y) const {
   }
   *x = vx;
   *y = vy;
+}
+
+template <typename T>
+void TaylorFlow<T>::PositionsAt(const double* tau, int n, T* x, T* y) const {
+  int i = 0;
+#if defined(__GNUC__)
+  if constexpr (std::is_same_v<T, double>) {
+    for (; i + 4 <= n; i += 4) {
+      const double t0 = tau[i], t1 = tau[i + 1], t2 = tau[i + 2], t3 = tau[i + 3];
+      V2 p0 = pos_[order_], p1 = p0, p2 = p0, p3 = p0;
+      for (int k = order_ - 1; k >= 0; --k) {
+        const V2 c = pos_[k];
+        p0 = p0 * t0 + c;
+        p1 = p1 * t1 + c;
+        p2 = p2 * t2 + c;
+        p3 = p3 * t3 + c;
+      }
+      x[i] = p0[0], y[i] = p0[1];
+      x[i + 1] = p1[0], y[i + 1] = p1[1];
+      x[i + 2] = p2[0], y[i + 2] = p2[1];
+      x[i + 3] = p3[0], y[i + 3] = p3[1];
+    }
+  }
+#endif
+  for (; i < n; ++i) PositionAt(tau[i], &x[i], &y[i]);
 }
 
 template <typename T>
