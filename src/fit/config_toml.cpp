@@ -227,6 +227,11 @@ class Reader {
           Fail(x, key, "expected \"spline\", \"local-quadratic\" or \"detected\"");
       }
       else if (field == "sensitivity_limit") f.sensitivity_limit = Number(x, key);
+      else if (field == "shooting") {
+        if (!ParseShooting(String(x, key), &f.shooting)) Fail(x, key, "expected \"off\" or \"bins\"");
+      }
+      else if (field == "shooting_lead_revs") f.shooting_lead_revs = Int(x, key);
+      else if (field == "shooting_tolerance") f.shooting_tolerance = Number(x, key);
       else Fail(x, key, "unknown setting");
     }
   }

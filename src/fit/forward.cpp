@@ -41,6 +41,20 @@ bool StartsMeasured(const ForwardOptions& options, const FitSweep& sweep) {
   return options.start == StartState::kMeasured && sweep.initial_state.has_value();
 }
 
+bool Shoots(const ForwardOptions& options, const FitSweep& sweep) {
+  return options.shooting == Shooting::kBins && !sweep.shooting.empty() &&
+         sweep.shooting.size() == sweep.bins.size();
+}
+
+std::string_view ShootingName(Shooting s) { return s == Shooting::kBins ? "bins" : "off"; }
+
+bool ParseShooting(std::string_view text, Shooting* s) {
+  if (text == "off") *s = Shooting::kOff;
+  else if (text == "bins") *s = Shooting::kBins;
+  else return false;
+  return true;
+}
+
 std::string_view MarkSourceName(MarkSource m) {
   switch (m) {
     case MarkSource::kLocalQuadratic: return "local-quadratic";
@@ -69,6 +83,8 @@ bool ForwardOptions::IsValid(std::string* why) const {
     return bad("smooth_marks_revs must be 0, 1 or odd");
   }
   if (!(sensitivity_limit >= 0)) return bad("sensitivity_limit must be >= 0 (0: off)");
+  if (shooting_lead_revs < 0) return bad("shooting_lead_revs must be >= 0");
+  if (!(shooting_tolerance >= 0)) return bad("shooting_tolerance must be >= 0 (0: every bin)");
   return integrator.IsValid(why) && features.IsValid(why);
 }
 

@@ -65,12 +65,13 @@ void DropDerivatives(FeaturesT<T>* f) {
   }
 }
 
-// The measured state moved to the replay's t = 0 (record time t0: the smoothed first mark; the
-// estimate sits there unless the smoothing changed since loading). A rebound stop cannot be
-// penetrated: a state past it (noise, or a fitted d below the set clearance) starts on it.
+// The measured state moved to record time t_start (the replay's t = 0, the smoothed first mark,
+// or a shooting node's mark; the estimate sits there unless the smoothing changed since loading).
+// A rebound stop cannot be penetrated: a state past it (noise, or a fitted d below the set
+// clearance) starts on it.
 template <typename T>
-StateT<T> MeasuredStart(const ModelT<T>& model, const InitialState& m, double t0) {
-  const double dt = t0 - m.t_s;
+StateT<T> MeasuredStart(const ModelT<T>& model, const InitialState& m, double t_start) {
+  const double dt = t_start - m.t_s;
   StateT<T> s;
   s.x = T(m.x_m + m.vx_m_per_s * dt);
   s.y = T(m.y_m + m.vy_m_per_s * dt);
@@ -81,6 +82,58 @@ StateT<T> MeasuredStart(const ModelT<T>& model, const InitialState& m, double t0
     if (s.vy > 0.0) s.vy = T(0.0);
   }
   return s;
+}
+
+// How far the replayed state is from the measured one, in the estimate's standard errors.
+template <typename T>
+double StandardErrorsOff(const StateT<T>& replay, const StateT<T>& measured, const InitialState& m) {
+  const double dp = std::hypot(ValueOf(replay.x) - ValueOf(measured.x),
+                               ValueOf(replay.y) - ValueOf(measured.y));
+  const double dv = std::hypot(ValueOf(replay.vx) - ValueOf(measured.vx),
+                               ValueOf(replay.vy) - ValueOf(measured.vy));
+  return std::max(dp / std::max(m.sigma_position_m, 1e-12),
+                  dv / std::max(m.sigma_velocity_m_per_s, 1e-12));
+}
+
+// Multiple shooting: the phase restarted at bin b's node (replay time of its mark: marks[rev],
+// record time marks[rev] + t0) from the record's state there, with no parameter derivatives;
+// with a tolerance, only where the replay has left the record (ForwardOptions). Untouched when
+// the node has no state; fails on a node after its bin or a replay that fails reaching it.
+template <typename T>
+bool ShootBin(const ModelT<T>& model, const FitSweep& sweep, const std::vector<double>& marks,
+              double t0, const SpeedProfile& profile, const ForwardOptions& options, size_t b,
+              PhaseT<T>* phase, ForwardResultT<T>* result, std::string* why) {
+  const FitSweep::ShootingNode& node = sweep.shooting[b];
+  if (node.rev < 0 || node.rev > sweep.bins[b].front()) {
+    *why = "shooting node of bin " + std::to_string(b) + " at revolution " +
+           std::to_string(node.rev) + " is not at or before the bin's first revolution";
+    return false;
+  }
+  if (!node.state) return true;
+  const double t = marks[node.rev];
+  const StateT<T> measured = MeasuredStart(model, *node.state, t + t0);
+  const double slack = 1e-9 * (marks[1] - marks[0]);  // rounding of the marks' times
+  if (options.shooting_tolerance > 0 && ValueOf(phase->t) <= t + slack) {
+    if (ValueOf(phase->t) < t - slack) {  // a gap before the bin: run on to the node
+      const std::vector<double> none;
+      std::vector<SampleT<T>>* no_samples = nullptr;
+      const SimulationStatus st = Advance(model, profile, options.integrator, phase, t, none,
+                                          no_samples, &result->stats);
+      if (!st.ok) {
+        *why = st.message;
+        return false;
+      }
+    }
+    if (StandardErrorsOff(phase->s, measured, *node.state) <= options.shooting_tolerance) {
+      return true;  // the replay follows the record here
+    }
+  }
+  ++result->shooting_restarts;
+  phase->s = measured;
+  phase->t = T(t);
+  phase->mode = ConsistentMode(model, profile, t, phase->s);
+  phase->h = 0.0;
+  return true;
 }
 
 }  // namespace forward_internal
@@ -146,6 +199,8 @@ SimulationStatus SimulateSweep(const ModelT<T>& model, const FitSweep& sweep,
   std::vector<SynchronousRecordT<T>> records(sweep.bins.size());
   for (auto& rec : records) rec.samples_per_rev = spr;
   SynchronousRecordT<T> run;
+  const bool shoots = Shoots(options, sweep);
+  std::vector<bool> shot(shoots ? nb : 0, false);  // bins already restarted
   for (size_t i = 0; i < order.size();) {
     size_t j = i + 1;
     while (j < order.size() && order[j].second == order[i].second &&
@@ -153,6 +208,13 @@ SimulationStatus SimulateSweep(const ModelT<T>& model, const FitSweep& sweep,
       ++j;
     }
     const int first = order[i].first, count = static_cast<int>(j - i);
+    if (shoots && !shot[order[i].second]) {  // a bin's first run: from the record's state
+      shot[order[i].second] = true;
+      if (!forward_internal::ShootBin(model, sweep, marks, t0, profile, options, order[i].second,
+                                      &phase, result, &why)) {
+        return fail(why);
+      }
+    }
     SimulationStatus st = SampleRevolutions(model, profile, options.integrator, &phase, first,
                                             count, spr, &run, stats);
     if (!st.ok) return fail(st.message);

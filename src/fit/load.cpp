@@ -141,6 +141,13 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
                             &runout, out, &why)) {
     out->initial_state_note = "no measured start (" + why + ")";
   }
+  if (config.forward.shooting == Shooting::kBins) {
+    EstimateShootingNodes(raw, sweep.info.probe_angle_x_deg, sweep.info.probe_angle_y_deg,
+                          config.forward.marks == MarkSource::kLocalQuadratic
+                              ? config.forward.smooth_marks_revs
+                              : 0,
+                          config.forward.shooting_lead_revs, &runout, out);
+  }
   if (config.orbit_revs == 0) return true;
   for (int b : out->orbit_bins) {
     const std::vector<int>& list = out->bins[b];
@@ -162,6 +169,45 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
 
 }  // namespace
 
+namespace {
+
+// The record's state at the mark of revolution `rev` of the replay's (smoothed) marks: the
+// periodic estimate where the motion there is settled, else the local one; minus the runout
+// (value at every mark, theta = 2 pi n; its rate, given at the first mark, scales with the
+// speed).
+bool EstimateAtMark(const RawRecord& raw, double probe_angle_x_deg, double probe_angle_y_deg,
+                    const std::vector<double>& marks, int rev, const InitialState* runout,
+                    const FitSweep& sweep, InitialState* out, std::string* error) {
+  const int K = PeriodicStateOptions{}.revs;
+  const std::vector<double> from(marks.begin() + rev,
+                                 marks.begin() + std::min<size_t>(marks.size(), rev + K + 1));
+  StateEstimate e;
+  std::string not_periodic;
+  const bool periodic = EstimatePeriodicState(raw, from, probe_angle_x_deg, probe_angle_y_deg,
+                                              sweep.noise_m, PeriodicStateOptions{}, &e,
+                                              &not_periodic);
+  if (!periodic && !EstimateState(raw, from[0], from[1] - from[0], probe_angle_x_deg,
+                                  probe_angle_y_deg, sweep.noise_m, StateEstimateOptions{}, &e,
+                                  error)) {
+    return false;
+  }
+  const std::vector<double>& m = sweep.rev_start_s;
+  const double rate = (m[1] - m[0]) / (m[rev + 1] - m[rev]);  // omega here / omega at mark 0
+  InitialState s;
+  s.t_s = from[0];
+  s.periodic = periodic;
+  s.x_m = e.x_m - (runout ? runout->x_m : 0.0);
+  s.y_m = e.y_m - (runout ? runout->y_m : 0.0);
+  s.vx_m_per_s = e.vx_m_per_s - (runout ? runout->vx_m_per_s * rate : 0.0);
+  s.vy_m_per_s = e.vy_m_per_s - (runout ? runout->vy_m_per_s * rate : 0.0);
+  s.sigma_position_m = e.sigma_position_m;
+  s.sigma_velocity_m_per_s = e.sigma_velocity_m_per_s;
+  *out = s;
+  return true;
+}
+
+}  // namespace
+
 bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double probe_angle_y_deg,
                           int smooth_marks_revs, const InitialState* runout, FitSweep* sweep,
                           std::string* error) {
@@ -173,28 +219,41 @@ bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double
   // The replay's t = 0 and angles are the marks after smoothing (SimulateSweep). A record that
   // starts settled gets the precise periodic estimate; any other the local one.
   const std::vector<double> marks = SmoothMarks(sweep->rev_start_s, smooth_marks_revs);
-  StateEstimate e;
-  std::string not_periodic;
-  const bool periodic = EstimatePeriodicState(raw, marks, probe_angle_x_deg, probe_angle_y_deg,
-                                              sweep->noise_m, PeriodicStateOptions{}, &e,
-                                              &not_periodic);
-  if (!periodic && !EstimateState(raw, marks[0], marks[1] - marks[0], probe_angle_x_deg,
-                                  probe_angle_y_deg, sweep->noise_m, StateEstimateOptions{}, &e,
-                                  error)) {
+  InitialState s;
+  if (!EstimateAtMark(raw, probe_angle_x_deg, probe_angle_y_deg, marks, 0, runout, *sweep, &s,
+                      error)) {
     return false;
   }
-  InitialState s;
-  s.t_s = marks[0];
-  s.periodic = periodic;
-  s.x_m = e.x_m - (runout ? runout->x_m : 0.0);
-  s.y_m = e.y_m - (runout ? runout->y_m : 0.0);
-  s.vx_m_per_s = e.vx_m_per_s - (runout ? runout->vx_m_per_s : 0.0);
-  s.vy_m_per_s = e.vy_m_per_s - (runout ? runout->vy_m_per_s : 0.0);
-  s.sigma_position_m = e.sigma_position_m;
-  s.sigma_velocity_m_per_s = e.sigma_velocity_m_per_s;
   sweep->initial_state = s;
   sweep->initial_state_note.clear();
   return true;
+}
+
+void EstimateShootingNodes(const RawRecord& raw, double probe_angle_x_deg,
+                           double probe_angle_y_deg, int smooth_marks_revs, int lead_revs,
+                           const InitialState* runout, FitSweep* sweep) {
+  sweep->shooting.assign(sweep->bins.size(), FitSweep::ShootingNode{});
+  sweep->shooting_note.clear();
+  if (sweep->rev_start_s.size() < 2) return;
+  const std::vector<double> marks = SmoothMarks(sweep->rev_start_s, smooth_marks_revs);
+  int missing = 0;
+  std::string why;
+  for (size_t b = 0; b < sweep->bins.size(); ++b) {
+    FitSweep::ShootingNode& node = sweep->shooting[b];
+    node.rev = std::max(0, sweep->bins[b].front() - lead_revs);
+    InitialState s;
+    if (EstimateAtMark(raw, probe_angle_x_deg, probe_angle_y_deg, marks, node.rev, runout,
+                       *sweep, &s, &why)) {
+      node.state = s;
+    } else {
+      ++missing;
+    }
+  }
+  if (missing > 0) {
+    sweep->shooting_note = std::to_string(missing) + " of " + std::to_string(sweep->bins.size()) +
+                           " bins have no measured state (" + why +
+                           "): their replay runs on from the bin before";
+  }
 }
 
 bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitConfig& config,
@@ -290,6 +349,9 @@ bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitCon
     if (!FromRaw(sweep, file, config, out, &why)) return fail("raw channels: " + why);
   } else {
     out->initial_state_note = "no measured start (the store has no raw channels)";
+    if (config.forward.shooting == Shooting::kBins) {
+      out->shooting_note = "no shooting (the store has no raw channels): replayed continuously";
+    }
   }
   return true;
 }

@@ -117,7 +117,10 @@ json SettingsObject(const FitConfig& c) {
                      {"closed_form", io.closed_form},
                      {"marks", std::string(MarkSourceName(c.forward.marks))},
                      {"smooth_marks_revs", c.forward.smooth_marks_revs},
-                     {"sensitivity_limit", c.forward.sensitivity_limit}};
+                     {"sensitivity_limit", c.forward.sensitivity_limit},
+                     {"shooting", std::string(ShootingName(c.forward.shooting))},
+                     {"shooting_lead_revs", c.forward.shooting_lead_revs},
+                     {"shooting_tolerance", c.forward.shooting_tolerance}};
   s["binning"] = {{"speed_smoothing_revs", c.speed_smoothing_revs},
                   {"min_revs_per_bin", c.min_revs_per_bin}};
   const SolverSettings& v = c.solver;

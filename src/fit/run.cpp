@@ -18,6 +18,11 @@ bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, st
              std::to_string(run->heldout.size()) + " held out, " +
              std::to_string(config.laws.size()) + " law(s), " + std::to_string(config.starts) +
              " start(s) each");
+    for (const auto* list : {&run->fitted, &run->heldout}) {
+      for (const FitSweep& s : *list) {
+        if (!s.shooting_note.empty()) progress("sweep '" + s.name + "': " + s.shooting_note);
+      }
+    }
     if (config.forward.start == StartState::kMeasured) {
       for (const auto* list : {&run->fitted, &run->heldout}) {
         for (const FitSweep& s : *list) {

@@ -85,6 +85,16 @@ struct FitSweep {
   // replay then falls back to the linear steady state and settle_revs).
   std::optional<InitialState> initial_state;
   std::string initial_state_note;  // why there is none (no raw channels, too short a record)
+  // Multiple shooting (simulation.shooting = "bins"): per bin, the record's state at the mark of
+  // revolution `rev` (the bin's first, or shooting_lead_revs before it), estimated as
+  // initial_state is; empty when shooting is off or the store has no raw channels. A node
+  // without a state (the raw samples do not cover it) lets the replay run on into its bin.
+  struct ShootingNode {
+    int rev = 0;
+    std::optional<InitialState> state;
+  };
+  std::vector<ShootingNode> shooting;
+  std::string shooting_note;  // why some or all bins have no measured state ("" when all have)
 
   int revolutions() const { return static_cast<int>(rev_start_s.size()) - 1; }
   // Marks increasing, bins non-empty and inside the record, one measured entry per bin.

@@ -32,6 +32,15 @@ enum class MarkSource {
 std::string_view MarkSourceName(MarkSource m);           // "spline", "local-quadratic", "detected"
 bool ParseMarkSource(std::string_view text, MarkSource* m);
 
+// Multiple shooting (fit config `simulation.shooting`): kBins restarts the replay at each bin
+// from the record's own state there (FitSweep::shooting, estimated from the raw channels as the
+// measured start is), so that a bin is replayed on the branch the record is on even where the
+// continuous replay drifts off it (chaotic rubbing, a shaft floating in the dead band, a jump).
+// The states are data: each bin's replay starts with no parameter derivatives.
+enum class Shooting { kOff, kBins };
+std::string_view ShootingName(Shooting s);               // "off", "bins"
+bool ParseShooting(std::string_view text, Shooting* s);
+
 struct ForwardOptions {
   // rest, or the linear steady state at the first speed (then settle_revs there); kMeasured:
   // the sweep's initial_state at t = 0, no settling (a sweep without one: as kLinear).
@@ -56,6 +65,20 @@ struct ForwardOptions {
   // 100 within a bin or two. On the bundled sweeps 100 rather than 1000 let the solver move
   // beta by 30 deg instead of stalling on the rubbing bins' erratic derivatives.
   double sensitivity_limit = 100.0;
+  // kBins: each bin replayed from its measured state, shooting_lead_revs revolutions before its
+  // first one (so that the estimate's error decays before the bin's revolutions count); a bin
+  // without a measured state (no raw channels, too short a record) continues the replay.
+  Shooting shooting = Shooting::kOff;
+  int shooting_lead_revs = 0;
+  // > 0: a bin restarts only where the replay has left the record there: its state at the node
+  // more than this many of the estimate's standard errors away from the measured one (the larger
+  // of |position error| / sigma_position and |velocity error| / sigma_velocity, compared at the
+  // node's mark; a node whose mark the replay has already passed, inside a lead, restarts
+  // always). 0: every bin restarts. The standard errors come from the probe noise alone and
+  // miss the local cubic's misfit where contacts fall in its window: on a clean record
+  // (docs/fit-config.md, "Multiple shooting") 5 still restarted rubbing bins the continuous
+  // replay followed, and made them worse; 20 did not.
+  double shooting_tolerance = 20.0;
   IntegratorOptions integrator = FitIntegratorOptions();
   FeatureOptions features;
   bool IsValid(std::string* why) const;
@@ -73,6 +96,7 @@ struct ForwardResultT {
   std::vector<FullSpectrum> spectra;            // per bin, when full_spectrum (T = double)
   std::vector<bool> derivatives_dropped;        // per bin: sensitivity_limit was exceeded
   int derivative_restarts = 0;                  // times the state's derivatives were restarted
+  int shooting_restarts = 0;                    // bins restarted from their measured state
   SimulationStats stats;
 };
 using ForwardResult = ForwardResultT<double>;
@@ -84,6 +108,10 @@ std::vector<double> SmoothMarks(const std::vector<double>& marks, int window);
 // Whether the replay of this sweep starts from its measured state (kMeasured and the sweep has
 // one); otherwise it starts from options.start (kMeasured: kLinear) and settles.
 bool StartsMeasured(const ForwardOptions& options, const FitSweep& sweep);
+
+// Whether the replay restarts each bin from its measured state (kBins and the sweep has one
+// node per bin: FitSweep::shooting).
+bool Shoots(const ForwardOptions& options, const FitSweep& sweep);
 
 // Replays the sweep with the model (the model's d is used as it is: set it to the clearance).
 // Fails (never throws) with a message naming the sweep.

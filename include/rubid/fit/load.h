@@ -26,6 +26,14 @@ bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double
                           int smooth_marks_revs, const InitialState* runout, FitSweep* sweep,
                           std::string* error);
 
+// The sweep's shooting nodes (simulation.shooting = "bins", FitSweep::shooting): per bin, the
+// state at the mark lead_revs revolutions before the bin's first one (not before the first
+// mark), estimated as EstimateInitialState estimates the first. A node the raw samples do not
+// cover has no state (shooting_note says how many); its bin continues the replay.
+void EstimateShootingNodes(const RawRecord& raw, double probe_angle_x_deg,
+                           double probe_angle_y_deg, int smooth_marks_revs, int lead_revs,
+                           const InitialState* runout, FitSweep* sweep);
+
 // One stored sweep as the fit sees it. Errors name the file and the sweep.
 bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitConfig& config,
                        FitSweep* out, std::string* error);

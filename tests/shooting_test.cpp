@@ -1,0 +1,318 @@
+// Multiple shooting (simulation.shooting = "bins"): each bin replayed from the record's own state
+// at its first keyphasor mark. Judged against the generating truth of `rubid synth` records: a
+// run-down from rest whose dead band is wider than e, where the continuous replay at the truth
+// leaves the record's branch, and a clean record where it does not; and the Jacobian against
+// central differences with the restarts in place.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+
+#include "fit/cost.h"
+#include "fit_test_support.h"
+#include "rubid/fit/config.h"
+#include "rubid/fit/load.h"
+#include "rubid/fit/problem.h"
+#include "rubid/util/units.h"
+
+namespace rubid {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path RecordDir() {
+  return fs::temp_directory_path() / ("rubid_shoot_" + std::to_string(getpid()));
+}
+
+// The records are made once per test program and removed at its end.
+class RemoveRecords : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(RecordDir(), ec);
+  }
+};
+const auto* const kRemoveRecords = ::testing::AddGlobalTestEnvironment(new RemoveRecords);
+
+// `rubid synth` of a DAQ-like run-down from rest (1100-2100 rpm at 20 rpm/s, 4096 Hz, 0.5 um
+// noise, TTL keyphasor, 4 s dwell, seed 1), the truth given by `truth` (--set ...).
+std::string Synth(const std::string& name, const std::string& truth) {
+  const fs::path dir = RecordDir();
+  fs::create_directories(dir);
+  const std::string store = (dir / (name + ".h5")).string();
+  if (fs::exists(store)) return store;
+  const std::string cmd = std::string(RUBID_CLI) +
+                          " synth --from 1100 --to 2100 --direction down --sample-rate 4096"
+                          " --noise 0.5um --keyphasor ttl --start rest --dwell 4s --seed 1 " +
+                          truth + " --name " + name + " -o " + store + " > " +
+                          (dir / "synth.log").string() + " 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  return store;
+}
+
+// Confusion study record 3 (piecewise): d 0.25 mm, K_c 1090.5k, mu 0.1875, beta 135 deg, e 36 um
+// (the default); db as given (52.5 um: wider than e).
+std::string SynthRecord(const std::string& db) {
+  return Synth("db" + db, "--clearance 0.25mm --set Kc=1090.5k --set mu=0.1875 --set db=" + db +
+                              " --set beta=135deg");
+}
+
+// fits/rk4.toml's settings (features, sigmas, start state), piecewise, every parameter fixed at
+// the truth.
+FitConfig TruthConfig(const std::string& store, double db, Shooting shooting) {
+  FitConfig c;
+  std::string why;
+  EXPECT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  c.data = {store};
+  c.laws = {ContactLaw::kPiecewiseLinear};
+  c.free.clear();
+  c.parameters["e"].value = 36e-6;
+  c.parameters["beta"].value = 135.0 * kPi / 180.0;
+  c.parameters["db"].value = db;
+  c.parameters["Kc"].value = 1090.5 * 35000.0;  // 1090.5k: multiples of k
+  c.parameters["mu"].value = 0.1875;
+  c.forward.shooting = shooting;
+  return c;
+}
+
+// Weighted rms of the replay at the truth, as the fit compares (the noise's mean effect added).
+double ReplayRms(const FitConfig& c) {
+  std::vector<FitSweep> fitted, held;
+  std::string why;
+  EXPECT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
+  if (fitted.size() != 1) return NAN;
+  if (c.forward.shooting == Shooting::kBins) {
+    EXPECT_TRUE(Shoots(c.forward, fitted[0])) << fitted[0].shooting_note;
+    EXPECT_EQ(fitted[0].shooting_note, "");
+  } else {
+    EXPECT_TRUE(fitted[0].shooting.empty());
+  }
+  SweepTarget t;
+  EXPECT_TRUE(MakeSweepTarget(c, ContactLaw::kPiecewiseLinear, fitted[0], &t, &why)) << why;
+  const std::vector<FreeParameter> none;
+  EXPECT_TRUE(ComputeNoiseBias(&t, none, nullptr, c.forward, c.noise_bias_draws, &why)) << why;
+  std::vector<double> r;
+  EXPECT_TRUE(EvaluateSweep(t, none, nullptr, c.forward, &r, nullptr, &why)) << why;
+  double s2 = 0.0;
+  for (double v : r) s2 += v * v;
+  return std::sqrt(s2 / std::max<size_t>(1, r.size()));
+}
+
+// The record floats in the dead band (db 52.5 um > e): the continuous replay at the truth drifts
+// off its branch; restarted at each bin it stays on it.
+TEST(Shooting, ReplayAtTheTruthOfARecordFloatingInTheDeadBandFollowsIt) {
+  const std::string store = SynthRecord("52.5um");
+  const double off = ReplayRms(TruthConfig(store, 52.5e-6, Shooting::kOff));
+  const double bins = ReplayRms(TruthConfig(store, 52.5e-6, Shooting::kBins));
+  std::cerr << "replay at the truth, db 52.5 um: weighted rms " << off << " (continuous), " << bins
+            << " (shooting)\n";
+  EXPECT_LT(bins, 0.5 * off);
+  EXPECT_LT(bins, 1.5) << "the probe noise, not the replay, limits the fit";
+}
+
+// Calibration study task 9 (tests/fit_rescue_test.cpp): d 0.475 mm, K_c 569.394k, mu 0.16875,
+// db 56.25 um, beta -67.5 deg. Replayed continuously from its measured start at the truth, the
+// shaft floats in the dead band about another centre than the record's.
+TEST(Shooting, ReplayAtTheTruthOfTheRescueRecordComesBackToItsBranch) {
+  const std::string store = Synth("task9", "--rtol 1e-10 --clearance 0.475mm --set Kc=569.394k "
+                                           "--set mu=0.16875 --set db=56.25um --set beta=-67.5deg");
+  auto config = [&](Shooting shooting) {
+    FitConfig c = TruthConfig(store, 56.25e-6, shooting);
+    c.parameters["beta"].value = -67.5 * kPi / 180.0;
+    c.parameters["Kc"].value = 569.394 * 35000.0;
+    c.parameters["mu"].value = 0.16875;
+    return c;
+  };
+  const double off = ReplayRms(config(Shooting::kOff));
+  const double bins = ReplayRms(config(Shooting::kBins));
+  std::cerr << "replay at the truth, task 9: weighted rms " << off << " (continuous), " << bins
+            << " (shooting)\n";
+  EXPECT_LT(bins, 0.1 * off);
+}
+
+// A clean record (db 20 um < e) the continuous replay already follows: shooting does not hurt.
+// Restarting every bin (shooting_tolerance 0) does: the local estimate's error in the rubbing
+// bins (1540-1620 rpm) puts their replay 4-7 sigma off in pk-pk y.
+TEST(Shooting, ReplayAtTheTruthOfACleanRecordStaysAtTheNoise) {
+  const std::string store = SynthRecord("20um");
+  const double off = ReplayRms(TruthConfig(store, 20e-6, Shooting::kOff));
+  const double bins = ReplayRms(TruthConfig(store, 20e-6, Shooting::kBins));
+  FitConfig every = TruthConfig(store, 20e-6, Shooting::kBins);
+  every.forward.shooting_tolerance = 0.0;
+  const double all = ReplayRms(every);
+  std::cerr << "replay at the truth, db 20 um: weighted rms " << off << " (continuous), " << bins
+            << " (shooting), " << all << " (every bin restarted)\n";
+  EXPECT_LT(off, 1.5);
+  EXPECT_LT(bins, 1.5);
+  EXPECT_LT(bins, 1.2 * off);
+  EXPECT_LT(bins, all);
+}
+
+// A fit as a user runs it (fits/rk4.toml, piecewise, the configured start only, no profile) with
+// shooting on recovers e, beta and db of record 3; the continuous replay's fit (4 starts) left
+// e and db undetermined there (docs/fit-config.md, "Multiple shooting").
+TEST(Shooting, FitFromTheConfiguredStartRecoversTheTruth) {
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  c.data = {SynthRecord("52.5um")};
+  c.laws = {ContactLaw::kPiecewiseLinear};
+  IgnoreUnusedParameters(&c, true);
+  c.starts = 1;
+  c.uncertainty.profile.clear();
+  c.forward.shooting = Shooting::kBins;
+  std::vector<FitSweep> fitted, held;
+  ASSERT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
+  LawFit fit;
+  ASSERT_TRUE(FitLaw(c, ContactLaw::kPiecewiseLinear, fitted, held, nullptr, &fit, &why)) << why;
+  ASSERT_TRUE(fit.ok) << fit.message;
+  std::cerr << "rms " << fit.rms << ", e " << test::Find(fit, "e").value * 1e6 << " um, beta "
+            << test::Find(fit, "beta").value * 180.0 / kPi << " deg, db "
+            << test::Find(fit, "db").value * 1e6 << " um\n";
+  EXPECT_LT(fit.rms, 1.0);
+  EXPECT_NEAR(test::Find(fit, "e").value, 36e-6, 0.03 * 36e-6);
+  EXPECT_NEAR(test::Find(fit, "beta").value * 180.0 / kPi, 135.0, 1.0);
+  EXPECT_NEAR(test::Find(fit, "db").value, 52.5e-6, 0.03 * 52.5e-6);
+  EXPECT_TRUE(test::Find(fit, "e").identifiable) << test::Find(fit, "e").reason;
+}
+
+// A run-down from above the jump (regular motion), each bin restarted lead_revs before it from a
+// state that is data (the linear steady state there): the Jets' derivatives, restarted from zero
+// at each node, match central differences of the double path, which restarts at the same states.
+TEST(Shooting, JacobianMatchesCentralDifferences) {
+  Model truth;
+  truth.db = 10e-6;
+  test::SynthSpec spec;
+  spec.rpm0 = 1850;
+  spec.rpm1 = 1600;
+  spec.rate_rpm_per_s = 50;
+  ForwardOptions tight = test::TestForward();
+  tight.integrator.rtol = 1e-11;
+  tight.integrator.atol_position = 1e-16;
+  tight.integrator.atol_velocity = 1e-14;
+  FitSweep sweep = test::Synthesize(truth, spec, tight);
+  const int lead = 2;
+  for (const std::vector<int>& bin : sweep.bins) {
+    FitSweep::ShootingNode node;
+    node.rev = std::max(0, bin.front() - lead);
+    const double omega = 2 * kPi / (sweep.rev_start_s[node.rev + 1] - sweep.rev_start_s[node.rev]);
+    Model off_truth = truth;
+    off_truth.e *= 1.3;  // not the replay's own state: the restart must show
+    const State s = LinearSteadyState(off_truth, omega, 0.0);
+    node.state = InitialState{sweep.rev_start_s[node.rev], s.x, s.y, s.vx, s.vy};
+    sweep.shooting.push_back(node);
+  }
+  FitConfig config = test::TestConfig({"e", "beta", "db", "Kc", "mu"}, {"pp_x", "pp_y", "phase_1x_x"});
+  config.forward = tight;
+  config.forward.shooting = Shooting::kBins;
+  config.forward.shooting_lead_revs = lead;
+  config.forward.shooting_tolerance = 0.0;  // every bin from its node
+  config.parameters["db"].value = truth.db;
+  config.irregular_scatter = 0.0;
+  std::string why;
+  std::vector<FreeParameter> free;
+  ASSERT_TRUE(FreeParameters(config, truth.law, {sweep}, &free, &why)) << why;
+  SweepTarget target;
+  ASSERT_TRUE(MakeSweepTarget(config, truth.law, sweep, &target, &why)) << why;
+  std::vector<double> x;
+  for (const FreeParameter& f : free) x.push_back(f.ToInternal(f.start) + 0.02);
+  const int p = static_cast<int>(free.size()), m = target.num_residuals();
+  // The restarts act: the residuals differ from the continuous replay's.
+  std::vector<double> shot, continuous;
+  ASSERT_TRUE(EvaluateSweep(target, free, x.data(), config.forward, &shot, nullptr, &why)) << why;
+  ForwardOptions off = config.forward;
+  off.shooting = Shooting::kOff;
+  ASSERT_TRUE(EvaluateSweep(target, free, x.data(), off, &continuous, nullptr, &why)) << why;
+  double diff = 0.0;
+  for (int k = 0; k < m; ++k) diff = std::max(diff, std::abs(shot[k] - continuous[k]));
+  EXPECT_GT(diff, 0.1) << "shooting from other states must change the residuals";
+
+  EvaluationCounters counters;
+  std::unique_ptr<ceres::CostFunction> cost(
+      NewSweepCost(&target, &free, config.forward, Derivatives::kAutomatic, &counters, nullptr));
+  std::vector<double> r(m), J(m * p);
+  const double* params[] = {x.data()};
+  double* jac[] = {J.data()};
+  ASSERT_TRUE(cost->Evaluate(params, r.data(), jac)) << counters.last_failure;
+  EXPECT_EQ(counters.dropped_bins, 0);
+  for (int k = 0; k < m; ++k) EXPECT_NEAR(r[k], shot[k], 1e-6 * (1 + std::abs(shot[k])));
+  // The transient from a node curves a few rows sharply: central differences with h = 1e-5 are
+  // off there by ~h^2 f''' (measured: 4.5e-4 of the column at 1e-5, 4e-5 at 3e-6).
+  const double h = 1e-6;
+  for (int i = 0; i < p; ++i) {
+    std::vector<double> xp = x, xm = x, rp, rm;
+    xp[i] += h;
+    xm[i] -= h;
+    ASSERT_TRUE(EvaluateSweep(target, free, xp.data(), config.forward, &rp, nullptr, &why)) << why;
+    ASSERT_TRUE(EvaluateSweep(target, free, xm.data(), config.forward, &rm, nullptr, &why)) << why;
+    double scale = 0.0;
+    for (int k = 0; k < m; ++k) scale = std::max(scale, std::abs((rp[k] - rm[k]) / (2 * h)));
+    ASSERT_GT(scale, 0.0) << free[i].name;
+    int bad = 0;
+    for (int k = 0; k < m; ++k) {
+      const double fd = (rp[k] - rm[k]) / (2 * h);
+      if (std::abs(J[k * p + i] - fd) > 3e-5 * scale && ++bad <= 3) {
+        ADD_FAILURE() << "d r[" << k << "] / d " << free[i].name << ": jet " << J[k * p + i]
+                      << ", fd " << fd << " (column scale " << scale << ")";
+      }
+    }
+    EXPECT_EQ(bad, 0) << free[i].name;
+  }
+}
+
+// A node after its bin's first revolution is refused, naming the sweep; none at all (a store
+// without raw channels) replays continuously.
+TEST(Shooting, ReplayRefusesANodeAfterItsBinAndRunsOnWithoutNodes) {
+  Model truth;
+  test::SynthSpec spec;
+  FitSweep sweep = test::Synthesize(truth, spec);
+  ForwardOptions o = test::TestForward();
+  ForwardResult continuous, none;
+  ASSERT_TRUE(SimulateSweep(truth, sweep, o, &continuous).ok);
+  o.shooting = Shooting::kBins;
+  EXPECT_FALSE(Shoots(o, sweep));
+  ASSERT_TRUE(SimulateSweep(truth, sweep, o, &none).ok);
+  for (size_t b = 0; b < sweep.bins.size(); ++b) {
+    EXPECT_EQ(none.features[b].pp_y, continuous.features[b].pp_y) << "bin " << b;
+  }
+  sweep.shooting.assign(sweep.bins.size(), FitSweep::ShootingNode{});
+  sweep.shooting[1].rev = sweep.bins[1].front() + 1;
+  const SimulationStatus st = SimulateSweep(truth, sweep, o, &none);
+  EXPECT_FALSE(st.ok);
+  EXPECT_NE(st.message.find("sweep 'synthetic'"), std::string::npos) << st.message;
+  EXPECT_NE(st.message.find("shooting node of bin 1"), std::string::npos) << st.message;
+}
+
+TEST(Shooting, ConfigReadsAndChecksTheSettings) {
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(ParseFitConfig("[simulation]\nshooting = \"bins\"\nshooting_lead_revs = 3\n"
+                             "shooting_tolerance = 5\n",
+                             "t.toml", &c, &why))
+      << why;
+  EXPECT_EQ(c.forward.shooting, Shooting::kBins);
+  EXPECT_EQ(c.forward.shooting_lead_revs, 3);
+  EXPECT_EQ(c.forward.shooting_tolerance, 5.0);
+  EXPECT_EQ(DefaultFitConfig().forward.shooting, Shooting::kOff);
+  FitConfig bad;
+  EXPECT_FALSE(ParseFitConfig("[simulation]\nshooting = \"revs\"\n", "t.toml", &bad, &why));
+  EXPECT_NE(why.find("simulation.shooting"), std::string::npos) << why;
+  EXPECT_NE(why.find("\"bins\""), std::string::npos) << why;
+  FitConfig tol;
+  const bool read = ParseFitConfig("data = [\"x.h5\"]\n[simulation]\nshooting_tolerance = -1\n",
+                                   "t.toml", &tol, &why);
+  EXPECT_FALSE(read && tol.IsValid(&why));
+  EXPECT_NE(why.find("shooting_tolerance"), std::string::npos) << why;
+  FitConfig lead;
+  const bool parsed = ParseFitConfig("data = [\"x.h5\"]\n[simulation]\nshooting_lead_revs = -1\n",
+                                     "t.toml", &lead, &why);
+  EXPECT_FALSE(parsed && lead.IsValid(&why));
+  EXPECT_NE(why.find("shooting_lead_revs"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace rubid
