@@ -5,8 +5,9 @@
 #include <cmath>
 #include <memory>
 
-#include "fit_test_support.h"
 #include "fit/cost.h"
+#include "fit_test_support.h"
+#include "jacobian_check.h"
 #include "rubid/fit/problem.h"
 
 namespace rubid {
@@ -26,17 +27,8 @@ std::unique_ptr<Setup> MakeSetup(ContactLaw law, const std::vector<std::string>&
   truth.law = law;
   truth.db = 10e-6;
   truth.nu = 0.5;
-  // A run-down from above the jump: the motion stays regular (no chaos), so the exact
-  // derivatives are the derivatives of the whole record.
-  test::SynthSpec spec;
-  spec.rpm0 = 1850;
-  spec.rpm1 = 1600;
-  spec.rate_rpm_per_s = 50;
-  ForwardOptions tight = test::TestForward();
-  tight.integrator.rtol = 1e-11;
-  tight.integrator.atol_position = 1e-16;
-  tight.integrator.atol_velocity = 1e-14;
-  s->sweep = test::Synthesize(truth, spec, tight);
+  const ForwardOptions tight = test::TightForward();
+  s->sweep = test::Synthesize(truth, test::RegularRunDown(), tight);
   s->config = test::TestConfig(names, features);
   s->config.laws = {law};
   s->config.forward = tight;
@@ -48,41 +40,8 @@ std::unique_ptr<Setup> MakeSetup(ContactLaw law, const std::vector<std::string>&
   return s;
 }
 
-// Checks every Jacobian column at x against (r(x + h) - r(x - h)) / 2h, h in internal units.
 void CheckJacobian(const Setup& s, const std::vector<double>& x, double rel_tol) {
-  const int p = static_cast<int>(s.free.size()), m = s.target.num_residuals();
-  EvaluationCounters counters;
-  std::unique_ptr<ceres::CostFunction> cost(
-      NewSweepCost(&s.target, &s.free, s.config.forward, Derivatives::kAutomatic, &counters, nullptr));
-  std::vector<double> r(m), J(m * p);
-  const double* params[] = {x.data()};
-  double* jac[] = {J.data()};
-  ASSERT_TRUE(cost->Evaluate(params, r.data(), jac)) << counters.last_failure;
-  EXPECT_EQ(counters.jacobian_evaluations, 1);
-  EXPECT_EQ(counters.dropped_bins, 0) << "regular motion: no derivative may be dropped";
-  for (int i = 0; i < p; ++i) {
-    const double h = 1e-5;
-    std::vector<double> xp = x, xm = x, rp, rm;
-    xp[i] += h;
-    xm[i] -= h;
-    std::string why;
-    ASSERT_TRUE(EvaluateSweep(s.target, s.free, xp.data(), s.config.forward, &rp, nullptr, &why)) << why;
-    ASSERT_TRUE(EvaluateSweep(s.target, s.free, xm.data(), s.config.forward, &rm, nullptr, &why)) << why;
-    double scale = 0.0;
-    for (int k = 0; k < m; ++k) scale = std::max(scale, std::abs((rp[k] - rm[k]) / (2 * h)));
-    ASSERT_GT(scale, 0.0) << s.free[i].name << " has no effect on the residuals";
-    int bad = 0;
-    for (int k = 0; k < m; ++k) {
-      const double fd = (rp[k] - rm[k]) / (2 * h);
-      if (std::abs(J[k * p + i] - fd) > rel_tol * scale) {
-        if (++bad <= 3) {
-          ADD_FAILURE() << "d r[" << k << "] / d " << s.free[i].name << ": jet " << J[k * p + i]
-                        << ", fd " << fd << " (column scale " << scale << ")";
-        }
-      }
-    }
-    EXPECT_EQ(bad, 0) << s.free[i].name;
-  }
+  test::CheckJacobian(s.target, s.free, s.config.forward, x, rel_tol);
 }
 
 std::vector<double> Internal(const Setup& s) {

@@ -10,10 +10,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <memory>
 
-#include "fit/cost.h"
 #include "fit_test_support.h"
+#include "jacobian_check.h"
 #include "rubid/fit/config.h"
 #include "rubid/fit/load.h"
 #include "rubid/fit/problem.h"
@@ -186,15 +185,8 @@ TEST(Shooting, FitFromTheConfiguredStartRecoversTheTruth) {
 TEST(Shooting, JacobianMatchesCentralDifferences) {
   Model truth;
   truth.db = 10e-6;
-  test::SynthSpec spec;
-  spec.rpm0 = 1850;
-  spec.rpm1 = 1600;
-  spec.rate_rpm_per_s = 50;
-  ForwardOptions tight = test::TestForward();
-  tight.integrator.rtol = 1e-11;
-  tight.integrator.atol_position = 1e-16;
-  tight.integrator.atol_velocity = 1e-14;
-  FitSweep sweep = test::Synthesize(truth, spec, tight);
+  const ForwardOptions tight = test::TightForward();
+  FitSweep sweep = test::Synthesize(truth, test::RegularRunDown(), tight);
   const int lead = 2;
   for (const std::vector<int>& bin : sweep.bins) {
     FitSweep::ShootingNode node;
@@ -220,7 +212,7 @@ TEST(Shooting, JacobianMatchesCentralDifferences) {
   ASSERT_TRUE(MakeSweepTarget(config, truth.law, sweep, &target, &why)) << why;
   std::vector<double> x;
   for (const FreeParameter& f : free) x.push_back(f.ToInternal(f.start) + 0.02);
-  const int p = static_cast<int>(free.size()), m = target.num_residuals();
+  const int m = target.num_residuals();
   // The restarts act: the residuals differ from the continuous replay's.
   std::vector<double> shot, continuous;
   ASSERT_TRUE(EvaluateSweep(target, free, x.data(), config.forward, &shot, nullptr, &why)) << why;
@@ -231,37 +223,9 @@ TEST(Shooting, JacobianMatchesCentralDifferences) {
   for (int k = 0; k < m; ++k) diff = std::max(diff, std::abs(shot[k] - continuous[k]));
   EXPECT_GT(diff, 0.1) << "shooting from other states must change the residuals";
 
-  EvaluationCounters counters;
-  std::unique_ptr<ceres::CostFunction> cost(
-      NewSweepCost(&target, &free, config.forward, Derivatives::kAutomatic, &counters, nullptr));
-  std::vector<double> r(m), J(m * p);
-  const double* params[] = {x.data()};
-  double* jac[] = {J.data()};
-  ASSERT_TRUE(cost->Evaluate(params, r.data(), jac)) << counters.last_failure;
-  EXPECT_EQ(counters.dropped_bins, 0);
-  for (int k = 0; k < m; ++k) EXPECT_NEAR(r[k], shot[k], 1e-6 * (1 + std::abs(shot[k])));
   // The transient from a node curves a few rows sharply: central differences with h = 1e-5 are
   // off there by ~h^2 f''' (measured: 4.5e-4 of the column at 1e-5, 4e-5 at 3e-6).
-  const double h = 1e-6;
-  for (int i = 0; i < p; ++i) {
-    std::vector<double> xp = x, xm = x, rp, rm;
-    xp[i] += h;
-    xm[i] -= h;
-    ASSERT_TRUE(EvaluateSweep(target, free, xp.data(), config.forward, &rp, nullptr, &why)) << why;
-    ASSERT_TRUE(EvaluateSweep(target, free, xm.data(), config.forward, &rm, nullptr, &why)) << why;
-    double scale = 0.0;
-    for (int k = 0; k < m; ++k) scale = std::max(scale, std::abs((rp[k] - rm[k]) / (2 * h)));
-    ASSERT_GT(scale, 0.0) << free[i].name;
-    int bad = 0;
-    for (int k = 0; k < m; ++k) {
-      const double fd = (rp[k] - rm[k]) / (2 * h);
-      if (std::abs(J[k * p + i] - fd) > 3e-5 * scale && ++bad <= 3) {
-        ADD_FAILURE() << "d r[" << k << "] / d " << free[i].name << ": jet " << J[k * p + i]
-                      << ", fd " << fd << " (column scale " << scale << ")";
-      }
-    }
-    EXPECT_EQ(bad, 0) << free[i].name;
-  }
+  test::CheckJacobian(target, free, config.forward, x, 3e-5, 1e-6);
 }
 
 // A node after its bin's first revolution is refused, naming the sweep; none at all (a store
