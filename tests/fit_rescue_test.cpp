@@ -60,6 +60,16 @@ FitConfig Task9Config(const std::string& store) {
   return c;
 }
 
+// Task9Config with the start where the calibration study's descents ended: e near its lower
+// bound, K_c and mu near their upper ones.
+FitConfig WrongBranchConfig(const std::string& store) {
+  FitConfig c = Task9Config(store);
+  c.parameters["e"].value = 6e-6;
+  c.parameters["Kc"].value = 1.5e9;
+  c.parameters["mu"].value = 0.55;
+  return c;
+}
+
 LawFit FitTask9(const FitConfig& c) {
   std::string why;
   std::vector<FitSweep> fitted, held;
@@ -97,10 +107,7 @@ TEST(FitRescue, RunDownFloatingInTheDeadBandReachesTheNoiseAndTheTruth) {
 // kept minimum fits worse and wins by wider model-error sigmas, and does not reach the noise.
 TEST(FitRescue, LeavesAMinimumOnTheWrongBranch) {
   const std::string store = SynthTask9();
-  FitConfig c = Task9Config(store);
-  c.parameters["e"].value = 6e-6;
-  c.parameters["Kc"].value = 1.5e9;
-  c.parameters["mu"].value = 0.55;
+  FitConfig c = WrongBranchConfig(store);
   FitConfig off = c;
   off.solver.rescue_points = 0;
   const LawFit stuck = FitTask9(off);
@@ -163,10 +170,7 @@ TEST(FitCrossLaw, SourceIsTheLowestOtherLawBeyondTheRatio) {
 // the record floats in the dead band).
 TEST(FitCrossLaw, DescentFromAnotherLawsSharedEstimatesLeavesTheWrongBranch) {
   const std::string store = SynthTask9();
-  FitConfig c = Task9Config(store);
-  c.parameters["e"].value = 6e-6;
-  c.parameters["Kc"].value = 1.5e9;
-  c.parameters["mu"].value = 0.55;
+  FitConfig c = WrongBranchConfig(store);
   c.solver.rescue_points = 0;
   std::string why;
   std::vector<FitSweep> fitted, held;
