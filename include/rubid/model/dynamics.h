@@ -35,7 +35,7 @@ struct UnbalanceAngle {
   void At(double angle, double* s, double* c) {
     if (!(angle == phi)) {
       phi = angle;
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(__clang__)  // clang has no __builtin_sincos
       __builtin_sincos(angle, &sin_phi, &cos_phi);  // what sin(x), cos(x) together compile to
 #else
       sin_phi = std::sin(angle);
