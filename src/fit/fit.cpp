@@ -354,6 +354,11 @@ void RestartFromProfiles(LawProblem& lp, const std::vector<FitSweep>& fitted,
   }
 }
 
+// Iterations of a rescue or cross-law descent (SolverSettings::rescue_iterations).
+int RescueBudget(const SolverSettings& s) {
+  return s.rescue_iterations > 0 ? std::min(s.rescue_iterations, s.max_iterations) : s.max_iterations;
+}
+
 // The rescue's points: rescue_points Sobol points of the box past those the starts used, the
 // cheapest rescue_starts of them by residual-only cost (points whose replay fails left out).
 std::vector<std::vector<double>> RescuePoints(LawProblem& lp, std::vector<double>* screened) {
@@ -410,8 +415,7 @@ bool RescueAboveNoise(LawProblem& lp, const ProgressFn& progress, LawFit* fit,
   // noise because its law does not explain the data (rebound on the bundled piecewise sweeps)
   // pays two short descents (15 iterations each, instead of 33 and 40 to convergence).
   const int workers = std::max(1, std::min(config.threads, n));
-  const int budget = s.rescue_iterations > 0 ? std::min(s.rescue_iterations, s.max_iterations)
-                                             : s.max_iterations;
+  const int budget = RescueBudget(s);
   std::vector<StartOutcome> d(n);
   ParallelFor(n, workers, [&](int k) {
     d[k] = RunStart(lp, -1, points[k], std::max(1, config.threads / workers), budget);
@@ -487,6 +491,8 @@ bool CrossLawSeed(const LawProblem& lp, const LawFit& fit, const LawFit& from,
   return true;
 }
 
+// lp's evaluation counters and the wall time since t0 added to fit's timing (FitLaw starts
+// from zero; a cross-law restart adds its own).
 void AddTiming(const LawProblem& lp, Clock::time_point t0, LawFit* fit) {
   fit->timing.wall_s += Seconds(t0);
   fit->timing.residual_evaluations += lp.counters.residual_evaluations;
@@ -497,15 +503,6 @@ void AddTiming(const LawProblem& lp, Clock::time_point t0, LawFit* fit) {
   fit->timing.jacobian_s += lp.counters.jacobian_ns * 1e-9;
 }
 
-void RecordTiming(const LawProblem& lp, Clock::time_point t0, LawFit* fit) {
-  fit->timing.wall_s = Seconds(t0);
-  fit->timing.residual_evaluations = lp.counters.residual_evaluations;
-  fit->timing.jacobian_evaluations = lp.counters.jacobian_evaluations;
-  fit->timing.failed_evaluations = lp.counters.failures;
-  fit->timing.dropped_bins = lp.counters.dropped_bins;
-  fit->timing.residual_s = lp.counters.residual_ns * 1e-9;
-  fit->timing.jacobian_s = lp.counters.jacobian_ns * 1e-9;
-}
 
 }  // namespace
 }  // namespace internal
@@ -537,7 +534,7 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
     }
   }
   AddFixedParameters(lp, fit);
-  RecordTiming(lp, t0, fit);
+  AddTiming(lp, t0, fit);
   return true;
 }
 
@@ -568,8 +565,7 @@ bool ReseedFromLaw(const FitConfig& config, const std::vector<FitSweep>& fitted,
   LawFit here = *fit;  // its cost under the terms recomputed at its estimate
   here.cost = ScreenCost(lp, xb);
   const SolverSettings& s = config.solver;
-  const int budget = s.rescue_iterations > 0 ? std::min(s.rescue_iterations, s.max_iterations)
-                                             : s.max_iterations;
+  const int budget = RescueBudget(s);
   StartOutcome d = RunStart(lp, -1, seed, config.threads, budget);
   const std::string what = "weighted rms " + FormatG(fit->rms, 3) + " > " +
                            FormatG(s.cross_law_ratio, 3) + " x " + std::string(LawName(from.law)) +

@@ -134,18 +134,14 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
                                   ? InitialState{}
                                   : RunoutAtFirstMark(tracked, where, *out, slow_roll);
   std::string why;
+  // The replay's own marks (SimulateSweep): the states are estimated at them.
+  const int smooth = config.forward.marks == MarkSource::kLocalQuadratic ? config.forward.smooth_marks_revs : 0;
   if (!EstimateInitialState(raw, sweep.info.probe_angle_x_deg, sweep.info.probe_angle_y_deg,
-                            config.forward.marks == MarkSource::kLocalQuadratic
-                                ? config.forward.smooth_marks_revs
-                                : 0,  // the replay's own marks (SimulateSweep)
-                            &runout, out, &why)) {
+                            smooth, &runout, out, &why)) {
     out->initial_state_note = "no measured start (" + why + ")";
   }
   if (config.forward.shooting == Shooting::kBins) {
-    EstimateShootingNodes(raw, sweep.info.probe_angle_x_deg, sweep.info.probe_angle_y_deg,
-                          config.forward.marks == MarkSource::kLocalQuadratic
-                              ? config.forward.smooth_marks_revs
-                              : 0,
+    EstimateShootingNodes(raw, sweep.info.probe_angle_x_deg, sweep.info.probe_angle_y_deg, smooth,
                           config.forward.shooting_lead_revs, &runout, out);
   }
   if (config.orbit_revs == 0) return true;

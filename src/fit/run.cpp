@@ -57,8 +57,8 @@ bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, st
   }
   // A law stopped short of another's rms descends once more from that one's estimates; the
   // sources are the first pass's fits, so that the order of the laws does not matter.
-  const std::vector<LawFit> first = run->laws;
-  for (size_t i = 0; i < run->laws.size(); ++i) {
+  const std::vector<LawFit> first = config.solver.cross_law_ratio > 0 ? run->laws : std::vector<LawFit>{};
+  for (size_t i = 0; i < first.size(); ++i) {
     const LawFit* from = CrossLawSource(first, first[i], config.solver.cross_law_ratio);
     if (from && !ReseedFromLaw(config, run->fitted, run->heldout, *from, progress, &run->laws[i], error)) {
       return false;
