@@ -86,7 +86,13 @@ double ReplayRms(const FitConfig& c) {
   if (fitted.size() != 1) return NAN;
   if (c.forward.shooting == Shooting::kBins) {
     EXPECT_TRUE(Shoots(c.forward, fitted[0])) << fitted[0].shooting_note;
-    EXPECT_EQ(fitted[0].shooting_note, "");
+    // Nodes whose motion is not smooth about the mark (a contact in the window) have no state.
+    int nodes = 0;
+    for (const FitSweep::ShootingNode& n : fitted[0].shooting) nodes += n.state.has_value();
+    EXPECT_GE(nodes, 0.7 * fitted[0].bins.size()) << fitted[0].shooting_note;
+    if (nodes < static_cast<int>(fitted[0].bins.size())) {
+      EXPECT_NE(fitted[0].shooting_note.find("not smooth"), std::string::npos);
+    }
   } else {
     EXPECT_TRUE(fitted[0].shooting.empty());
   }
@@ -134,8 +140,9 @@ TEST(Shooting, ReplayAtTheTruthOfTheRescueRecordComesBackToItsBranch) {
 }
 
 // A clean record (db 20 um < e) the continuous replay already follows: shooting does not hurt.
-// Restarting every bin (shooting_tolerance 0) does: the local estimate's error in the rubbing
-// bins (1540-1620 rpm) puts their replay 4-7 sigma off in pk-pk y.
+// Restarting every bin (shooting_tolerance 0) does: a node's velocity error (0.5 mm/s even with
+// the windows clear of contacts) starts a free transient of a few um that a bin's 12 revolutions
+// do not damp out.
 TEST(Shooting, ReplayAtTheTruthOfACleanRecordStaysAtTheNoise) {
   const std::string store = SynthRecord("20um");
   const double off = ReplayRms(TruthConfig(store, 20e-6, Shooting::kOff));
@@ -177,6 +184,59 @@ TEST(Shooting, FitFromTheConfiguredStartRecoversTheTruth) {
   EXPECT_NEAR(test::Find(fit, "beta").value * 180.0 / kPi, 135.0, 1.0);
   EXPECT_NEAR(test::Find(fit, "db").value, 52.5e-6, 0.03 * 52.5e-6);
   EXPECT_TRUE(test::Find(fit, "e").identifiable) << test::Find(fit, "e").reason;
+}
+
+// Calibration task 10 of studies/calibration_daq.toml, made as a DAQ records it: a run-up from rest
+// (1100-2100 rpm at 20 rpm/s, 4 s dwell), probes at -45/+45 deg, 1 % of the pulses dropped, 2
+// spikes a second of 25 um, the recording started 1.3 s into the start-up transient. Truth: d
+// 0.275 mm, K_c 1610.49k, mu 0.01875, db 26.25 um, beta 112.5 deg, e 36 um.
+std::string SynthDaqRunUp() {
+  const fs::path dir = RecordDir();
+  fs::create_directories(dir);
+  const std::string store = (dir / "task10.h5").string();
+  if (fs::exists(store)) return store;
+  const std::string cmd =
+      std::string(RUBID_CLI) +
+      " synth --from 1100 --to 2100 --direction up --sample-rate 4096 --noise 0.5um"
+      " --keyphasor ttl --start rest --dwell 4s --seed 1 --probe-angles -45,45 --drop-pulses 0.01"
+      " --spike-rate 2 --spike 25um --record-start 1.3s --clearance 0.275mm --set Kc=1610.49k"
+      " --set mu=0.01875 --set db=26.25um --set beta=112.5deg --name task10 -o " +
+      store + " > " + (dir / "synth.log").string() + " 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  return store;
+}
+
+// shooting = "polish": the starts descend on the continuous cost, and the best one is polished
+// with each bin shot. On this record the starts' descents under shooting end at rms 46 with K_c on
+// its upper bound (docs/fit-config.md, "Multiple shooting"); the polish keeps the continuous
+// basin and reaches the noise with the truth's e, beta, db and K_c.
+TEST(Shooting, PolishKeepsTheBasinTheContinuousStartsFound) {
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  c.data = {SynthDaqRunUp()};
+  c.laws = {ContactLaw::kPiecewiseLinear};
+  IgnoreUnusedParameters(&c, true);
+  c.uncertainty.profile.clear();
+  c.forward.shooting = Shooting::kPolish;
+  std::vector<FitSweep> fitted, held;
+  ASSERT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
+  ASSERT_TRUE(Shoots(c.forward, fitted[0])) << fitted[0].shooting_note;
+  LawFit fit;
+  ASSERT_TRUE(FitLaw(c, ContactLaw::kPiecewiseLinear, fitted, held, nullptr, &fit, &why)) << why;
+  ASSERT_TRUE(fit.ok) << fit.message;
+  const double kc_k = test::Find(fit, "Kc").value / 35000.0;
+  std::cerr << "polish: rms " << fit.rms << ", e " << test::Find(fit, "e").value * 1e6
+            << " um, beta " << test::Find(fit, "beta").value * 180.0 / kPi << " deg, db "
+            << test::Find(fit, "db").value * 1e6 << " um, Kc " << kc_k << "k, mu "
+            << test::Find(fit, "mu").value << "\n";
+  EXPECT_TRUE(fit.polished);
+  EXPECT_FALSE(fit.polish.failed) << fit.polish.message;
+  EXPECT_LT(fit.rms, 1.0);
+  EXPECT_NEAR(test::Find(fit, "e").value, 36e-6, 0.03 * 36e-6);
+  EXPECT_NEAR(test::Find(fit, "beta").value * 180.0 / kPi, 112.5, 2.0);
+  EXPECT_NEAR(test::Find(fit, "db").value, 26.25e-6, 0.05 * 26.25e-6);
+  EXPECT_NEAR(kc_k, 1610.49, 0.15 * 1610.49);
 }
 
 // A run-down from above the jump (regular motion), each bin restarted lead_revs before it from a
@@ -262,10 +322,15 @@ TEST(Shooting, ConfigReadsAndChecksTheSettings) {
   EXPECT_EQ(c.forward.shooting_lead_revs, 3);
   EXPECT_EQ(c.forward.shooting_tolerance, 5.0);
   EXPECT_EQ(DefaultFitConfig().forward.shooting, Shooting::kOff);
+  FitConfig polish;
+  ASSERT_TRUE(ParseFitConfig("[simulation]\nshooting = \"polish\"\n", "t.toml", &polish, &why)) << why;
+  EXPECT_EQ(polish.forward.shooting, Shooting::kPolish);
+  EXPECT_EQ(ShootingName(Shooting::kPolish), "polish");
   FitConfig bad;
   EXPECT_FALSE(ParseFitConfig("[simulation]\nshooting = \"revs\"\n", "t.toml", &bad, &why));
   EXPECT_NE(why.find("simulation.shooting"), std::string::npos) << why;
   EXPECT_NE(why.find("\"bins\""), std::string::npos) << why;
+  EXPECT_NE(why.find("\"polish\""), std::string::npos) << why;
   FitConfig tol;
   const bool read = ParseFitConfig("data = [\"x.h5\"]\n[simulation]\nshooting_tolerance = -1\n",
                                    "t.toml", &tol, &why);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -120,6 +121,70 @@ TEST(StateEstimate, RefusesAWindowTheRecordDoesNotCover) {
                              StateEstimateOptions{}, &s, &why));
   EXPECT_NE(why.find("do not cover"), std::string::npos) << why;
   EXPECT_NE(why.find("state at t = "), std::string::npos) << why;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? NAN : v[v.size() / 2];
+}
+
+// A contact near the mark bends the centred cubic, and its misfit biases the state there (a
+// velocity error of up to half the orbit's velocity on calibration task 10's rubbing bins).
+// Against the simulator's own state at the marks of rubbing records (every revolution near the
+// critical speed; the unbalance angle moves the contact about the mark): where a contact falls in
+// the centred window, the estimate read from the half window that fits is closer to the truth;
+// where none falls within a quarter revolution, the estimate is no worse.
+TEST(StateEstimate, ContactInTheWindowIsReadFromTheSmoothSide) {
+  const StateEstimateOptions centred_only;
+  std::vector<double> kinked_new, kinked_old, clean_new, clean_old;
+  int one_sided = 0, identical = 0;
+  for (int beta_deg = 0; beta_deg < 360; beta_deg += 45) {
+    test::RecordSpec spec = RubbingStart();
+    spec.rpm0 = 1600.0;
+    spec.duration_s = 1.0;
+    spec.model.beta = beta_deg * kPi / 180.0;
+    spec.start = LinearSteadyState(spec.model, RpmToRadPerSec(spec.rpm0), 0.0);
+    spec.probe_angle_x_deg = -45;
+    spec.probe_angle_y_deg = 45;
+    StateEstimateOptions aware;
+    aware.stop_y_m = spec.model.d;
+    const test::TrueRecord rec = test::SimulateRecord(spec);
+    const std::vector<double>& marks = rec.sweep.rev_start_s;
+    for (size_t n = 1; n + 1 < marks.size(); ++n) {
+      const double period = marks[n + 1] - marks[n];
+      const double w = 2 * kPi / period, h = 0.125 * period;
+      StateEstimate a, b;
+      std::string why;
+      ASSERT_TRUE(EstimateState(rec.raw, marks[n], period, -45, 45, spec.noise_m, aware, &a,
+                                &why)) << why;
+      ASSERT_TRUE(EstimateState(rec.raw, marks[n], period, -45, 45, spec.noise_m, centred_only,
+                                &b, &why)) << why;
+      const State& t = rec.at_mark[n];
+      auto verr = [&](const StateEstimate& s) {  // velocity error over omega, m
+        return std::hypot(s.vx_m_per_s - t.vx, s.vy_m_per_s - t.vy) / w;
+      };
+      if (test::CountIn(rec.contact_entries_s, marks[n] - 2 * h, marks[n] + 2 * h) == 0) {
+        clean_new.push_back(verr(a));
+        clean_old.push_back(verr(b));
+        identical += a.vx_m_per_s == b.vx_m_per_s && a.y_m == b.y_m;
+      } else if (test::CountIn(rec.contact_entries_s, marks[n] - h, marks[n] + h) > 0) {
+        one_sided += a.side != 0;
+        kinked_new.push_back(verr(a));
+        kinked_old.push_back(verr(b));
+      }
+    }
+  }
+  const int kinked = static_cast<int>(kinked_new.size());
+  std::printf("%d marks with a contact in the centred window (%d read one-sided): velocity / omega "
+              "error median %.2f um, centred only %.2f um; %zu contact-free marks: %.3f um, %.3f "
+              "um (%d the same)\n", kinked, one_sided, Median(kinked_new) * 1e6, Median(kinked_old) * 1e6,
+              clean_new.size(), Median(clean_new) * 1e6, Median(clean_old) * 1e6, identical);
+  ASSERT_GE(kinked, 20);
+  ASSERT_GE(clean_new.size(), 20u);
+  EXPECT_GE(one_sided, kinked / 2);
+  EXPECT_LT(Median(kinked_new), 0.3 * Median(kinked_old));
+  EXPECT_GE(identical, 0.9 * clean_new.size()) << "the centred window, bit for bit";
+  EXPECT_LT(Median(clean_new), 1.1 * Median(clean_old) + 0.05e-6);
 }
 
 // A record that starts settled (the free branch at 2100 rpm, raw samples from the first mark on):

@@ -228,7 +228,7 @@ class Reader {
       }
       else if (field == "sensitivity_limit") f.sensitivity_limit = Number(x, key);
       else if (field == "shooting") {
-        if (!ParseShooting(String(x, key), &f.shooting)) Fail(x, key, "expected \"off\" or \"bins\"");
+        if (!ParseShooting(String(x, key), &f.shooting)) Fail(x, key, "expected \"off\", \"bins\" or \"polish\"");
       }
       else if (field == "shooting_lead_revs") f.shooting_lead_revs = Int(x, key);
       else if (field == "shooting_tolerance") f.shooting_tolerance = Number(x, key);

@@ -40,6 +40,14 @@ const ParameterProfile* LawFit::FindProfile(const std::string& name) const {
 namespace internal {
 namespace {
 
+// The settings the multistart's starts run under: the config's, with shooting "polish" the
+// continuous replay (the polish and everything after it shoot).
+FitConfig StartsConfig(const FitConfig& config) {
+  FitConfig c = config;
+  if (c.forward.shooting == Shooting::kPolish) c.forward.shooting = Shooting::kOff;
+  return c;
+}
+
 // A start of the multistart: internal coordinates, and its Sobol point's screening rank.
 struct Start {
   std::vector<double> x;
@@ -210,7 +218,9 @@ bool PickBestStart(const LawProblem& lp, const ProgressFn& progress, LawFit* fit
 // optimum.
 void PolishBest(LawProblem& lp, const ProgressFn& progress, LawFit* fit, std::vector<double>* xb) {
   const FitConfig& config = *lp.config;
-  if (!(config.noise_bias || config.replay_spread_draws > 0 || config.solver.start_iterations > 0)) {
+  const bool polish_shoots = config.forward.shooting == Shooting::kPolish;
+  if (!(config.noise_bias || config.replay_spread_draws > 0 || config.solver.start_iterations > 0 ||
+        polish_shoots)) {
     return;
   }
   UpdateNuisanceAt(lp, *xb, true);
@@ -225,6 +235,8 @@ void PolishBest(LawProblem& lp, const ProgressFn& progress, LawFit* fit, std::ve
     fit->cost = fit->polish.cost;
     fit->converged = fit->polish.converged;
     *xb = lp.ToInternal(fit->polish.final);
+  } else if (polish_shoots) {
+    fit->cost = ScreenCost(lp, *xb);  // the start's cost was the continuous replay's
   }
   if (!progress) return;
   if (config.replay_spread_draws > 0) {
@@ -237,8 +249,9 @@ void PolishBest(LawProblem& lp, const ProgressFn& progress, LawFit* fit, std::ve
              " of " + std::to_string(bins) + " bins carry a model-error sigma above the data's");
   }
   progress("fit " + lp.LawName() + ": " +
-           (config.noise_bias ? "polished the best start with the noise bias at it"
-                              : "continued the best start") +
+           (polish_shoots ? "polished the best start with each bin shot from the record's state"
+            : config.noise_bias ? "polished the best start with the noise bias at it"
+                                : "continued the best start") +
            ": " +
            (fit->polish.failed ? "failed (" + fit->polish.message + "), keeping the start"
                                : "cost " + FormatG(fit->cost, 6)));
@@ -517,6 +530,8 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   LawProblem lp;
   std::vector<double> x0;
   if (!SetUp(config, law, fitted, heldout, &lp, fit, &x0, error)) return false;
+  const FitConfig starts_config = StartsConfig(config);
+  lp.config = &starts_config;
   // Probe-noise bias of the measured features at the configured start (refined at the best
   // start); a start that cannot be simulated leaves it 0 until then.
   UpdateNuisanceAt(lp, x0, false);
@@ -524,6 +539,7 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   std::vector<double> xb;
   if (PickBestStart(lp, progress, fit, &xb)) {
     fit->ok = true;
+    lp.config = &config;
     PolishBest(lp, progress, fit, &xb);
     ScanContactParameters(lp, progress, fit, &xb);
     Score(lp, fitted, xb, progress, fit);

@@ -42,15 +42,23 @@ bool StartsMeasured(const ForwardOptions& options, const FitSweep& sweep) {
 }
 
 bool Shoots(const ForwardOptions& options, const FitSweep& sweep) {
-  return options.shooting == Shooting::kBins && !sweep.shooting.empty() &&
+  return options.shooting != Shooting::kOff && !sweep.shooting.empty() &&
          sweep.shooting.size() == sweep.bins.size();
 }
 
-std::string_view ShootingName(Shooting s) { return s == Shooting::kBins ? "bins" : "off"; }
+std::string_view ShootingName(Shooting s) {
+  switch (s) {
+    case Shooting::kBins: return "bins";
+    case Shooting::kPolish: return "polish";
+    case Shooting::kOff: break;
+  }
+  return "off";
+}
 
 bool ParseShooting(std::string_view text, Shooting* s) {
   if (text == "off") *s = Shooting::kOff;
   else if (text == "bins") *s = Shooting::kBins;
+  else if (text == "polish") *s = Shooting::kPolish;
   else return false;
   return true;
 }

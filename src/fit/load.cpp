@@ -140,7 +140,7 @@ bool FromRaw(const Sweep& sweep, const std::string& file, const FitConfig& confi
                             smooth, &runout, out, &why)) {
     out->initial_state_note = "no measured start (" + why + ")";
   }
-  if (config.forward.shooting == Shooting::kBins) {
+  if (config.forward.shooting != Shooting::kOff) {
     EstimateShootingNodes(raw, sweep.info.probe_angle_x_deg, sweep.info.probe_angle_y_deg, smooth,
                           config.forward.shooting_lead_revs, &runout, out);
   }
@@ -173,18 +173,26 @@ namespace {
 // speed).
 bool EstimateAtMark(const RawRecord& raw, double probe_angle_x_deg, double probe_angle_y_deg,
                     const std::vector<double>& marks, int rev, const InitialState* runout,
-                    const FitSweep& sweep, InitialState* out, std::string* error) {
+                    const FitSweep& sweep, bool smooth_only, InitialState* out,
+                    std::string* error) {
   const int K = PeriodicStateOptions{}.revs;
   const std::vector<double> from(marks.begin() + rev,
                                  marks.begin() + std::min<size_t>(marks.size(), rev + K + 1));
+  PeriodicStateOptions po;
+  po.local.stop_y_m = sweep.clearance_m;  // the windows keep clear of contacts
   StateEstimate e;
   std::string not_periodic;
   const bool periodic = EstimatePeriodicState(raw, from, probe_angle_x_deg, probe_angle_y_deg,
-                                              sweep.noise_m, PeriodicStateOptions{}, &e,
-                                              &not_periodic);
+                                              sweep.noise_m, po, &e, &not_periodic);
   if (!periodic && !EstimateState(raw, from[0], from[1] - from[0], probe_angle_x_deg,
-                                  probe_angle_y_deg, sweep.noise_m, StateEstimateOptions{}, &e,
-                                  error)) {
+                                  probe_angle_y_deg, sweep.noise_m, po.local, &e, error)) {
+    return false;
+  }
+  // A contact on both sides of the mark biases the state beyond its standard errors (on
+  // calibration task 10's rubbing bins, 30-90 of them in velocity): better no node there.
+  if (smooth_only && e.touches_stop) {
+    *error = "the shaft is at the stop on both sides of revolution " + std::to_string(rev) +
+             "'s mark";
     return false;
   }
   const std::vector<double>& m = sweep.rev_start_s;
@@ -216,7 +224,7 @@ bool EstimateInitialState(const RawRecord& raw, double probe_angle_x_deg, double
   // starts settled gets the precise periodic estimate; any other the local one.
   const std::vector<double> marks = SmoothMarks(sweep->rev_start_s, smooth_marks_revs);
   InitialState s;
-  if (!EstimateAtMark(raw, probe_angle_x_deg, probe_angle_y_deg, marks, 0, runout, *sweep, &s,
+  if (!EstimateAtMark(raw, probe_angle_x_deg, probe_angle_y_deg, marks, 0, runout, *sweep, false, &s,
                       error)) {
     return false;
   }
@@ -239,7 +247,7 @@ void EstimateShootingNodes(const RawRecord& raw, double probe_angle_x_deg,
     node.rev = std::max(0, sweep->bins[b].front() - lead_revs);
     InitialState s;
     if (EstimateAtMark(raw, probe_angle_x_deg, probe_angle_y_deg, marks, node.rev, runout,
-                       *sweep, &s, &why)) {
+                       *sweep, true, &s, &why)) {
       node.state = s;
     } else {
       ++missing;
@@ -345,7 +353,7 @@ bool FitSweepFromStore(const Sweep& sweep, const std::string& file, const FitCon
     if (!FromRaw(sweep, file, config, out, &why)) return fail("raw channels: " + why);
   } else {
     out->initial_state_note = "no measured start (the store has no raw channels)";
-    if (config.forward.shooting == Shooting::kBins) {
+    if (config.forward.shooting != Shooting::kOff) {
       out->shooting_note = "no shooting (the store has no raw channels): replayed continuously";
     }
   }

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "rubid/util/units.h"
@@ -17,6 +18,7 @@ bool StateEstimateOptions::IsValid(std::string* why) const {
   if (!(window_revs > 0.0 && window_revs <= 2.0)) return bad("window_revs must be in (0, 2]");
   if (degree < 2 || degree > 8) return bad("degree must be in [2, 8]");
   if (min_samples < degree + 3) return bad("min_samples must be >= degree + 3");
+  if (!(stop_margin_noise >= 0.0)) return bad("stop_margin_noise must be >= 0");
   return true;
 }
 
@@ -35,6 +37,87 @@ struct ProbeFrame {  // probe axes -> contact frame, as OrderTrack (reduce.cpp) 
   double Y(double px, double py) const { return (cx * py - cy * px) / det; }
 };
 
+// A least-squares polynomial of degree p through (u_i, px_i, py_i), u scaled by the centred
+// window's half length (centred: [-1, 1]; one-sided: [0, 1] or [-1, 0]); evaluated at u = 0.
+struct PolyFit {
+  Eigen::MatrixXd C;    // (p + 1) x 2: the coefficients of both probes
+  Eigen::MatrixXd cov;  // (A^T A)^-1, per unit noise variance
+  double rms = 0.0;     // residual rms, both probes
+  int n = 0;
+};
+
+PolyFit FitPolynomial(const std::vector<double>& u, const std::vector<double>& px,
+                      const std::vector<double>& py, int p) {
+  PolyFit f;
+  f.n = static_cast<int>(u.size());
+  Eigen::MatrixXd A(f.n, p + 1), Y(f.n, 2);
+  for (int i = 0; i < f.n; ++i) {
+    double uk = 1.0;
+    for (int k = 0; k <= p; ++k, uk *= u[i]) A(i, k) = uk;
+    Y(i, 0) = px[i];
+    Y(i, 1) = py[i];
+  }
+  f.C = A.colPivHouseholderQr().solve(Y);
+  f.rms = std::sqrt((A * f.C - Y).squaredNorm() / std::max(1, 2 * (f.n - p - 1)));
+  f.cov = (A.transpose() * A).inverse();
+  return f;
+}
+
+// The samples with u = (position - at) / h in the side's window (0: [-1, 1], +1: [0, 1],
+// -1: [-1, 0], 2: [0, 2], the record's start) of positions pos (times, or folded angles). A
+// one-sided window reaches as far from the instant as the centred one: one as long (a quarter of
+// a revolution) put the instant a whole window from its far end, where the cubic's truncation
+// error made the velocity 2-5x worse on rubbing orbits. touches: a sample in the window is at or
+// past the stop.
+void WindowSamples(const std::vector<double>& pos, const std::vector<double>& px,
+                   const std::vector<double>& py, double at, double h, int side,
+                   const ProbeFrame& frame, double stop_level, std::vector<double>* u,
+                   std::vector<double>* wx, std::vector<double>* wy, bool* touches) {
+  const double lo = side > 0 ? 0.0 : -1.0, hi = side < 0 ? 0.0 : (side == 2 ? 2.0 : 1.0);
+  const double from = at + lo * h, to = at + hi * h;
+  u->clear(), wx->clear(), wy->clear();
+  *touches = false;
+  for (size_t i = 0; i < pos.size(); ++i) {
+    if (pos[i] < from || pos[i] > to) continue;
+    u->push_back((pos[i] - at) / h);
+    wx->push_back(px[i]);
+    wy->push_back(py[i]);
+    if (frame.Y(px[i], py[i]) >= stop_level) *touches = true;
+  }
+}
+
+// The window the state is read from (StateEstimateOptions::stop_y_m): the centred one, unless a
+// sample in it is at the stop and one of its halves that `covers` has none, the half after the
+// instant first (the replay runs forward from it). *touches: the chosen window has such a sample.
+template <typename Covers>
+int ChooseSide(const std::vector<double>& pos, const std::vector<double>& px,
+               const std::vector<double>& py, double at, double h, double noise_m,
+               const ProbeFrame& frame, const StateEstimateOptions& o, bool centred, Covers covers,
+               PolyFit* fit, bool* touches) {
+  // A contact reverses the velocity within a sample or two, which no polynomial follows: its
+  // misfit biases the state at the instant (calibration task 10: 30-90 sigma in velocity).
+  const double level = std::isfinite(o.stop_y_m) ? o.stop_y_m - o.stop_margin_noise * noise_m
+                                                 : std::numeric_limits<double>::infinity();
+  std::vector<double> u, wx, wy;
+  int side = centred ? 0 : 2;
+  WindowSamples(pos, px, py, at, h, side, frame, level, &u, &wx, &wy, touches);
+  if (*touches && centred) {
+    for (int s : {1, -1}) {
+      if (!covers(s)) continue;
+      std::vector<double> su, sx, sy;
+      bool half_touches = false;
+      WindowSamples(pos, px, py, at, h, s, frame, level, &su, &sx, &sy, &half_touches);
+      if (half_touches || static_cast<int>(su.size()) < o.min_samples) continue;
+      u.swap(su), wx.swap(sx), wy.swap(sy);
+      side = s;
+      *touches = false;
+      break;
+    }
+  }
+  *fit = FitPolynomial(u, wx, wy, o.degree);
+  return side;
+}
+
 }  // namespace
 
 bool PeriodicStateOptions::IsValid(std::string* why) const {
@@ -52,7 +135,7 @@ bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& mark
                            const PeriodicStateOptions& options, StateEstimate* out,
                            std::string* why) {
   if (!options.IsValid(why)) return false;
-  const int K = options.revs, p = options.local.degree;
+  const int K = options.revs;
   const std::vector<double>& t = raw.time_s;
   if (static_cast<int>(marks.size()) < K + 1 || t.empty() || t.front() > marks[0] ||
       t.back() < marks[K]) {
@@ -75,24 +158,22 @@ bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& mark
     double f = 2 * kPi * (t[i] - marks[rev]) / (marks[rev + 1] - marks[rev]);
     if (f > kPi) f -= 2 * kPi;
     if (std::fabs(f) > h) continue;
-    phi.push_back(f / h);
+    phi.push_back(f);
     px.push_back(raw.x_m[i]);
     py.push_back(raw.y_m[i]);
   }
-  const int n = static_cast<int>(phi.size());
+  const ProbeFrame frame(probe_angle_x_deg, probe_angle_y_deg);
+  PolyFit fit;
+  bool touches = false;
+  const int side = ChooseSide(phi, px, py, 0.0, h, noise_m, frame, options.local, true,
+                              [](int) { return true; }, &fit, &touches);
+  const int n = fit.n;
   if (n < K * options.local.min_samples) {
     *why = std::to_string(n) + " raw samples near the first marks: too few";
     return false;
   }
-  Eigen::MatrixXd A(n, p + 1), Y(n, 2);
-  for (int i = 0; i < n; ++i) {
-    double uk = 1.0;
-    for (int k = 0; k <= p; ++k, uk *= phi[i]) A(i, k) = uk;
-    Y(i, 0) = px[i];
-    Y(i, 1) = py[i];
-  }
-  const Eigen::MatrixXd C = A.colPivHouseholderQr().solve(Y);
-  const double rms = std::sqrt((A * C - Y).squaredNorm() / std::max(1, 2 * (n - p - 1)));
+  const Eigen::MatrixXd& C = fit.C;
+  const double rms = fit.rms;
   const double noise = std::max(noise_m, local.residual_rms_m);
   if (rms > options.tolerance * noise) {
     *why = "not periodic over the first " + std::to_string(K) + " revolutions (folded residual " +
@@ -100,7 +181,7 @@ bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& mark
            " um)";
     return false;
   }
-  const Eigen::MatrixXd cov = (A.transpose() * A).inverse();
+  const Eigen::MatrixXd& cov = fit.cov;
   const double rate = 2 * kPi / (marks[1] - marks[0]) / h;  // d(phi / h) / dt at the first mark
   const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
   *out = StateEstimate{};
@@ -113,7 +194,9 @@ bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& mark
   out->sigma_velocity_m_per_s = f.gain * noise * std::sqrt(cov(1, 1)) * rate;
   out->residual_rms_m = rms;
   out->samples = n;
-  out->centred = true;
+  out->centred = side == 0;
+  out->side = side;
+  out->touches_stop = touches;
   return true;
 }
 
@@ -140,27 +223,29 @@ bool EstimateState(const RawRecord& raw, double t_s, double period_s, double pro
     return fail("the raw samples do not cover a " + std::to_string(options.window_revs) +
                 "-revolution window there");
   }
-  const double lo = centred ? t_s - h : t_s, hi = centred ? t_s + h : t_s + w;
-  const size_t a = std::lower_bound(t.begin(), t.end(), lo) - t.begin();
-  const size_t b = std::upper_bound(t.begin(), t.end(), hi) - t.begin();
-  const int n = static_cast<int>(b - a), p = options.degree;
+  // The samples of all three windows; the time scaled by h keeps the normal equations well
+  // conditioned.
+  const size_t a = std::lower_bound(t.begin(), t.end(), t_s - w) - t.begin();
+  const size_t b = std::upper_bound(t.begin(), t.end(), t_s + w) - t.begin();
+  const std::vector<double> ts(t.begin() + a, t.begin() + b);
+  const std::vector<double> px(raw.x_m.begin() + a, raw.x_m.begin() + b);
+  const std::vector<double> py(raw.y_m.begin() + a, raw.y_m.begin() + b);
+  auto covers = [&](int side) {
+    return side > 0 ? t.back() >= t_s + h : t.front() <= t_s - h;
+  };
+  const ProbeFrame frame(probe_angle_x_deg, probe_angle_y_deg);
+  PolyFit fit;
+  bool touches = false;
+  const int side =
+      ChooseSide(ts, px, py, t_s, h, noise_m, frame, options, centred, covers, &fit, &touches);
+  const int n = fit.n;
   if (n < options.min_samples) {
     return fail(std::to_string(n) + " raw samples in the window (need " +
                 std::to_string(options.min_samples) + ")");
   }
-  // Time scaled to [-1, 1] (centred) or [0, 2] keeps the normal equations well conditioned.
-  Eigen::MatrixXd A(n, p + 1), Y(n, 2);
-  for (int i = 0; i < n; ++i) {
-    const double u = (t[a + i] - t_s) / h;
-    double uk = 1.0;
-    for (int k = 0; k <= p; ++k, uk *= u) A(i, k) = uk;
-    Y(i, 0) = raw.x_m[a + i];
-    Y(i, 1) = raw.y_m[a + i];
-  }
-  const Eigen::MatrixXd C = A.colPivHouseholderQr().solve(Y);
-  const double rss = (A * C - Y).squaredNorm();
-  const double residual_rms = std::sqrt(rss / std::max(1, 2 * (n - p - 1)));
-  const Eigen::MatrixXd cov = (A.transpose() * A).inverse();  // per unit noise variance
+  const Eigen::MatrixXd& C = fit.C;
+  const double residual_rms = fit.rms;
+  const Eigen::MatrixXd& cov = fit.cov;  // per unit noise variance
   const double noise = std::max(noise_m, residual_rms);
 
   const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
@@ -179,7 +264,9 @@ bool EstimateState(const RawRecord& raw, double t_s, double period_s, double pro
   out->sigma_velocity_m_per_s = gain * noise * std::sqrt(cov(1, 1)) / h;
   out->residual_rms_m = residual_rms;
   out->samples = n;
-  out->centred = centred;
+  out->centred = side == 0;
+  out->side = side;
+  out->touches_stop = touches;
   return true;
 }
 

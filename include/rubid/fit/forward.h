@@ -36,9 +36,12 @@ bool ParseMarkSource(std::string_view text, MarkSource* m);
 // from the record's own state there (FitSweep::shooting, estimated from the raw channels as the
 // measured start is), so that a bin is replayed on the branch the record is on even where the
 // continuous replay drifts off it (chaotic rubbing, a shaft floating in the dead band, a jump).
-// The states are data: each bin's replay starts with no parameter derivatives.
-enum class Shooting { kOff, kBins };
-std::string_view ShootingName(Shooting s);               // "off", "bins"
+// The states are data: each bin's replay starts with no parameter derivatives. kPolish: the
+// multistart's starts replay continuously and everything after them shoots (the best start's
+// polish, the scans, the intervals, the restarts): the starts' far points find the basin on
+// the continuous cost, whose shooting twin has more shallow minima far from the truth.
+enum class Shooting { kOff, kBins, kPolish };
+std::string_view ShootingName(Shooting s);               // "off", "bins", "polish"
 bool ParseShooting(std::string_view text, Shooting* s);
 
 struct ForwardOptions {
@@ -109,8 +112,8 @@ std::vector<double> SmoothMarks(const std::vector<double>& marks, int window);
 // one); otherwise it starts from options.start (kMeasured: kLinear) and settles.
 bool StartsMeasured(const ForwardOptions& options, const FitSweep& sweep);
 
-// Whether the replay restarts each bin from its measured state (kBins and the sweep has one
-// node per bin: FitSweep::shooting).
+// Whether the replay restarts each bin from its measured state (kBins or kPolish, and the sweep
+// has one node per bin: FitSweep::shooting).
 bool Shoots(const ForwardOptions& options, const FitSweep& sweep);
 
 // Replays the sweep with the model (the model's d is used as it is: set it to the clearance).

@@ -10,6 +10,7 @@
 // simulated records is in docs/fit-config.md and tests/state_estimate_test.cpp.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,12 @@ struct StateEstimateOptions {
                               // record covers both sides; otherwise the window after it)
   int degree = 3;             // polynomial degree (>= 2: velocity needs curvature modelled)
   int min_samples = 12;       // fewer raw samples in the window: an error
+  // The stop along the contact frame's y (the set clearance), m; NaN: unknown. A contact
+  // reverses the velocity within a sample or two, which the polynomial cannot follow, so a window
+  // with a sample at or past stop_y_m - stop_margin_noise x the noise gives way to the centred
+  // window's half after the instant, else the half before, when that half has none.
+  double stop_y_m = std::numeric_limits<double>::quiet_NaN();
+  double stop_margin_noise = 3.0;
   bool IsValid(std::string* why) const;
 };
 
@@ -36,7 +43,11 @@ struct StateEstimate {
   double sigma_velocity_m_per_s = 0.0;
   double residual_rms_m = 0.0;         // rms misfit of the polynomial, both probes
   int samples = 0;                     // raw samples per probe in the window
-  bool centred = false;                // window centred on t_s (else it starts there)
+  bool centred = false;                // window centred on t_s (else one-sided)
+  // The window: 0 centred, +1 its half after t_s, -1 its half before, 2 a whole window after
+  // t_s (the record's start).
+  int side = 0;
+  bool touches_stop = false;  // the window has a sample at the stop (StateEstimateOptions)
 };
 
 // Estimates the state at record time t_s. period_s: the revolution's duration there (sets the
