@@ -216,14 +216,15 @@ int main(int argc, char** argv) {
     // a law nesting the generating one), as the synthetic-fit study's told_apart column.
     LawConfusion judged;
     const bool apart = JudgeConfusion(in, gen, ConfusionOptions{}, &judged, &w) && judged.told_apart;
-    if (r.best == gen) {
+    const std::string& first = r.entries.front().law;  // ranked first by rms (r.best may be the nested test's answer)
+    if (first == gen) {
       ++row[1];
       if (r.entries.size() < 2 || r.entries[1].aic - r.entries[0].aic > 10) ++row[2];
     }
     row[3] += apart;
     double gen_rms = NAN;
     for (const RankInput& i : in) gen_rms = i.law == gen ? i.rms : gen_rms;
-    per_record << o.index << "," << gen << "," << r.best << ","
+    per_record << o.index << "," << gen << "," << first << ","
                << (r.entries.size() > 1 ? r.entries[1].law : std::string()) << ","
                << (r.entries.size() > 1 ? r.entries[1].aic - r.entries[0].aic : NAN) << ","
                << apart << "," << gen_rms << "\n";

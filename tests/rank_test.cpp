@@ -11,6 +11,7 @@
 #include "rubid/rank/rank.h"
 #include "rubid/rank/result_file.h"
 #include "rubid/util/atomic_write.h"
+#include "nested_fixture.h"
 
 namespace rubid {
 namespace {
@@ -168,6 +169,107 @@ TEST(Rank, VerdictSaysWhenAicDisagreesAndWhenUnconverged) {
   EXPECT_EQ(r.best, "hunt-crossley");
   EXPECT_NE(r.verdict.find("but AIC prefers piecewise by"), std::string::npos) << r.verdict;
   EXPECT_NE(r.verdict.find("did not converge"), std::string::npos) << r.verdict;
+}
+
+// A fit with sum r^2 = ss exactly (rms = sqrt(ss / n)).
+RankInput FitSs(const std::string& law, double ss, int n, int k) { return Fit(law, std::sqrt(ss / n), n, k); }
+
+// Kelvin-Voigt (k = 6) nests piecewise (k = 5). Sum r^2 100 against 99.2: LR 0.8 (rms below 1,
+// so the scale is 1), AIC 110 against 111.2: kelvin-voigt ranks first by rms, and AIC alone
+// would say "inconclusive" (1.2). The likelihood ratio names piecewise.
+TEST(Rank, NestedPairBelowTheLimitNamesTheNarrowerLaw) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({FitSs("piecewise", 100.0, 110, 5), FitSs("kelvin-voigt", 99.2, 110, 6)}, {}, &r, &why)) << why;
+  EXPECT_EQ(r.entries[0].law, "kelvin-voigt");  // the order by rms is kept
+  EXPECT_EQ(r.best, "piecewise");               // the answer is the narrower law
+  ASSERT_TRUE(r.nested.has_value());
+  EXPECT_EQ(r.nested->narrower, "piecewise");
+  EXPECT_EQ(r.nested->wider, "kelvin-voigt");
+  EXPECT_EQ(r.nested->parameter, "Cc");
+  EXPECT_NEAR(r.nested->likelihood_ratio, 0.8, 1e-9);
+  EXPECT_FALSE(r.nested->wider_needed);
+  EXPECT_EQ(r.verdict,
+            "piecewise explains the data best: kelvin-voigt's C_c does not improve the fit (likelihood "
+            "ratio 0.800 < 3.84 for one extra parameter; rms 0.953 vs 0.950, AIC difference 1.20); "
+            "kelvin-voigt ranks first by rms, piecewise is named for parsimony");
+  EXPECT_EQ(r.verdict.find("inconclusive"), std::string::npos) << r.verdict;
+  // The same when piecewise fits as well (the wider fit stopped short of C_c = 0): LR < 0.
+  ASSERT_TRUE(RankLaws({FitSs("kelvin-voigt", 100.5, 110, 6), FitSs("piecewise", 100.0, 110, 5)}, {}, &r, &why));
+  EXPECT_EQ(r.entries[0].law, "piecewise");
+  EXPECT_EQ(r.best, "piecewise");
+  ASSERT_TRUE(r.nested.has_value());
+  EXPECT_NEAR(r.nested->likelihood_ratio, -0.5, 1e-9);
+  EXPECT_EQ(r.verdict.rfind("piecewise explains the data best: kelvin-voigt's C_c does not improve the fit", 0), 0u)
+      << r.verdict;
+  EXPECT_EQ(r.verdict.find("ranks first by"), std::string::npos) << r.verdict;
+}
+
+// LR 6 > 3.84: C_c is needed. Above rms 1 the ratio is scaled by the wider fit's rms^2:
+// 300 (rms_pw^2 - rms_kv^2) / rms_kv^2 with rms 1.1 and 1.08.
+TEST(Rank, NestedPairAboveTheLimitNamesTheWiderLaw) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({FitSs("piecewise", 100.0, 110, 5), FitSs("kelvin-voigt", 94.0, 110, 6)}, {}, &r, &why)) << why;
+  EXPECT_EQ(r.best, "kelvin-voigt");
+  ASSERT_TRUE(r.nested.has_value());
+  EXPECT_NEAR(r.nested->likelihood_ratio, 6.0, 1e-9);
+  EXPECT_TRUE(r.nested->wider_needed);
+  EXPECT_EQ(r.verdict,
+            "kelvin-voigt explains the data best: its C_c improves the fit over piecewise (likelihood "
+            "ratio 6.00 > 3.84 for one extra parameter; rms 0.924 vs 0.953, AIC difference 4.00)");
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.1, 300, 5), Fit("kelvin-voigt", 1.08, 300, 6)}, {}, &r, &why));
+  ASSERT_TRUE(r.nested.has_value());
+  EXPECT_NEAR(r.nested->likelihood_ratio, 300 * (1.21 - 1.08 * 1.08) / (1.08 * 1.08), 1e-9);  // 11.2
+  EXPECT_EQ(r.best, "kelvin-voigt");
+  // With 1.095 instead: 300 (1.21 - 1.199) / 1.199 = 2.74, below the limit.
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.1, 300, 5), Fit("kelvin-voigt", 1.095, 300, 6)}, {}, &r, &why));
+  EXPECT_EQ(r.best, "piecewise");
+  // The limit is an option.
+  RankOptions o;
+  o.nested_lr_limit = 2.0;
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 1.1, 300, 5), Fit("kelvin-voigt", 1.095, 300, 6)}, o, &r, &why));
+  EXPECT_EQ(r.best, "kelvin-voigt");
+  o.nested_lr_limit = 0.0;
+  EXPECT_FALSE(RankLaws({Fit("piecewise", 1.1, 300, 5)}, o, &r, &why));
+  EXPECT_NE(why.find("nested_lr_limit"), std::string::npos) << why;
+}
+
+// A third law outside the pair: the answer's AIC evidence against it follows.
+TEST(Rank, NestedPairVerdictComparesWithTheNextLaw) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({FitSs("rebound", 150.0, 110, 4), FitSs("piecewise", 100.0, 110, 5),
+                        FitSs("kelvin-voigt", 99.2, 110, 6)}, {}, &r, &why)) << why;
+  EXPECT_EQ(r.best, "piecewise");
+  // AIC 158 against 110.
+  EXPECT_NE(r.verdict.find("; against rebound (rms 1.17): AIC difference 48.0 — decisive"), std::string::npos)
+      << r.verdict;
+}
+
+// Not nested: the AIC verdict as before, and the first law is the answer. Nested but not the first
+// two, or with the extra parameter fixed (same k): no test either.
+TEST(Rank, NonNestedPairKeepsTheAicVerdict) {
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({FitSs("piecewise", 100.0, 110, 5), FitSs("hunt-crossley", 99.2, 110, 6)}, {}, &r, &why));
+  EXPECT_FALSE(r.nested.has_value());
+  EXPECT_EQ(r.best, "hunt-crossley");
+  EXPECT_EQ(r.verdict, "hunt-crossley explains the data best: rms 0.950 vs piecewise 0.953; but AIC prefers "
+                       "piecewise by 1.20 — inconclusive");
+  ASSERT_TRUE(RankLaws({FitSs("piecewise", 100.0, 110, 5), FitSs("rebound", 101.0, 110, 4),
+                        FitSs("kelvin-voigt", 102.0, 110, 6)}, {}, &r, &why));
+  EXPECT_FALSE(r.nested.has_value());
+  EXPECT_EQ(r.verdict.rfind("piecewise explains the data best: rms 0.953 vs rebound 0.958; but AIC prefers rebound", 0), 0u)
+      << r.verdict;
+  ASSERT_TRUE(RankLaws({FitSs("piecewise", 100.0, 110, 5), FitSs("kelvin-voigt", 99.2, 110, 5)}, {}, &r, &why));
+  EXPECT_FALSE(r.nested.has_value());
+  EXPECT_EQ(r.best, "kelvin-voigt");
+  // No law within the noise: the honest verdict as it is, no test.
+  ASSERT_TRUE(RankLaws({Fit("piecewise", 57.5, 68, 4), Fit("kelvin-voigt", 57.4, 68, 5)}, {}, &r, &why));
+  EXPECT_FALSE(r.nested.has_value());
+  EXPECT_EQ(r.best, "kelvin-voigt");
+  EXPECT_EQ(r.verdict.rfind("no law explains the data to within the noise: the best, kelvin-voigt", 0), 0u) << r.verdict;
 }
 
 TEST(Rank, VerdictForOneLawAndWithHeldOut) {
@@ -367,6 +469,33 @@ TEST_F(RankFile, FailedReplayIsLeftOutAndNothingRankableIsNoError) {
   EXPECT_TRUE(out["ranking"].empty());
   EXPECT_TRUE(out["best"].is_null());
   EXPECT_EQ(out["verdict"].get<std::string>().rfind("no law could be ranked", 0), 0u) << out["verdict"];
+}
+
+// The nested test goes into result.json as "nested_test"; "best" is its answer, "ranking" keeps
+// the order by rms. Files without a nested pair get null (older readers ignore the key).
+TEST_F(RankFile, NestedPairWritesItsTestAndTheAnswer) {
+  nlohmann::json doc = nlohmann::json::parse(Slurp(path_));
+  std::string updated, error;
+  Ranking r;
+  ASSERT_TRUE(AddRankingToResultJson(doc.dump(), "x.json", {}, &updated, &r, &error)) << error;
+  EXPECT_TRUE(nlohmann::json::parse(updated)["nested_test"].is_null());
+  test::AddNestedKelvinVoigt(&doc, 0.8);
+  ASSERT_TRUE(AddRankingToResultJson(doc.dump(), "x.json", {}, &updated, &r, &error)) << error;
+  const nlohmann::json out = nlohmann::json::parse(updated);
+  EXPECT_EQ(out["ranking"][0]["law"], "kelvin-voigt");
+  EXPECT_EQ(out["best"], "piecewise");
+  const nlohmann::json& t = out["nested_test"];
+  ASSERT_TRUE(t.is_object()) << out.dump();
+  EXPECT_EQ(t["narrower"], "piecewise");
+  EXPECT_EQ(t["wider"], "kelvin-voigt");
+  EXPECT_EQ(t["parameter"], "Cc");
+  EXPECT_EQ(t["extra_parameters"], 1);
+  EXPECT_NEAR(t["likelihood_ratio"].get<double>(), 0.8, 1e-9);
+  EXPECT_DOUBLE_EQ(t["limit"].get<double>(), 3.84);
+  EXPECT_EQ(t["wider_needed"], false);
+  EXPECT_EQ(t["preferred"], "piecewise");
+  EXPECT_EQ(out["verdict"].get<std::string>().rfind("piecewise explains the data best: kelvin-voigt's C_c does not improve", 0), 0u)
+      << out["verdict"];
 }
 
 TEST_F(RankFile, ErrorsNameTheFileModelAndField) {

@@ -19,6 +19,7 @@
 #include "rubid/util/atomic_write.h"
 #include "rubid/version.h"
 #include "misfit_fixture.h"
+#include "nested_fixture.h"
 
 namespace rubid {
 namespace {
@@ -377,6 +378,30 @@ TEST_F(Report, AFitWithinTheNoiseKeepsItsVerdict) {
             std::string::npos) << md;
   EXPECT_EQ(md.find("Relative only"), std::string::npos);
   EXPECT_EQ(md.find("Likely causes"), std::string::npos);
+}
+
+// Kelvin-Voigt fits the fixture's piecewise data better by a likelihood ratio of 0.8 only:
+// the verdict, the ranking's note and the figures name piecewise (docs/ranking.md, "Nested laws").
+TEST_F(Report, NestedPairNamesTheNarrowerLaw) {
+  test::AddNestedKelvinVoigt(&fixture_, 0.8);
+  std::string error;
+  ASSERT_TRUE(WriteFileAtomic(result_, fixture_.dump(), &error));
+  ASSERT_TRUE(WriteReportForResultFile(result_, {}, nullptr, &error)) << error;
+  const std::string html = Slurp(dir_ / "report.html");
+  const std::string md = Slurp(dir_ / "report.md");
+  for (const std::string* doc : {&html, &md}) {
+    EXPECT_NE(doc->find("piecewise explains the data best: kelvin-voigt's C_c does not improve the fit"),
+              std::string::npos);
+    EXPECT_NE(doc->find("kelvin-voigt's C_c does not improve the fit (likelihood ratio 0.800"), std::string::npos);
+    EXPECT_NE(doc->find("Nested laws: kelvin-voigt with C_c = 0 is piecewise"), std::string::npos);
+    EXPECT_NE(doc->find("C_c is not needed, and piecewise is the answer although kelvin-voigt ranks first by rms"),
+              std::string::npos);
+    EXPECT_NE(doc->find("piecewise fits to within the noise (weighted rms"), std::string::npos);  // its misfit
+    EXPECT_EQ(doc->find("kelvin-voigt fits to within the noise"), std::string::npos);
+  }
+  // The rank order stays by rms.
+  EXPECT_NE(md.find("| 1 | kelvin-voigt |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 2 | piecewise (answer) |"), std::string::npos) << md;
 }
 
 TEST(UserUnits, EstimatesQuotedToTheirUncertainty) {

@@ -177,7 +177,7 @@ int RunFitCommand(const FitArgs& a) {
     ReportFiles files;
     if (!RankResultFile(result, RankOptions{}, &ranking, &why)) return fail(why);
     std::cout << "\nverdict: " << ranking.verdict << "\n";
-    if (!ranking.misfit.empty()) std::cout << MisfitSummary(ranking.misfit.front(), "  ");
+    if (!ranking.misfit.empty()) std::cout << MisfitSummary(*ranking.BestMisfit(), "  ");
     if (!WriteReportForResultFile(result, ReportOptions{}, &files, &why)) return fail(why);
     std::cout << "report: " << files.html << "\n";
   }

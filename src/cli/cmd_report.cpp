@@ -130,7 +130,7 @@ void RegisterReport(CLI::App& app) {
     if (!WriteReport(summary, dir.string(), options, &files, &error)) throw std::runtime_error(error);
     if (!o->no_rank_update) {
       std::cerr << "rubid report: " << ranking.verdict << "\n";
-      if (!ranking.misfit.empty()) std::cerr << MisfitSummary(ranking.misfit.front(), "rubid report: ");
+      if (!ranking.misfit.empty()) std::cerr << MisfitSummary(*ranking.BestMisfit(), "rubid report: ");
     }
     std::cerr << "rubid report: " << files.plots.size() << " figures -> " << files.markdown << "\n";
     std::cout << files.html << "\n";

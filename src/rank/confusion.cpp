@@ -18,10 +18,6 @@ bool ConfusionOptions::IsValid(std::string* why) const {
   return rank.IsValid(why);
 }
 
-bool LawNests(std::string_view wider, std::string_view narrower) {
-  return wider == "kelvin-voigt" && narrower == "piecewise";
-}
-
 std::vector<RankInput> RankInputsOfFits(const std::vector<LawFit>& laws) {
   std::vector<RankInput> in;
   for (const LawFit& f : laws) {
@@ -30,12 +26,6 @@ std::vector<RankInput> RankInputsOfFits(const std::vector<LawFit>& laws) {
                   std::nullopt, f.converged, f.model_error_penalty});
   }
   return in;
-}
-
-double NestedLikelihoodRatio(const RankInput& g, const RankInput& w) {
-  const double scale = std::max(1.0, w.rms * w.rms);
-  return (g.n_residuals * g.rms * g.rms + g.model_error_penalty -
-          w.n_residuals * w.rms * w.rms - w.model_error_penalty) / scale;
 }
 
 bool JudgeConfusion(const std::vector<RankInput>& fits, const std::string& generating,
@@ -50,7 +40,7 @@ bool JudgeConfusion(const std::vector<RankInput>& fits, const std::string& gener
   if (!RankLaws(fits, options.rank, &ranking, why)) return false;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   LawConfusion c;
-  c.first = ranking.best;
+  c.first = ranking.entries.front().law;  // ranked first by the criterion (best may be the nested answer)
   c.delta_aic = nan;
   c.nested_lr = nan;
   c.told_apart = true;

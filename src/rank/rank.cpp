@@ -44,7 +44,29 @@ bool RankOptions::IsValid(std::string* why) const {
     if (why) *why = "RankOptions.far_rms must be finite and >= within_noise_rms, got " + std::to_string(far_rms);
     return false;
   }
+  if (!(nested_lr_limit > 0.0 && std::isfinite(nested_lr_limit))) {
+    if (why) *why = "RankOptions.nested_lr_limit must be finite and > 0, got " + std::to_string(nested_lr_limit);
+    return false;
+  }
   return misfit.IsValid(why);
+}
+
+bool LawNests(std::string_view wider, std::string_view narrower) {
+  return !NestingParameter(wider, narrower).empty();
+}
+
+std::string_view NestingParameter(std::string_view wider, std::string_view narrower) {
+  if (wider == "kelvin-voigt" && narrower == "piecewise") return "Cc";  // N = max(0, K_c δ + C_c δ̇)
+  return {};
+}
+
+double NestedLikelihoodRatio(double minus_2_log_l_narrow, double minus_2_log_l_wide, double wide_rms) {
+  return (minus_2_log_l_narrow - minus_2_log_l_wide) / std::max(1.0, wide_rms * wide_rms);
+}
+
+double NestedLikelihoodRatio(const RankInput& g, const RankInput& w) {
+  return NestedLikelihoodRatio(g.n_residuals * g.rms * g.rms + g.model_error_penalty,
+                               w.n_residuals * w.rms * w.rms + w.model_error_penalty, w.rms);
 }
 
 std::string_view FitQualityName(FitQuality q) {
@@ -113,6 +135,28 @@ bool CheckFit(const RankInput& f, std::size_t i, const RankOptions& options, std
   return true;
 }
 
+// The likelihood-ratio test of the first two laws when one nests the other with one extra free
+// parameter (the 3.84 of chi^2(1) is for one); nothing otherwise.
+std::optional<NestedTest> NestedTestOfFirstTwo(const std::vector<RankEntry>& entries,
+                                               const RankOptions& options) {
+  if (entries.size() < 2) return std::nullopt;
+  const RankEntry* narrow = &entries[0];
+  const RankEntry* wide = &entries[1];
+  if (!LawNests(wide->law, narrow->law)) std::swap(narrow, wide);
+  if (!LawNests(wide->law, narrow->law) || wide->n_parameters != narrow->n_parameters + 1) {
+    return std::nullopt;
+  }
+  NestedTest t;
+  t.narrower = narrow->law;
+  t.wider = wide->law;
+  t.parameter = std::string(NestingParameter(t.wider, t.narrower));
+  t.symbol = t.parameter == "Cc" ? "C_c" : t.parameter;
+  t.likelihood_ratio = NestedLikelihoodRatio(narrow->minus_2_log_l, wide->minus_2_log_l, wide->rms);
+  t.limit = options.nested_lr_limit;
+  t.wider_needed = !(t.likelihood_ratio < t.limit);
+  return t;
+}
+
 }  // namespace
 
 bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ranking* ranking,
@@ -139,6 +183,7 @@ bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ra
     // sum r^2 from the rms, not from the cost: with a robust loss the cost is 0.5 sum rho(r^2),
     // but the likelihood of Gaussian noise wants sum r^2 (with the trivial loss they agree).
     const double ss = f.n_residuals * f.rms * f.rms + f.model_error_penalty;
+    e.minus_2_log_l = ss;
     e.aic = Aic(ss, f.n_parameters);
     e.aicc = Aicc(ss, f.n_parameters, f.n_residuals);
     e.bic = Bic(ss, f.n_parameters, f.n_residuals);
@@ -178,7 +223,8 @@ bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ra
                      : best_rms <= options.far_rms        ? FitQuality::kNotWithinNoise
                                                           : FitQuality::kFarFromNoise;
   ranking->entries = std::move(entries);
-  ranking->best = ranking->entries.front().law;
+  ranking->nested = ranking->RelativeOnly() ? std::nullopt : NestedTestOfFirstTwo(ranking->entries, options);
+  ranking->best = ranking->nested ? ranking->nested->Preferred() : ranking->entries.front().law;
   ranking->verdict = Verdict(*ranking);
   return true;
 }
@@ -220,11 +266,62 @@ std::string MisfitVerdict(const Ranking& ranking) {
   return line;
 }
 
+// The AIC difference of `first` over `other` (signed so that > 0 favours first) with its
+// evidence label: "AIC difference 310 — decisive", or "[but ]AIC prefers other by 3.1 — positive".
+std::string AicClause(const RankEntry& first, const RankEntry& other, const std::string& but) {
+  const double d_aic = other.aic - first.aic;
+  if (d_aic >= 0) return "AIC difference " + FormatSignificant(d_aic) + " — " + std::string(EvidenceLabel(d_aic));
+  return but + "AIC prefers " + other.law + " by " + FormatSignificant(-d_aic) + " — " +
+         std::string(EvidenceLabel(d_aic));
+}
+
+const RankEntry& EntryOf(const Ranking& ranking, const std::string& law) {
+  for (const RankEntry& e : ranking.entries)
+    if (e.law == law) return e;
+  return ranking.entries.front();  // not reached: the nested pair is among the entries
+}
+
+// The verdict of a nested pair: the likelihood-ratio test names the law (the wider one only when
+// its extra parameter is needed), the AIC evidence is against the best law outside the pair.
+std::string NestedVerdict(const Ranking& ranking) {
+  const NestedTest& t = *ranking.nested;
+  const RankEntry& pref = EntryOf(ranking, t.Preferred());
+  const RankEntry& other = EntryOf(ranking, t.wider_needed ? t.narrower : t.wider);
+  const std::string lr = FormatSignificant(t.likelihood_ratio), limit = FormatSignificant(t.limit);
+  std::string line = pref.law + " explains the data best: ";
+  if (t.wider_needed) {
+    line += "its " + t.symbol + " improves the fit over " + t.narrower + " (likelihood ratio " + lr +
+            (t.likelihood_ratio > t.limit ? " > " : " = ") + limit;
+  } else {
+    line += t.wider + "'s " + t.symbol + " does not improve the fit (likelihood ratio " + lr + " < " + limit;
+  }
+  line += " for one extra parameter; rms " + FormatSignificant(pref.rms) + " vs " + FormatSignificant(other.rms);
+  if (pref.heldout_rms && other.heldout_rms) {
+    line += ", held-out rms " + FormatSignificant(*pref.heldout_rms) + " vs " + FormatSignificant(*other.heldout_rms);
+  }
+  const double d_aic = other.aic - pref.aic;
+  line += d_aic >= 0 ? ", AIC difference " + FormatSignificant(d_aic)
+                     : ", AIC prefers " + other.law + " by " + FormatSignificant(-d_aic);
+  line += ")";
+  const std::string& first = ranking.entries.front().law;
+  if (first != pref.law) {
+    line += "; " + first + " ranks first by " + std::string(CriterionName(ranking.criterion)) + ", " +
+            pref.law + (t.wider_needed ? " is named for the likelihood ratio" : " is named for parsimony");
+  }
+  if (ranking.entries.size() > 2) {
+    const RankEntry& next = ranking.entries[2];
+    line += "; against " + next.law + " (rms " + FormatSignificant(next.rms) + "): " + AicClause(pref, next, "");
+  }
+  if (!pref.converged) line += " (" + pref.law + "'s solver did not converge)";
+  return line;
+}
+
 }  // namespace
 
 std::string Verdict(const Ranking& ranking) {
   if (ranking.entries.empty()) return "no laws were fitted";
   if (ranking.RelativeOnly()) return MisfitVerdict(ranking);
+  if (ranking.nested) return NestedVerdict(ranking);
   const RankEntry& best = ranking.entries[0];
   const bool by_heldout = ranking.criterion == RankCriterion::kHeldoutRms;
   std::string line;
@@ -263,15 +360,8 @@ std::string Verdict(const Ranking& ranking) {
                 "; rms " + FormatSignificant(best.rms) + " vs " + FormatSignificant(second.rms);
       }
     }
-    // AIC difference between the first two, signed so that > 0 favours the first.
+    line += "; " + AicClause(best, second, "but ");
     const double d_aic = second.aic - best.aic;
-    if (d_aic >= 0) {
-      line += "; AIC difference " + FormatSignificant(d_aic) + " — " +
-              std::string(EvidenceLabel(d_aic));
-    } else {
-      line += "; but AIC prefers " + second.law + " by " + FormatSignificant(-d_aic) + " — " +
-              std::string(EvidenceLabel(d_aic));
-    }
     const double d_bic = second.bic - best.bic;
     if ((d_bic < 0) != (d_aic < 0) && std::abs(d_bic) >= 2.0) {
       line += d_bic < 0 ? "; BIC prefers " + second.law + " by " + FormatSignificant(-d_bic)

@@ -49,10 +49,25 @@ std::vector<std::pair<std::string, std::string>> RankingSections(
              {"far_rms", options.far_rms}};
   json misfit = json::array();
   for (const MisfitAnalysis& a : r.misfit) misfit.push_back(rank_internal::MisfitJson(a));
+  // "nested_test": the likelihood-ratio test of a nested first pair, which names "best"
+  // (docs/ranking.md, "Nested laws"); null when the first two are not nested.
+  json nested(nullptr);
+  if (r.nested) {
+    const NestedTest& t = *r.nested;
+    nested = {{"narrower", t.narrower},
+              {"wider", t.wider},
+              {"parameter", t.parameter},
+              {"extra_parameters", 1},
+              {"likelihood_ratio", NumberOrNull(t.likelihood_ratio)},
+              {"limit", t.limit},
+              {"wider_needed", t.wider_needed},
+              {"preferred", t.Preferred()}};
+  }
   return {{"ranking", RankingRows(r).dump()},
           {"ranked_by", json(std::string(CriterionName(r.criterion))).dump()},
           {"best", (r.best.empty() ? json(nullptr) : json(r.best)).dump()},
           {"verdict", json(r.verdict).dump()},
+          {"nested_test", nested.dump()},
           {"ranking_excluded", ex.dump()},
           {"fit_quality", quality.dump()},
           {"misfit", misfit.dump()}};

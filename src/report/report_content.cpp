@@ -106,6 +106,21 @@ Section DataSection(const FitSummary& r) {
   return s;
 }
 
+// The likelihood-ratio test of a nested first pair (Ranking::nested), which names the answer.
+Block NestedTestBlock(const NestedTest& t, const Ranking& ranking) {
+  const std::string& first = ranking.entries.front().law;
+  std::string text = "Nested laws: " + t.wider + " with " + t.symbol + " = 0 is " + t.narrower +
+                     ", so " + t.wider + " fits at least as well with one free parameter more. "
+                     "Likelihood ratio (−2 log L of " + t.narrower + " minus that of " + t.wider +
+                     ", over max(1, rms²) of " + t.wider + ") " + Sig(t.likelihood_ratio) + ", " +
+                     (t.wider_needed ? "not below " : "below ") + Sig(t.limit) +
+                     " (χ² with one degree of freedom at 95 %): ";
+  text += t.wider_needed ? t.symbol + " is needed, and " + t.wider + " is the answer"
+                         : t.symbol + " is not needed, and " + t.narrower + " is the answer";
+  if (first != t.Preferred()) text += " although " + first + " ranks first by " + std::string(CriterionName(ranking.criterion));
+  return Paragraph(text + ".");
+}
+
 Section RankingSection(const FitSummary& r, const Ranking& ranking) {
   Section s{"Ranking of the contact laws", {}};
   s.blocks.push_back(Paragraph("Verdict: " + ranking.verdict, Block::kStrong));
@@ -114,13 +129,16 @@ Section RankingSection(const FitSummary& r, const Ranking& ranking) {
               "Akaike weight", "k (free)", "n (residuals)", "converged"};
   t.numeric = {true, false, true, true, true, true, true, true, true, true, true, true, false};
   for (const RankEntry& e : ranking.entries) {
-    t.rows.push_back({std::to_string(e.rank), e.law, Sig(e.rms), OptSig(e.heldout_rms),
+    // The verdict's law, where the nested test names another than the first (Ranking::best).
+    const bool answer = e.law == ranking.best && e.rank != 1;
+    t.rows.push_back({std::to_string(e.rank), answer ? e.law + " (answer)" : e.law, Sig(e.rms), OptSig(e.heldout_rms),
                       Sig(e.aic, 4), Sig(e.delta_aic), Sig(e.aicc, 4), Sig(e.bic, 4),
                       Sig(e.delta_bic), e.akaike_weight < 1e-3 ? "< 0.001" : Sig(e.akaike_weight), std::to_string(e.n_parameters),
                       std::to_string(e.n_residuals), e.converged ? "yes" : "NO"});
     t.flagged_rows.push_back(!e.converged);
   }
   s.blocks.push_back(TableBlock(std::move(t)));
+  if (ranking.nested) s.blocks.push_back(NestedTestBlock(*ranking.nested, ranking));
   if (ranking.RelativeOnly()) {
     s.blocks.push_back(Paragraph(
         "Relative only: no law explains the data to within the noise (the best weighted rms, " +
@@ -200,7 +218,7 @@ Section MisfitSection(const Ranking& ranking) {
     s.blocks.push_back(Paragraph("result.json carries no per-bin residuals of the best law."));
     return s;
   }
-  const MisfitAnalysis& a = ranking.misfit.front();
+  const MisfitAnalysis& a = *ranking.BestMisfit();
   const std::string noise = Sig(ranking.within_noise_rms);
   s.blocks.push_back(Paragraph(
       a.within_noise

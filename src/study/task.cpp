@@ -136,7 +136,7 @@ void AddConfusionColumns(const FitRun& run, ContactLaw generating, TaskResult* r
   Ranking ranking;
   std::string why;
   if (in.empty() || !RankLaws(in, options.rank, &ranking, &why)) return;
-  r->strings.emplace_back("confusion.ranked_first", ranking.best);
+  r->strings.emplace_back("confusion.ranked_first", ranking.entries.front().law);  // by rms, not the nested answer
   LawConfusion c;
   const bool judged = JudgeConfusion(in, std::string(LawName(generating)), options, &c, &why);
   r->numbers.emplace_back("confusion.delta_aic", judged ? c.delta_aic : std::nan(""));

@@ -24,9 +24,7 @@ struct ConfusionOptions {
   bool IsValid(std::string* why) const;
 };
 
-// Whether the law `wider` contains `narrower` as a special case (Kelvin-Voigt with C_c = 0 is
-// the piecewise law: on piecewise data it fits as well with one parameter more).
-bool LawNests(std::string_view wider, std::string_view narrower);
+// LawNests and NestedLikelihoodRatio: rubid/rank/rank.h (the ranking's verdict uses them too).
 
 struct LawConfusion {
   std::string first;         // the law ranked first (ConfusionOptions::rank's criterion)
@@ -37,10 +35,6 @@ struct LawConfusion {
   double nested_lr = 0.0;
   bool told_apart = false;
 };
-
-// The likelihood ratio 2 (cost_narrow - cost_wide) from n rms^2 and the replay spread's penalty
-// as the AIC has them, divided by the wider fit's max(1, rms^2) (the scale of its intervals).
-double NestedLikelihoodRatio(const RankInput& narrower, const RankInput& wider);
 
 // The ranking's inputs of the laws that could be fitted (LawFit::ok), in fit order.
 std::vector<RankInput> RankInputsOfFits(const std::vector<LawFit>& laws);

@@ -56,6 +56,11 @@ struct RankOptions {
   double within_noise_rms = 2.0;
   // Above this the verdict says "far from" the noise. -
   double far_rms = 5.0;
+  // When the first two laws are a nested pair (LawNests, one extra free parameter), the
+  // likelihood ratio above which the wider law's extra parameter is needed: chi^2 with one
+  // degree of freedom at 95 %. Below it the narrower law explains the data as well and is the
+  // verdict's answer (parsimony), whichever of the two the criterion ranks first. -
+  double nested_lr_limit = 3.84;
   // Where the misfit sits and its likely causes (misfit.h), written beside the ranking.
   MisfitOptions misfit;
 
@@ -73,6 +78,20 @@ struct RankEntry {
   double akaike_weight = 0.0;               // exp(-delta_aic/2) / sum, sums to 1 over the laws
   int n_residuals = 0, n_parameters = 0;
   bool converged = true;
+  // -2 log L up to the constant shared by the laws: n rms^2 + model_error_penalty (what the
+  // criteria add their penalties to). -
+  double minus_2_log_l = 0.0;
+};
+
+// The likelihood-ratio test between the first two laws when one nests the other.
+struct NestedTest {
+  std::string narrower, wider;  // laws; wider with `parameter` fixed is narrower
+  std::string parameter;        // the wider law's extra parameter as a user names it ("Cc")
+  std::string symbol;           // ... as the verdict writes it ("C_c")
+  double likelihood_ratio = 0.0;  // NestedLikelihoodRatio, -
+  double limit = 3.84;            // RankOptions::nested_lr_limit, -
+  bool wider_needed = false;      // likelihood_ratio >= limit: the extra parameter is needed
+  const std::string& Preferred() const { return wider_needed ? wider : narrower; }
 };
 
 // How well the best law explains the data, from its weighted rms (RankOptions).
@@ -91,11 +110,24 @@ struct Ranking {
   // law is right, and no evidence label is given.
   bool RelativeOnly() const { return quality != FitQuality::kWithinNoise; }
   std::vector<RankEntry> entries;  // in rank order
-  std::string best;                // law of entries[0]
+  // The law the verdict names: entries[0], except that when the first two are a nested pair
+  // (`nested`) it is the one the likelihood-ratio test prefers (the narrower one unless the
+  // wider one's extra parameter is needed), even where the criterion ranks the other first.
+  std::string best;
+  // Set when the best law explains the data to within the noise and the first two laws are a
+  // nested pair with one extra free parameter (LawNests).
+  std::optional<NestedTest> nested;
   std::string verdict;             // one line, see Verdict()
   // Where each ranked law's misfit sits, in rank order: filled where the residuals are at hand
   // (AddRankingToResultJson, the report), empty from RankLaws alone.
   std::vector<MisfitAnalysis> misfit;
+  // The misfit of `best` (the verdict's law; not always misfit.front(), see `nested`), else
+  // misfit.front(); null when misfit is empty.
+  const MisfitAnalysis* BestMisfit() const {
+    for (const MisfitAnalysis& a : misfit)
+      if (a.law == best) return &a;
+    return misfit.empty() ? nullptr : &misfit.front();
+  }
 };
 
 // Information criteria from the sum of squared weighted residuals (n rms^2).
@@ -106,6 +138,18 @@ double Bic(double sum_squares, int k, int n);
 // Strength of evidence for a difference in AIC (or BIC) between two laws (docs/ranking.md):
 // < 2 "inconclusive", < 6 "positive", < 10 "strong", otherwise "decisive".
 std::string_view EvidenceLabel(double delta);
+
+// Whether the law `wider` contains `narrower` as a special case (Kelvin-Voigt with C_c = 0 is
+// the piecewise law: on piecewise data it fits as well with one parameter more).
+bool LawNests(std::string_view wider, std::string_view narrower);
+// The wider law's parameter that, at 0, gives the narrower law: "Cc"; empty when not nested.
+std::string_view NestingParameter(std::string_view wider, std::string_view narrower);
+
+// The likelihood ratio 2 (log L_wide - log L_narrow) from the -2 log L the criteria use
+// (n rms^2 + model_error_penalty), divided by the wider fit's max(1, rms^2) (the scale of its
+// intervals: a wider law that does not reach the noise has its ratio deflated by its misfit).
+double NestedLikelihoodRatio(double minus_2_log_l_narrow, double minus_2_log_l_wide, double wide_rms);
+double NestedLikelihoodRatio(const RankInput& narrower, const RankInput& wider);
 
 // Ranks the fits. Fails (saying which law and field) on an empty list, a duplicate law, a
 // negative or non-finite cost or rms, n_residuals < 1, n_parameters < 0, or a missing held-out
@@ -119,6 +163,10 @@ bool RankLaws(const std::vector<RankInput>& fits, const RankOptions& options, Ra
 // the best law's solver did not converge. When the best law's rms is above within_noise_rms:
 // "no law explains the data to within the noise: the best, piecewise, misfits by 57.5 x the
 // noise (weighted rms 57.5 vs rebound 58.4); the ranking is relative only (AIC difference 7100)".
+// When the first two are a nested pair (Ranking::nested), the likelihood-ratio test decides:
+// "piecewise explains the data best: kelvin-voigt's C_c does not improve the fit (likelihood
+// ratio 0.8 < 3.84 for one extra parameter; rms 1.01 vs 1.01, AIC difference 1.2)", and the
+// AIC comparison with the best law outside the pair follows.
 std::string Verdict(const Ranking& ranking);
 
 
