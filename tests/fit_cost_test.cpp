@@ -9,6 +9,7 @@
 #include "fit_test_support.h"
 #include "jacobian_check.h"
 #include "rubid/fit/problem.h"
+#include "rubid/simulate/events.h"
 
 namespace rubid {
 namespace {
@@ -62,6 +63,67 @@ TEST(FitCost, ReboundJacobianMatchesCentralDifferences) {
   auto s = MakeSetup(ContactLaw::kRebound, {"e", "nu", "db"}, {"pp_x", "pp_y", "phase_1x_y"});
   ASSERT_EQ(s->free.size(), 3u);
   CheckJacobian(*s, Internal(*s), 3e-5);
+}
+
+// Holds at constant speed, as on the bundled stepped records: there the Jets go through the
+// closed form inside the dead band, the Taylor series outside it (taylor_flow.h) and each
+// event's time correction (dt_e/dp = -(dg/dp)/(dg/dt), integrator_impl.h ReachEvent), Eq. (3)'s
+// contact included. Two regular (period-1) rubbing holds at 1700 and 1750 rpm, d = 0.1 mm.
+std::unique_ptr<Setup> MakeSteppedSetup(double db, const std::vector<std::string>& names) {
+  auto s = std::make_unique<Setup>();
+  Model truth;
+  truth.db = db;
+  const ForwardOptions tight = test::TightForward();
+  s->sweep = test::SynthesizeStepped(truth, {1700, 1750}, 40, 10, test::SynthSpec{}, tight);
+  s->config = test::TestConfig(names, {"pp_x", "pp_y", "amp_1x_y", "phase_1x_x", "mean_y"});
+  s->config.laws = {ContactLaw::kPiecewiseLinear};
+  s->config.forward = tight;
+  s->config.parameters["db"].value = truth.db;
+  s->config.irregular_scatter = 0.0;
+  std::string why;
+  EXPECT_TRUE(FreeParameters(s->config, ContactLaw::kPiecewiseLinear, {s->sweep}, &s->free, &why))
+      << why;
+  EXPECT_TRUE(MakeSweepTarget(s->config, ContactLaw::kPiecewiseLinear, s->sweep, &s->target,
+                              &why))
+      << why;
+  return s;
+}
+
+// The replay at x rubs (contact events in every bin's revolutions) and, with a dead band, takes
+// Taylor steps: what the check below goes through.
+void ExpectRubbing(const Setup& s, const std::vector<double>& x, bool taylor) {
+  ForwardOptions logged = s.config.forward;
+  logged.integrator.record_events = true;
+  ForwardResult fr;
+  const SimulationStatus st = SimulateSweep(ModelAt(s.target, s.free, x.data()), s.sweep,
+                                            logged, &fr);
+  ASSERT_TRUE(st.ok) << st.message;
+  long contacts = 0;
+  for (const SimulationStats::Event& e : fr.stats.log) {
+    if (e.kind == static_cast<int>(EventKind::kContact)) ++contacts;
+  }
+  EXPECT_GT(contacts, 100) << "30 settling and 2 x 40 held revolutions, each with a contact";
+  if (taylor) {
+    EXPECT_GT(fr.stats.taylor_steps, 1000);
+  } else {
+    EXPECT_EQ(fr.stats.taylor_steps, 0);
+  }
+}
+
+TEST(FitCost, SteppedDeadBandJacobianMatchesCentralDifferencesThroughContacts) {
+  auto s = MakeSteppedSetup(20e-6, {"e", "beta", "db", "Kc", "mu"});
+  ASSERT_EQ(s->free.size(), 5u);  // Jets of 5: the series' tangent recurrences
+  const std::vector<double> x = Internal(*s);
+  ExpectRubbing(*s, x, true);
+  CheckJacobian(*s, x, 3e-5);
+}
+
+TEST(FitCost, SteppedRubbingJacobianMatchesCentralDifferencesThroughContacts) {
+  auto s = MakeSteppedSetup(0.0, {"e", "beta", "Kc", "mu"});
+  ASSERT_EQ(s->free.size(), 4u);  // no dead band: the closed form between events
+  const std::vector<double> x = Internal(*s);
+  ExpectRubbing(*s, x, false);
+  CheckJacobian(*s, x, 3e-5);
 }
 
 TEST(FitCost, FailingSimulationIsAFailedEvaluation) {

@@ -42,6 +42,9 @@ inline ForwardOptions TestForward() {
   return f;
 }
 
+inline void MeasureSynthetic(const Model& truth, const SynthSpec& spec,
+                             const ForwardOptions& forward, FitSweep* sweep);
+
 inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
                            const ForwardOptions& forward = TestForward()) {
   FitSweep s;
@@ -66,6 +69,44 @@ inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
   b.bin_rpm = spec.bin_rpm;
   b.down = s.down;
   s.bins = BinLikeReduction(s.rev_start_s, {}, b);
+  MeasureSynthetic(truth, spec, forward, &s);
+  return s;
+}
+
+// A stepped sweep: holds at the given speeds, revs_per_hold revolutions each, one bin of the
+// last bin_revs revolutions of every hold (constant speed: the integrator's closed form and
+// Taylor series, not Dormand-Prince, as on the bundled records' holds).
+inline FitSweep SynthesizeStepped(const Model& truth, const std::vector<double>& rpms,
+                                  int revs_per_hold, int bin_revs, const SynthSpec& spec,
+                                  const ForwardOptions& forward = TestForward()) {
+  FitSweep s;
+  s.name = spec.name;
+  s.synthetic = true;
+  s.clearance_m = truth.d;
+  s.down = rpms.back() < rpms.front();
+  s.rig_m_kg = truth.m;
+  s.rig_c_kg_per_s = truth.c;
+  s.rig_k_N_per_m = truth.k;
+  s.samples_per_rev = spec.samples_per_rev;
+  s.bin_rpm = spec.bin_rpm;
+  double t = 0.0;
+  s.rev_start_s.push_back(t);
+  for (double rpm : rpms) {
+    for (int n = 0; n < revs_per_hold; ++n) s.rev_start_s.push_back(t += 60.0 / rpm);
+    std::vector<int> bin;
+    const int end = static_cast<int>(s.rev_start_s.size()) - 1;  // revolutions [0, end)
+    for (int r = end - bin_revs; r < end; ++r) bin.push_back(r);
+    s.bins.push_back(bin);
+  }
+  MeasureSynthetic(truth, spec, forward, &s);
+  return s;
+}
+
+// The measured side of a synthetic sweep with marks and bins: the truth's replay, probe noise on
+// every sample, the features and scatter of each bin.
+inline void MeasureSynthetic(const Model& truth, const SynthSpec& spec,
+                             const ForwardOptions& forward, FitSweep* sweep) {
+  FitSweep& s = *sweep;
   s.measured.resize(s.bins.size());  // placeholders so the sweep is valid for the simulation
   ForwardOptions all = forward;
   all.orbit_revs = 1 << 30;  // every sample of every bin
@@ -82,7 +123,6 @@ inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
     s.scatter.push_back(RevolutionScatter(rec));
   }
   s.noise_m = spec.noise_m;
-  return s;
 }
 
 // A fit config for in-memory data: given features with sigma from the noise, test-sized

@@ -28,8 +28,9 @@ RUBID_INLINE KinematicsT<T> Kinematics(const SpeedProfile& profile, const T& t) 
   return k;
 }
 
-// The sine and cosine of the last unbalance angle θ + β asked (double): a Taylor step's end rate
-// and the next step's series are at the same angle, so one sincos serves both (the same values).
+// The sine and cosine of the last unbalance angle θ + β asked: a Taylor step's end rate and the
+// next step's series are at the same angle, so one sincos serves both (the same values; a Jet's
+// from its value's, as SinCos in scalar.h).
 struct UnbalanceAngle {
   double phi = std::nan(""), sin_phi = 0, cos_phi = 1;
   void At(double angle, double* s, double* c) {
@@ -45,11 +46,20 @@ struct UnbalanceAngle {
     *s = sin_phi;
     *c = cos_phi;
   }
+  template <typename J>
+  void AtJet(const J& angle, J* s, J* c) {
+    double sv, cv;
+    At(angle.a, &sv, &cv);
+    s->a = sv;
+    s->v = cv * angle.v;
+    c->a = cv;
+    c->v = -sv * angle.v;
+  }
 };
 
 // Unbalance, damping, static load and shaft force: everything but the contact. The kinematics'
 // scalar K is T, or double where the time carries no derivatives (a Jet step: fewer Jet products
-// per call). angle (double only, may be null): where the unbalance's sine and cosine are kept.
+// per call). angle (may be null): where the unbalance's sine and cosine are kept.
 template <typename T, typename K>
 RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const KinematicsT<K>& kin,
                              const StateT<T>& s, T* fx, T* fy, UnbalanceAngle* angle = nullptr) {
@@ -72,7 +82,11 @@ RUBID_FLATTEN void FreeForce(const ModelT<T>& p, const Mode& mode, const Kinemat
     }
   } else {
     T sin_phi, cos_phi;
-    SinCos(phi, &sin_phi, &cos_phi);
+    if (angle) {
+      angle->AtJet(phi, &sin_phi, &cos_phi);
+    } else {
+      SinCos(phi, &sin_phi, &cos_phi);
+    }
     *fx = me * (w2 * cos_phi + kin.alpha * sin_phi) - p.c * s.vx;
     *fy = me * (w2 * sin_phi - kin.alpha * cos_phi) - p.c * s.vy;
   }

@@ -498,8 +498,7 @@ void EventLocatedIntegrator<T, Sink>::TakeStep(StepAttempt<T>* step) {
     // data must be the field's, not the series' derivative).
     step->end.s1 = ws_.series.At(step->h);
     step->end.f1 = Derivative(model_, ws_.mode, Kinematics(profile_, step->t0 + step->h),
-                              step->end.s1,
-                              std::is_arithmetic_v<T> ? ws_.series.angle() : nullptr);
+                              step->end.s1, ws_.series.angle());
     step->end.error = 0.0;
     step->end.rhs = 1;
   } else {

@@ -39,8 +39,8 @@ class TaylorFlow {
   static constexpr int kMaxOrder = 40;
   void Expand(const ModelT<T>& p, const Mode& mode, double theta0, double omega,
               const StateT<T>& s0, int order);
-  // double: the unbalance's sine and cosine of the last Expand(), kept (FreeForce's), so that
-  // the field at the step's end (the next start's angle) reuses them.
+  // The unbalance's sine and cosine of the last Expand(), kept (FreeForce's), so that the field
+  // at the step's end (the next start's angle) reuses them.
   UnbalanceAngle* angle() { return &angle_; }
 
   // The longest step whose truncation error stays within the tolerances (per component:
@@ -129,7 +129,7 @@ class TaylorFlow {
   V2 dvel_[kRows][kN];
 #endif
   int order_ = 0;
-  UnbalanceAngle angle_;  // double only
+  UnbalanceAngle angle_;
   std::vector<T> c_[4];  // x, y, x', y': c_[i][n] is the coefficient of tau^n
   std::vector<T> s_, w_;  // |r|^2 and |r|^-1 (the packed path: |r|)
 };
@@ -175,7 +175,7 @@ void TaylorFlow<T>::Expand(const ModelT<T>& p, const Mode& mode, double theta0, 
   if constexpr (std::is_arithmetic_v<T>) {
     angle_.At(phi0, &sin_phi0, &cos_phi0);
   } else {
-    SinCos(phi0, &sin_phi0, &cos_phi0);
+    angle_.AtJet(phi0, &sin_phi0, &cos_phi0);
   }
   T qr = p.e * (omega * omega) * cos_phi0, qi = p.e * (omega * omega) * sin_phi0;
 #if defined(__GNUC__)
