@@ -42,21 +42,47 @@ inline ForwardOptions TestForward() {
   return f;
 }
 
+// The measured side of a synthetic sweep with marks and bins: the truth's replay, probe noise on
+// every sample, the features and scatter of each bin.
 inline void MeasureSynthetic(const Model& truth, const SynthSpec& spec,
-                             const ForwardOptions& forward, FitSweep* sweep);
+                             const ForwardOptions& forward, FitSweep* sweep) {
+  FitSweep& s = *sweep;
+  s.measured.resize(s.bins.size());  // placeholders so the sweep is valid for the simulation
+  ForwardOptions all = forward;
+  all.orbit_revs = 1 << 30;  // every sample of every bin
+  ForwardResult fr;
+  const SimulationStatus st = SimulateSweep(truth, s, all, &fr);
+  if (!st.ok) throw std::runtime_error(st.message);
+  std::mt19937 rng(spec.seed);
+  std::normal_distribution<double> noise(0.0, spec.noise_m);
+  for (size_t b = 0; b < fr.orbits.size(); ++b) {
+    SynchronousRecord rec = fr.orbits[b];
+    for (double& v : rec.x) v += noise(rng);
+    for (double& v : rec.y) v += noise(rng);
+    s.measured[b] = ExtractFeatures(rec, forward.features);
+    s.scatter.push_back(RevolutionScatter(rec));
+  }
+  s.noise_m = spec.noise_m;
+}
 
-inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
-                           const ForwardOptions& forward = TestForward()) {
+// A synthetic sweep's description: the truth's rig and clearance, the spec's sampling and bins.
+inline FitSweep SyntheticSweep(const Model& truth, const SynthSpec& spec, bool down) {
   FitSweep s;
   s.name = spec.name;
   s.synthetic = true;
   s.clearance_m = truth.d;
-  s.down = spec.rpm1 < spec.rpm0;
+  s.down = down;
   s.rig_m_kg = truth.m;
   s.rig_c_kg_per_s = truth.c;
   s.rig_k_N_per_m = truth.k;
   s.samples_per_rev = spec.samples_per_rev;
   s.bin_rpm = spec.bin_rpm;
+  return s;
+}
+
+inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
+                           const ForwardOptions& forward = TestForward()) {
+  FitSweep s = SyntheticSweep(truth, spec, spec.rpm1 < spec.rpm0);
   const double duration = std::abs(spec.rpm1 - spec.rpm0) / spec.rate_rpm_per_s;
   const SpeedProfile ramp = SpeedProfile::Ramp(
       spec.rpm0, s.down ? -spec.rate_rpm_per_s : spec.rate_rpm_per_s, duration);
@@ -79,16 +105,7 @@ inline FitSweep Synthesize(const Model& truth, const SynthSpec& spec,
 inline FitSweep SynthesizeStepped(const Model& truth, const std::vector<double>& rpms,
                                   int revs_per_hold, int bin_revs, const SynthSpec& spec,
                                   const ForwardOptions& forward = TestForward()) {
-  FitSweep s;
-  s.name = spec.name;
-  s.synthetic = true;
-  s.clearance_m = truth.d;
-  s.down = rpms.back() < rpms.front();
-  s.rig_m_kg = truth.m;
-  s.rig_c_kg_per_s = truth.c;
-  s.rig_k_N_per_m = truth.k;
-  s.samples_per_rev = spec.samples_per_rev;
-  s.bin_rpm = spec.bin_rpm;
+  FitSweep s = SyntheticSweep(truth, spec, rpms.back() < rpms.front());
   double t = 0.0;
   s.rev_start_s.push_back(t);
   for (double rpm : rpms) {
@@ -100,29 +117,6 @@ inline FitSweep SynthesizeStepped(const Model& truth, const std::vector<double>&
   }
   MeasureSynthetic(truth, spec, forward, &s);
   return s;
-}
-
-// The measured side of a synthetic sweep with marks and bins: the truth's replay, probe noise on
-// every sample, the features and scatter of each bin.
-inline void MeasureSynthetic(const Model& truth, const SynthSpec& spec,
-                             const ForwardOptions& forward, FitSweep* sweep) {
-  FitSweep& s = *sweep;
-  s.measured.resize(s.bins.size());  // placeholders so the sweep is valid for the simulation
-  ForwardOptions all = forward;
-  all.orbit_revs = 1 << 30;  // every sample of every bin
-  ForwardResult fr;
-  const SimulationStatus st = SimulateSweep(truth, s, all, &fr);
-  if (!st.ok) throw std::runtime_error(st.message);
-  std::mt19937 rng(spec.seed);
-  std::normal_distribution<double> noise(0.0, spec.noise_m);
-  for (size_t b = 0; b < fr.orbits.size(); ++b) {
-    SynchronousRecord rec = fr.orbits[b];
-    for (double& v : rec.x) v += noise(rng);
-    for (double& v : rec.y) v += noise(rng);
-    s.measured[b] = ExtractFeatures(rec, forward.features);
-    s.scatter.push_back(RevolutionScatter(rec));
-  }
-  s.noise_m = spec.noise_m;
 }
 
 // A fit config for in-memory data: given features with sigma from the noise, test-sized
