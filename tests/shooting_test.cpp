@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -156,6 +157,47 @@ TEST(Shooting, ReplayAtTheTruthOfACleanRecordStaysAtTheNoise) {
   EXPECT_LT(bins, 1.5);
   EXPECT_LT(bins, 1.2 * off);
   EXPECT_LT(bins, all);
+}
+
+// The replay spread under shooting carries the nodes' errors: on the clean record with every bin
+// restarted, the model-error sigma of pk-pk is of the size of the free transient a node's
+// velocity error starts (sigma_v / omega_n), where the continuous replay's spread (rounding only)
+// is far below the noise.
+TEST(Shooting, ReplaySpreadCarriesTheNodesErrors) {
+  const std::string store = SynthRecord("20um");
+  auto median_spread = [&](Shooting shooting, double* sigma_v) {
+    FitConfig c = TruthConfig(store, 20e-6, shooting);
+    c.forward.shooting_tolerance = 0.0;
+    std::vector<FitSweep> fitted, held;
+    std::string why;
+    EXPECT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
+    SweepTarget t;
+    EXPECT_TRUE(MakeSweepTarget(c, ContactLaw::kPiecewiseLinear, fitted[0], &t, &why)) << why;
+    const std::vector<FreeParameter> none;
+    EXPECT_TRUE(ComputeReplaySpread(&t, none, nullptr, c.forward, 8, 1e-6, &why)) << why;
+    std::vector<double> pp, sv;
+    for (size_t k = 0; k < t.sigma_model.size(); ++k) {
+      const FeatureId id = t.features[k % t.features.size()];
+      if (id == FeatureId::kPpX || id == FeatureId::kPpY) pp.push_back(t.sigma_model[k]);
+    }
+    for (const FitSweep::ShootingNode& n : fitted[0].shooting) {
+      if (n.state) sv.push_back(n.state->sigma_velocity_m_per_s);
+    }
+    std::sort(pp.begin(), pp.end());
+    std::sort(sv.begin(), sv.end());
+    if (sigma_v) *sigma_v = sv.empty() ? NAN : sv[sv.size() / 2];
+    return pp.empty() ? NAN : pp[pp.size() / 2];
+  };
+  double sigma_v = NAN;
+  const double shot = median_spread(Shooting::kBins, &sigma_v);
+  const double continuous = median_spread(Shooting::kOff, nullptr);
+  const double transient = sigma_v / std::sqrt(35000.0 / 1.25);  // sigma_v / omega_n
+  std::cerr << "replay spread of pk-pk, median: " << shot * 1e6 << " um shooting (node sigma_v "
+            << sigma_v * 1e3 << " mm/s: transient " << transient * 1e6 << " um), " << continuous * 1e6
+            << " um continuous\n";
+  EXPECT_LT(continuous, 0.05e-6);
+  EXPECT_GT(shot, 0.3 * transient);
+  EXPECT_LT(shot, 10.0 * transient);
 }
 
 // A fit as a user runs it (fits/rk4.toml, piecewise, the configured start only, no profile) with

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <random>
 
 namespace rubid {
@@ -258,13 +259,38 @@ bool ComputeReplaySpread(SweepTarget* target, const std::vector<FreeParameter>& 
   std::mt19937 rng(20261217u);
   std::normal_distribution<double> z(0.0, 1.0);
   std::vector<double> sum2(m, 0.0);
+  // Shooting nodes are data with errors: each draw also moves every node by its standard errors
+  // (on calibration task 10 the errors are 1.1-1.4 of them at the median), so that a bin
+  // restarted there carries the free transient its node's error starts (~3 um from 0.5 mm/s)
+  // in its model-error sigma instead of in K_c's interval.
+  const bool shoots = Shoots(forward, *target->sweep);
+  FitSweep moved;
+  SweepTarget moved_target;
+  if (shoots) {
+    moved = *target->sweep;
+    moved_target = *target;
+    moved_target.sweep = &moved;
+  }
   for (int k = 0; k < draws; ++k) {
     // Far below what a rig measures: only bins whose replay amplifies it (chaotic motion,
     // coexisting branches) move.
     Model perturbed = model;
     perturbed.e *= 1.0 + perturbation * z(rng);
     perturbed.beta += perturbation * z(rng);
-    if (!ReplayResiduals(*target, perturbed, forward, &fr, &r, why)) return false;
+    if (shoots) {
+      for (size_t b = 0; b < moved.shooting.size(); ++b) {
+        const std::optional<InitialState>& from = target->sweep->shooting[b].state;
+        if (!from) continue;
+        InitialState& s = *moved.shooting[b].state;
+        s.x_m = from->x_m + from->sigma_position_m * z(rng);
+        s.y_m = from->y_m + from->sigma_position_m * z(rng);
+        s.vx_m_per_s = from->vx_m_per_s + from->sigma_velocity_m_per_s * z(rng);
+        s.vy_m_per_s = from->vy_m_per_s + from->sigma_velocity_m_per_s * z(rng);
+      }
+    }
+    if (!ReplayResiduals(shoots ? moved_target : *target, perturbed, forward, &fr, &r, why)) {
+      return false;
+    }
     for (size_t i = 0; i < m; ++i) {
       double d = (r[i] - r0[i]) / target->scale[i];
       if (IsPhase(target->features[i % nf])) d = std::remainder(d, 360.0);

@@ -105,6 +105,7 @@ bool ComputeNoiseBias(SweepTarget* target, const std::vector<FreeParameter>& fre
 // fixed-seed draws, so deterministic). Regular bins move by ~perturbation and keep their sigma;
 // a bin whose replay amplifies rounding (chaotic motion, a branch about to jump) gets a
 // model-error sigma of its own size, so that it cannot rule the cost by chance (docs/fit-config.md).
+// Where the sweep shoots, each draw also moves every node by its standard errors.
 bool ComputeReplaySpread(SweepTarget* target, const std::vector<FreeParameter>& free,
                          const double* x, const ForwardOptions& forward, int draws,
                          double perturbation, std::string* why);
