@@ -162,10 +162,10 @@ bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& mark
     px.push_back(raw.x_m[i]);
     py.push_back(raw.y_m[i]);
   }
-  const ProbeFrame frame(probe_angle_x_deg, probe_angle_y_deg);
+  const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
   PolyFit fit;
   bool touches = false;
-  const int side = ChooseSide(phi, px, py, 0.0, h, noise_m, frame, options.local, true,
+  const int side = ChooseSide(phi, px, py, 0.0, h, noise_m, f, options.local, true,
                               [](int) { return true; }, &fit, &touches);
   const int n = fit.n;
   if (n < K * options.local.min_samples) {
@@ -183,7 +183,6 @@ bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& mark
   }
   const Eigen::MatrixXd& cov = fit.cov;
   const double rate = 2 * kPi / (marks[1] - marks[0]) / h;  // d(phi / h) / dt at the first mark
-  const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
   *out = StateEstimate{};
   out->t_s = marks[0];
   out->x_m = f.X(C(0, 0), C(0, 1));
@@ -233,11 +232,11 @@ bool EstimateState(const RawRecord& raw, double t_s, double period_s, double pro
   auto covers = [&](int side) {
     return side > 0 ? t.back() >= t_s + h : t.front() <= t_s - h;
   };
-  const ProbeFrame frame(probe_angle_x_deg, probe_angle_y_deg);
+  const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
   PolyFit fit;
   bool touches = false;
   const int side =
-      ChooseSide(ts, px, py, t_s, h, noise_m, frame, options, centred, covers, &fit, &touches);
+      ChooseSide(ts, px, py, t_s, h, noise_m, f, options, centred, covers, &fit, &touches);
   const int n = fit.n;
   if (n < options.min_samples) {
     return fail(std::to_string(n) + " raw samples in the window (need " +
@@ -248,7 +247,6 @@ bool EstimateState(const RawRecord& raw, double t_s, double period_s, double pro
   const Eigen::MatrixXd& cov = fit.cov;  // per unit noise variance
   const double noise = std::max(noise_m, residual_rms);
 
-  const ProbeFrame f(probe_angle_x_deg, probe_angle_y_deg);
   if (std::fabs(f.det) < 0.1) return fail("probe axes (nearly) parallel");
   auto to_x = [&](double px, double py) { return f.X(px, py); };
   auto to_y = [&](double px, double py) { return f.Y(px, py); };
