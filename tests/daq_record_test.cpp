@@ -14,6 +14,7 @@
 #include "fit/cost.h"
 #include "rubid/fit/load.h"
 #include "rubid/fit/problem.h"
+#include "rubid/fit/run.h"
 #include "rubid/util/units.h"
 
 namespace rubid {
@@ -120,6 +121,21 @@ void ExpectFaithfulReplay(const Record& rec, double ratio) {
   EXPECT_LT(exact, 1.5);  // the probe noise, not the replay, limits the fit
   EXPECT_LT(estimated, 1.5);
   EXPECT_LE(estimated, ratio * exact);
+  // The public replay at a model (the study's truth column) takes every value from the model,
+  // not from the config: the same rms as the config set by hand above.
+  Model truth;
+  truth.law = ContactLaw::kPiecewiseLinear;
+  truth.d = 0.1e-3;
+  truth.e = 36e-6;
+  truth.beta = 40.0 * kPi / 180.0;
+  truth.db = 30e-6;
+  truth.Kc = 2000 * 35000.0;
+  truth.mu = 0.1;
+  FitConfig other = c;
+  other.parameters["Kc"].value = 1.0e6;  // overridden by the model's
+  double at = -1.0;
+  ASSERT_TRUE(ReplayRmsAt(other, ContactLaw::kPiecewiseLinear, truth, &at, &why)) << why;
+  EXPECT_NEAR(at, estimated, 1e-12 * estimated);
 }
 
 // The run-down: from rest at 2100 rpm the start-up transient reaches the stop and the

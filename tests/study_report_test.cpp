@@ -250,6 +250,51 @@ TEST(StudyReport, ConfusionTableCountsAHandBuiltResultsFile) {
   EXPECT_NE(md.find("a record that cannot be simulated"), std::string::npos);
 }
 
+// The same records with the at-the-truth columns: per generating law, how many the truth's
+// replay tells apart and how many fits stopped above their truth by more than 3.84.
+TEST(StudyReport, ConfusionTableCountsWhatTheTruthTellsApart) {
+  const auto dir = test::TempDir("rubid_study_report_", "confusion_truth");
+  const Study s = Parse("kind = \"synthetic-fit\"\nlaw = [\"piecewise\", \"rebound\", \"kelvin-voigt\"]\nseeds = 3\n", dir);
+  ASSERT_EQ(s.tasks.size(), 9u);
+  const int apart[9] = {1, 0, 1, 1, 0, 0, 1, 1, 0};
+  const int truth_apart[9] = {1, 1, 1, 1, 0, 0, 1, 1, 1};
+  const double above[9] = {0.5, 40.0, -2.0, 0.0, 0.0, 3.0, 1.0, 5.0, 120.0};
+  std::vector<TaskResult> results;
+  for (int i = 0; i < 9; ++i) {
+    TaskResult r;
+    r.index = i;
+    r.ok = true;
+    r.strings.emplace_back("law", std::string(LawName(s.tasks[i].law)));
+    for (const char* law : {"piecewise", "rebound", "kelvin-voigt"}) {
+      r.numbers.emplace_back(std::string(law) + ".ok", 1.0);
+      r.numbers.emplace_back(std::string(law) + ".rms", 1.0);
+    }
+    r.strings.emplace_back("confusion.ranked_first", "piecewise");
+    r.numbers.emplace_back("confusion.told_apart", apart[i]);
+    r.numbers.emplace_back("confusion.truth_told_apart", truth_apart[i]);
+    r.numbers.emplace_back("confusion.fit_above_truth", above[i]);
+    results.push_back(r);
+  }
+  StudyOutcome out;
+  std::string why;
+  fs::create_directories(dir / "study");
+  ASSERT_TRUE(WriteStudyResults(s, results, (dir / "study").string(), &out, &why)) << why;
+  StudyReportFiles files;
+  ASSERT_TRUE(WriteStudyReport((dir / "study").string(), (dir / "study").string(), StudyReportOptions{}, &files, &why))
+      << why;
+  const std::string md = test::Slurp(files.markdown);
+  // ... | generating law first | told apart | told apart at the truth | fit above its truth
+  const auto pw = MdRow(md, "piecewise"), all = MdRow(md, "all");
+  ASSERT_EQ(pw.size(), 9u) << md;
+  EXPECT_EQ(pw[6], "2 / 3 = 67 %");
+  EXPECT_EQ(pw[7], "3 / 3 = 100 %");
+  EXPECT_EQ(pw[8], "1");
+  ASSERT_EQ(all.size(), 9u);
+  EXPECT_EQ(all[7], "7 / 9 = 78 %");
+  EXPECT_EQ(all[8], "3");  // 40, 5 and 120 exceed 3.84
+  EXPECT_NE(md.find("ambiguous at its noise"), std::string::npos);
+}
+
 // A fit study of three stores (hand-made results, one store unreadable): a row per store with
 // each law's rms and the law of the lowest; the failed store listed with its error.
 TEST(StudyReport, FitStudyTablesStoresByLaws) {

@@ -421,6 +421,16 @@ settle_revs = 20
   EXPECT_TRUE(std::isfinite(lead));
   EXPECT_EQ(Number(r, "confusion.told_apart"), lead > 10 ? 1.0 : 0.0);  // no law here nests piecewise
   EXPECT_TRUE(std::isnan(Number(r, "confusion.nested_lr")));
+  // The record replayed at its truth: the probe noise is all that is left (sigmas at or above it).
+  const double at_truth = Number(r, "truth.replay_rms");
+  EXPECT_GT(at_truth, 0.0);
+  EXPECT_LT(at_truth, 1.5);
+  const double above = Number(r, "confusion.fit_above_truth");
+  ASSERT_TRUE(std::isfinite(above));
+  // A fit told apart at a cost at or above the truth's leaves the truth told apart too.
+  if (Number(r, "confusion.told_apart") == 1.0 && above >= 0) {
+    EXPECT_EQ(Number(r, "confusion.truth_told_apart"), 1.0);
+  }
 }
 
 // law = [...] in a synthetic-fit study: each truth with each law, laws slowest, and every law

@@ -1,7 +1,9 @@
 #include "rubid/fit/run.h"
 
 #include <chrono>
+#include <cmath>
 
+#include "fit/cost.h"
 #include "rubid/fit/load.h"
 
 namespace rubid {
@@ -65,6 +67,33 @@ bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, st
     }
   }
   run->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
+bool ReplayRmsAt(const FitConfig& config, ContactLaw law, const Model& at, double* rms,
+                 std::string* error) {
+  FitConfig c = config;
+  c.free.clear();
+  for (const std::string& name : ParameterNames()) {
+    Model copy = at;
+    if (const double* v = FindParameter(copy, name)) c.parameters[name].value = *v;
+  }
+  c.rebound_friction = at.rebound_friction;
+  std::vector<FitSweep> fitted, heldout;
+  if (!LoadFitData(c, &fitted, &heldout, error)) return false;
+  const std::vector<FreeParameter> none;
+  double ss = 0.0;
+  std::size_t n = 0;
+  for (const FitSweep& s : fitted) {
+    SweepTarget t;
+    std::vector<double> r;
+    if (!MakeSweepTarget(c, law, s, &t, error)) return false;
+    if (c.noise_bias && !ComputeNoiseBias(&t, none, nullptr, c.forward, c.noise_bias_draws, error)) return false;
+    if (!EvaluateSweep(t, none, nullptr, c.forward, &r, nullptr, error)) return false;
+    for (double v : r) ss += v * v;
+    n += r.size();
+  }
+  *rms = n > 0 ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
   return true;
 }
 

@@ -172,6 +172,9 @@ bool StudyConfusion(const StudyResults& r, ConfusionTable* table, std::string* e
   *table = ConfusionTable{};
   const auto* first = r.Strings("confusion.ranked_first");
   const auto* apart = r.Numbers("confusion.told_apart");
+  const auto* apart_truth = r.Numbers("confusion.truth_told_apart");
+  const auto* above = r.Numbers("confusion.fit_above_truth");
+  table->has_truth = apart_truth && above;
   table->fitted = FittedLaws(r);
   if (table->fitted.size() < 2 || !first || !apart) return false;
   std::vector<std::string> gen;
@@ -180,13 +183,16 @@ bool StudyConfusion(const StudyResults& r, ConfusionTable* table, std::string* e
     if (!r.ok[i]) continue;
     auto row = std::find_if(table->rows.begin(), table->rows.end(), [&](const ConfusionRow& x) { return x.law == gen[i]; });
     if (row == table->rows.end()) {
-      table->rows.push_back({gen[i], 0, std::vector<int>(table->fitted.size(), 0), 0, 0});
+      table->rows.push_back({gen[i], 0, std::vector<int>(table->fitted.size(), 0)});
       row = table->rows.end() - 1;
     }
     ++row->records;
     for (size_t k = 0; k < table->fitted.size(); ++k) row->first[k] += (*first)[i] == table->fitted[k];
     row->generating_first += (*first)[i] == gen[i];
     row->told_apart += (*apart)[i] == 1.0;
+    if (!table->has_truth) continue;
+    row->told_apart_at_truth += (*apart_truth)[i] == 1.0;
+    row->fit_above_truth += (*above)[i] > table->above_truth_limit;
   }
   return true;
 }
@@ -262,20 +268,35 @@ void ConfusionSection(Context* c, const ConfusionTable& t) {
   s.blocks.push_back(Paragraph("Each record fitted with every law. Ranked first by weighted rms; told apart: "
                                "the generating law leads every other by more than 10 in AIC, except a law "
                                "nesting it (Kelvin-Voigt nests piecewise), against which the likelihood ratio "
-                               "stays below 3.84 (rubid/rank/confusion.h)."));
+                               "stays below 3.84 (rubid/rank/confusion.h)." +
+                               std::string(t.has_truth
+                                   ? " At the truth: the same judgement with the generating law's fit replaced by "
+                                     "the record replayed at its truth — what a fit that found the truth's cost would "
+                                     "tell apart; a record not told apart there is ambiguous at its noise. Fit above "
+                                     "its truth: records whose generating-law fit stopped more than 3.84 in "
+                                     "-2 log L above the truth's replay (a local minimum)."
+                                   : "")));
   Table table;
   table.header = {"generating law", "records"};
   for (const auto& l : t.fitted) table.header.push_back("ranked first: " + l);
   table.header.push_back("generating law first");
   table.header.push_back("told apart");
+  if (t.has_truth) {
+    table.header.push_back("told apart at the truth");
+    table.header.push_back("fit above its truth");
+  }
   table.numeric.assign(table.header.size(), true);
   table.numeric[0] = false;
-  ConfusionRow all{"all", 0, std::vector<int>(t.fitted.size(), 0), 0, 0};
+  ConfusionRow all{"all", 0, std::vector<int>(t.fitted.size(), 0)};
   auto add = [&](const ConfusionRow& row) {
     std::vector<std::string> cells = {row.law, std::to_string(row.records)};
     for (int n : row.first) cells.push_back(std::to_string(n));
     cells.push_back(Share(row.generating_first, row.records));
     cells.push_back(Share(row.told_apart, row.records));
+    if (t.has_truth) {
+      cells.push_back(Share(row.told_apart_at_truth, row.records));
+      cells.push_back(std::to_string(row.fit_above_truth));
+    }
     table.rows.push_back(std::move(cells));
   };
   for (const ConfusionRow& row : t.rows) {
@@ -284,6 +305,8 @@ void ConfusionSection(Context* c, const ConfusionTable& t) {
     for (size_t k = 0; k < row.first.size(); ++k) all.first[k] += row.first[k];
     all.generating_first += row.generating_first;
     all.told_apart += row.told_apart;
+    all.told_apart_at_truth += row.told_apart_at_truth;
+    all.fit_above_truth += row.fit_above_truth;
   }
   if (t.rows.size() > 1) add(all);
   s.blocks.push_back(TableBlock(std::move(table)));

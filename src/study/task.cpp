@@ -129,7 +129,11 @@ void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
 // Several laws fitted to a record of a known law: which ranks first (weighted rms), the
 // generating law's AIC lead over the best other and whether it is told apart
 // (rubid/rank/confusion.h, as studies/calibration.cpp's confusion mode).
-void AddConfusionColumns(const FitRun& run, ContactLaw generating, TaskResult* r) {
+// With the generating law's replay at the truth (truth_rms >= 0), the same judgement with its
+// fit replaced by the truth: told apart at the truth, and how far the fit stopped above it
+// (n (rms^2 - truth_rms^2), -2 log L) — a record the truth itself does not tell apart is
+// ambiguous at its noise; one told apart at the truth but not by the fit is the optimizer's.
+void AddConfusionColumns(const FitRun& run, ContactLaw generating, double truth_rms, TaskResult* r) {
   if (run.laws.size() < 2) return;
   const std::vector<RankInput> in = RankInputsOfFits(run.laws);
   ConfusionOptions options;
@@ -142,6 +146,20 @@ void AddConfusionColumns(const FitRun& run, ContactLaw generating, TaskResult* r
   r->numbers.emplace_back("confusion.delta_aic", judged ? c.delta_aic : std::nan(""));
   r->numbers.emplace_back("confusion.nested_lr", judged ? c.nested_lr : std::nan(""));
   r->numbers.emplace_back("confusion.told_apart", judged && c.told_apart ? 1.0 : 0.0);
+  if (!(truth_rms >= 0)) return;
+  std::vector<RankInput> at_truth = in;
+  double excess = std::nan("");
+  for (RankInput& f : at_truth) {
+    if (f.law != LawName(generating)) continue;
+    excess = f.n_residuals * (f.rms * f.rms - truth_rms * truth_rms) + f.model_error_penalty;
+    f.rms = truth_rms;
+    f.model_error_penalty = 0.0;  // the truth's replay has the data's sigmas only
+    f.cost = 0.5 * f.n_residuals * truth_rms * truth_rms;
+  }
+  LawConfusion ct;
+  const bool judged_truth = JudgeConfusion(at_truth, std::string(LawName(generating)), options, &ct, &why);
+  r->numbers.emplace_back("confusion.truth_told_apart", judged_truth && ct.told_apart ? 1.0 : 0.0);
+  r->numbers.emplace_back("confusion.fit_above_truth", excess);
 }
 
 FitRun FitStore(const Study& s, const std::string& store) {
@@ -211,7 +229,13 @@ void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   if (!WriteStore(store.path, {sweep}, StoreOptions(), &why)) throw std::runtime_error(why);
   const FitRun run = FitStore(s, store.path);
   AddFitColumns(run, &truth, r);
-  AddConfusionColumns(run, t.law, r);
+  // The record replayed at the truth, compared as the fit compares: the cost a fit should reach.
+  FitConfig at_truth = s.fit;
+  at_truth.data = {store.path};
+  double truth_rms = -1.0;
+  if (!ReplayRmsAt(at_truth, t.law, truth, &truth_rms, &why)) throw std::runtime_error("replay at the truth: " + why);
+  r->numbers.emplace_back("truth.replay_rms", truth_rms);
+  AddConfusionColumns(run, t.law, truth_rms, r);
 }
 
 // Tabs, newlines and backslashes escaped so that a result is one line of tab-separated fields.

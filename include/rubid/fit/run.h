@@ -14,4 +14,11 @@ namespace rubid {
 // all fail is not an error (its LawFit says so).
 bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, std::string* error);
 
+// The weighted rms of the config's fitted sweeps replayed with `law` at every parameter of `at`
+// (none free), compared as the fit compares them: the data's sigmas, the noise bias at `at`,
+// the config's forward settings (a shooting config shoots). At a synthetic record's truth it is
+// the cost a fit should reach; a fit that ends above it stopped in a local minimum.
+bool ReplayRmsAt(const FitConfig& config, ContactLaw law, const Model& at, double* rms,
+                 std::string* error);
+
 }  // namespace rubid

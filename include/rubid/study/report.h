@@ -44,10 +44,16 @@ struct ConfusionRow {
   int records = 0;
   std::vector<int> first;  // per ConfusionTable::fitted
   int generating_first = 0, told_apart = 0;
+  // With the generating law's fit replaced by its replay at the truth (confusion.truth_told_apart):
+  // what a perfect optimizer would tell apart; and the records whose fit stopped above the truth
+  // by more than ConfusionTable::above_truth_limit in -2 log L (confusion.fit_above_truth).
+  int told_apart_at_truth = 0, fit_above_truth = 0;
 };
 struct ConfusionTable {
   std::vector<std::string> fitted;  // laws, in the order of ContactLaw
   std::vector<ConfusionRow> rows;   // generating laws in order of first appearance
+  bool has_truth = false;           // the results have the at-the-truth columns
+  double above_truth_limit = 3.84;  // -2 log L: chi^2(1) at 95 %, the fit's noise-level precision
 };
 // False (no table, no error) when the study fitted one law or its file has no confusion columns.
 bool StudyConfusion(const StudyResults& results, ConfusionTable* table, std::string* error);
