@@ -100,7 +100,7 @@ TEST(StateEstimate, WindowAfterTheInstantAtTheRecordStart) {
   std::string why;
   ASSERT_TRUE(EstimateState(rec.raw, marks[0], marks[1] - marks[0], 0, 90, spec.noise_m,
                             StateEstimateOptions{}, &s, &why)) << why;
-  EXPECT_FALSE(s.centred);
+  EXPECT_NE(s.side, kWindowCentred);
   const double w = 2 * kPi / (marks[1] - marks[0]);
   std::printf("one-sided at rest: position %.3f %.3f um (sigma %.3f), velocity / omega %.3f %.3f um"
               " (sigma %.3f)\n", s.x_m * 1e6, s.y_m * 1e6, s.sigma_position_m * 1e6,
@@ -168,7 +168,7 @@ TEST(StateEstimate, ContactInTheWindowIsReadFromTheSmoothSide) {
         clean_old.push_back(verr(b));
         identical += a.vx_m_per_s == b.vx_m_per_s && a.y_m == b.y_m;
       } else if (test::CountIn(rec.contact_entries_s, marks[n] - h, marks[n] + h) > 0) {
-        one_sided += a.side != 0;
+        one_sided += a.side != kWindowCentred;
         kinked_new.push_back(verr(a));
         kinked_old.push_back(verr(b));
       }

@@ -73,7 +73,7 @@ void WindowSamples(const std::vector<double>& pos, const std::vector<double>& px
                    const std::vector<double>& py, double at, double h, int side,
                    const ProbeFrame& frame, double stop_level, std::vector<double>* u,
                    std::vector<double>* wx, std::vector<double>* wy, bool* touches) {
-  const double lo = side > 0 ? 0.0 : -1.0, hi = side < 0 ? 0.0 : (side == 2 ? 2.0 : 1.0);
+  const double lo = side > 0 ? 0.0 : -1.0, hi = side < 0 ? 0.0 : (side == kWindowRecordStart ? 2.0 : 1.0);
   const double from = at + lo * h, to = at + hi * h;
   u->clear(), wx->clear(), wy->clear();
   *touches = false;
@@ -99,10 +99,10 @@ int ChooseSide(const std::vector<double>& pos, const std::vector<double>& px,
   const double level = std::isfinite(o.stop_y_m) ? o.stop_y_m - o.stop_margin_noise * noise_m
                                                  : std::numeric_limits<double>::infinity();
   std::vector<double> u, wx, wy;
-  int side = centred ? 0 : 2;
+  int side = centred ? kWindowCentred : kWindowRecordStart;
   WindowSamples(pos, px, py, at, h, side, frame, level, &u, &wx, &wy, touches);
   if (*touches && centred) {
-    for (int s : {1, -1}) {
+    for (int s : {kWindowAfter, kWindowBefore}) {
       if (!covers(s)) continue;
       std::vector<double> su, sx, sy;
       bool half_touches = false;
@@ -193,7 +193,6 @@ bool EstimatePeriodicState(const RawRecord& raw, const std::vector<double>& mark
   out->sigma_velocity_m_per_s = f.gain * noise * std::sqrt(cov(1, 1)) * rate;
   out->residual_rms_m = rms;
   out->samples = n;
-  out->centred = side == 0;
   out->side = side;
   out->touches_stop = touches;
   return true;
@@ -262,7 +261,6 @@ bool EstimateState(const RawRecord& raw, double t_s, double period_s, double pro
   out->sigma_velocity_m_per_s = gain * noise * std::sqrt(cov(1, 1)) / h;
   out->residual_rms_m = residual_rms;
   out->samples = n;
-  out->centred = side == 0;
   out->side = side;
   out->touches_stop = touches;
   return true;

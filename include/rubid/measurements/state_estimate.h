@@ -33,6 +33,9 @@ struct StateEstimateOptions {
 };
 
 // The estimate, SI, in the contact frame (x horizontal, y toward the protrusion).
+// StateEstimate::side: where the window lies about the instant (the sign: after > 0, before < 0).
+inline constexpr int kWindowCentred = 0, kWindowAfter = 1, kWindowBefore = -1, kWindowRecordStart = 2;
+
 struct StateEstimate {
   double t_s = 0.0;                    // record time of the estimate, s
   double x_m = 0.0, y_m = 0.0;         // position, m
@@ -43,8 +46,7 @@ struct StateEstimate {
   double sigma_velocity_m_per_s = 0.0;
   double residual_rms_m = 0.0;         // rms misfit of the polynomial, both probes
   int samples = 0;                     // raw samples per probe in the window
-  bool centred = false;                // window centred on t_s (else one-sided)
-  // The window: 0 centred, +1 its half after t_s, -1 its half before, 2 a whole window after
+  // The window (kWindow*): centred on t_s, its half after or before t_s, or a whole window after
   // t_s (the record's start).
   int side = 0;
   bool touches_stop = false;  // the window has a sample at the stop (StateEstimateOptions)
