@@ -37,6 +37,21 @@ TEST(Confusion, NestingLawIsJudgedByTheLikelihoodRatio) {
   EXPECT_FALSE(c.told_apart);
 }
 
+// A rebound record that Kelvin-Voigt in its stiff limit fits about as well: judged by the
+// likelihood ratio with two degrees of freedom (5.99), not by the AIC lead (here 4 - 5 < 10).
+TEST(Confusion, StiffKelvinVoigtIsJudgedByTheLikelihoodRatioOnReboundRecords) {
+  LawConfusion c;
+  std::string why;
+  // n rms^2: rebound 100, Kelvin-Voigt 95 (LR 5 < 5.99), piecewise 400.
+  ASSERT_TRUE(JudgeConfusion({Fit("rebound", 1.0, 4), Fit("kelvin-voigt", std::sqrt(0.95), 6), Fit("piecewise", 2.0, 5)},
+                             "rebound", ConfusionOptions{}, &c, &why)) << why;
+  EXPECT_NEAR(c.nested_lr, 5.0, 1e-9);
+  EXPECT_TRUE(c.told_apart);
+  ASSERT_TRUE(JudgeConfusion({Fit("rebound", 1.0, 4), Fit("kelvin-voigt", std::sqrt(0.93), 6), Fit("piecewise", 2.0, 5)},
+                             "rebound", ConfusionOptions{}, &c, &why)) << why;
+  EXPECT_FALSE(c.told_apart);  // LR 7: the finite stiffness is needed
+}
+
 // Without nesting the AIC lead decides: rebound 144 + 10 against Hunt-Crossley at rms 1.17
 // (136.89 + 10): a lead of 7.11, not told apart; at rms 1.25 (156.25 + 10) the lead is 12.25.
 TEST(Confusion, AicLeadOverTenAgainstEveryOtherLaw) {

@@ -205,6 +205,31 @@ TEST(Rank, NestedPairBelowTheLimitNamesTheNarrowerLaw) {
   EXPECT_EQ(r.verdict.find("ranks first by"), std::string::npos) << r.verdict;
 }
 
+// Kelvin-Voigt in its stiff limit is the rebound law (an impact with restitution): with two
+// free parameters more (K_c, C_c against nu; mu) the limit is chi^2(2)'s 5.99 at the 95 % of
+// 3.84, so an LR of 5 keeps rebound, 7 names Kelvin-Voigt.
+TEST(Rank, StiffKelvinVoigtNestsRebound) {
+  EXPECT_TRUE(LawNests("kelvin-voigt", "rebound"));
+  EXPECT_FALSE(LawNests("rebound", "kelvin-voigt"));
+  EXPECT_FALSE(LawNests("hunt-crossley", "rebound"));  // its restitution depends on the impact speed
+  EXPECT_NEAR(NestedLrLimit(3.84, 2), 5.99, 0.01);
+  EXPECT_EQ(NestedLrLimit(3.84, 1), 3.84);
+  Ranking r;
+  std::string why;
+  ASSERT_TRUE(RankLaws({FitSs("rebound", 100.0, 110, 4), FitSs("kelvin-voigt", 95.0, 110, 6)}, {}, &r, &why)) << why;
+  EXPECT_EQ(r.entries[0].law, "kelvin-voigt");
+  EXPECT_EQ(r.best, "rebound");
+  ASSERT_TRUE(r.nested.has_value());
+  EXPECT_EQ(r.nested->degrees, 2);
+  EXPECT_EQ(r.nested->parameter, "Kc");
+  EXPECT_FALSE(r.nested->wider_needed);
+  EXPECT_NE(r.verdict.find("kelvin-voigt's finite K_c does not improve the fit (likelihood ratio 5.00 < 5.99 "
+                           "for two extra parameters"), std::string::npos) << r.verdict;
+  ASSERT_TRUE(RankLaws({FitSs("rebound", 100.0, 110, 4), FitSs("kelvin-voigt", 93.0, 110, 6)}, {}, &r, &why)) << why;
+  EXPECT_EQ(r.best, "kelvin-voigt");
+  EXPECT_TRUE(r.nested->wider_needed);
+}
+
 // LR 6 > 3.84: C_c is needed. Above rms 1 the ratio is scaled by the wider fit's rms^2:
 // 300 (rms_pw^2 - rms_kv^2) / rms_kv^2 with rms 1.1 and 1.08.
 TEST(Rank, NestedPairAboveTheLimitNamesTheWiderLaw) {

@@ -53,7 +53,8 @@ bool JudgeConfusion(const std::vector<RankInput>& fits, const std::string& gener
     if (LawNests(e.law, generating)) {
       const auto w = std::find_if(fits.begin(), fits.end(), [&](const RankInput& f) { return f.law == e.law; });
       c.nested_lr = NestedLikelihoodRatio(*gen, *w);
-      if (!(c.nested_lr < options.nested_lr_limit)) c.told_apart = false;
+      const int degrees = std::max(1, w->n_parameters - gen->n_parameters);
+      if (!(c.nested_lr < NestedLrLimit(options.nested_lr_limit, degrees))) c.told_apart = false;
     } else if (!(lead > options.aic_lead)) {
       c.told_apart = false;
     }

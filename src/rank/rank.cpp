@@ -1,5 +1,7 @@
 #include "rubid/rank/rank.h"
 
+#include <gsl/gsl_cdf.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -57,7 +59,20 @@ bool LawNests(std::string_view wider, std::string_view narrower) {
 
 std::string_view NestingParameter(std::string_view wider, std::string_view narrower) {
   if (wider == "kelvin-voigt" && narrower == "piecewise") return "Cc";  // N = max(0, K_c δ + C_c δ̇)
+  if (wider == "kelvin-voigt" && narrower == "rebound") return "Kc";    // an impact as K_c -> inf
   return {};
+}
+
+std::string_view NestingStatement(std::string_view wider, std::string_view narrower) {
+  const std::string_view p = NestingParameter(wider, narrower);
+  if (p == "Cc") return "with C_c = 0";
+  if (p == "Kc") return "in its stiff limit (K_c → ∞ at a fixed damping ratio, μ = 0)";
+  return {};
+}
+
+double NestedLrLimit(double limit_one_degree, int degrees) {
+  if (degrees == 1) return limit_one_degree;  // bit for bit what the options say
+  return gsl_cdf_chisq_Pinv(gsl_cdf_chisq_P(limit_one_degree, 1.0), static_cast<double>(degrees));
 }
 
 double NestedLikelihoodRatio(double minus_2_log_l_narrow, double minus_2_log_l_wide, double wide_rms) {
@@ -135,24 +150,24 @@ bool CheckFit(const RankInput& f, std::size_t i, const RankOptions& options, std
   return true;
 }
 
-// The likelihood-ratio test of the first two laws when one nests the other with one extra free
-// parameter (the 3.84 of chi^2(1) is for one); nothing otherwise.
+// The likelihood-ratio test of the first two laws when one nests the other with one or two extra
+// free parameters (the limit at the significance of the 3.84 of chi^2(1)); nothing otherwise.
 std::optional<NestedTest> NestedTestOfFirstTwo(const std::vector<RankEntry>& entries,
                                                const RankOptions& options) {
   if (entries.size() < 2) return std::nullopt;
   const RankEntry* narrow = &entries[0];
   const RankEntry* wide = &entries[1];
   if (!LawNests(wide->law, narrow->law)) std::swap(narrow, wide);
-  if (!LawNests(wide->law, narrow->law) || wide->n_parameters != narrow->n_parameters + 1) {
-    return std::nullopt;
-  }
+  const int degrees = wide->n_parameters - narrow->n_parameters;
+  if (!LawNests(wide->law, narrow->law) || degrees < 1 || degrees > 2) return std::nullopt;
   NestedTest t;
   t.narrower = narrow->law;
   t.wider = wide->law;
   t.parameter = std::string(NestingParameter(t.wider, t.narrower));
-  t.symbol = t.parameter == "Cc" ? "C_c" : t.parameter;
+  t.symbol = t.parameter == "Cc" ? "C_c" : "finite K_c";
+  t.degrees = degrees;
   t.likelihood_ratio = NestedLikelihoodRatio(narrow->minus_2_log_l, wide->minus_2_log_l, wide->rms);
-  t.limit = options.nested_lr_limit;
+  t.limit = NestedLrLimit(options.nested_lr_limit, degrees);
   t.wider_needed = !(t.likelihood_ratio < t.limit);
   return t;
 }
@@ -295,7 +310,7 @@ std::string NestedVerdict(const Ranking& ranking) {
   } else {
     line += t.wider + "'s " + t.symbol + " does not improve the fit (likelihood ratio " + lr + " < " + limit;
   }
-  line += " for one extra parameter; rms " + FormatSignificant(pref.rms) + " vs " + FormatSignificant(other.rms);
+  line += std::string(t.degrees == 1 ? " for one extra parameter" : " for two extra parameters") + "; rms " + FormatSignificant(pref.rms) + " vs " + FormatSignificant(other.rms);
   if (pref.heldout_rms && other.heldout_rms) {
     line += ", held-out rms " + FormatSignificant(*pref.heldout_rms) + " vs " + FormatSignificant(*other.heldout_rms);
   }

@@ -57,7 +57,7 @@ std::vector<std::pair<std::string, std::string>> RankingSections(
     nested = {{"narrower", t.narrower},
               {"wider", t.wider},
               {"parameter", t.parameter},
-              {"extra_parameters", 1},
+              {"extra_parameters", t.degrees},
               {"likelihood_ratio", NumberOrNull(t.likelihood_ratio)},
               {"limit", t.limit},
               {"wider_needed", t.wider_needed},

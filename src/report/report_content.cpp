@@ -109,12 +109,14 @@ Section DataSection(const FitSummary& r) {
 // The likelihood-ratio test of a nested first pair (Ranking::nested), which names the answer.
 Block NestedTestBlock(const NestedTest& t, const Ranking& ranking) {
   const std::string& first = ranking.entries.front().law;
-  std::string text = "Nested laws: " + t.wider + " with " + t.symbol + " = 0 is " + t.narrower +
-                     ", so " + t.wider + " fits at least as well with one free parameter more. "
+  const bool one = t.degrees == 1;
+  std::string text = "Nested laws: " + t.wider + " " + std::string(NestingStatement(t.wider, t.narrower)) +
+                     " is " + t.narrower + ", so " + t.wider + " fits at least as well with " +
+                     (one ? "one free parameter" : "two free parameters") + " more. "
                      "Likelihood ratio (−2 log L of " + t.narrower + " minus that of " + t.wider +
                      ", over max(1, rms²) of " + t.wider + ") " + Sig(t.likelihood_ratio) + ", " +
                      (t.wider_needed ? "not below " : "below ") + Sig(t.limit) +
-                     " (χ² with one degree of freedom at 95 %): ";
+                     (one ? " (χ² with one degree of freedom at 95 %): " : " (χ² with two degrees of freedom at 95 %): ");
   text += t.wider_needed ? t.symbol + " is needed, and " + t.wider + " is the answer"
                          : t.symbol + " is not needed, and " + t.narrower + " is the answer";
   if (first != t.Preferred()) text += " although " + first + " ranks first by " + std::string(CriterionName(ranking.criterion));

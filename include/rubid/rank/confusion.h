@@ -2,7 +2,7 @@
 // study of docs/uncertainty.md, "Confusion on DAQ-like records"): which law ranks first, the
 // generating law's AIC lead over the best other law, and the told-apart criterion, in which a
 // law that nests the generating one (Kelvin-Voigt with C_c = 0 is the piecewise law) is judged
-// by a likelihood-ratio test instead of AIC.
+// by a likelihood-ratio test instead of AIC (and Kelvin-Voigt in its stiff limit is the rebound law).
 #pragma once
 
 #include <string>
@@ -18,7 +18,8 @@ struct ConfusionOptions {
   // Told apart: the generating law's AIC lead over every law that does not nest it exceeds this. -
   double aic_lead = 10.0;
   // ... and against a law that nests it, the likelihood ratio stays below this: chi^2 with one
-  // degree of freedom at 95 % (the nesting law's one extra parameter is not needed). -
+  // degree of freedom at 95 % (the nesting law's extra parameter is not needed; two extra:
+  // the same significance, NestedLrLimit). -
   double nested_lr_limit = 3.84;
   RankOptions rank;  // "ranked first" by its criterion (weighted rms, the paper's, by default)
   bool IsValid(std::string* why) const;

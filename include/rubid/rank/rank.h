@@ -56,9 +56,9 @@ struct RankOptions {
   double within_noise_rms = 2.0;
   // Above this the verdict says "far from" the noise. -
   double far_rms = 5.0;
-  // When the first two laws are a nested pair (LawNests, one extra free parameter), the
+  // When the first two laws are a nested pair (LawNests, one or two extra free parameters), the
   // likelihood ratio above which the wider law's extra parameter is needed: chi^2 with one
-  // degree of freedom at 95 %. Below it the narrower law explains the data as well and is the
+  // degree of freedom at 95 % (two: the same significance, NestedLrLimit). Below it the narrower law explains the data as well and is the
   // verdict's answer (parsimony), whichever of the two the criterion ranks first. -
   double nested_lr_limit = 3.84;
   // Where the misfit sits and its likely causes (misfit.h), written beside the ranking.
@@ -87,9 +87,10 @@ struct RankEntry {
 struct NestedTest {
   std::string narrower, wider;  // laws; wider with `parameter` fixed is narrower
   std::string parameter;        // the wider law's extra parameter as a user names it ("Cc")
-  std::string symbol;           // ... as the verdict writes it ("C_c")
+  std::string symbol;           // ... as the verdict writes it ("C_c", "finite K_c")
+  int degrees = 1;              // the wider law's extra free parameters
   double likelihood_ratio = 0.0;  // NestedLikelihoodRatio, -
-  double limit = 3.84;            // RankOptions::nested_lr_limit, -
+  double limit = 3.84;            // NestedLrLimit(RankOptions::nested_lr_limit, degrees), -
   bool wider_needed = false;      // likelihood_ratio >= limit: the extra parameter is needed
   const std::string& Preferred() const { return wider_needed ? wider : narrower; }
 };
@@ -115,7 +116,7 @@ struct Ranking {
   // wider one's extra parameter is needed), even where the criterion ranks the other first.
   std::string best;
   // Set when the best law explains the data to within the noise and the first two laws are a
-  // nested pair with one extra free parameter (LawNests).
+  // nested pair with one or two extra free parameters (LawNests).
   std::optional<NestedTest> nested;
   std::string verdict;             // one line, see Verdict()
   // Where each ranked law's misfit sits, in rank order: filled where the residuals are at hand
@@ -139,11 +140,21 @@ double Bic(double sum_squares, int k, int n);
 // < 2 "inconclusive", < 6 "positive", < 10 "strong", otherwise "decisive".
 std::string_view EvidenceLabel(double delta);
 
-// Whether the law `wider` contains `narrower` as a special case (Kelvin-Voigt with C_c = 0 is
-// the piecewise law: on piecewise data it fits as well with one parameter more).
+// Whether the law `wider` contains `narrower` as a special case or a limit, so that on the
+// narrower law's data it fits at least as well with its extra parameters: Kelvin-Voigt with
+// C_c = 0 is the piecewise law; in its stiff limit (K_c -> infinity with the damping ratio held,
+// mu = 0) it is the rebound law, an impact whose restitution the damping ratio sets
+// (docs/model.md), so there the two are one model.
 bool LawNests(std::string_view wider, std::string_view narrower);
-// The wider law's parameter that, at 0, gives the narrower law: "Cc"; empty when not nested.
+// The wider law's parameter that gives the narrower law: "Cc" (at 0), "Kc" (its stiff limit);
+// empty when not nested.
 std::string_view NestingParameter(std::string_view wider, std::string_view narrower);
+// How the wider law becomes the narrower one, as the report writes it: "with C_c = 0",
+// "in its stiff limit (K_c → ∞ at a fixed damping ratio, μ = 0)"; empty when not nested.
+std::string_view NestingStatement(std::string_view wider, std::string_view narrower);
+// The likelihood-ratio limit for `degrees` extra parameters at the significance that
+// limit_one_degree has for one (3.84 -> 5.99 for two): chi^2 quantiles.
+double NestedLrLimit(double limit_one_degree, int degrees);
 
 // The likelihood ratio 2 (log L_wide - log L_narrow) from the -2 log L the criteria use
 // (n rms^2 + model_error_penalty), divided by the wider fit's max(1, rms^2) (the scale of its
