@@ -267,8 +267,9 @@ void ConfusionSection(Context* c, const ConfusionTable& t) {
   s.title = "Confusion: which law ranks first";
   s.blocks.push_back(Paragraph("Each record fitted with every law. Ranked first by weighted rms; told apart: "
                                "the generating law leads every other by more than 10 in AIC, except a law "
-                               "nesting it (Kelvin-Voigt nests piecewise), against which the likelihood ratio "
-                               "stays below 3.84 (rubid/rank/confusion.h)." +
+                               "nesting it (Kelvin-Voigt nests piecewise, and rebound in its stiff limit), against "
+                               "which the likelihood ratio stays below 3.84 (5.99 for rebound's two extra "
+                               "parameters; rubid/rank/confusion.h)." +
                                std::string(t.has_truth
                                    ? " At the truth: the same judgement with the generating law's fit replaced by "
                                      "the record replayed at its truth — what a fit that found the truth's cost would "
