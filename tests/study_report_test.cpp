@@ -61,6 +61,21 @@ std::vector<std::map<std::string, std::string>> Csv(const fs::path& file) {
   return rows;
 }
 
+// The study's results written to DIR/study and its report's Markdown (empty, with a failure
+// recorded, when either step fails).
+std::string WrittenReportMarkdown(const Study& s, const std::vector<TaskResult>& results, const fs::path& dir) {
+  StudyOutcome out;
+  std::string why;
+  fs::create_directories(dir / "study");
+  StudyReportFiles files;
+  if (!WriteStudyResults(s, results, (dir / "study").string(), &out, &why) ||
+      !WriteStudyReport((dir / "study").string(), (dir / "study").string(), StudyReportOptions{}, &files, &why)) {
+    ADD_FAILURE() << why;
+    return {};
+  }
+  return test::Slurp(files.markdown);
+}
+
 // The cells of the Markdown table row whose first cells are `first` and `second`.
 std::vector<std::string> MdRow(const std::string& md, const std::string& first, const std::string& second = "") {
   std::stringstream ss(md);
@@ -234,14 +249,7 @@ TEST(StudyReport, ConfusionTableCountsAHandBuiltResultsFile) {
     r.numbers.emplace_back("confusion.told_apart", apart[i]);
     results.push_back(r);
   }
-  StudyOutcome out;
-  std::string why;
-  fs::create_directories(dir / "study");
-  ASSERT_TRUE(WriteStudyResults(s, results, (dir / "study").string(), &out, &why)) << why;
-  StudyReportFiles files;
-  ASSERT_TRUE(WriteStudyReport((dir / "study").string(), (dir / "study").string(), StudyReportOptions{}, &files, &why))
-      << why;
-  const std::string md = test::Slurp(files.markdown);
+  const std::string md = WrittenReportMarkdown(s, results, dir);
   // records | first: piecewise, rebound, kelvin-voigt | generating law first | told apart
   EXPECT_EQ(MdRow(md, "piecewise"), (std::vector<std::string>{"piecewise", "3", "2", "0", "1", "2 / 3 = 67 %", "2 / 3 = 67 %"})) << md;
   EXPECT_EQ(MdRow(md, "rebound"), (std::vector<std::string>{"rebound", "2", "0", "1", "1", "1 / 2 = 50 %", "1 / 2 = 50 %"}));
@@ -275,14 +283,7 @@ TEST(StudyReport, ConfusionTableCountsWhatTheTruthTellsApart) {
     r.numbers.emplace_back("confusion.fit_above_truth", above[i]);
     results.push_back(r);
   }
-  StudyOutcome out;
-  std::string why;
-  fs::create_directories(dir / "study");
-  ASSERT_TRUE(WriteStudyResults(s, results, (dir / "study").string(), &out, &why)) << why;
-  StudyReportFiles files;
-  ASSERT_TRUE(WriteStudyReport((dir / "study").string(), (dir / "study").string(), StudyReportOptions{}, &files, &why))
-      << why;
-  const std::string md = test::Slurp(files.markdown);
+  const std::string md = WrittenReportMarkdown(s, results, dir);
   // ... | generating law first | told apart | told apart at the truth | fit above its truth
   const auto pw = MdRow(md, "piecewise"), all = MdRow(md, "all");
   ASSERT_EQ(pw.size(), 9u) << md;
