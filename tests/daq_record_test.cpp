@@ -134,7 +134,7 @@ void ExpectFaithfulReplay(const Record& rec, double ratio) {
   FitConfig other = c;
   other.parameters["Kc"].value = 1.0e6;  // overridden by the model's
   double at = -1.0;
-  ASSERT_TRUE(ReplayRmsAt(other, ContactLaw::kPiecewiseLinear, truth, &at, &why)) << why;
+  ASSERT_TRUE(ReplayRmsAt(other, fitted, ContactLaw::kPiecewiseLinear, truth, &at, &why)) << why;
   EXPECT_NEAR(at, estimated, 1e-12 * estimated);
 }
 

@@ -70,17 +70,15 @@ bool RunFit(const FitConfig& config, const ProgressFn& progress, FitRun* run, st
   return true;
 }
 
-bool ReplayRmsAt(const FitConfig& config, ContactLaw law, const Model& at, double* rms,
-                 std::string* error) {
+bool ReplayRmsAt(const FitConfig& config, const std::vector<FitSweep>& fitted, ContactLaw law,
+                 const Model& at, double* rms, std::string* error) {
   FitConfig c = config;
   c.free.clear();
+  Model values = at;  // FindParameter wants a mutable model
   for (const std::string& name : ParameterNames()) {
-    Model copy = at;
-    if (const double* v = FindParameter(copy, name)) c.parameters[name].value = *v;
+    if (const double* v = FindParameter(values, name)) c.parameters[name].value = *v;
   }
   c.rebound_friction = at.rebound_friction;
-  std::vector<FitSweep> fitted, heldout;
-  if (!LoadFitData(c, &fitted, &heldout, error)) return false;
   const std::vector<FreeParameter> none;
   double ss = 0.0;
   std::size_t n = 0;

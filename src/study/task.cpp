@@ -230,10 +230,10 @@ void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   const FitRun run = FitStore(s, store.path);
   AddFitColumns(run, &truth, r);
   // The record replayed at the truth, compared as the fit compares: the cost a fit should reach.
-  FitConfig at_truth = s.fit;
-  at_truth.data = {store.path};
   double truth_rms = -1.0;
-  if (!ReplayRmsAt(at_truth, t.law, truth, &truth_rms, &why)) throw std::runtime_error("replay at the truth: " + why);
+  if (!ReplayRmsAt(run.config, run.fitted, t.law, truth, &truth_rms, &why)) {
+    throw std::runtime_error("replay at the truth: " + why);
+  }
   r->numbers.emplace_back("truth.replay_rms", truth_rms);
   AddConfusionColumns(run, t.law, truth_rms, r);
 }
