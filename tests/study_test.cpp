@@ -47,6 +47,14 @@ double Number(const TaskResult& r, const std::string& name) {
   return std::nan("");
 }
 
+std::string String(const TaskResult& r, const std::string& name) {
+  for (const auto& [n, v] : r.strings) {
+    if (n == name) return v;
+  }
+  ADD_FAILURE() << "no column " << name;
+  return "";
+}
+
 TEST(Study, GridGeneratesTasksRowMajorWithUnits) {
   const Study s = Parse(std::string("kind = \"sweep\"\nset = [\"k=40000\"]\n") + kSpeeds + R"(
 [[grid]]
@@ -140,6 +148,23 @@ TEST(Study, SynthImperfectionsParseAndEnterTheHash) {
   EXPECT_NE(Refusal(head + "probe_angles_deg = [45]\n").find("synth.probe_angles_deg"), std::string::npos);
   EXPECT_NE(Refusal(head + "spike = \"25 parsecs\"\n").find("synth.spike"), std::string::npos);
   EXPECT_NE(Refusal(head + "drop_pulses = 0.5\n").find("drop"), std::string::npos);  // SynthOptions::IsValid
+}
+
+// [synth] directions: which records a truth gets; alternate = true/false keeps its old meaning
+// (and hash), and each choice is a different task list.
+TEST(Study, SynthDirectionsParseAndEnterTheHash) {
+  const std::string head = "kind = \"synthetic-fit\"\nlaw = \"piecewise\"\nset = [\"d=0.1mm\"]\nseeds = 1\n"
+                           "[[grid]]\nname = \"Kc\"\nvalues = [\"1000k\"]\n[synth]\nnoise = \"0.5um\"\n";
+  const Study plain = Parse(head);
+  EXPECT_EQ(plain.directions, StudyDirections::kAlternate);
+  EXPECT_EQ(Parse(head + "alternate = true\n").hash, plain.hash);
+  EXPECT_EQ(Parse(head + "directions = \"alternate\"\n").hash, plain.hash);
+  EXPECT_EQ(Parse(head + "alternate = false\n").hash, Parse(head + "directions = \"up\"\n").hash);
+  const Study both = Parse(head + "directions = \"both\"\n");
+  EXPECT_EQ(both.directions, StudyDirections::kBoth);
+  EXPECT_NE(both.hash, plain.hash);
+  EXPECT_NE(Parse(head + "directions = \"down\"\n").hash, Parse(head + "directions = \"up\"\n").hash);
+  EXPECT_NE(Refusal(head + "directions = \"sideways\"\n").find("synth.directions"), std::string::npos);
 }
 
 TEST(Study, ResultLineRoundTripsExactly) {
@@ -339,6 +364,7 @@ values = ["1000k"]
   EXPECT_EQ(s.tasks[0].label, "Kc=1000k seed=1");
   const TaskResult r = RunStudyTask(s, 0);
   ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(String(r, "records"), "up");
   const double truth = 1000 * Model{}.k;
   EXPECT_DOUBLE_EQ(Number(r, "truth.Kc_N_per_m"), truth);
   EXPECT_NEAR(Number(r, "piecewise.Kc_N_per_m"), truth, 0.05 * truth);
@@ -370,6 +396,63 @@ TEST(Study, SyntheticFitRecoversTheTruth) { ExpectSyntheticFitRecoversTheTruth("
 TEST(Study, SyntheticFitOfADaqRecordRecoversTheTruth) {
   ExpectSyntheticFitRecoversTheTruth("daq", "probe_angles_deg = [-45, 45]\ndrop_pulses = 0.02\n"
                                             "spike_rate_per_s = 3\nspike = \"25um\"\n");
+}
+
+// A run-up and a run-down of the same truth (independent noise), fitted together as a lab's
+// up-and-down sweeps are: both records in the fit (more residuals than the run-up alone), K_c
+// near the truth (measured: +6 %; this quick 100 rpm/s record's noise bias needs the 4096 Hz
+// sampling, at 2560 Hz its noise estimate is 40 % high).
+TEST(Study, SyntheticFitOfARunUpAndARunDownFitsBoth) {
+  const auto dir = test::TempDir("rubid_study_", "both");
+  std::ofstream(dir / "quick.toml") << R"(laws = ["piecewise"]
+free = ["Kc", "mu"]
+starts = 1
+screen_points = 0
+[parameters.Kc]
+value = "2000k"
+lower = "200k"
+upper = "20000k"
+[simulation]
+settle_revs = 20
+[solver]
+max_iterations = 10
+[uncertainty]
+profile = []
+)";
+  auto run = [&](const std::string& directions) {
+    Study s;
+    std::string why;
+    EXPECT_TRUE(ParseStudy(R"(kind = "synthetic-fit"
+law = "piecewise"
+set = ["d=0.1mm", "Kc=1000k"]
+config = "quick.toml"
+seeds = 1
+[synth]
+from_rpm = 1400
+to_rpm = 1800
+rate_rpm_per_s = 100
+sample_rate_hz = 4096
+noise = "0.5um"
+settle_revs = 20
+directions = ")" + directions + "\"\n",
+                           "s.toml", dir.string(), &s, &why))
+        << why;
+    return RunStudyTask(s, 0);
+  };
+  const TaskResult both = run("both"), up = run("up");
+  ASSERT_TRUE(both.ok) << both.error;
+  ASSERT_TRUE(up.ok) << up.error;
+  EXPECT_EQ(String(both, "records"), "up,down");
+  EXPECT_EQ(String(up, "records"), "up");
+  // cost = n rms^2 / 2: the run-down's bins are in the fit beside the run-up's.
+  const auto n = [](const TaskResult& r) {
+    const double rms = Number(r, "piecewise.rms");
+    return 2.0 * Number(r, "piecewise.cost") / (rms * rms);
+  };
+  EXPECT_GT(n(both), 1.5 * n(up));
+  const double truth = 1000 * Model{}.k;
+  EXPECT_NEAR(Number(both, "piecewise.Kc_N_per_m"), truth, 0.1 * truth);
+  EXPECT_LT(Number(both, "truth.replay_rms"), 1.0);
 }
 
 // Two laws fitted to one piecewise record: the confusion columns name the law of the lower

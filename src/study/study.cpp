@@ -248,7 +248,14 @@ class Reader {
       } else if (key == "settle_revs") o.settle_revs = static_cast<int>(Int(v, k));
       else if (key == "alternate") {
         if (!v.is_boolean()) Fail(v, k, "expected true or false");
-        s_->alternate = v.as_boolean();
+        s_->directions = v.as_boolean() ? StudyDirections::kAlternate : StudyDirections::kUp;
+      } else if (key == "directions") {
+        const std::string x = Str(v, k);
+        if (x == "alternate") s_->directions = StudyDirections::kAlternate;
+        else if (x == "up") s_->directions = StudyDirections::kUp;
+        else if (x == "down") s_->directions = StudyDirections::kDown;
+        else if (x == "both") s_->directions = StudyDirections::kBoth;
+        else Fail(v, k, "'" + x + "': expected alternate, up, down or both");
       } else if (key == "keyphasor") {
         const std::string x = Str(v, k);
         if (x == "notch") o.keyphasor = SynthKeyphasor::kNotch;
@@ -262,7 +269,7 @@ class Reader {
         else Fail(v, k, "'" + x + "': expected settled, rest or rub");
       } else Fail(v, k, "unknown setting (from_rpm, to_rpm, rate_rpm_per_s, sample_rate_hz, noise, "
                         "keyphasor, start, dwell_s, record_start_s, settle_revs, probe_angles_deg, "
-                        "spike_rate_per_s, spike, drop_pulses, runout, alternate)");
+                        "spike_rate_per_s, spike, drop_pulses, runout, directions, alternate)");
     }
     std::string why;
     SynthOptions check = o;
@@ -569,7 +576,7 @@ std::uint64_t TaskListHash(const Study& s) {
     for (double v : {o.from_rpm, o.to_rpm, o.rate_rpm_per_s, o.sample_rate_hz, o.noise_m, o.dwell_s})
       Mix(&h, Exact(v));
     Mix(&h, std::to_string(static_cast<int>(o.keyphasor)) + "," + std::to_string(static_cast<int>(o.start)) +
-                "," + std::to_string(o.settle_revs) + "," + (s.alternate ? "alternate" : "up"));
+                "," + std::to_string(o.settle_revs) + "," + std::string(StudyDirectionsName(s.directions)));
     // The DAQ's imperfections only when asked for, so that the hashes of studies without them stay.
     const SynthOptions plain;
     for (auto [name, v, v0] : {std::tuple{"record_start_s", o.record_start_s, plain.record_start_s},
@@ -602,6 +609,15 @@ std::uint64_t TaskListHash(const Study& s) {
     for (const auto& [n, v] : t.set) Mix(&h, n + "=" + Exact(v));
   }
   return h;
+}
+
+std::string_view StudyDirectionsName(StudyDirections d) {
+  switch (d) {
+    case StudyDirections::kUp: return "up";
+    case StudyDirections::kDown: return "down";
+    case StudyDirections::kBoth: return "both";
+    default: return "alternate";
+  }
 }
 
 std::string HashHex(std::uint64_t h) {

@@ -186,9 +186,47 @@ struct Scratch {
   }
 };
 
-// The truth's record, made as studies/calibration makes it (synthesised, written as the DAQ's
-// CSV, imported) into the temporary folder under a name fixed by the task list and the task
-// (messages that name it are the same wherever the task ran), fitted, removed.
+// The directions of a task's records (Study::directions); a second record's noise has its own
+// seed, so that the run-up and the run-down of one truth are independent.
+std::vector<std::pair<SweepDirection, std::uint64_t>> TaskRecords(const Study& s, const StudyTask& t) {
+  constexpr std::uint64_t kSecondStream = 0x9E3779B97F4A7C15ULL;
+  switch (s.directions) {
+    case StudyDirections::kUp: return {{SweepDirection::kUp, t.seed}};
+    case StudyDirections::kDown: return {{SweepDirection::kDown, t.seed}};
+    case StudyDirections::kBoth:
+      return {{SweepDirection::kUp, t.seed}, {SweepDirection::kDown, t.seed + kSecondStream}};
+    default: return {{t.index % 2 == 1 ? SweepDirection::kDown : SweepDirection::kUp, t.seed}};
+  }
+}
+
+// One record of the truth, made as studies/calibration makes it: synthesised, written as the
+// DAQ's CSV under base (a name fixed by the task list and the task, so that messages naming it
+// are the same wherever the task ran), imported as a user would, the CSV removed.
+Sweep SynthesizedSweep(const Study& s, const Model& truth, SweepDirection direction,
+                       std::uint64_t seed, const std::string& name, const std::string& base) {
+  std::string why;
+  SynthOptions o = s.synth;
+  o.model = truth;
+  o.seed = seed;
+  o.direction = direction;
+  RawRecord raw;
+  if (!SynthesizeRecord(o, &raw, nullptr, &why)) throw std::runtime_error("synth: " + why);
+  Scratch csv{base + ".csv"};
+  if (!WriteRawCsv(raw, csv.path, &why)) throw std::runtime_error(why);
+  ImportOptions io;
+  io.name = name;
+  io.clearance_m = truth.d;
+  io.direction = o.direction;
+  io.reduce.probe_angle_x_deg = o.probe_angle_x_deg;  // the user knows where the probes sit
+  io.reduce.probe_angle_y_deg = o.probe_angle_y_deg;
+  Sweep sweep;
+  if (!ImportCsv(csv.path, io, &sweep, &why)) throw std::runtime_error("import: " + why);
+  sweep.info.synthetic = true;
+  sweep.info.synthesis = SynthesisAttributes(o);
+  return sweep;
+}
+
+// The truth's records (TaskRecords) in one store in the temporary folder, fitted, removed.
 void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   Model truth = s.base;
   truth.law = t.law;
@@ -206,27 +244,20 @@ void RunSyntheticFitTask(const Study& s, const StudyTask& t, TaskResult* r) {
   r->numbers.emplace_back("seed", static_cast<double>(t.seed));
   std::string why;
   if (!truth.IsValid(&why)) throw std::runtime_error("invalid truth: " + why);
-  SynthOptions o = s.synth;
-  o.model = truth;
-  o.seed = t.seed;
-  o.direction = s.alternate && t.index % 2 == 1 ? SweepDirection::kDown : SweepDirection::kUp;
-  RawRecord raw;
-  if (!SynthesizeRecord(o, &raw, nullptr, &why)) throw std::runtime_error("synth: " + why);
   const std::string base = (std::filesystem::temp_directory_path() /
                             ("rubid-study-" + HashHex(s.hash) + "-" + std::to_string(t.index))).string();
-  Scratch csv{base + ".csv"}, store{base + ".h5"};
-  if (!WriteRawCsv(raw, csv.path, &why)) throw std::runtime_error(why);
-  ImportOptions io;
-  io.name = "record_" + std::to_string(t.index);
-  io.clearance_m = truth.d;
-  io.direction = o.direction;
-  io.reduce.probe_angle_x_deg = o.probe_angle_x_deg;  // the user knows where the probes sit
-  io.reduce.probe_angle_y_deg = o.probe_angle_y_deg;
-  Sweep sweep;
-  if (!ImportCsv(csv.path, io, &sweep, &why)) throw std::runtime_error("import: " + why);
-  sweep.info.synthetic = true;
-  sweep.info.synthesis = SynthesisAttributes(o);
-  if (!WriteStore(store.path, {sweep}, StoreOptions(), &why)) throw std::runtime_error(why);
+  const auto records = TaskRecords(s, t);
+  std::vector<Sweep> sweeps;
+  std::string directions;
+  for (const auto& [direction, seed] : records) {
+    std::string name = "record_" + std::to_string(t.index);
+    if (records.size() > 1) name += "_" + std::string(DirectionName(direction));
+    sweeps.push_back(SynthesizedSweep(s, truth, direction, seed, name, base));
+    directions += (directions.empty() ? "" : ",") + std::string(DirectionName(direction));
+  }
+  r->strings.emplace_back("records", directions);
+  Scratch store{base + ".h5"};
+  if (!WriteStore(store.path, sweeps, StoreOptions(), &why)) throw std::runtime_error(why);
   const FitRun run = FitStore(s, store.path);
   AddFitColumns(run, &truth, r);
   // The record replayed at the truth, compared as the fit compares: the cost a fit should reach.

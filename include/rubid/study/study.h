@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -28,6 +29,9 @@ struct StudySpeeds {
   std::vector<double> Up() const; // from low to high, rpm
   bool IsValid(std::string* why) const;
 };
+
+enum class StudyDirections { kAlternate, kUp, kDown, kBoth };
+std::string_view StudyDirectionsName(StudyDirections d);  // "alternate", "up", "down", "both"
 
 // One task: a sweep of the base model with these parameters set (SI), or a fit of one store.
 struct StudyTask {
@@ -52,7 +56,9 @@ struct Study {
   // The generating laws (law = "..." or a list): each truth is made with each, laws slowest;
   // the fitted laws default to these (several: the confusion study's columns, task.h).
   std::vector<ContactLaw> generating;
-  bool alternate = true;  // odd tasks record a run-down, even ones a run-up
+  // Which records a truth gets: alternate (odd tasks a run-down, even ones a run-up), up,
+  // down, or both (a run-up and a run-down, fitted together as a lab's up-and-down sweeps are).
+  StudyDirections directions = StudyDirections::kAlternate;
   // kind = "fit", "synthetic-fit": the fit config (data replaced task by task), one thread
   FitConfig fit;
   std::string fit_config_text;  // what was read, for the hash
