@@ -268,8 +268,8 @@ TEST(Shooting, PolishKeepsTheBasinTheContinuousStartsFound) {
   ASSERT_TRUE(FitLaw(c, ContactLaw::kPiecewiseLinear, fitted, held, nullptr, &fit, &why)) << why;
   ASSERT_TRUE(fit.ok) << fit.message;
   const double kc_k = test::Find(fit, "Kc").value / 35000.0;
-  std::cerr << "polish: rms " << fit.rms << ", e " << test::Find(fit, "e").value * 1e6
-            << " um, beta " << test::Find(fit, "beta").value * 180.0 / kPi << " deg, db "
+  std::cerr << "polish: rms " << fit.rms << " (" << (fit.shooting_kept ? "shooting" : "continuous")
+            << " kept), e " << test::Find(fit, "e").value * 1e6 << " um, beta " << test::Find(fit, "beta").value * 180.0 / kPi << " deg, db "
             << test::Find(fit, "db").value * 1e6 << " um, Kc " << kc_k << "k, mu "
             << test::Find(fit, "mu").value << "\n";
   EXPECT_TRUE(fit.polished);
@@ -279,6 +279,37 @@ TEST(Shooting, PolishKeepsTheBasinTheContinuousStartsFound) {
   EXPECT_NEAR(test::Find(fit, "beta").value * 180.0 / kPi, 112.5, 2.0);
   EXPECT_NEAR(test::Find(fit, "db").value, 26.25e-6, 0.05 * 26.25e-6);
   EXPECT_NEAR(kc_k, 1610.49, 0.15 * 1610.49);
+}
+
+// shooting = "polish" on calibration task 9 (the shaft floats in a dead band wider than e): the
+// shooting polish of the best start stops at rms 4.7 with e on its lower bound, where the
+// continuous polish reaches the noise with the truth's e and beta. Both polishes are run and the
+// lower -log likelihood is kept: here the continuous one, with the shot one kept aside.
+TEST(Shooting, PolishKeepsTheContinuousReplayWhereItFitsBetter) {
+  FitConfig c;
+  std::string why;
+  ASSERT_TRUE(LoadBuiltinFitConfig(&c, &why)) << why;
+  c.data = {Synth("task9", "--rtol 1e-10 --clearance 0.475mm --set Kc=569.394k "
+                           "--set mu=0.16875 --set db=56.25um --set beta=-67.5deg")};
+  c.laws = {ContactLaw::kPiecewiseLinear};
+  IgnoreUnusedParameters(&c, true);
+  c.uncertainty.profile.clear();
+  c.solver.rescue_points = 0;  // the polishes alone decide
+  c.forward.shooting = Shooting::kPolish;
+  std::vector<FitSweep> fitted, held;
+  ASSERT_TRUE(LoadFitData(c, &fitted, &held, &why)) << why;
+  LawFit fit;
+  ASSERT_TRUE(FitLaw(c, ContactLaw::kPiecewiseLinear, fitted, held, nullptr, &fit, &why)) << why;
+  ASSERT_TRUE(fit.ok) << fit.message;
+  std::cerr << "polish: rms " << fit.rms << " (shot polish cost " << fit.shot_polish.cost
+            << ", continuous " << fit.polish.cost << "), e " << test::Find(fit, "e").value * 1e6
+            << " um, beta " << test::Find(fit, "beta").value * 180.0 / kPi << " deg\n";
+  EXPECT_FALSE(fit.shooting_kept);
+  EXPECT_EQ(fit.shot_polish.index, -1);
+  EXPECT_GT(fit.shot_polish.cost, 10.0 * fit.polish.cost);
+  EXPECT_LT(fit.rms, 1.0);
+  EXPECT_NEAR(test::Find(fit, "e").value, 36e-6, 0.02 * 36e-6);
+  EXPECT_NEAR(test::Find(fit, "beta").value * 180.0 / kPi, -67.5, 1.0);
 }
 
 // A run-down from above the jump (regular motion), each bin restarted lead_revs before it from a

@@ -257,6 +257,50 @@ void PolishBest(LawProblem& lp, const ProgressFn& progress, LawFit* fit, std::ve
                                : "cost " + FormatG(fit->cost, 6)));
 }
 
+// shooting = "polish": the best start polished with the shooting replay (lp's config) and with
+// the continuous one, each with its own nuisance terms; the lower -log likelihood (its replay
+// spread included) is kept, and the fit goes on with that replay. The shooting nodes cannot be
+// read on some records (a shaft floating in the dead band), and there the continuous replay fits.
+void PolishWithEitherReplay(LawProblem& lp, const FitConfig& continuous, const ProgressFn& progress,
+                            LawFit* fit, std::vector<double>* xb) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<double> x_start = *xb;
+  const double start_cost = fit->cost;
+  const bool start_converged = fit->converged;
+  const std::vector<SweepTarget> start_targets = lp.targets, start_held = lp.held;
+  PolishBest(lp, progress, fit, xb);
+  const double shot_nll = fit->polish.failed ? inf : NegLogLikelihood(lp, fit->cost);
+  const FitConfig* shooting = lp.config;
+  const LawFit shot = *fit;
+  const std::vector<double> x_shot = *xb;
+  const std::vector<SweepTarget> shot_targets = lp.targets, shot_held = lp.held;
+  lp.config = &continuous;
+  lp.targets = start_targets;
+  lp.held = start_held;
+  fit->cost = start_cost;
+  fit->converged = start_converged;
+  *xb = x_start;
+  PolishBest(lp, progress, fit, xb);
+  const double continuous_nll = fit->polish.failed ? inf : NegLogLikelihood(lp, fit->cost);
+  fit->shooting_kept = shot_nll <= continuous_nll;
+  if (fit->shooting_kept) {
+    const StartOutcome continuous_polish = fit->polish;
+    *fit = shot;
+    fit->shooting_kept = true;
+    *xb = x_shot;
+    lp.config = shooting;
+    lp.targets = shot_targets;
+    lp.held = shot_held;
+  } else {
+    fit->shot_polish = shot.polish;
+  }
+  if (progress) {
+    progress("fit " + lp.LawName() + ": -log likelihood " + FormatG(shot_nll, 6) + " shot, " +
+             FormatG(continuous_nll, 6) + " continuous: the fit goes on with the " +
+             (fit->shooting_kept ? "shooting" : "continuous") + " replay");
+  }
+}
+
 // Restarts from the contact-parameter line scans (restarts.h) while one finds a lower cost.
 void ScanContactParameters(LawProblem& lp, const ProgressFn& progress, LawFit* fit,
                            std::vector<double>* xb) {
@@ -540,7 +584,12 @@ bool FitLaw(const FitConfig& config, ContactLaw law, const std::vector<FitSweep>
   if (PickBestStart(lp, progress, fit, &xb)) {
     fit->ok = true;
     lp.config = &config;
-    PolishBest(lp, progress, fit, &xb);
+    if (config.forward.shooting == Shooting::kPolish) {
+      PolishWithEitherReplay(lp, starts_config, progress, fit, &xb);
+    } else {
+      PolishBest(lp, progress, fit, &xb);
+      fit->shooting_kept = config.forward.shooting == Shooting::kBins;
+    }
     ScanContactParameters(lp, progress, fit, &xb);
     Score(lp, fitted, xb, progress, fit);
     RestartFromProfiles(lp, fitted, progress, fit, &xb);

@@ -250,6 +250,9 @@ json ModelJson(const FitRun& run, const LawFit& f) {
   for (const StartOutcome& o : f.starts) starts.push_back(StartJson(o, f.free_names));
   m["starts"] = starts;
   m["polish"] = f.polished ? StartJson(f.polish, f.free_names) : json(nullptr);
+  m["shooting_kept"] = f.shooting_kept;
+  // A rejected shooting polish (shooting = "polish" fallen back to the continuous replay).
+  m["shot_polish"] = f.shot_polish.index == -1 ? StartJson(f.shot_polish, f.free_names) : json(nullptr);
   m["profile_restarts"] = json::array();
   for (const StartOutcome& o : f.profile_restarts) m["profile_restarts"].push_back(StartJson(o, f.free_names));
   m["scan_restarts"] = json::array();

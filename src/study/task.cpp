@@ -92,8 +92,9 @@ void RunSweepTask(const Study& s, const StudyTask& t, TaskResult* r) {
   }
 }
 
-// Per law: ok, rms, cost, converged, each free parameter's value and standard error; with a
-// truth, also whether the 95 % interval holds it and whether the fit flags it identifiable.
+// Per law: ok, rms, cost, converged, whether its replay shoots (LawFit::shooting_kept), each free
+// parameter's value and standard error; with a truth, also whether the 95 % interval holds it
+// and whether the fit flags it identifiable.
 void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
   for (const LawFit& f : run.laws) {
     const std::string law(LawName(f.law));
@@ -101,6 +102,7 @@ void AddFitColumns(const FitRun& run, const Model* truth, TaskResult* r) {
     r->numbers.emplace_back(law + ".rms", f.rms);
     r->numbers.emplace_back(law + ".cost", f.cost);
     r->numbers.emplace_back(law + ".converged", f.converged ? 1.0 : 0.0);
+    r->numbers.emplace_back(law + ".shooting_kept", f.shooting_kept ? 1.0 : 0.0);
     for (const ParameterEstimate& p : f.parameters) {
       if (!p.free) continue;
       r->numbers.emplace_back(law + "." + Column(p.name), p.value);

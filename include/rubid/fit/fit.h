@@ -96,6 +96,12 @@ struct LawFit {
   // max_iterations. Its result is the fit's.
   StartOutcome polish;
   bool polished = false;
+  // shooting = "polish": the best start is polished with either replay, and false here where the
+  // continuous polish reached the lower -log likelihood (a record whose nodes the estimate cannot
+  // read, as a shaft floating in the dead band): the shooting polish is then in shot_polish, and
+  // the fit went on with the continuous replay (its polish in polish). True with "bins".
+  bool shooting_kept = false;
+  StartOutcome shot_polish;
   // Polishes restarted from a profile's lower point (UncertaintySettings::profile_restarts),
   // in order; the last accepted one is the fit's result.
   std::vector<StartOutcome> profile_restarts;
