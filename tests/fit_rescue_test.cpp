@@ -46,7 +46,9 @@ const ParameterEstimate* Find(const LawFit& fit, const std::string& name) {
   return nullptr;
 }
 
-// fits/rk4.toml's settings with one start and no profile, to keep it fast.
+// fits/rk4.toml's settings with one start and no profile, to keep it fast, and the continuous
+// replay: the rescue's subject (the polish's choice of replay on this record is
+// Shooting.PolishKeepsTheContinuousReplayWhereItFitsBetter's).
 FitConfig Task9Config(const std::string& store) {
   FitConfig c;
   std::string why;
@@ -57,6 +59,7 @@ FitConfig Task9Config(const std::string& store) {
   c.starts = 1;
   c.uncertainty.profile.clear();
   c.threads = 2;
+  c.forward.shooting = Shooting::kOff;
   return c;
 }
 
