@@ -258,9 +258,10 @@ void PolishBest(LawProblem& lp, const ProgressFn& progress, LawFit* fit, std::ve
 }
 
 // shooting = "polish": the best start polished with the shooting replay (lp's config) and with
-// the continuous one, each with its own nuisance terms; the lower -log likelihood (its replay
-// spread included) is kept, and the fit goes on with that replay. The shooting nodes cannot be
-// read on some records (a shaft floating in the dead band), and there the continuous replay fits.
+// the continuous one, each with its own nuisance terms; the one of lower -2 log likelihood as
+// the ranking counts it (no robust loss: sum r^2 + 2 sum log sigma, the replay spread included)
+// is kept, and the fit goes on with that replay. The shooting nodes cannot be read on some
+// records (a shaft floating in the dead band), and there the continuous replay fits.
 void PolishWithEitherReplay(LawProblem& lp, const FitConfig& continuous, const ProgressFn& progress,
                             LawFit* fit, std::vector<double>* xb) {
   const double inf = std::numeric_limits<double>::infinity();
@@ -269,7 +270,7 @@ void PolishWithEitherReplay(LawProblem& lp, const FitConfig& continuous, const P
   const bool start_converged = fit->converged;
   const std::vector<SweepTarget> start_targets = lp.targets, start_held = lp.held;
   PolishBest(lp, progress, fit, xb);
-  const double shot_nll = fit->polish.failed ? inf : NegLogLikelihood(lp, fit->cost);
+  const double shot_nll = fit->polish.failed ? inf : GaussianNegTwoLogLikelihood(lp, *xb);
   const FitConfig* shooting = lp.config;
   const LawFit shot = *fit;
   const std::vector<double> x_shot = *xb;
@@ -281,7 +282,7 @@ void PolishWithEitherReplay(LawProblem& lp, const FitConfig& continuous, const P
   fit->converged = start_converged;
   *xb = x_start;
   PolishBest(lp, progress, fit, xb);
-  const double continuous_nll = fit->polish.failed ? inf : NegLogLikelihood(lp, fit->cost);
+  const double continuous_nll = fit->polish.failed ? inf : GaussianNegTwoLogLikelihood(lp, *xb);
   fit->shooting_kept = shot_nll <= continuous_nll;
   if (fit->shooting_kept) {
     const StartOutcome continuous_polish = fit->polish;
@@ -295,7 +296,7 @@ void PolishWithEitherReplay(LawProblem& lp, const FitConfig& continuous, const P
     fit->shot_polish = shot.polish;
   }
   if (progress) {
-    progress("fit " + lp.LawName() + ": -log likelihood " + FormatG(shot_nll, 6) + " shot, " +
+    progress("fit " + lp.LawName() + ": -2 log likelihood " + FormatG(shot_nll, 6) + " shot, " +
              FormatG(continuous_nll, 6) + " continuous: the fit goes on with the " +
              (fit->shooting_kept ? "shooting" : "continuous") + " replay");
   }

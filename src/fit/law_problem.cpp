@@ -128,6 +128,22 @@ void UpdateNuisanceAt(LawProblem& lp, const std::vector<double>& x, bool spread)
               [&](int i) { UpdateNuisance(c, lp.free, x.data(), all[i], spread); });
 }
 
+double GaussianNegTwoLogLikelihood(LawProblem& lp, const std::vector<double>& x) {
+  double v = 0.0;
+  for (const SweepTarget& t : lp.targets) {
+    std::vector<double> r;
+    std::string why;
+    ++lp.counters.residual_evaluations;
+    if (!EvaluateSweep(t, lp.free, x.data(), lp.config->forward, &r, nullptr, &why)) {
+      lp.counters.Fail(why);
+      return std::numeric_limits<double>::infinity();
+    }
+    for (double ri : r) v += ri * ri;
+    for (double s : t.sigma) v += 2.0 * std::log(s);
+  }
+  return std::isfinite(v) ? v : std::numeric_limits<double>::infinity();
+}
+
 double NegLogLikelihood(const LawProblem& lp, double cost) {
   double v = cost;
   for (const SweepTarget& t : lp.targets) {

@@ -65,4 +65,8 @@ void UpdateNuisanceAt(LawProblem& lp, const std::vector<double>& x, bool spread)
 // points whose replay spreads differ (model-error sigma, ComputeReplaySpread) compare fairly.
 double NegLogLikelihood(const LawProblem& lp, double cost);
 
+// The ranking's -2 log likelihood at internal x, up to a constant: the sum of the squared
+// weighted residuals (no robust loss) plus 2 sum log sigma; +inf where a replay fails.
+double GaussianNegTwoLogLikelihood(LawProblem& lp, const std::vector<double>& x);
+
 }  // namespace rubid::internal
