@@ -283,11 +283,9 @@ void PolishWithEitherReplay(LawProblem& lp, const FitConfig& continuous, const P
   *xb = x_start;
   PolishBest(lp, progress, fit, xb);
   const double continuous_nll = fit->polish.failed ? inf : GaussianNegTwoLogLikelihood(lp, *xb);
-  fit->shooting_kept = shot_nll <= continuous_nll;
-  if (fit->shooting_kept) {
-    const StartOutcome continuous_polish = fit->polish;
+  const bool keep_shooting = shot_nll <= continuous_nll;
+  if (keep_shooting) {
     *fit = shot;
-    fit->shooting_kept = true;
     *xb = x_shot;
     lp.config = shooting;
     lp.targets = shot_targets;
@@ -295,6 +293,7 @@ void PolishWithEitherReplay(LawProblem& lp, const FitConfig& continuous, const P
   } else {
     fit->shot_polish = shot.polish;
   }
+  fit->shooting_kept = keep_shooting;
   if (progress) {
     progress("fit " + lp.LawName() + ": -2 log likelihood " + FormatG(shot_nll, 6) + " shot, " +
              FormatG(continuous_nll, 6) + " continuous: the fit goes on with the " +

@@ -15,20 +15,29 @@ std::vector<double> LawProblem::ToInternal(const std::vector<double>& si) const 
 
 std::string LawProblem::LawName() const { return std::string(rubid::LawName(law)); }
 
+namespace {
+
+// One target's weighted residuals at x, counted and timed among the residual evaluations; a
+// failing simulation is recorded in the counters.
+bool EvaluateTarget(LawProblem& lp, const SweepTarget& t, const std::vector<double>& x,
+                    std::vector<double>* r) {
+  const Clock::time_point t0 = Clock::now();
+  std::string why;
+  const bool ok = EvaluateSweep(t, lp.free, x.data(), lp.config->forward, r, nullptr, &why);
+  ++lp.counters.residual_evaluations;
+  lp.counters.residual_ns +=
+      std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+  if (!ok) lp.counters.Fail(why);
+  return ok;
+}
+
+}  // namespace
+
 double ScreenCost(LawProblem& lp, const std::vector<double>& x) {
   double cost = 0.0;
   for (const SweepTarget& t : lp.targets) {
-    const Clock::time_point t0 = Clock::now();
     std::vector<double> r;
-    std::string why;
-    const bool ok = EvaluateSweep(t, lp.free, x.data(), lp.config->forward, &r, nullptr, &why);
-    ++lp.counters.residual_evaluations;
-    lp.counters.residual_ns +=
-        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
-    if (!ok) {
-      lp.counters.Fail(why);
-      return std::numeric_limits<double>::infinity();
-    }
+    if (!EvaluateTarget(lp, t, x, &r)) return std::numeric_limits<double>::infinity();
     cost += BinLossCost(t.loss, t.loss_scale, r.data(), r.size(), t.features.size());
   }
   return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
@@ -132,12 +141,7 @@ double GaussianNegTwoLogLikelihood(LawProblem& lp, const std::vector<double>& x)
   double v = 0.0;
   for (const SweepTarget& t : lp.targets) {
     std::vector<double> r;
-    std::string why;
-    ++lp.counters.residual_evaluations;
-    if (!EvaluateSweep(t, lp.free, x.data(), lp.config->forward, &r, nullptr, &why)) {
-      lp.counters.Fail(why);
-      return std::numeric_limits<double>::infinity();
-    }
+    if (!EvaluateTarget(lp, t, x, &r)) return std::numeric_limits<double>::infinity();
     for (double ri : r) v += ri * ri;
     for (double s : t.sigma) v += 2.0 * std::log(s);
   }
